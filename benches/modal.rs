@@ -1,0 +1,56 @@
+//! One modal analysis (lowest four cantilever modes, and the hub system modes) at 20, 200
+//! and 2000 elements; also the refill of K and M for a new design.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use linkopt::analysis::{solve_modes, ModalSettings};
+use linkopt::fem::*;
+use std::hint::black_box;
+
+fn link(n: usize) -> Link {
+    Link::uniform(
+        0.75,
+        Material::thesis_aluminium(),
+        Section::SolidCircular,
+        n,
+        0.01,
+    )
+    .unwrap()
+}
+
+fn bench_modal(c: &mut Criterion) {
+    let mut group = c.benchmark_group("modal");
+    group.sample_size(20);
+    for n in [20usize, 200, 2000] {
+        let hub = Support::Hub {
+            hub: Hub {
+                inertia_kg_m2: 0.003,
+                radius_m: 0.015,
+            },
+            joint: None,
+        };
+        for (name, support) in [("clamped", Support::Clamped), ("hub", hub)] {
+            let system =
+                System::new(&Model::new(link(n), support, Payload::default()).unwrap()).unwrap();
+            group.bench_with_input(
+                BenchmarkId::new(format!("{name}_4_modes"), n),
+                &n,
+                |b, _| {
+                    b.iter(|| {
+                        solve_modes(black_box(&system), 4, &ModalSettings::default()).unwrap()
+                    })
+                },
+            );
+        }
+        let mut system =
+            System::new(&Model::new(link(n), Support::Clamped, Payload::default()).unwrap())
+                .unwrap();
+        let design: Vec<f64> = (0..n).map(|i| 0.01 + 1e-4 * (i % 7) as f64).collect();
+        group.bench_with_input(BenchmarkId::new("refill", n), &n, |b, _| {
+            b.iter(|| system.set_design(black_box(&design)).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_modal);
+criterion_main!(benches);

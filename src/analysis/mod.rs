@@ -1,0 +1,8 @@
+//! Analyses of an assembled system: natural modes, static response, closed forms.
+
+pub mod analytic;
+pub mod modal;
+pub mod statics;
+
+pub use modal::{solve_modes, ModalSettings, Modes};
+pub use statics::{solve_static, tip_force, StaticResponse};

@@ -1,0 +1,394 @@
+//! Lowest natural frequencies and mass-normalised mode shapes: K φ = λ M φ, λ = ω².
+//!
+//! # Method
+//! Subspace iteration on the inverse problem M φ = (1/λ) K φ: with p trial vectors X,
+//!
+//! 1. `Y = K⁺ M X` — one sparse Cholesky solve per vector, K⁺ being the inverse of K over
+//!    the free DOFs (rigid-body modes grounded), followed by an M-orthogonal projection that
+//!    removes the rigid-body modes;
+//! 2. the Rayleigh-Ritz problem in span(Y): `(Yᵀ M X) z = θ (Yᵀ M Y) z` — note that
+//!    `Yᵀ K Y = Yᵀ M X`, so K is never multiplied, only solved with;
+//! 3. `X ← Y Z`, repeated until every wanted Ritz pair has an inverse-iteration residual
+//!    `‖θ K⁺ M x − x‖_M` below the tolerance.
+//!
+//! Working with K⁻¹ M keeps the lowest modes at the top of the spectrum of the iteration
+//! operator, where rounding is relative to them; reducing through a Cholesky factor of M
+//! would measure their error against the highest eigenvalue instead (ε·λ_max/λ₁, which is
+//! 1e-8 at 20 elements). Each eigenvalue is finally taken as the Rayleigh quotient
+//! `Σ_e u_eᵀ K_e u_e / Σ_e u_eᵀ M_e u_e` assembled from element energies, a sum of
+//! non-negative terms that keeps relative accuracy however ill-conditioned K is.
+//!
+//! Rigid-body modes (a free hub) are known exactly from the model; they are reported with
+//! eigenvalue exactly 0 and never enter the iteration, so mode counting cannot be upset by
+//! a near-zero eigenvalue of rounding size.
+
+use crate::error::{Error, Result};
+use crate::fem::System;
+use faer::linalg::matmul::matmul;
+use faer::{Accum, Mat, Par};
+use nalgebra::DMatrix;
+
+/// Controls of the eigen solver.
+#[derive(Clone, Copy, Debug)]
+pub struct ModalSettings {
+    /// Stop when every wanted mode has an inverse-iteration residual ‖θ K⁺Mx − x‖_M
+    /// below this (the eigenvalue error is of the order of its square).
+    pub tolerance: f64,
+    pub max_iterations: usize,
+}
+
+impl Default for ModalSettings {
+    fn default() -> Self {
+        ModalSettings {
+            tolerance: 1e-11,
+            max_iterations: 300,
+        }
+    }
+}
+
+/// Natural modes of a system, rigid-body modes first.
+#[derive(Clone, Debug)]
+pub struct Modes {
+    /// Eigenvalues λ = ω² in rad²/s², ascending; exactly 0 for rigid-body modes.
+    pub eigenvalues: Vec<f64>,
+    /// Mode shapes over all DOFs, each with φᵀ M φ = 1.
+    pub shapes: Vec<Vec<f64>>,
+    /// How many of the leading modes are rigid-body modes.
+    pub rigid_body_modes: usize,
+    /// Subspace iterations used.
+    pub iterations: usize,
+}
+
+impl Modes {
+    /// Natural frequencies in Hz of all modes (rigid ones at 0).
+    pub fn frequencies_hz(&self) -> Vec<f64> {
+        self.eigenvalues
+            .iter()
+            .map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
+            .collect()
+    }
+
+    /// Natural frequencies in Hz of the elastic modes only: the first entry is the
+    /// fundamental beam frequency of a cantilever or the system frequency of a free hub.
+    pub fn elastic_frequencies_hz(&self) -> Vec<f64> {
+        self.frequencies_hz()[self.rigid_body_modes..].to_vec()
+    }
+
+    /// Eigenvalues of the elastic modes.
+    pub fn elastic_eigenvalues(&self) -> &[f64] {
+        &self.eigenvalues[self.rigid_body_modes..]
+    }
+
+    /// Shapes of the elastic modes.
+    pub fn elastic_shapes(&self) -> &[Vec<f64>] {
+        &self.shapes[self.rigid_body_modes..]
+    }
+}
+
+/// The rigid-body modes and the lowest `count` elastic modes of `system`.
+pub fn solve_modes(system: &System, count: usize, settings: &ModalSettings) -> Result<Modes> {
+    let n = system.n_dofs();
+    let rigid = mass_orthonormal_rigid_modes(system);
+    let r = rigid.len();
+    if count == 0 {
+        return Err(Error::invalid("modes", "must ask for at least one mode"));
+    }
+    if count > n - r {
+        return Err(Error::invalid(
+            "modes",
+            format!(
+                "asks for {count} elastic modes but the model has only {} (add elements)",
+                n - r
+            ),
+        ));
+    }
+    // Mode k converges like (λ_k/λ_{p+1}) per iteration; for beams (λ ∝ k⁴) p = 2k is ample.
+    let p = (2 * count).max(count + 4).min(n - r);
+    let m_rigid: Vec<Vec<f64>> = rigid.iter().map(|v| chain_mass(system, v)).collect();
+    let mut scratch = vec![0.0; 2 * n];
+
+    // Deterministic, well-spread start vectors.
+    let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
+    let mut x = Mat::<f64>::from_fn(n, p, |_, _| next_random(&mut seed));
+    for c in 0..p {
+        remove_rigid(x.col_as_slice_mut(c), &rigid, &m_rigid);
+    }
+
+    let mut theta: Vec<f64> = vec![f64::INFINITY; p];
+    let mut mx = Mat::<f64>::zeros(n, p);
+    let mut y = Mat::<f64>::zeros(n, p);
+    let mut my = Mat::<f64>::zeros(n, p);
+    let mut d = vec![0.0; n];
+    let mut md = vec![0.0; n];
+    let mut iterations = 0;
+    loop {
+        iterations += 1;
+        for c in 0..p {
+            // B = M X, in the range of K: no load on the rigid-body coordinates.
+            let mxc = mx.col_as_slice_mut(c);
+            system.chain_mass_mul_with(x.col_as_slice(c), mxc, &mut scratch);
+            for (v, mv) in rigid.iter().zip(&m_rigid) {
+                axpy(-dot(v, mxc), mv, mxc);
+            }
+            // Y = K⁺ B, then M-orthogonal to the rigid-body modes.
+            let yc = y.col_as_slice_mut(c);
+            yc.copy_from_slice(mx.col_as_slice(c));
+            system.chain_stiffness_solve_in_place(yc);
+            remove_rigid(yc, &rigid, &m_rigid);
+            system.chain_mass_mul_with(y.col_as_slice(c), my.col_as_slice_mut(c), &mut scratch);
+        }
+        // Residuals of the current Ritz pairs: ‖θ y − x‖_M for the wanted modes.
+        let converged = iterations > 1 && {
+            let mut worst: f64 = 0.0;
+            for c in 0..count {
+                let (yc, xc) = (y.col_as_slice(c), x.col_as_slice(c));
+                for i in 0..n {
+                    d[i] = theta[c] * yc[i] - xc[i];
+                }
+                system.chain_mass_mul_with(&d, &mut md, &mut scratch);
+                worst = worst.max(dot(&d, &md).max(0.0).sqrt());
+            }
+            worst <= settings.tolerance
+        };
+        // Rayleigh-Ritz in span(Y): Yᵀ K Y = Yᵀ M X and Yᵀ M Y. Once X holds approximate
+        // eigenvectors, Y's columns are nearly M-orthogonal and only differ in scale, so a
+        // diagonal scaling makes Yᵀ M Y close to I. From random starts (the first
+        // iteration) they all lean towards the first mode instead; then Y is
+        // M-orthonormalised explicitly first.
+        let mut ritz_pair = scaled_ritz(&y, &mx, &my)?;
+        if ritz_pair.is_none() {
+            orthonormalise(
+                system, &mut y, &mut mx, &mut my, &rigid, &m_rigid, &mut seed,
+            )?;
+            ritz_pair = scaled_ritz(&y, &mx, &my)?;
+        }
+        let (values, z) = ritz_pair.ok_or_else(|| Error::Numerical {
+            routine: "subspace iteration",
+            reason: "trial vectors stayed linearly dependent".to_string(),
+        })?;
+        // X ← Y Z.
+        matmul(
+            x.as_mut(),
+            Accum::Replace,
+            y.as_ref(),
+            z.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        theta = values;
+        if converged {
+            break;
+        }
+        if iterations >= settings.max_iterations {
+            return Err(Error::Numerical {
+                routine: "subspace iteration",
+                reason: format!(
+                    "no convergence to {:e} in {} iterations",
+                    settings.tolerance, settings.max_iterations
+                ),
+            });
+        }
+    }
+
+    // Eigenvalues as Rayleigh quotients of element energies; shapes M-normalised and
+    // returned in nodal coordinates.
+    let mut elastic: Vec<(f64, Vec<f64>)> = Vec::with_capacity(count);
+    for col in 0..count {
+        let mut c = x.col_as_slice(col).to_vec();
+        let s = 1.0 / system.chain_mass_energy2(&c).sqrt();
+        c.iter_mut().for_each(|a| *a *= s);
+        let lambda = system.chain_stiffness_energy2(&c) / system.chain_mass_energy2(&c);
+        if !lambda.is_finite() {
+            return Err(Error::Numerical {
+                routine: "subspace iteration",
+                reason: format!("non-finite eigenvalue {lambda}"),
+            });
+        }
+        elastic.push((lambda, to_nodal(system, &c)));
+    }
+    elastic.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut eigenvalues = vec![0.0; r];
+    let mut shapes: Vec<Vec<f64>> = rigid.iter().map(|c| to_nodal(system, c)).collect();
+    for (l, v) in elastic {
+        eigenvalues.push(l);
+        shapes.push(v);
+    }
+    Ok(Modes {
+        eigenvalues,
+        shapes,
+        rigid_body_modes: r,
+        iterations,
+    })
+}
+
+/// Ritz values and coefficients from span(Y) with `kx = K Y` and `my = M Y`, after scaling
+/// Y's columns to unit M-norm. `None` when the scaled Gram matrix is too ill-conditioned
+/// for its Cholesky factor to be trusted (condition above ~1e8).
+fn scaled_ritz(y: &Mat<f64>, ky: &Mat<f64>, my: &Mat<f64>) -> Result<Option<(Vec<f64>, Mat<f64>)>> {
+    let p = y.ncols();
+    let gram = y.transpose() * my;
+    let stiff = y.transpose() * ky;
+    let mut scale = vec![0.0; p];
+    for (c, s) in scale.iter_mut().enumerate() {
+        let g = gram[(c, c)];
+        if !(g.is_finite() && g > 0.0) {
+            return Err(Error::Numerical {
+                routine: "subspace iteration",
+                reason: format!("trial vector {c} collapsed (M-norm² = {g})"),
+            });
+        }
+        *s = 1.0 / g.sqrt();
+    }
+    let sym =
+        |m: &Mat<f64>, i: usize, j: usize| 0.5 * (m[(i, j)] + m[(j, i)]) * scale[i] * scale[j];
+    let a = DMatrix::from_fn(p, p, |i, j| sym(&stiff, i, j));
+    let b = DMatrix::from_fn(p, p, |i, j| sym(&gram, i, j));
+    let chol = match nalgebra::Cholesky::new(b) {
+        Some(c) => c,
+        None => return Ok(None),
+    };
+    let l = chol.l();
+    if l.diagonal().min() < 1e-4 {
+        return Ok(None);
+    }
+    let l_inv = match l.solve_lower_triangular(&DMatrix::identity(p, p)) {
+        Some(m) => m,
+        None => return Ok(None),
+    };
+    let c = &l_inv * a * l_inv.transpose();
+    let c = (&c + c.transpose()) * 0.5;
+    let eig = nalgebra::SymmetricEigen::new(c);
+    let mut order: Vec<usize> = (0..p).collect();
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let values = order.iter().map(|&i| eig.eigenvalues[i]).collect();
+    let v = DMatrix::from_fn(p, p, |i, j| eig.eigenvectors[(i, order[j])]);
+    let z = l_inv.transpose() * v;
+    Ok(Some((
+        values,
+        Mat::from_fn(p, p, |i, j| z[(i, j)] * scale[i]),
+    )))
+}
+
+/// M-orthonormalise Y by modified Gram-Schmidt, twice, applying the same column operations
+/// to K Y and M Y so that they stay consistent without multiplying by K. A column with no
+/// direction of its own left is replaced by a fresh pseudo-random one.
+fn orthonormalise(
+    system: &System,
+    y: &mut Mat<f64>,
+    ky: &mut Mat<f64>,
+    my: &mut Mat<f64>,
+    rigid: &[Vec<f64>],
+    m_rigid: &[Vec<f64>],
+    seed: &mut u64,
+) -> Result<()> {
+    let p = y.ncols();
+    let project_out = |y: &mut Mat<f64>, ky: &mut Mat<f64>, my: &mut Mat<f64>, c: usize| {
+        for _pass in 0..2 {
+            for k in 0..c {
+                let a = dot(y.col_as_slice(k), my.col_as_slice(c));
+                for m in [&mut *y, &mut *ky, &mut *my] {
+                    let (src, dst) = two_columns(m, k, c);
+                    axpy(-a, src, dst);
+                }
+            }
+        }
+    };
+    for c in 0..p {
+        project_out(y, ky, my, c);
+        let mut norm2 = dot(y.col_as_slice(c), my.col_as_slice(c));
+        if !norm2.is_finite() {
+            return Err(Error::Numerical {
+                routine: "subspace iteration",
+                reason: format!("trial vector {c} is not finite"),
+            });
+        }
+        if norm2 <= 1e-28 {
+            let col = y.col_as_slice_mut(c);
+            col.iter_mut().for_each(|v| *v = next_random(seed));
+            remove_rigid(col, rigid, m_rigid);
+            system.chain_stiffness_mul(y.col_as_slice(c), ky.col_as_slice_mut(c));
+            system.chain_mass_mul(y.col_as_slice(c), my.col_as_slice_mut(c));
+            project_out(y, ky, my, c);
+            norm2 = dot(y.col_as_slice(c), my.col_as_slice(c));
+        }
+        let s = 1.0 / norm2.sqrt();
+        for m in [&mut *y, &mut *ky, &mut *my] {
+            m.col_as_slice_mut(c).iter_mut().for_each(|v| *v *= s);
+        }
+    }
+    Ok(())
+}
+
+/// Column k (read) and column c (write) of `m`, k ≠ c.
+fn two_columns(m: &mut Mat<f64>, k: usize, c: usize) -> (&[f64], &mut [f64]) {
+    let (src, dst) = m.as_mut().two_cols_mut(k, c);
+    let contiguous = "columns of an owned matrix are contiguous";
+    (
+        src.try_as_col_major_mut().expect(contiguous).as_slice_mut(),
+        dst.try_as_col_major_mut().expect(contiguous).as_slice_mut(),
+    )
+}
+
+/// Nodal coordinates of chain vector `c`, with the sign fixed so that the entry of largest
+/// magnitude is positive.
+fn to_nodal(system: &System, c: &[f64]) -> Vec<f64> {
+    let mut q = vec![0.0; c.len()];
+    system.chain_to_nodal(c, &mut q);
+    let big = q
+        .iter()
+        .fold(0.0_f64, |b, &a| if a.abs() > b.abs() { a } else { b });
+    if big < 0.0 {
+        q.iter_mut().for_each(|a| *a = -*a);
+    }
+    q
+}
+
+/// A uniform pseudo-random number in [−½, ½) (xorshift), for reproducible start vectors.
+fn next_random(seed: &mut u64) -> f64 {
+    *seed ^= *seed << 13;
+    *seed ^= *seed >> 7;
+    *seed ^= *seed << 17;
+    (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+}
+
+/// The model's rigid-body modes in chain coordinates, made M-orthonormal.
+fn mass_orthonormal_rigid_modes(system: &System) -> Vec<Vec<f64>> {
+    let n = system.n_dofs();
+    let mut out: Vec<Vec<f64>> = Vec::new();
+    for &dof in system.rigid_chain_dofs() {
+        let mut v = vec![0.0; n];
+        v[dof] = 1.0;
+        for u in &out {
+            let a = dot(&chain_mass(system, u), &v);
+            axpy(-a, u, &mut v);
+        }
+        let s = 1.0 / system.chain_mass_energy2(&v).sqrt();
+        v.iter_mut().for_each(|a| *a *= s);
+        out.push(v);
+    }
+    out
+}
+
+fn chain_mass(system: &System, v: &[f64]) -> Vec<f64> {
+    let mut out = vec![0.0; v.len()];
+    system.chain_mass_mul(v, &mut out);
+    out
+}
+
+/// v ← v − Σ r (rᵀ M v) for M-orthonormal rigid modes r.
+fn remove_rigid(v: &mut [f64], rigid: &[Vec<f64>], m_rigid: &[Vec<f64>]) {
+    for (r, mr) in rigid.iter().zip(m_rigid) {
+        let a = dot(mr, v);
+        axpy(-a, r, v);
+    }
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+pub(crate) fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
+    for (yi, xi) in y.iter_mut().zip(x) {
+        *yi += a * xi;
+    }
+}

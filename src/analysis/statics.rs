@@ -1,0 +1,66 @@
+//! Static response K u = f.
+
+use crate::error::{Error, Result};
+use crate::fem::System;
+
+/// Static displacements under a load vector, with the tip values picked out.
+#[derive(Clone, Debug)]
+pub struct StaticResponse {
+    /// Displacements over all DOFs.
+    pub displacements: Vec<f64>,
+    /// Absolute transverse tip deflection, m (elastic deflection plus the rigid motion of
+    /// the hub through a joint spring, if any).
+    pub tip_deflection_m: f64,
+    /// Absolute tip rotation, rad.
+    pub tip_slope_rad: f64,
+    /// Compliance fᵀu, J.
+    pub compliance_j: f64,
+}
+
+/// Solve K u = f for a vector of generalised forces over the system's DOFs (build it from
+/// physical loads with [`System::nodal_load`]).
+pub fn solve_static(system: &System, load: &[f64]) -> Result<StaticResponse> {
+    if !system.rigid_modes().is_empty() {
+        return Err(Error::Singular {
+            reason: "a static load on a free hub has no equilibrium: the model has a \
+                     rigid-body mode (clamp the root or add a joint with a fixed rotor)"
+                .to_string(),
+        });
+    }
+    if load.len() != system.n_dofs() {
+        return Err(Error::invalid(
+            "load",
+            format!("has {} entries for {} DOFs", load.len(), system.n_dofs()),
+        ));
+    }
+    if let Some(i) = load.iter().position(|v| !v.is_finite()) {
+        return Err(Error::invalid(format!("load[{i}]"), "must be finite"));
+    }
+    // K u = f in chain coordinates: K_c c = Tᵀ f, u = T c.
+    let mut c = vec![0.0; load.len()];
+    system.nodal_to_chain_forces(load, &mut c);
+    system.chain_stiffness_solve_in_place(&mut c);
+    let mut u = vec![0.0; load.len()];
+    system.chain_to_nodal(&c, &mut u);
+    if let Some(i) = u.iter().position(|v| !v.is_finite()) {
+        return Err(Error::Singular {
+            reason: format!("the static solve gave a non-finite displacement at DOF {i}"),
+        });
+    }
+    let (w, t) = system.absolute_tip(&u);
+    let compliance_j = load.iter().zip(&u).map(|(f, x)| f * x).sum();
+    Ok(StaticResponse {
+        tip_deflection_m: w,
+        tip_slope_rad: t,
+        compliance_j,
+        displacements: u,
+    })
+}
+
+/// The load vector of a transverse force at the tip, N.
+pub fn tip_force(system: &System, force_n: f64) -> Vec<f64> {
+    let n = system.link().n_elements();
+    let mut forces = vec![0.0; n + 1];
+    forces[n] = force_n;
+    system.nodal_load(&forces, &[], 0.0)
+}

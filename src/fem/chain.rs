@@ -1,0 +1,159 @@
+//! Chain coordinates: the well-conditioned coordinates the solvers work in.
+//!
+//! A chain coordinate vector `c` has the same layout as the nodal vector `q` of
+//! [`System`], with different meanings:
+//!
+//! | slot | nodal `q` | chain `c` |
+//! |---|---|---|
+//! | rotor | rotor angle θ_r | θ_r |
+//! | hub | hub angle θ_h | joint deflection θ_h − θ_r (θ_h when there is no rotor) |
+//! | element e | w_e, θ_e at node e | δw_e, δθ_e: the motion of node e relative to the rigid extension of node e − 1 |
+//!
+//! The kinematics `q = T c` is the recursion θ_e = θ_{e−1} + δθ_e,
+//! w_e = w_{e−1} + h_e θ_{e−1} + δw_e (node 0 fixed in the hub frame). An element's strain
+//! energy depends only on its own (δw_e, δθ_e), so `K_c = Tᵀ K T` is block diagonal: the
+//! lower-right 2×2 block of the element stiffness, EI/h³·[[12, −6h], [−6h, 4h²]], whose
+//! inverse is the flexibility of a cantilever of length h. Every solve with K is then a
+//! sum of positive terms, exact to rounding at any mesh size.
+
+use super::system::System;
+use nalgebra::{Vector2, Vector4};
+
+impl System {
+    /// q = T c.
+    pub fn chain_to_nodal(&self, c: &[f64], q: &mut [f64]) {
+        if let Some(r) = self.rotor_dof {
+            q[r] = c[r];
+        }
+        if let Some(h) = self.hub_dof {
+            q[h] = c[h] + self.rotor_dof.map_or(0.0, |r| c[r]);
+        }
+        let (mut w, mut t) = (0.0, 0.0);
+        for (e, &h) in self.link.element_lengths_m.iter().enumerate() {
+            let i = self.first_node_dof + 2 * e;
+            w += h * t + c[i];
+            t += c[i + 1];
+            q[i] = w;
+            q[i + 1] = t;
+        }
+    }
+
+    /// c = T⁻¹ q.
+    pub fn nodal_to_chain(&self, q: &[f64], c: &mut [f64]) {
+        if let Some(r) = self.rotor_dof {
+            c[r] = q[r];
+        }
+        if let Some(h) = self.hub_dof {
+            c[h] = q[h] - self.rotor_dof.map_or(0.0, |r| q[r]);
+        }
+        let (mut w, mut t) = (0.0, 0.0);
+        for (e, &h) in self.link.element_lengths_m.iter().enumerate() {
+            let i = self.first_node_dof + 2 * e;
+            c[i] = q[i] - w - h * t;
+            c[i + 1] = q[i + 1] - t;
+            w = q[i];
+            t = q[i + 1];
+        }
+    }
+
+    /// g_c = Tᵀ g_q: generalised forces in chain coordinates from nodal forces.
+    pub fn nodal_to_chain_forces(&self, g: &[f64], out: &mut [f64]) {
+        let hs = &self.link.element_lengths_m;
+        let n = hs.len();
+        let (mut gw_next, mut gt_next, mut h_next) = (0.0, 0.0, 0.0);
+        for e in (0..n).rev() {
+            let i = self.first_node_dof + 2 * e;
+            let gw = g[i] + gw_next;
+            let gt = g[i + 1] + gt_next + h_next * gw_next;
+            out[i] = gw;
+            out[i + 1] = gt;
+            gw_next = gw;
+            gt_next = gt;
+            h_next = hs[e];
+        }
+        if let Some(h) = self.hub_dof {
+            out[h] = g[h];
+        }
+        if let Some(r) = self.rotor_dof {
+            out[r] = g[r] + self.hub_dof.map_or(0.0, |h| g[h]);
+        }
+    }
+
+    /// y = M_c x = Tᵀ M T x.
+    pub fn chain_mass_mul(&self, x: &[f64], y: &mut [f64]) {
+        let mut scratch = vec![0.0; 2 * self.n_dofs];
+        self.chain_mass_mul_with(x, y, &mut scratch);
+    }
+
+    /// y = M_c x with caller-owned scratch space of length 2·n_dofs (for hot loops).
+    pub fn chain_mass_mul_with(&self, x: &[f64], y: &mut [f64], scratch: &mut [f64]) {
+        let (q, f) = scratch.split_at_mut(self.n_dofs);
+        self.chain_to_nodal(x, q);
+        self.mass_mul(q, f);
+        self.nodal_to_chain_forces(f, y);
+    }
+
+    /// x ← K_c⁺ x: solve with the block-diagonal chain stiffness. Rigid-body coordinates
+    /// (which K_c does not constrain) are set to zero, so the result is the particular
+    /// solution without rigid motion; the caller projects as needed.
+    pub fn chain_stiffness_solve_in_place(&self, x: &mut [f64]) {
+        for &r in &self.rigid_chain_dofs {
+            x[r] = 0.0;
+        }
+        if let (Some(h), Some(k)) = (self.hub_dof, self.joint_stiffness) {
+            x[h] /= k;
+        }
+        for (e, p) in self.props.iter().enumerate() {
+            let i = self.first_node_dof + 2 * e;
+            let f = self.element.clamped_flexibility(p);
+            let u = f * Vector2::new(x[i], x[i + 1]);
+            x[i] = u[0];
+            x[i + 1] = u[1];
+        }
+    }
+
+    /// y = K_c x (block diagonal).
+    pub fn chain_stiffness_mul(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        if let (Some(h), Some(k)) = (self.hub_dof, self.joint_stiffness) {
+            y[h] = k * x[h];
+        }
+        for (e, p) in self.props.iter().enumerate() {
+            let i = self.first_node_dof + 2 * e;
+            let k = self.element.stiffness(p);
+            y[i] = k[(2, 2)] * x[i] + k[(2, 3)] * x[i + 1];
+            y[i + 1] = k[(3, 2)] * x[i] + k[(3, 3)] * x[i + 1];
+        }
+    }
+
+    /// cᵀ K_c c, as a sum of element strain energies and the joint spring energy.
+    pub fn chain_stiffness_energy2(&self, c: &[f64]) -> f64 {
+        let elements: f64 = self
+            .props
+            .iter()
+            .enumerate()
+            .map(|(e, p)| {
+                let i = self.first_node_dof + 2 * e;
+                self.element
+                    .strain_energy2(p, &Vector4::new(0.0, 0.0, c[i], c[i + 1]))
+            })
+            .sum();
+        let joint = match (self.hub_dof, self.joint_stiffness) {
+            (Some(h), Some(k)) => k * c[h] * c[h],
+            _ => 0.0,
+        };
+        elements + joint
+    }
+
+    /// cᵀ M_c c, as a sum of element and lumped kinetic terms.
+    pub fn chain_mass_energy2(&self, c: &[f64]) -> f64 {
+        let mut q = vec![0.0; self.n_dofs];
+        self.chain_to_nodal(c, &mut q);
+        self.mass_energy2(&q)
+    }
+
+    /// The chain coordinates that carry a rigid-body mode (K_c is zero there).
+    pub fn rigid_chain_dofs(&self) -> &[usize] {
+        &self.rigid_chain_dofs
+    }
+}

@@ -1,0 +1,206 @@
+//! A flexible link: its length, material, section kind, mesh and design.
+
+use super::element::ElementProperties;
+use super::section::Section;
+use crate::error::{require_positive, Error, Result};
+use serde::{Deserialize, Serialize};
+
+/// Isotropic, linear elastic material.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Material {
+    /// Young's modulus E in Pa.
+    pub youngs_modulus_pa: f64,
+    /// Density ρ in kg/m³.
+    pub density_kg_m3: f64,
+    /// Shear modulus G in Pa (only shear-deformable elements use it).
+    pub shear_modulus_pa: Option<f64>,
+}
+
+impl Material {
+    /// Aluminium as in the thesis (E = 71.1 GPa, ρ = 2710 kg/m³).
+    pub fn thesis_aluminium() -> Self {
+        Material {
+            youngs_modulus_pa: 71.1e9,
+            density_kg_m3: 2710.0,
+            shear_modulus_pa: Some(26.2e9),
+        }
+    }
+
+    pub fn validate(&self) -> Result<()> {
+        require_positive("material.youngs_modulus_pa", self.youngs_modulus_pa)?;
+        require_positive("material.density_kg_m3", self.density_kg_m3)?;
+        if let Some(g) = self.shear_modulus_pa {
+            require_positive("material.shear_modulus_pa", g)?;
+        }
+        Ok(())
+    }
+}
+
+/// A link split into beam elements, each with its own value of the section's design
+/// variable. Node 0 is the root (at the hub or the clamp), node n the tip.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Link {
+    pub material: Material,
+    pub section: Section,
+    /// Element lengths h_e in m, root to tip; their sum is the link length.
+    pub element_lengths_m: Vec<f64>,
+    /// Design variable of each element in m (diameter, outer diameter or height).
+    pub design: Vec<f64>,
+}
+
+impl Link {
+    /// A uniform link of `n` equal elements, all with design value `x`.
+    pub fn uniform(
+        length_m: f64,
+        material: Material,
+        section: Section,
+        n: usize,
+        x: f64,
+    ) -> Result<Self> {
+        require_positive("link.length_m", length_m)?;
+        if n == 0 {
+            return Err(Error::invalid("link.elements", "must be at least 1, got 0"));
+        }
+        let link = Link {
+            material,
+            section,
+            element_lengths_m: vec![length_m / n as f64; n],
+            design: vec![x; n],
+        };
+        link.validate()?;
+        Ok(link)
+    }
+
+    /// Check every value; errors name the offending field.
+    pub fn validate(&self) -> Result<()> {
+        self.material.validate()?;
+        self.section.validate()?;
+        if self.element_lengths_m.is_empty() {
+            return Err(Error::invalid("link.elements", "must be at least 1, got 0"));
+        }
+        for (e, &h) in self.element_lengths_m.iter().enumerate() {
+            require_positive(&format!("link.element_lengths_m[{e}]"), h)?;
+        }
+        if self.design.len() != self.element_lengths_m.len() {
+            return Err(Error::invalid(
+                "link.design",
+                format!(
+                    "has {} values for {} elements",
+                    self.design.len(),
+                    self.element_lengths_m.len()
+                ),
+            ));
+        }
+        self.validate_design(&self.design)
+    }
+
+    /// Check a design vector against the section kind (finite, above the smallest
+    /// admissible value).
+    pub fn validate_design(&self, design: &[f64]) -> Result<()> {
+        let name = self.section.design_name();
+        let min = self.section.min_design();
+        for (e, &x) in design.iter().enumerate() {
+            require_positive(&format!("link.section.{name}[{e}]"), x)?;
+            if x <= min {
+                return Err(Error::invalid(
+                    format!("link.section.{name}[{e}]"),
+                    format!("must exceed twice the wall thickness ({min}), got {x}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn n_elements(&self) -> usize {
+        self.element_lengths_m.len()
+    }
+
+    pub fn length_m(&self) -> f64 {
+        self.element_lengths_m.iter().sum()
+    }
+
+    /// Axial positions of the n + 1 nodes, measured from the root.
+    pub fn node_positions_m(&self) -> Vec<f64> {
+        let mut x = Vec::with_capacity(self.n_elements() + 1);
+        let mut s = 0.0;
+        x.push(0.0);
+        for &h in &self.element_lengths_m {
+            s += h;
+            x.push(s);
+        }
+        x
+    }
+
+    /// Properties of element `e` at design value `x`.
+    pub fn element_properties_at(&self, e: usize, x: f64) -> ElementProperties {
+        ElementProperties {
+            length_m: self.element_lengths_m[e],
+            youngs_modulus_pa: self.material.youngs_modulus_pa,
+            density_kg_m3: self.material.density_kg_m3,
+            section: self.section.properties(x),
+        }
+    }
+
+    /// Properties of element `e` at the link's current design.
+    pub fn element_properties(&self, e: usize) -> ElementProperties {
+        self.element_properties_at(e, self.design[e])
+    }
+
+    /// Link mass Σ ρ A_e h_e in kg.
+    pub fn mass_kg(&self) -> f64 {
+        (0..self.n_elements())
+            .map(|e| {
+                let p = self.element_properties(e);
+                p.density_kg_m3 * p.section.area_m2 * p.length_m
+            })
+            .sum()
+    }
+
+    /// ∂(mass)/∂x_e for every element, in kg/m.
+    pub fn mass_gradient(&self) -> Vec<f64> {
+        (0..self.n_elements())
+            .map(|e| {
+                let p = self.element_properties(e);
+                p.density_kg_m3 * p.section.d_area * p.length_m
+            })
+            .collect()
+    }
+
+    /// The same link with another design.
+    pub fn with_design(&self, design: Vec<f64>) -> Result<Link> {
+        let link = Link {
+            design,
+            ..self.clone()
+        };
+        link.validate()?;
+        Ok(link)
+    }
+
+    /// The same link split into `n` equal elements, with the design sampled at the new
+    /// element midpoints (used by `--elements` overrides).
+    pub fn remeshed(&self, n: usize) -> Result<Link> {
+        if n == 0 {
+            return Err(Error::invalid("--elements", "must be at least 1, got 0"));
+        }
+        let length = self.length_m();
+        let nodes = self.node_positions_m();
+        let h = length / n as f64;
+        let design = (0..n)
+            .map(|i| {
+                let mid = (i as f64 + 0.5) * h;
+                let e = nodes[1..]
+                    .partition_point(|&x| x < mid)
+                    .min(self.n_elements() - 1);
+                self.design[e]
+            })
+            .collect();
+        let link = Link {
+            material: self.material,
+            section: self.section,
+            element_lengths_m: vec![h; n],
+            design,
+        };
+        link.validate()?;
+        Ok(link)
+    }
+}

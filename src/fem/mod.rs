@@ -1,0 +1,15 @@
+//! The finite-element model of a link: sections, elements, supports and assembly.
+
+pub mod chain;
+pub mod element;
+pub mod link;
+pub mod model;
+pub mod pattern;
+pub mod section;
+pub mod system;
+
+pub use element::{BeamElement, ElementProperties, EulerBernoulli};
+pub use link::{Link, Material};
+pub use model::{Hub, Joint, Model, Payload, Rotor, Support};
+pub use section::{Section, SectionProperties, Wall};
+pub use system::System;

@@ -1,0 +1,577 @@
+//! The assembled finite-element system of a model: degrees of freedom, K and M.
+//!
+//! # Coordinates
+//! The deflection of the link is measured relative to the hub: a point at distance x from
+//! the root moves by `y(x) = (a + x)·θ_h + w(x)` where θ_h is the hub angle, a the hub
+//! radius and w the elastic deflection, interpolated by the beam elements from the nodal
+//! values (w_i, θ_i) of nodes 1..n (node 0, the root, has w = θ = 0 in the hub frame).
+//!
+//! Because a rigid rotation stores no strain energy, K only sees the elastic coordinates and
+//! the joint spring; the kinetic energy sees the absolute motion, so the mass matrix couples
+//! θ_h with every node through the rigid field `r(x) = (a + x, 1)` (exact, since Hermite
+//! cubics reproduce linear fields). This keeps the rigid-body mode of a free hub exact (the
+//! θ_h column of K is exactly zero) and keeps element energies free of the large rigid part.
+//!
+//! DOF order: [rotor angle, if free] [hub angle, if a hub] w₁ θ₁ w₂ θ₂ … w_n θ_n.
+//!
+//! # Storage
+//! The sparsity patterns of K and M are built once per model; [`System::set_design`]
+//! refills the values when the design changes.
+//!
+//! # Chain coordinates
+//! Solving with K in nodal coordinates loses digits on fine meshes: an element whose
+//! nodes move almost rigidly stores a strain energy that is a small difference of large
+//! nodal terms, so rounding in K acts like spurious springs of relative size ε·(L/h)³
+//! (measured: the static tip deflection of a uniform cantilever was 6e-5 off at 2000
+//! elements with a sparse Cholesky solve). The solvers therefore work in *chain
+//! coordinates* `c` (see [`super::chain`]): each element's deformation relative to the
+//! rigid extension of its root node, and each joint's angle relative to its parent. There
+//! `K_c = Tᵀ K T` is block diagonal with the 2×2 clamped-element blocks (inverted in closed
+//! form) and `M_c = Tᵀ M T` is applied as an operator, where `q = T c` is the recursive
+//! kinematics of the chain.
+
+use super::element::{BeamElement, ElementProperties, EulerBernoulli};
+use super::link::Link;
+use super::model::{Model, Payload, Rotor, Support};
+use super::pattern::{CscPattern, NOT_STORED};
+use crate::error::{Error, Result};
+use nalgebra::Vector4;
+use std::sync::Arc;
+
+/// How an element's four local DOFs follow from the global DOFs:
+/// `u_local = Σ_j columns[j] · q[dofs[j]]`.
+#[derive(Clone, Debug)]
+pub struct DofMap {
+    pub dofs: Vec<usize>,
+    pub columns: Vec<Vector4<f64>>,
+}
+
+impl DofMap {
+    /// The element's local displacement vector for global displacements `q`.
+    pub fn gather(&self, q: &[f64]) -> Vector4<f64> {
+        let mut u = Vector4::zeros();
+        for (&d, c) in self.dofs.iter().zip(&self.columns) {
+            u += c * q[d];
+        }
+        u
+    }
+}
+
+/// A lumped term `value · (Σ_j coefs[j] q[dofs[j]])²` (×½) of the kinetic or strain energy:
+/// a point mass, a rotary inertia or a torsional spring.
+#[derive(Clone, Debug)]
+pub struct Lumped {
+    pub dofs: Vec<usize>,
+    pub coefs: Vec<f64>,
+    pub value: f64,
+}
+
+impl Lumped {
+    pub(crate) fn amplitude(&self, q: &[f64]) -> f64 {
+        self.dofs
+            .iter()
+            .zip(&self.coefs)
+            .map(|(&d, &c)| c * q[d])
+            .sum()
+    }
+}
+
+/// The assembled system of one model at its current design.
+pub struct System {
+    pub(crate) n_dofs: usize,
+    pub(crate) rotor_dof: Option<usize>,
+    pub(crate) hub_dof: Option<usize>,
+    /// Index of w₁, the first nodal DOF.
+    pub(crate) first_node_dof: usize,
+    pub(crate) hub_radius_m: f64,
+    pub(crate) tip_dofs: (usize, usize),
+    pub(crate) element: Arc<dyn BeamElement>,
+    pub(crate) link: Link,
+    pub(crate) props: Vec<ElementProperties>,
+    /// Elastic DOFs of each element (for K and strain energy).
+    pub(crate) stiffness_maps: Vec<DofMap>,
+    /// Absolute motion of each element (for M and kinetic energy).
+    pub(crate) mass_maps: Vec<DofMap>,
+    pub(crate) lumped_masses: Vec<Lumped>,
+    /// Joint springs, in nodal coordinates.
+    pub(crate) springs: Vec<Lumped>,
+    /// The joint stiffness acting on the chain coordinate of the hub, if any.
+    pub(crate) joint_stiffness: Option<f64>,
+    /// Rigid-body modes in nodal coordinates.
+    pub(crate) rigid_modes: Vec<Vec<f64>>,
+    /// The chain coordinate of each rigid-body mode (its only non-zero entry in chain
+    /// coordinates).
+    pub(crate) rigid_chain_dofs: Vec<usize>,
+    k_pattern: CscPattern,
+    k_values: Vec<f64>,
+    k_element_slots: Vec<Vec<usize>>,
+    k_spring_slots: Vec<Vec<usize>>,
+    m_pattern: CscPattern,
+    m_values: Vec<f64>,
+    m_element_slots: Vec<Vec<usize>>,
+    m_lumped_slots: Vec<Vec<usize>>,
+}
+
+impl System {
+    /// Build the DOF layout, the patterns and the values for `model`.
+    pub fn new(model: &Model) -> Result<System> {
+        model.validate()?;
+        let link = &model.link;
+        let n = link.n_elements();
+        let (rotor_dof, hub_dof, first_node_dof) = match model.support {
+            Support::Clamped => (None, None, 0),
+            Support::Hub { joint, .. } => match joint.map(|j| j.rotor) {
+                Some(Rotor::Free { .. }) => (Some(0), Some(1), 2),
+                _ => (None, Some(0), 1),
+            },
+        };
+        let n_dofs = first_node_dof + 2 * n;
+        // Elastic DOFs (w_i, θ_i) of node i ≥ 1; node 0 is fixed in the hub frame.
+        let node_dofs = |i: usize| -> Option<(usize, usize)> {
+            (i > 0).then(|| {
+                (
+                    first_node_dof + 2 * (i - 1),
+                    first_node_dof + 2 * (i - 1) + 1,
+                )
+            })
+        };
+        let radius = match model.support {
+            Support::Hub { hub, .. } => hub.radius_m,
+            Support::Clamped => 0.0,
+        };
+        let x_nodes = link.node_positions_m();
+        let length = link.length_m();
+
+        let mut stiffness_maps = Vec::with_capacity(n);
+        let mut mass_maps = Vec::with_capacity(n);
+        for e in 0..n {
+            let mut map = DofMap {
+                dofs: Vec::with_capacity(5),
+                columns: Vec::with_capacity(5),
+            };
+            for (node, offset) in [(e, 0), (e + 1, 2)] {
+                if let Some((w, t)) = node_dofs(node) {
+                    let mut cw = Vector4::zeros();
+                    cw[offset] = 1.0;
+                    let mut ct = Vector4::zeros();
+                    ct[offset + 1] = 1.0;
+                    map.dofs.extend([w, t]);
+                    map.columns.extend([cw, ct]);
+                }
+            }
+            stiffness_maps.push(map.clone());
+            if let Some(h) = hub_dof {
+                map.dofs.push(h);
+                map.columns.push(Vector4::new(
+                    radius + x_nodes[e],
+                    1.0,
+                    radius + x_nodes[e + 1],
+                    1.0,
+                ));
+            }
+            mass_maps.push(map);
+        }
+        let (tip_w, tip_t) = node_dofs(n).expect("a link has at least one element");
+
+        let mut lumped_masses = Vec::new();
+        let mut springs = Vec::new();
+        let Payload {
+            mass_kg,
+            inertia_kg_m2,
+            offset_m,
+        } = model.payload;
+        let with_hub = |mut dofs: Vec<usize>, mut coefs: Vec<f64>, c: f64| {
+            if let Some(h) = hub_dof {
+                dofs.push(h);
+                coefs.push(c);
+            }
+            (dofs, coefs)
+        };
+        if mass_kg > 0.0 {
+            let (dofs, coefs) = with_hub(
+                vec![tip_w, tip_t],
+                vec![1.0, offset_m],
+                radius + length + offset_m,
+            );
+            lumped_masses.push(Lumped {
+                dofs,
+                coefs,
+                value: mass_kg,
+            });
+        }
+        if inertia_kg_m2 > 0.0 {
+            let (dofs, coefs) = with_hub(vec![tip_t], vec![1.0], 1.0);
+            lumped_masses.push(Lumped {
+                dofs,
+                coefs,
+                value: inertia_kg_m2,
+            });
+        }
+        let mut rigid_modes = Vec::new();
+        let mut rigid_chain_dofs = Vec::new();
+        let mut joint_stiffness = None;
+        if let Support::Hub { hub, joint } = model.support {
+            let h = hub_dof.expect("hub support has a hub DOF");
+            if hub.inertia_kg_m2 > 0.0 {
+                lumped_masses.push(Lumped {
+                    dofs: vec![h],
+                    coefs: vec![1.0],
+                    value: hub.inertia_kg_m2,
+                });
+            }
+            match (joint, rotor_dof) {
+                (None, _) => {
+                    let mut r = vec![0.0; n_dofs];
+                    r[h] = 1.0;
+                    rigid_modes.push(r);
+                    rigid_chain_dofs.push(h);
+                }
+                (Some(j), None) => {
+                    joint_stiffness = Some(j.stiffness_nm_per_rad);
+                    springs.push(Lumped {
+                        dofs: vec![h],
+                        coefs: vec![1.0],
+                        value: j.stiffness_nm_per_rad,
+                    })
+                }
+                (Some(j), Some(r_dof)) => {
+                    if let Rotor::Free { inertia_kg_m2 } = j.rotor {
+                        lumped_masses.push(Lumped {
+                            dofs: vec![r_dof],
+                            coefs: vec![1.0],
+                            value: inertia_kg_m2,
+                        });
+                    }
+                    joint_stiffness = Some(j.stiffness_nm_per_rad);
+                    springs.push(Lumped {
+                        dofs: vec![h, r_dof],
+                        coefs: vec![1.0, -1.0],
+                        value: j.stiffness_nm_per_rad,
+                    });
+                    let mut r = vec![0.0; n_dofs];
+                    r[h] = 1.0;
+                    r[r_dof] = 1.0;
+                    rigid_modes.push(r);
+                    rigid_chain_dofs.push(r_dof);
+                }
+            }
+        }
+
+        // Stiffness pattern: full, over all DOFs.
+        let k_pattern = CscPattern::from_entries(
+            n_dofs,
+            stiffness_maps
+                .iter()
+                .map(|m| &m.dofs)
+                .chain(springs.iter().map(|s| &s.dofs))
+                .flat_map(|dofs| {
+                    dofs.iter()
+                        .flat_map(move |&r| dofs.iter().map(move |&c| (r, c)))
+                })
+                .chain((0..n_dofs).map(|d| (d, d))),
+        );
+        let k_element_slots = stiffness_maps
+            .iter()
+            .map(|m| k_pattern.block_slots(&m.dofs))
+            .collect();
+        let k_spring_slots = springs
+            .iter()
+            .map(|s| k_pattern.block_slots(&s.dofs))
+            .collect();
+
+        // Mass pattern: full, over all DOFs.
+        let mut m_entries = Vec::new();
+        for dofs in mass_maps
+            .iter()
+            .map(|m| &m.dofs)
+            .chain(lumped_masses.iter().map(|l| &l.dofs))
+        {
+            for &r in dofs {
+                for &c in dofs {
+                    m_entries.push((r, c));
+                }
+            }
+        }
+        m_entries.extend((0..n_dofs).map(|d| (d, d)));
+        let m_pattern = CscPattern::from_entries(n_dofs, m_entries);
+        let m_element_slots = mass_maps
+            .iter()
+            .map(|m| m_pattern.block_slots(&m.dofs))
+            .collect();
+        let m_lumped_slots = lumped_masses
+            .iter()
+            .map(|l| m_pattern.block_slots(&l.dofs))
+            .collect();
+
+        let mut system = System {
+            n_dofs,
+            rotor_dof,
+            hub_dof,
+            first_node_dof,
+            hub_radius_m: radius,
+            tip_dofs: (tip_w, tip_t),
+            element: Arc::new(EulerBernoulli),
+            props: Vec::new(),
+            link: link.clone(),
+            stiffness_maps,
+            mass_maps,
+            lumped_masses,
+            springs,
+            joint_stiffness,
+            rigid_modes,
+            rigid_chain_dofs,
+            k_values: vec![0.0; k_pattern.nnz()],
+            k_pattern,
+            k_element_slots,
+            k_spring_slots,
+            m_values: vec![0.0; m_pattern.nnz()],
+            m_pattern,
+            m_element_slots,
+            m_lumped_slots,
+        };
+        system.set_design(&link.design)?;
+        Ok(system)
+    }
+
+    /// Refill K and M for a new design (same pattern).
+    pub fn set_design(&mut self, design: &[f64]) -> Result<()> {
+        if design.len() != self.link.n_elements() {
+            return Err(Error::invalid(
+                "design",
+                format!(
+                    "has {} values for {} elements",
+                    design.len(),
+                    self.link.n_elements()
+                ),
+            ));
+        }
+        self.link.validate_design(design)?;
+        self.link.design.copy_from_slice(design);
+        self.props = (0..self.link.n_elements())
+            .map(|e| self.link.element_properties(e))
+            .collect();
+        self.k_values.iter_mut().for_each(|v| *v = 0.0);
+        self.m_values.iter_mut().for_each(|v| *v = 0.0);
+        for e in 0..self.props.len() {
+            let ke = self.element.stiffness(&self.props[e]);
+            scatter_projected(
+                &mut self.k_values,
+                &self.k_element_slots[e],
+                &self.stiffness_maps[e],
+                &ke,
+            );
+            let me = self.element.mass(&self.props[e]);
+            scatter_projected(
+                &mut self.m_values,
+                &self.m_element_slots[e],
+                &self.mass_maps[e],
+                &me,
+            );
+        }
+        for (s, slots) in self.springs.iter().zip(&self.k_spring_slots) {
+            scatter_lumped(&mut self.k_values, slots, s);
+        }
+        for (l, slots) in self.lumped_masses.iter().zip(&self.m_lumped_slots) {
+            scatter_lumped(&mut self.m_values, slots, l);
+        }
+        Ok(())
+    }
+
+    pub fn n_dofs(&self) -> usize {
+        self.n_dofs
+    }
+
+    pub fn link(&self) -> &Link {
+        &self.link
+    }
+
+    pub fn element(&self) -> &dyn BeamElement {
+        self.element.as_ref()
+    }
+
+    pub fn element_properties(&self) -> &[ElementProperties] {
+        &self.props
+    }
+
+    pub fn stiffness_maps(&self) -> &[DofMap] {
+        &self.stiffness_maps
+    }
+
+    pub fn mass_maps(&self) -> &[DofMap] {
+        &self.mass_maps
+    }
+
+    pub fn lumped_masses(&self) -> &[Lumped] {
+        &self.lumped_masses
+    }
+
+    pub fn hub_dof(&self) -> Option<usize> {
+        self.hub_dof
+    }
+
+    /// (transverse deflection, slope) DOFs of the tip node.
+    pub fn tip_dofs(&self) -> (usize, usize) {
+        self.tip_dofs
+    }
+
+    /// Generalised forces of physical loads: `forces_n[i]` (transverse force, N) and
+    /// `moments_nm[i]` (N·m) at node i = 0..n, plus `hub_torque_nm` on the hub.
+    ///
+    /// The nodal coordinates are relative to the hub, so a force F at node i also does
+    /// work (a + x_i)·F on the hub angle, and a moment M does work M on it.
+    pub fn nodal_load(&self, forces_n: &[f64], moments_nm: &[f64], hub_torque_nm: f64) -> Vec<f64> {
+        let n = self.link.n_elements();
+        let mut f = vec![0.0; self.n_dofs];
+        let x = self.link.node_positions_m();
+        let radius = self.hub_radius_m;
+        for i in 0..=n {
+            let (fi, mi) = (
+                forces_n.get(i).copied().unwrap_or(0.0),
+                moments_nm.get(i).copied().unwrap_or(0.0),
+            );
+            if i > 0 {
+                let d = self.first_node_dof + 2 * (i - 1);
+                f[d] += fi;
+                f[d + 1] += mi;
+            }
+            if let Some(h) = self.hub_dof {
+                f[h] += (radius + x[i]) * fi + mi;
+            }
+        }
+        if let Some(h) = self.hub_dof {
+            f[h] += hub_torque_nm;
+        }
+        f
+    }
+
+    /// Absolute transverse deflection and rotation of the tip for nodal displacements `q`
+    /// (the hub-frame values plus the rigid motion of the hub).
+    pub fn absolute_tip(&self, q: &[f64]) -> (f64, f64) {
+        let (w, t) = self.tip_dofs;
+        match self.hub_dof {
+            Some(h) => (
+                q[w] + (self.hub_radius_m + self.link.length_m()) * q[h],
+                q[t] + q[h],
+            ),
+            None => (q[w], q[t]),
+        }
+    }
+
+    /// Rigid-body modes as exact vectors (not normalised), one per free hub.
+    pub fn rigid_modes(&self) -> &[Vec<f64>] {
+        &self.rigid_modes
+    }
+
+    /// y = M x.
+    pub fn mass_mul(&self, x: &[f64], y: &mut [f64]) {
+        csc_mul(&self.m_pattern, &self.m_values, x, y);
+    }
+
+    /// qᵀ K q as a sum of element strain energies and spring energies (each term ≥ 0).
+    pub fn stiffness_energy2(&self, q: &[f64]) -> f64 {
+        let elements: f64 = self
+            .stiffness_maps
+            .iter()
+            .zip(&self.props)
+            .map(|(m, p)| self.element.strain_energy2(p, &m.gather(q)))
+            .sum();
+        let springs: f64 = self
+            .springs
+            .iter()
+            .map(|s| s.value * s.amplitude(q).powi(2))
+            .sum();
+        elements + springs
+    }
+
+    /// qᵀ M q as a sum of element and lumped kinetic terms (each term ≥ 0).
+    pub fn mass_energy2(&self, q: &[f64]) -> f64 {
+        let elements: f64 = self
+            .mass_maps
+            .iter()
+            .zip(&self.props)
+            .map(|(m, p)| {
+                let u = m.gather(q);
+                (u.transpose() * self.element.mass(p) * u)[(0, 0)]
+            })
+            .sum();
+        let lumped: f64 = self
+            .lumped_masses
+            .iter()
+            .map(|l| l.value * l.amplitude(q).powi(2))
+            .sum();
+        elements + lumped
+    }
+
+    /// y = K x (nodal coordinates).
+    pub fn stiffness_mul(&self, x: &[f64], y: &mut [f64]) {
+        csc_mul(&self.k_pattern, &self.k_values, x, y);
+    }
+
+    /// Dense K over all DOFs, for tests and small exports.
+    pub fn dense_stiffness(&self) -> Vec<Vec<f64>> {
+        dense(&self.k_pattern, &self.k_values)
+    }
+
+    /// Dense M over all DOFs.
+    pub fn dense_mass(&self) -> Vec<Vec<f64>> {
+        dense(&self.m_pattern, &self.m_values)
+    }
+}
+
+/// values[slot(i, j)] += c_iᵀ A c_j for the columns c of `map` (A symmetric): each pair is
+/// computed once and written to both triangles, so the assembled matrix is exactly
+/// symmetric.
+fn scatter_projected(
+    values: &mut [f64],
+    slots: &[usize],
+    map: &DofMap,
+    a: &nalgebra::Matrix4<f64>,
+) {
+    let d = map.dofs.len();
+    let mut add = |slot: usize, v: f64| {
+        if slot != NOT_STORED {
+            values[slot] += v;
+        }
+    };
+    for i in 0..d {
+        let aci = a * map.columns[i];
+        add(slots[i * d + i], map.columns[i].dot(&aci));
+        for j in i + 1..d {
+            let v = map.columns[j].dot(&aci);
+            add(slots[i * d + j], v);
+            add(slots[j * d + i], v);
+        }
+    }
+}
+
+fn scatter_lumped(values: &mut [f64], slots: &[usize], l: &Lumped) {
+    let d = l.dofs.len();
+    for i in 0..d {
+        for j in 0..d {
+            let slot = slots[i * d + j];
+            if slot != NOT_STORED {
+                values[slot] += l.value * l.coefs[i] * l.coefs[j];
+            }
+        }
+    }
+}
+
+fn csc_mul(p: &CscPattern, values: &[f64], x: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for c in 0..p.n {
+        let xc = x[c];
+        for k in p.col_ptr[c]..p.col_ptr[c + 1] {
+            y[p.row_idx[k]] += values[k] * xc;
+        }
+    }
+}
+
+fn dense(p: &CscPattern, values: &[f64]) -> Vec<Vec<f64>> {
+    let mut m = vec![vec![0.0; p.n]; p.n];
+    for c in 0..p.n {
+        for k in p.col_ptr[c]..p.col_ptr[c + 1] {
+            m[p.row_idx[k]][c] = values[k];
+        }
+    }
+    m
+}

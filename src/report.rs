@@ -1,0 +1,130 @@
+//! The standard analyses of a problem: mass, beam and system frequencies, tip deflection.
+
+use crate::analysis::{solve_modes, solve_static, tip_force, ModalSettings};
+use crate::error::Result;
+use crate::fem::{Link, Model, Payload, Support, System};
+use crate::spec::Problem;
+use serde::Serialize;
+
+/// The analyses of one link for one payload case. Field names are part of the JSON output
+/// of `linkopt analyse --json` and stay stable.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct CaseReport {
+    /// µ = payload mass / reference link mass.
+    pub payload_ratio: f64,
+    pub payload_mass_kg: f64,
+    pub n_elements: usize,
+    /// Link mass (payload excluded).
+    pub mass_kg: f64,
+    /// Natural frequencies of the clamped link (the cantilever), ascending.
+    pub beam_frequencies_hz: Vec<f64>,
+    /// Non-zero natural frequencies of the link on its hub (and joint); the first is the
+    /// thesis' "system frequency". `None` when the problem has no hub.
+    pub system_frequencies_hz: Option<Vec<f64>>,
+    /// Rigid-body modes of the hub configuration (at 0 Hz, not listed above).
+    pub rigid_body_modes: usize,
+    /// Static tip deflection of the clamped link under the tip force.
+    pub tip_deflection_m: f64,
+    pub tip_slope_rad: f64,
+    pub tip_force_n: f64,
+}
+
+/// Analyse `link` with `payload` on the problem's supports.
+pub fn analyse_link(
+    problem: &Problem,
+    link: &Link,
+    payload_ratio: f64,
+    payload: Payload,
+) -> Result<CaseReport> {
+    let settings = ModalSettings::default();
+    let clamped = System::new(&Model::new(link.clone(), Support::Clamped, payload)?)?;
+    let beam = solve_modes(&clamped, problem.modes, &settings)?;
+    let stat = solve_static(&clamped, &tip_force(&clamped, problem.tip_force_n))?;
+    let (system_frequencies_hz, rigid_body_modes) = match problem.hub {
+        Some(hub) => {
+            let support = Support::Hub {
+                hub,
+                joint: problem.joint,
+            };
+            let sys = System::new(&Model::new(link.clone(), support, payload)?)?;
+            let modes = solve_modes(&sys, problem.modes, &settings)?;
+            (Some(modes.elastic_frequencies_hz()), modes.rigid_body_modes)
+        }
+        None => (None, 0),
+    };
+    Ok(CaseReport {
+        payload_ratio,
+        payload_mass_kg: payload.mass_kg,
+        n_elements: link.n_elements(),
+        mass_kg: link.mass_kg(),
+        beam_frequencies_hz: beam.elastic_frequencies_hz(),
+        system_frequencies_hz,
+        rigid_body_modes,
+        tip_deflection_m: stat.tip_deflection_m,
+        tip_slope_rad: stat.tip_slope_rad,
+        tip_force_n: problem.tip_force_n,
+    })
+}
+
+/// Analyse the problem's link for every payload case.
+pub fn analyse(problem: &Problem) -> Result<Vec<CaseReport>> {
+    problem
+        .payloads
+        .iter()
+        .map(|case| analyse_link(problem, &problem.link, case.ratio, case.payload))
+        .collect()
+}
+
+/// A plain-text table of the reports, for the terminal.
+pub fn format_table(problem: &Problem, reports: &[CaseReport]) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let first = &reports[0];
+    let title = if problem.title.is_empty() {
+        problem.file.clone()
+    } else {
+        problem.title.clone()
+    };
+    let _ = writeln!(out, "{title}");
+    let _ = writeln!(
+        out,
+        "  {} elements, {} section; link mass {:.6} kg; tip deflection under {} N: {:.6} mm",
+        first.n_elements,
+        problem.link.section.design_name().trim_end_matches("_m"),
+        first.mass_kg,
+        first.tip_force_n,
+        first.tip_deflection_m * 1e3
+    );
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "  {:>6}  {:>11}  {:<44}  system frequencies (Hz)",
+        "µ", "payload kg", "beam frequencies (Hz)"
+    );
+    for r in reports {
+        let beam: Vec<String> = r.beam_frequencies_hz.iter().map(|f| fmt_hz(*f)).collect();
+        let system = match &r.system_frequencies_hz {
+            Some(s) => s.iter().map(|f| fmt_hz(*f)).collect::<Vec<_>>().join(" "),
+            None => "(no hub)".to_string(),
+        };
+        let _ = writeln!(
+            out,
+            "  {:>6.3}  {:>11.6}  {:<44}  {}",
+            r.payload_ratio,
+            r.payload_mass_kg,
+            beam.join(" "),
+            system
+        );
+    }
+    out
+}
+
+/// Six significant digits, right-aligned in ten columns.
+fn fmt_hz(f: f64) -> String {
+    let digits = if f >= 1.0 {
+        (5 - f.log10().floor() as i32).max(0) as usize
+    } else {
+        6
+    };
+    format!("{:>10.*}", digits, f)
+}

@@ -1,0 +1,57 @@
+//! Shared builders for the integration tests.
+#![allow(dead_code)]
+
+use linkopt::analysis::{solve_modes, ModalSettings, Modes};
+use linkopt::fem::*;
+
+/// Clamped-free roots βL of 1 + cos βL cosh βL = 0 (REFERENCE.md, extended precision).
+pub const CLAMPED_ROOTS: [f64; 4] = [
+    1.875_104_068_711_961,
+    4.694_091_132_974_175,
+    7.854_757_438_237_613,
+    10.995_540_734_875_467,
+];
+
+/// The thesis' section 3.6 link: L = 0.75 m, d = 10 mm, aluminium.
+pub fn thesis_link(n: usize) -> Link {
+    Link::uniform(
+        0.75,
+        Material::thesis_aluminium(),
+        Section::SolidCircular,
+        n,
+        0.01,
+    )
+    .unwrap()
+}
+
+pub fn thesis_hub() -> Hub {
+    Hub {
+        inertia_kg_m2: 0.003,
+        radius_m: 0.015,
+    }
+}
+
+/// EI and ρA of a uniform link.
+pub fn beam_constants(link: &Link) -> (f64, f64) {
+    let p = link.element_properties(0);
+    (
+        p.youngs_modulus_pa * p.section.inertia_m4,
+        p.density_kg_m3 * p.section.area_m2,
+    )
+}
+
+/// ω² of root γ for a uniform link.
+pub fn eigenvalue_of_root(link: &Link, gamma: f64) -> f64 {
+    let (ei, ra) = beam_constants(link);
+    gamma.powi(4) * ei / (ra * link.length_m().powi(4))
+}
+
+pub fn modes_of(link: Link, support: Support, payload: Payload, count: usize) -> (System, Modes) {
+    let system = System::new(&Model::new(link, support, payload).unwrap()).unwrap();
+    let modes = solve_modes(&system, count, &ModalSettings::default()).unwrap();
+    (system, modes)
+}
+
+pub fn rel(a: f64, b: f64) -> f64 {
+    ((a - b) / b).abs()
+}

@@ -12,6 +12,7 @@ pub mod error;
 pub mod fem;
 pub mod io;
 pub mod report;
+pub mod sensitivity;
 pub mod spec;
 
 pub use error::{Error, Result};

@@ -51,8 +51,11 @@ impl Default for ModalSettings {
 pub struct Modes {
     /// Eigenvalues λ = ω² in rad²/s², ascending; exactly 0 for rigid-body modes.
     pub eigenvalues: Vec<f64>,
-    /// Mode shapes over all DOFs, each with φᵀ M φ = 1.
+    /// Mode shapes over all DOFs (nodal coordinates), each with φᵀ M φ = 1.
     pub shapes: Vec<Vec<f64>>,
+    /// The same shapes in chain coordinates (see [`crate::fem::chain`]), where element
+    /// strain energies and their design derivatives are free of cancellation.
+    pub chain_shapes: Vec<Vec<f64>>,
     /// How many of the leading modes are rigid-body modes.
     pub rigid_body_modes: usize,
     /// Subspace iterations used.
@@ -192,7 +195,7 @@ pub fn solve_modes(system: &System, count: usize, settings: &ModalSettings) -> R
 
     // Eigenvalues as Rayleigh quotients of element energies; shapes M-normalised and
     // returned in nodal coordinates.
-    let mut elastic: Vec<(f64, Vec<f64>)> = Vec::with_capacity(count);
+    let mut elastic: Vec<(f64, Vec<f64>, Vec<f64>)> = Vec::with_capacity(count);
     for col in 0..count {
         let mut c = x.col_as_slice(col).to_vec();
         let s = 1.0 / system.chain_mass_energy2(&c).sqrt();
@@ -204,18 +207,22 @@ pub fn solve_modes(system: &System, count: usize, settings: &ModalSettings) -> R
                 reason: format!("non-finite eigenvalue {lambda}"),
             });
         }
-        elastic.push((lambda, to_nodal(system, &c)));
+        let (q, c) = to_nodal(system, c);
+        elastic.push((lambda, q, c));
     }
     elastic.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut eigenvalues = vec![0.0; r];
-    let mut shapes: Vec<Vec<f64>> = rigid.iter().map(|c| to_nodal(system, c)).collect();
-    for (l, v) in elastic {
+    let (mut shapes, mut chain_shapes): (Vec<_>, Vec<_>) =
+        rigid.iter().map(|c| to_nodal(system, c.clone())).unzip();
+    for (l, q, c) in elastic {
         eigenvalues.push(l);
-        shapes.push(v);
+        shapes.push(q);
+        chain_shapes.push(c);
     }
     Ok(Modes {
         eigenvalues,
         shapes,
+        chain_shapes,
         rigid_body_modes: r,
         iterations,
     })
@@ -329,18 +336,19 @@ fn two_columns(m: &mut Mat<f64>, k: usize, c: usize) -> (&[f64], &mut [f64]) {
     )
 }
 
-/// Nodal coordinates of chain vector `c`, with the sign fixed so that the entry of largest
-/// magnitude is positive.
-fn to_nodal(system: &System, c: &[f64]) -> Vec<f64> {
+/// Nodal coordinates of chain vector `c`, with the sign of both fixed so that the nodal
+/// entry of largest magnitude is positive.
+fn to_nodal(system: &System, mut c: Vec<f64>) -> (Vec<f64>, Vec<f64>) {
     let mut q = vec![0.0; c.len()];
-    system.chain_to_nodal(c, &mut q);
+    system.chain_to_nodal(&c, &mut q);
     let big = q
         .iter()
         .fold(0.0_f64, |b, &a| if a.abs() > b.abs() { a } else { b });
     if big < 0.0 {
         q.iter_mut().for_each(|a| *a = -*a);
+        c.iter_mut().for_each(|a| *a = -*a);
     }
-    q
+    (q, c)
 }
 
 /// A uniform pseudo-random number in [−½, ½) (xorshift), for reproducible start vectors.

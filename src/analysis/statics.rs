@@ -6,8 +6,10 @@ use crate::fem::System;
 /// Static displacements under a load vector, with the tip values picked out.
 #[derive(Clone, Debug)]
 pub struct StaticResponse {
-    /// Displacements over all DOFs.
+    /// Displacements over all DOFs (nodal coordinates).
     pub displacements: Vec<f64>,
+    /// The same in chain coordinates, for sensitivities.
+    pub chain_displacements: Vec<f64>,
     /// Absolute transverse tip deflection, m (elastic deflection plus the rigid motion of
     /// the hub through a joint spring, if any).
     pub tip_deflection_m: f64,
@@ -54,6 +56,7 @@ pub fn solve_static(system: &System, load: &[f64]) -> Result<StaticResponse> {
         tip_slope_rad: t,
         compliance_j,
         displacements: u,
+        chain_displacements: c,
     })
 }
 

@@ -39,6 +39,20 @@ pub trait BeamElement: Send + Sync {
     fn strain_energy2(&self, p: &ElementProperties, u: &Vector4<f64>) -> f64 {
         (u.transpose() * self.stiffness(p) * u)[(0, 0)]
     }
+    /// `aᵀ (∂K_e/∂x) b`, the design derivative of the element's strain bilinear form: what
+    /// eigenvalue and adjoint sensitivities assemble element by element.
+    fn stiffness_derivative_form(
+        &self,
+        p: &ElementProperties,
+        a: &Vector4<f64>,
+        b: &Vector4<f64>,
+    ) -> f64 {
+        (a.transpose() * self.stiffness_derivative(p) * b)[(0, 0)]
+    }
+    /// `uᵀ (∂M_e/∂x) u`.
+    fn mass_derivative_form(&self, p: &ElementProperties, u: &Vector4<f64>) -> f64 {
+        (u.transpose() * self.mass_derivative(p) * u)[(0, 0)]
+    }
     /// Flexibility of the element as a cantilever clamped at its first node: the inverse of
     /// the (w₂, θ₂) block of K_e. The solvers in chain coordinates apply it (see
     /// [`crate::fem::chain`]).
@@ -154,6 +168,21 @@ impl BeamElement for EulerBernoulli {
         let h = p.length_m;
         let ei = p.youngs_modulus_pa * p.section.inertia_m4;
         Matrix2::new(h * h * h / 3.0, h * h / 2.0, h * h / 2.0, h) / ei
+    }
+
+    /// K_e is linear in I, so `aᵀ ∂K_e b = (dI/dx / I)·aᵀ K_e b`, with the bilinear form
+    /// EI·h/3·(κ₀ᵃκ₀ᵇ + ½(κ₀ᵃκ₁ᵇ + κ₁ᵃκ₀ᵇ) + κ₁ᵃκ₁ᵇ) taken from end curvatures.
+    fn stiffness_derivative_form(
+        &self,
+        p: &ElementProperties,
+        a: &Vector4<f64>,
+        b: &Vector4<f64>,
+    ) -> f64 {
+        let h = p.length_m;
+        let (a0, a1) = Self::end_curvatures(h, a);
+        let (b0, b1) = Self::end_curvatures(h, b);
+        p.youngs_modulus_pa * p.section.d_inertia * h / 3.0
+            * (a0 * b0 + 0.5 * (a0 * b1 + a1 * b0) + a1 * b1)
     }
 
     fn strain_energy2(&self, p: &ElementProperties, u: &Vector4<f64>) -> f64 {

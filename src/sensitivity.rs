@@ -1,0 +1,170 @@
+//! Analytic design sensitivities, assembled element by element, and a central-difference
+//! checker.
+//!
+//! * Mass: ∂m/∂x_e = ρ h_e dA/dx_e.
+//! * Simple eigenvalue λ with M-normalised mode φ:
+//!   `∂λ/∂x_e = φ_eᵀ (∂K_e/∂x_e) φ_e − λ φ̄_eᵀ (∂M_e/∂x_e) φ̄_e`, where φ_e is the
+//!   element's elastic motion (chain coordinates, see [`crate::fem::chain`]) and φ̄_e its
+//!   absolute motion; frequency f = √λ/2π gives ∂f = ∂λ/(8π² f).
+//! * Linear output z = gᵀu of K u = f (loads independent of the design), by the adjoint
+//!   K ψ = g: `∂z/∂x_e = −ψ_eᵀ (∂K_e/∂x_e) u_e`. The compliance fᵀu and the tip deflection
+//!   under a tip load are the self-adjoint cases ψ = u and ψ = u/P.
+//!
+//! A simple-eigenvalue gradient is wrong where two eigenvalues meet: [`relative_gap`]
+//! measures how close a mode is to its neighbours so callers can tell.
+
+use crate::analysis::{Modes, StaticResponse};
+use crate::error::{Error, Result};
+use crate::fem::System;
+use nalgebra::Vector4;
+
+/// Elastic (chain) and absolute (nodal) local vectors of element e.
+fn element_vectors(
+    system: &System,
+    e: usize,
+    chain: &[f64],
+    nodal: &[f64],
+) -> (Vector4<f64>, Vector4<f64>) {
+    let i = system.first_node_dof + 2 * e;
+    (
+        Vector4::new(0.0, 0.0, chain[i], chain[i + 1]),
+        system.mass_maps()[e].gather(nodal),
+    )
+}
+
+/// ∂m/∂x for every element.
+pub fn mass_gradient(system: &System) -> Vec<f64> {
+    system.link().mass_gradient()
+}
+
+/// ∂λ/∂x for eigenvalue `lambda` with M-normalised shape (`chain`, `nodal`).
+pub fn eigenvalue_gradient(system: &System, lambda: f64, chain: &[f64], nodal: &[f64]) -> Vec<f64> {
+    let element = system.element();
+    system
+        .element_properties()
+        .iter()
+        .enumerate()
+        .map(|(e, p)| {
+            let (u, ubar) = element_vectors(system, e, chain, nodal);
+            element.stiffness_derivative_form(p, &u, &u)
+                - lambda * element.mass_derivative_form(p, &ubar)
+        })
+        .collect()
+}
+
+/// ∂f/∂x (Hz/m) of elastic mode `k` (0 = the first non-zero frequency) of `modes`.
+pub fn frequency_gradient(system: &System, modes: &Modes, k: usize) -> Result<Vec<f64>> {
+    let i = modes.rigid_body_modes + k;
+    if i >= modes.eigenvalues.len() {
+        return Err(Error::invalid(
+            "mode",
+            format!("mode {} was not computed", k + 1),
+        ));
+    }
+    let lambda = modes.eigenvalues[i];
+    let f = lambda.sqrt() / (2.0 * std::f64::consts::PI);
+    let scale = 1.0 / (8.0 * std::f64::consts::PI * std::f64::consts::PI * f);
+    Ok(
+        eigenvalue_gradient(system, lambda, &modes.chain_shapes[i], &modes.shapes[i])
+            .into_iter()
+            .map(|g| g * scale)
+            .collect(),
+    )
+}
+
+/// ∂z/∂x of the linear output z = gᵀu, given the static state `u` and the adjoint state
+/// `psi` (K ψ = g), both in chain coordinates.
+pub fn adjoint_gradient(system: &System, u_chain: &[f64], psi_chain: &[f64]) -> Vec<f64> {
+    let element = system.element();
+    let first = system.first_node_dof;
+    system
+        .element_properties()
+        .iter()
+        .enumerate()
+        .map(|(e, p)| {
+            let i = first + 2 * e;
+            let u = Vector4::new(0.0, 0.0, u_chain[i], u_chain[i + 1]);
+            let psi = Vector4::new(0.0, 0.0, psi_chain[i], psi_chain[i + 1]);
+            -element.stiffness_derivative_form(p, &psi, &u)
+        })
+        .collect()
+}
+
+/// ∂(fᵀu)/∂x, the compliance gradient −u_eᵀ ∂K_e u_e.
+pub fn compliance_gradient(system: &System, response: &StaticResponse) -> Vec<f64> {
+    adjoint_gradient(
+        system,
+        &response.chain_displacements,
+        &response.chain_displacements,
+    )
+}
+
+/// ∂(tip deflection)/∂x under a tip force `force_n` (the response must be to that load):
+/// the tip deflection is the compliance divided by the force.
+pub fn tip_deflection_gradient(
+    system: &System,
+    response: &StaticResponse,
+    force_n: f64,
+) -> Vec<f64> {
+    compliance_gradient(system, response)
+        .into_iter()
+        .map(|g| g / force_n)
+        .collect()
+}
+
+/// The smallest relative distance of elastic eigenvalue `k` to its computed neighbours,
+/// min |λ_k − λ_j| / λ_k. Below ~1e-6 a simple-eigenvalue gradient is unreliable.
+pub fn relative_gap(modes: &Modes, k: usize) -> f64 {
+    let l = modes.elastic_eigenvalues();
+    let mut gap = f64::INFINITY;
+    if k > 0 {
+        gap = gap.min((l[k] - l[k - 1]).abs());
+    }
+    if k + 1 < l.len() {
+        gap = gap.min((l[k + 1] - l[k]).abs());
+    }
+    gap / l[k]
+}
+
+/// Worst normwise relative error ‖g − g_fd‖ / ‖g‖ of an analytic gradient against central
+/// differences with relative step `step`.
+pub fn check_gradient(
+    mut f: impl FnMut(&[f64]) -> Result<f64>,
+    x: &[f64],
+    analytic: &[f64],
+    step: f64,
+) -> Result<GradientCheck> {
+    let mut fd = vec![0.0; x.len()];
+    let mut xp = x.to_vec();
+    for i in 0..x.len() {
+        let h = step * x[i].abs().max(1e-12);
+        xp[i] = x[i] + h;
+        let fp = f(&xp)?;
+        xp[i] = x[i] - h;
+        let fm = f(&xp)?;
+        xp[i] = x[i];
+        fd[i] = (fp - fm) / (2.0 * h);
+    }
+    let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
+    let diff: Vec<f64> = analytic.iter().zip(&fd).map(|(a, b)| a - b).collect();
+    let worst_component = analytic
+        .iter()
+        .zip(&fd)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    Ok(GradientCheck {
+        relative_error: norm(&diff) / norm(analytic).max(1e-300),
+        worst_component_error: worst_component / norm(analytic).max(1e-300),
+        finite_difference: fd,
+    })
+}
+
+/// Outcome of [`check_gradient`].
+#[derive(Clone, Debug)]
+pub struct GradientCheck {
+    /// ‖g − g_fd‖₂ / ‖g‖₂.
+    pub relative_error: f64,
+    /// max_i |g_i − g_fd,i| / ‖g‖₂.
+    pub worst_component_error: f64,
+    pub finite_difference: Vec<f64>,
+}

@@ -8,9 +8,14 @@
 //! [`report`] runs the standard analyses of a problem.
 
 pub mod analysis;
+pub mod design;
 pub mod error;
+pub mod export;
 pub mod fem;
+pub mod gradcheck;
 pub mod io;
+pub mod optim;
+pub mod optimise;
 pub mod report;
 pub mod sensitivity;
 pub mod spec;

@@ -1,16 +1,12 @@
 //! The `linkopt` command line.
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use linkopt::spec::Problem;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
-#[command(
-    name = "linkopt",
-    version,
-    about = "Shape optimisation of flexible robot links"
-)]
+#[command(name = "linkopt", version, about = "Shape optimisation of flexible robot links")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -29,16 +25,54 @@ enum Command {
         #[arg(long)]
         elements: Option<usize>,
     },
+    /// Optimise the link as the file's [optimise] section says and write the results.
+    Optimise {
+        file: PathBuf,
+        /// Output directory for profile.csv, history.csv, summary.json, profile.svg and
+        /// profile.dxf.
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        elements: Option<usize>,
+        /// No per-iteration progress on stderr.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Compare every analytic sensitivity with central differences at a perturbed design.
+    CheckGradients {
+        file: PathBuf,
+        #[arg(long)]
+        elements: Option<usize>,
+        /// Relative perturbation of the design around the file's (uniformly random).
+        #[arg(long, default_value_t = 0.3)]
+        spread: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Relative finite-difference step.
+        #[arg(long, default_value_t = 1e-6)]
+        step: f64,
+    },
 }
 
 fn main() {
-    if let Err(e) = run() {
-        eprintln!("error: {e:#}");
-        std::process::exit(1);
+    match run() {
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::exit(1);
+        }
     }
 }
 
-fn run() -> Result<()> {
+fn load(file: &Path, elements: Option<usize>) -> Result<Problem> {
+    let mut problem = Problem::from_path(file)?;
+    if let Some(n) = elements {
+        problem.remesh(n)?;
+    }
+    Ok(problem)
+}
+
+fn run() -> Result<i32> {
     let cli = Cli::parse();
     match cli.command {
         Command::Analyse {
@@ -46,10 +80,7 @@ fn run() -> Result<()> {
             json,
             elements,
         } => {
-            let mut problem = Problem::from_path(&file)?;
-            if let Some(n) = elements {
-                problem.remesh(n)?;
-            }
+            let problem = load(&file, elements)?;
             let reports = linkopt::report::analyse(&problem)
                 .with_context(|| format!("analysing {}", file.display()))?;
             print!("{}", linkopt::report::format_table(&problem, &reports));
@@ -57,7 +88,80 @@ fn run() -> Result<()> {
                 linkopt::io::write_atomic(&path, linkopt::io::to_json(&reports).as_bytes())?;
                 println!("wrote {}", path.display());
             }
+            Ok(0)
+        }
+        Command::Optimise {
+            file,
+            out,
+            elements,
+            quiet,
+        } => {
+            let problem = load(&file, elements)?;
+            let mut progress = |it: &linkopt::optim::Iteration| {
+                if !quiet {
+                    eprintln!(
+                        "  iter {:>3}  objective {:>+.10e}  violation {:.1e}  kkt {:.1e}  step {:.3}",
+                        it.iteration, it.objective, it.max_violation, it.kkt_error, it.step_length
+                    );
+                }
+            };
+            let design = linkopt::optimise::optimise(&problem, None, &mut progress)
+                .with_context(|| format!("optimising {}", file.display()))?;
+            let summary = design.summary(&problem);
+            let converged = summary.status == "converged";
+            if !converged && linkopt::export::existing_status(&out).as_deref() == Some("converged") {
+                bail!(
+                    "the run ended with status `{}`; {} holds a converged result, which is kept",
+                    summary.status,
+                    out.display()
+                );
+            }
+            linkopt::export::write_results(&out, &design, &problem)?;
+            println!(
+                "{}: {} after {} iterations ({} evaluations, {:.3} s)",
+                file.display(),
+                summary.status,
+                summary.iterations,
+                summary.evaluations,
+                summary.wall_time_s
+            );
+            println!(
+                "  {} = {:.6e} ({:.4}× the uniform link's {:.6e}); mass {:.6} kg (budget {:.6} kg)",
+                summary.objective_name,
+                summary.objective,
+                summary.objective_ratio,
+                summary.uniform_objective,
+                summary.mass_kg,
+                summary.mass_budget_kg
+            );
+            println!("  wrote {}", out.display());
+            Ok(if converged { 0 } else { 2 })
+        }
+        Command::CheckGradients {
+            file,
+            elements,
+            spread,
+            seed,
+            step,
+        } => {
+            let problem = load(&file, elements)?;
+            let design = linkopt::gradcheck::perturbed_design(&problem.link, spread, seed);
+            let checks = linkopt::gradcheck::check_problem(&problem, &design, step)?;
+            println!("{:<28} {:>14}", "quantity", "relative error");
+            let mut worst: f64 = 0.0;
+            for c in &checks {
+                println!(
+                    "{:<28} {:>14.2e}{}",
+                    c.quantity,
+                    c.relative_error,
+                    c.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
+                );
+                if c.note.is_none() {
+                    worst = worst.max(c.relative_error);
+                }
+            }
+            println!("worst: {worst:.2e}");
+            Ok(if worst <= 1e-6 { 0 } else { 2 })
         }
     }
-    Ok(())
 }

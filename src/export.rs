@@ -1,0 +1,227 @@
+//! Result files of an optimisation: `profile.csv`, `history.csv`, `summary.json`,
+//! `profile.svg` and `profile.dxf`.
+//!
+//! All five are generated in memory first and then written atomically one by one
+//! ([`crate::io::write_atomic`]), so a failure leaves earlier files intact and never a
+//! half-written one. Every byte is a function of the input except `wall_time_s` in
+//! `summary.json`.
+
+use crate::error::{Error, Result};
+use crate::io::{to_json, write_atomic};
+use crate::optimise::OptimisedDesign;
+use crate::spec::Problem;
+use std::path::Path;
+
+/// The DejaVu Sans font (see `assets/DejaVuSans-LICENSE.txt`), so that plots need no
+/// system fonts.
+const FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
+
+/// `profile.csv`: one row per element.
+pub fn profile_csv(design: &OptimisedDesign) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let csv_err = |e: csv::Error| Error::Numerical {
+        routine: "CSV writer",
+        reason: e.to_string(),
+    };
+    w.write_record(["element", "x_start_m", "x_end_m", "design_m", "diameter_m"])
+        .map_err(csv_err)?;
+    let nodes = design.link.node_positions_m();
+    for (e, &x) in design.design_m.iter().enumerate() {
+        w.write_record([
+            (e + 1).to_string(),
+            format!("{:.12e}", nodes[e]),
+            format!("{:.12e}", nodes[e + 1]),
+            format!("{x:.12e}"),
+            format!("{:.12e}", design.link.section.depth(x)),
+        ])
+        .map_err(csv_err)?;
+    }
+    w.into_inner().map_err(|e| Error::Numerical {
+        routine: "CSV writer",
+        reason: e.to_string(),
+    })
+}
+
+/// `history.csv`: one row per SQP iteration.
+pub fn history_csv(design: &OptimisedDesign) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for it in &design.result.history {
+        w.serialize(it).map_err(|e| Error::Numerical {
+            routine: "CSV writer",
+            reason: e.to_string(),
+        })?;
+    }
+    w.into_inner().map_err(|e| Error::Numerical {
+        routine: "CSV writer",
+        reason: e.to_string(),
+    })
+}
+
+/// The stepped half-profile (x, radius) in metres: along the axis from the root, over the
+/// outline, back along the axis.
+fn outline(link_nodes: &[f64], depth: &[f64]) -> Vec<(f64, f64)> {
+    let mut pts = vec![(0.0, 0.0)];
+    for (e, d) in depth.iter().enumerate() {
+        pts.push((link_nodes[e], d / 2.0));
+        pts.push((link_nodes[e + 1], d / 2.0));
+    }
+    pts.push((*link_nodes.last().expect("nodes"), 0.0));
+    pts
+}
+
+/// `profile.dxf`: the closed half-profile as one LWPOLYLINE in millimetres, ready to be
+/// revolved about the x axis in a CAD tool.
+pub fn profile_dxf(design: &OptimisedDesign) -> Result<Vec<u8>> {
+    use dxf::entities::{Entity, EntityType, LwPolyline};
+    use dxf::enums::{AcadVersion, Units};
+    use dxf::{Drawing, LwPolylineVertex};
+    let mut drawing = Drawing::new();
+    drawing.header.version = AcadVersion::R2000;
+    drawing.header.default_drawing_units = Units::Millimeters;
+    // Fixed stamps instead of the clock and random GUIDs: reproducible files.
+    let epoch = chrono::DateTime::from_timestamp(946_684_800, 0).expect("valid timestamp");
+    drawing.header.creation_date = epoch.with_timezone(&chrono::Local);
+    drawing.header.update_date = epoch.with_timezone(&chrono::Local);
+    drawing.header.creation_date_universal = epoch;
+    drawing.header.update_date_universal = epoch;
+    drawing.header.fingerprint_guid = uuid::Uuid::nil();
+    drawing.header.version_guid = uuid::Uuid::nil();
+    let depth: Vec<f64> = design
+        .design_m
+        .iter()
+        .map(|&x| design.link.section.depth(x))
+        .collect();
+    let mut poly = LwPolyline::default();
+    for (x, y) in outline(&design.link.node_positions_m(), &depth) {
+        poly.vertices.push(LwPolylineVertex {
+            x: x * 1e3,
+            y: y * 1e3,
+            ..Default::default()
+        });
+    }
+    poly.set_is_closed(true);
+    drawing.add_entity(Entity::new(EntityType::LwPolyline(poly)));
+    let mut bytes = Vec::new();
+    drawing.save(&mut bytes).map_err(|e| Error::Numerical {
+        routine: "DXF writer",
+        reason: e.to_string(),
+    })?;
+    Ok(bytes)
+}
+
+/// `profile.svg`: optimised against uniform profile (diameter over length, both mirrored
+/// about the axis), in millimetres.
+pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
+    use plotters::prelude::*;
+    let plot_err = |e: String| Error::Numerical {
+        routine: "SVG plot",
+        reason: e,
+    };
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| plot_err("could not load the embedded font".to_string()))?;
+    let nodes_mm: Vec<f64> = design.link.node_positions_m().iter().map(|x| x * 1e3).collect();
+    let section = design.link.section;
+    let depth_mm: Vec<f64> = design.design_m.iter().map(|&x| section.depth(x) * 1e3).collect();
+    let uniform_mm: Vec<f64> = design
+        .spec
+        .reference
+        .design
+        .iter()
+        .map(|&x| section.depth(x) * 1e3)
+        .collect();
+    let stepped = |d: &[f64], sign: f64| -> Vec<(f64, f64)> {
+        let mut pts = Vec::with_capacity(2 * d.len());
+        for (e, v) in d.iter().enumerate() {
+            pts.push((nodes_mm[e], sign * v / 2.0));
+            pts.push((nodes_mm[e + 1], sign * v / 2.0));
+        }
+        pts
+    };
+    let r_max = depth_mm
+        .iter()
+        .chain(&uniform_mm)
+        .fold(0.0_f64, |m, v| m.max(*v))
+        / 2.0
+        * 1.15;
+    let length = *nodes_mm.last().expect("nodes");
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 420)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| plot_err(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(0.0..length, -r_max..r_max)
+            .map_err(|e| plot_err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc("position along the link (mm)")
+            .y_desc("half-diameter (mm)")
+            .label_style(("sans-serif", 13))
+            .draw()
+            .map_err(|e| plot_err(e.to_string()))?;
+        let blue = RGBColor(31, 119, 180);
+        let grey = RGBColor(120, 120, 120);
+        for sign in [1.0, -1.0] {
+            let s = chart
+                .draw_series(LineSeries::new(stepped(&uniform_mm, sign), grey.stroke_width(1)))
+                .map_err(|e| plot_err(e.to_string()))?;
+            if sign > 0.0 {
+                s.label("uniform").legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1))
+                });
+            }
+            let s = chart
+                .draw_series(LineSeries::new(stepped(&depth_mm, sign), blue.stroke_width(2)))
+                .map_err(|e| plot_err(e.to_string()))?;
+            if sign > 0.0 {
+                s.label("optimised").legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2))
+                });
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(|e| plot_err(e.to_string()))?;
+        root.present().map_err(|e| plot_err(e.to_string()))?;
+    }
+    Ok(svg.into_bytes())
+}
+
+/// Write the five result files into `dir` (created if needed).
+pub fn write_results(dir: &Path, design: &OptimisedDesign, problem: &Problem) -> Result<()> {
+    let title = if problem.title.is_empty() {
+        problem.file.clone()
+    } else {
+        problem.title.clone()
+    };
+    // Everything is generated before the first byte is written.
+    let files = [
+        ("profile.csv", profile_csv(design)?),
+        ("history.csv", history_csv(design)?),
+        ("summary.json", to_json(&design.summary(problem)).into_bytes()),
+        ("profile.svg", profile_svg(design, &title)?),
+        ("profile.dxf", profile_dxf(design)?),
+    ];
+    std::fs::create_dir_all(dir).map_err(|cause| Error::Io {
+        path: dir.to_path_buf(),
+        cause,
+    })?;
+    for (name, bytes) in files {
+        write_atomic(&dir.join(name), &bytes)?;
+    }
+    Ok(())
+}
+
+/// The status recorded in an existing `summary.json` in `dir`, if any.
+pub fn existing_status(dir: &Path) -> Option<String> {
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+    value.get("status")?.as_str().map(str::to_string)
+}

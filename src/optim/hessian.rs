@@ -1,0 +1,197 @@
+//! Curvature models for the SQP's QP subproblems.
+//!
+//! A dense damped BFGS matrix gives superlinear convergence but makes clarabel's KKT
+//! system dense (12 ms per QP at n = 200 against 0.6 ms for a diagonal one, measured in
+//! ../shared/CRATES.md), so large problems use a diagonal model that keeps the QP sparse.
+
+use nalgebra::DMatrix;
+use serde::Deserialize;
+
+/// Which curvature model to use.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum HessianKind {
+    /// Dense BFGS up to [`super::SqpSettings::dense_limit`] variables, diagonal beyond.
+    #[default]
+    Auto,
+    DenseBfgs,
+    Diagonal,
+}
+
+/// A positive semi-definite approximation B of the Hessian of the Lagrangian.
+///
+/// Variables that enter the problem only linearly (the bound variables of a bound
+/// formulation) have exactly zero curvature; B is kept zero in their rows and columns,
+/// because a positive definite B would keep a spurious curvature there that no secant
+/// update removes (measured: sᵀy/sᵀBs stuck at 0.7 and linear convergence on max f1).
+#[derive(Clone, Debug)]
+pub enum Curvature {
+    Dense(DMatrix<f64>),
+    Diagonal(Vec<f64>),
+}
+
+impl Curvature {
+    pub fn identity(n: usize, dense: bool) -> Self {
+        if dense {
+            Curvature::Dense(DMatrix::identity(n, n))
+        } else {
+            Curvature::Diagonal(vec![1.0; n])
+        }
+    }
+
+    /// The identity on the `curved` variables, zero elsewhere.
+    pub fn identity_on(curved: &[bool], dense: bool) -> Self {
+        let n = curved.len();
+        let mut c = Curvature::identity(n, dense);
+        c.restrict(curved);
+        c
+    }
+
+    /// Zero the rows and columns of the variables that are not `curved`.
+    pub fn restrict(&mut self, curved: &[bool]) {
+        match self {
+            Curvature::Dense(b) => {
+                for i in 0..curved.len() {
+                    if !curved[i] {
+                        b.row_mut(i).fill(0.0);
+                        b.column_mut(i).fill(0.0);
+                    }
+                }
+            }
+            Curvature::Diagonal(d) => {
+                for i in 0..curved.len() {
+                    if !curved[i] {
+                        d[i] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+
+    pub fn is_dense(&self) -> bool {
+        matches!(self, Curvature::Dense(_))
+    }
+
+    /// B v.
+    pub fn times(&self, v: &[f64]) -> Vec<f64> {
+        match self {
+            Curvature::Dense(b) => (b * nalgebra::DVector::from_column_slice(v))
+                .iter()
+                .copied()
+                .collect(),
+            Curvature::Diagonal(d) => d.iter().zip(v).map(|(a, b)| a * b).collect(),
+        }
+    }
+
+    /// Update with step `s` and Lagrangian-gradient change `y`, using Powell's damping so
+    /// that B stays positive definite: y is replaced by r = θy + (1 − θ)Bs with θ chosen so
+    /// that sᵀr ≥ 0.2 sᵀBs. On the first update B is first rescaled to (yᵀy / sᵀy)·I
+    /// (Shanno-Phua), which sets the size of the model from measured curvature.
+    pub fn update(&mut self, s: &[f64], y: &[f64], first: bool) {
+        let ss: f64 = s.iter().map(|a| a * a).sum();
+        if ss == 0.0 || !ss.is_finite() {
+            return;
+        }
+        let sy: f64 = s.iter().zip(y).map(|(a, b)| a * b).sum();
+        let yy: f64 = y.iter().map(|a| a * a).sum();
+        if first && sy > 0.0 {
+            let gamma = yy / sy;
+            match self {
+                Curvature::Dense(b) => {
+                    for i in 0..b.nrows() {
+                        if b[(i, i)] != 0.0 {
+                            b[(i, i)] = gamma;
+                        }
+                    }
+                }
+                Curvature::Diagonal(d) => d.iter_mut().filter(|v| **v != 0.0).for_each(|v| *v = gamma),
+            }
+        }
+        let bs = self.times(s);
+        let sbs: f64 = s.iter().zip(&bs).map(|(a, b)| a * b).sum();
+        if sbs <= 0.0 || !sbs.is_finite() {
+            return;
+        }
+        let theta = if sy >= 0.2 * sbs {
+            1.0
+        } else {
+            0.8 * sbs / (sbs - sy)
+        };
+        let r: Vec<f64> = y
+            .iter()
+            .zip(&bs)
+            .map(|(yi, bi)| theta * yi + (1.0 - theta) * bi)
+            .collect();
+        let sr: f64 = s.iter().zip(&r).map(|(a, b)| a * b).sum();
+        if sr <= 0.0 || !sr.is_finite() {
+            return;
+        }
+        match self {
+            Curvature::Dense(b) => {
+                let bs = nalgebra::DVector::from_column_slice(&bs);
+                let r = nalgebra::DVector::from_column_slice(&r);
+                *b -= &bs * bs.transpose() / sbs;
+                *b += &r * r.transpose() / sr;
+                // Keep it exactly symmetric.
+                let t = b.transpose();
+                *b = (&*b + t) * 0.5;
+            }
+            Curvature::Diagonal(d) => {
+                // The diagonal of the BFGS update: B_ii − (B_ii s_i)²/sᵀBs + r_i²/sᵀr, which
+                // stays positive because B_ii s_i² ≤ sᵀBs.
+                let max = d.iter().cloned().fold(0.0, f64::max);
+                for i in 0..d.len() {
+                    if d[i] == 0.0 {
+                        continue;
+                    }
+                    let v = d[i] - (bs[i] * bs[i]) / sbs + r[i] * r[i] / sr;
+                    d[i] = v.max(1e-10 * max).max(f64::MIN_POSITIVE);
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bfgs_learns_a_quadratic() {
+        // f = ½ xᵀ A x with A = diag(1, 10, 100): after n exact-line-search-free updates
+        // along the axes, B reproduces A s for those steps.
+        let a = [1.0, 10.0, 100.0];
+        let mut b = Curvature::identity(3, true);
+        for (k, first) in [(0, true), (1, false), (2, false)] {
+            let mut s = vec![0.0; 3];
+            s[k] = 0.1;
+            let y: Vec<f64> = s.iter().zip(&a).map(|(x, a)| x * a).collect();
+            b.update(&s, &y, first);
+            let bs = b.times(&s);
+            for i in 0..3 {
+                assert!((bs[i] - y[i]).abs() <= 1e-12 * a[2]);
+            }
+        }
+        let mut d = Curvature::identity(3, false);
+        for (k, first) in [(0, true), (1, false), (2, false)] {
+            let mut s = vec![0.0; 3];
+            s[k] = 0.1;
+            let y: Vec<f64> = s.iter().zip(&a).map(|(x, a)| x * a).collect();
+            d.update(&s, &y, first);
+        }
+        if let Curvature::Diagonal(v) = d {
+            for i in 0..3 {
+                assert!((v[i] - a[i]).abs() <= 1e-9 * a[i], "{v:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn damping_keeps_positive_definiteness() {
+        let mut b = Curvature::identity(2, true);
+        b.update(&[1.0, 0.0], &[-5.0, 0.0], false);
+        if let Curvature::Dense(m) = b {
+            assert!(m.symmetric_eigenvalues().min() > 0.0);
+        }
+    }
+}

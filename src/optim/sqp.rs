@@ -1,0 +1,659 @@
+//! Sequential quadratic programming with an ℓ1 merit function.
+//!
+//! Each iteration solves the QP of [`super::qp`] at x_k with curvature B_k, measures the KKT
+//! conditions at x_k with the QP's multipliers, and (unless converged) takes the step
+//! x_{k+1} = x_k + α d_k, where α comes from argmin's backtracking line search with the
+//! Armijo condition on
+//!
+//! ```text
+//!   φ(x) = f(x) + μ (Σ|c_E(x)| + Σ max(0, c_I(x))),   μ ≥ 1.1·max|λ|,
+//! ```
+//!
+//! whose directional derivative along the QP step is D = ∇fᵀd − μ(v(x_k) − v_lin(d)) < 0
+//! (v the ℓ1 violation, v_lin that of the linearised constraints). B is then updated by
+//! damped BFGS from the change of the Lagrangian gradient.
+//!
+//! Objective and constraints are scaled by the ∞-norms of their gradients at the start
+//! point so that every function enters the QP with unit-size gradients; the problem's
+//! variables are expected to be of unit size (the link design problems use area ratios).
+
+use super::hessian::{Curvature, HessianKind};
+use super::qp::{QpData, QpSolution, QpSubproblem};
+use super::{
+    ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
+    Values,
+};
+use crate::error::{Error, Result};
+use argmin::core::{CostFunction, Executor, Gradient, State, TerminationReason, TerminationStatus};
+use argmin::solver::linesearch::condition::ArmijoCondition;
+use argmin::solver::linesearch::BacktrackingLineSearch;
+use serde::Deserialize;
+use std::cell::{Cell, RefCell};
+use std::time::Instant;
+
+/// Controls of the SQP solver; every field has a default.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SqpSettings {
+    pub max_iterations: usize,
+    /// Tolerance on the scaled stationarity and complementarity.
+    pub tolerance: f64,
+    /// Tolerance on the scaled constraint violation.
+    pub feasibility_tolerance: f64,
+    pub hessian: HessianKind,
+    /// With `hessian = auto`, problems up to this many variables use dense BFGS.
+    pub dense_limit: usize,
+    /// Armijo constant of the line search.
+    pub armijo: f64,
+    pub max_backtracks: u64,
+    /// Penalty on the elastic slacks of the QP, relative to the scaled objective.
+    pub elastic_penalty: f64,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        SqpSettings {
+            max_iterations: 300,
+            tolerance: 1e-6,
+            feasibility_tolerance: 1e-9,
+            hessian: HessianKind::Auto,
+            dense_limit: 64,
+            armijo: 1e-4,
+            max_backtracks: 40,
+            elastic_penalty: 1e2,
+        }
+    }
+}
+
+impl SqpSettings {
+    /// Check the settings; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(
+                    format!("optimise.solver.{name}"),
+                    format!("must be a positive number, got {v}"),
+                ))
+            }
+        };
+        positive("tolerance", self.tolerance)?;
+        positive("feasibility_tolerance", self.feasibility_tolerance)?;
+        positive("armijo", self.armijo)?;
+        positive("elastic_penalty", self.elastic_penalty)?;
+        if self.armijo >= 0.5 {
+            return Err(Error::invalid(
+                "optimise.solver.armijo",
+                format!("must be below 0.5, got {}", self.armijo),
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::invalid(
+                "optimise.solver.max_iterations",
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The SQP solver.
+#[derive(Clone, Debug, Default)]
+pub struct Sqp {
+    pub settings: SqpSettings,
+}
+
+impl Optimizer for Sqp {
+    fn name(&self) -> &str {
+        "sqp-clarabel"
+    }
+
+    fn minimise(&self, problem: &mut dyn NlpProblem, x0: &[f64]) -> Result<OptimisationResult> {
+        self.run(problem, x0, &mut |_| {})
+    }
+}
+
+/// Scale factors: scaled f = sf·f, scaled c_i = sc_i·c_i.
+struct Scaling {
+    objective: f64,
+    constraints: Vec<f64>,
+}
+
+/// A point with its scaled values and gradients.
+struct Point {
+    x: Vec<f64>,
+    values: Values,
+    f: f64,
+    c: Vec<f64>,
+    g: Vec<f64>,
+    jac: Vec<Vec<f64>>,
+}
+
+fn violation(kinds: &[ConstraintKind], c: &[f64]) -> f64 {
+    kinds
+        .iter()
+        .zip(c)
+        .map(|(k, v)| match k {
+            ConstraintKind::Equality => v.abs(),
+            ConstraintKind::Inequality => v.max(0.0),
+        })
+        .sum()
+}
+
+fn max_violation(kinds: &[ConstraintKind], c: &[f64]) -> f64 {
+    kinds
+        .iter()
+        .zip(c)
+        .map(|(k, v)| match k {
+            ConstraintKind::Equality => v.abs(),
+            ConstraintKind::Inequality => v.max(0.0),
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The merit function as an argmin problem (only values are ever asked for: the line
+/// search is given the slope at the start point).
+struct Merit<'a> {
+    problem: RefCell<&'a mut dyn NlpProblem>,
+    kinds: &'a [ConstraintKind],
+    scaling: &'a Scaling,
+    lower: &'a [f64],
+    upper: &'a [f64],
+    mu: f64,
+    evaluations: Cell<usize>,
+    eval_time: Cell<f64>,
+    /// The values of the last point evaluated, to reuse when it is accepted.
+    last: RefCell<Option<(Vec<f64>, Values)>>,
+}
+
+impl Merit<'_> {
+    fn clip(&self, x: &[f64]) -> Vec<f64> {
+        x.iter()
+            .zip(self.lower.iter().zip(self.upper))
+            .map(|(v, (l, u))| v.clamp(*l, *u))
+            .collect()
+    }
+}
+
+impl CostFunction for Merit<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, x: &Vec<f64>) -> std::result::Result<f64, argmin::core::Error> {
+        let x = self.clip(x);
+        let t = Instant::now();
+        let values = self.problem.borrow_mut().values(&x);
+        self.eval_time.set(self.eval_time.get() + t.elapsed().as_secs_f64());
+        self.evaluations.set(self.evaluations.get() + 1);
+        // A failed or non-finite evaluation is an unacceptable point, not an abort.
+        let Ok(values) = values else {
+            return Ok(f64::INFINITY);
+        };
+        let c: Vec<f64> = values
+            .constraints
+            .iter()
+            .zip(&self.scaling.constraints)
+            .map(|(v, s)| v * s)
+            .collect();
+        let phi = self.scaling.objective * values.objective + self.mu * violation(self.kinds, &c);
+        *self.last.borrow_mut() = Some((x, values));
+        Ok(if phi.is_finite() { phi } else { f64::INFINITY })
+    }
+}
+
+impl Gradient for Merit<'_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+    fn gradient(&self, _: &Vec<f64>) -> std::result::Result<Vec<f64>, argmin::core::Error> {
+        Err(argmin::core::Error::msg(
+            "the merit line search uses only the slope at its start point",
+        ))
+    }
+}
+
+impl Sqp {
+    pub fn new(settings: SqpSettings) -> Self {
+        Sqp { settings }
+    }
+
+    /// Minimise `problem` from `x0`, calling `observe` after every iteration (for progress
+    /// display); returns the result with its status.
+    pub fn run(
+        &self,
+        problem: &mut dyn NlpProblem,
+        x0: &[f64],
+        observe: &mut dyn FnMut(&Iteration),
+    ) -> Result<OptimisationResult> {
+        self.settings.validate()?;
+        let start = Instant::now();
+        let s = &self.settings;
+        let n = problem.dimension();
+        let kinds = problem.constraint_kinds();
+        let (lower, upper) = problem.bounds();
+        if x0.len() != n {
+            return Err(Error::invalid(
+                "x0",
+                format!("has {} entries for {n} variables", x0.len()),
+            ));
+        }
+        for i in 0..n {
+            if !(lower[i] <= upper[i]) {
+                return Err(Error::invalid(
+                    format!("bounds[{i}]"),
+                    format!("lower bound {} exceeds upper bound {}", lower[i], upper[i]),
+                ));
+            }
+        }
+        let eq: Vec<usize> = (0..kinds.len())
+            .filter(|&i| kinds[i] == ConstraintKind::Equality)
+            .collect();
+        let ineq: Vec<usize> = (0..kinds.len())
+            .filter(|&i| kinds[i] == ConstraintKind::Inequality)
+            .collect();
+        let mut effort = Effort::default();
+        let x: Vec<f64> = x0
+            .iter()
+            .zip(lower.iter().zip(&upper))
+            .map(|(v, (l, u))| v.clamp(*l, *u))
+            .collect();
+
+        let t = Instant::now();
+        let first = problem.values(&x).and_then(|v| Ok((v, problem.gradients(&x)?)));
+        effort.evaluation_time_s += t.elapsed().as_secs_f64();
+        effort.evaluations += 1;
+        effort.gradient_evaluations += 1;
+        let (values0, grads0) = match first {
+            Ok(v) => v,
+            Err(e) => return Err(e),
+        };
+        let inf_norm = |v: &[f64]| v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+        let scaling = Scaling {
+            objective: 1.0 / inf_norm(&grads0.objective).max(1e-8),
+            constraints: grads0
+                .jacobian
+                .iter()
+                .map(|row| 1.0 / inf_norm(row).max(1e-8))
+                .collect(),
+        };
+        let make_point = |x: Vec<f64>, values: Values, grads: super::Gradients| -> Point {
+            let f = scaling.objective * values.objective;
+            let c = values
+                .constraints
+                .iter()
+                .zip(&scaling.constraints)
+                .map(|(v, s)| v * s)
+                .collect();
+            let g = grads.objective.iter().map(|v| v * scaling.objective).collect();
+            let jac = grads
+                .jacobian
+                .iter()
+                .zip(&scaling.constraints)
+                .map(|(row, s)| row.iter().map(|v| v * s).collect())
+                .collect();
+            Point {
+                x,
+                values,
+                f,
+                c,
+                g,
+                jac,
+            }
+        };
+        let mut point = make_point(x, values0, grads0);
+        if !point.f.is_finite() || point.c.iter().any(|v| !v.is_finite()) {
+            return Ok(self.finish(
+                Status::EvaluationFailed,
+                &point,
+                None,
+                &scaling,
+                &kinds,
+                Kkt::default(),
+                Vec::new(),
+                effort,
+                start,
+            ));
+        }
+
+        let dense = match s.hessian {
+            HessianKind::Auto => n <= s.dense_limit,
+            HessianKind::DenseBfgs => true,
+            HessianKind::Diagonal => false,
+        };
+        let curved: Vec<bool> = problem.linear_variables().iter().map(|l| !l).collect();
+        let mut curvature = Curvature::identity_on(&curved, dense);
+        let mut qp = QpSubproblem::new(n, eq.len(), ineq.len(), dense);
+        let mut mu: f64 = 1.0;
+        let mut history = Vec::new();
+        let mut first_update = true;
+        let mut status = Status::MaxIterations;
+        let mut last_qp: Option<QpSolution> = None;
+        let mut kkt = Kkt::default();
+
+        for iteration in 0..s.max_iterations {
+            effort.iterations = iteration;
+            let step_lower: Vec<f64> = lower.iter().zip(&point.x).map(|(l, x)| l - x).collect();
+            let step_upper: Vec<f64> = upper.iter().zip(&point.x).map(|(u, x)| u - x).collect();
+            let rows = |idx: &[usize]| -> (Vec<f64>, Vec<Vec<f64>>) {
+                (
+                    idx.iter().map(|&i| point.c[i]).collect(),
+                    idx.iter().map(|&i| point.jac[i].clone()).collect(),
+                )
+            };
+            let (ce, je) = rows(&eq);
+            let (ci, ji) = rows(&ineq);
+            let t = Instant::now();
+            let sol = qp.solve(&QpData {
+                curvature: &curvature,
+                gradient: &point.g,
+                eq_values: &ce,
+                eq_jacobian: &je,
+                in_values: &ci,
+                in_jacobian: &ji,
+                step_lower: &step_lower,
+                step_upper: &step_upper,
+                elastic_penalty: s.elastic_penalty,
+            })?;
+            effort.qp_time_s += t.elapsed().as_secs_f64();
+            effort.qp_solves += 1;
+            let qp_ok = matches!(
+                sol.status,
+                clarabel::solver::SolverStatus::Solved | clarabel::solver::SolverStatus::AlmostSolved
+            );
+
+            // Multipliers in the constraint order.
+            let mut lambda = vec![0.0; kinds.len()];
+            for (k, &i) in eq.iter().enumerate() {
+                lambda[i] = sol.eq_multipliers[k];
+            }
+            for (k, &i) in ineq.iter().enumerate() {
+                lambda[i] = sol.in_multipliers[k].max(0.0);
+            }
+            kkt = measure_kkt(&point, &lambda, &sol, &kinds, &lower, &upper);
+            let record = |step: f64, evaluations: usize, mu: f64| Iteration {
+                iteration,
+                objective: point.values.objective,
+                max_violation: max_violation(&kinds, &point.values.constraints),
+                kkt_error: kkt.error(),
+                step_length: step,
+                qp_status: format!("{:?}", sol.status),
+                qp_iterations: sol.iterations,
+                penalty: mu,
+                evaluations,
+            };
+            if !qp_ok {
+                status = Status::QpFailed;
+                let it = record(0.0, effort.evaluations, mu);
+                observe(&it);
+                history.push(it);
+                last_qp = Some(sol);
+                break;
+            }
+            if kkt.stationarity <= s.tolerance
+                && kkt.complementarity <= s.tolerance
+                && kkt.feasibility <= s.feasibility_tolerance
+            {
+                status = Status::Converged;
+                let it = record(0.0, effort.evaluations, mu);
+                observe(&it);
+                history.push(it);
+                last_qp = Some(sol);
+                break;
+            }
+
+            // Penalty parameter: never decreased, so the merit stays the same function
+            // between iterations once it is large enough.
+            let lambda_max = lambda.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            mu = mu.max(1.1 * lambda_max + 1e-3);
+            let d = &sol.step;
+            let v0 = violation(&kinds, &point.c);
+            // The violation the step removes, from the linearised constraints at d (the QP's
+            // elastic slacks carry interior-point noise of its tolerance, which would
+            // otherwise decide the sign of a tiny slope).
+            let linearised: Vec<f64> = point
+                .c
+                .iter()
+                .zip(&point.jac)
+                .map(|(c, row)| c + dot(row, d))
+                .collect();
+            let v_lin = violation(&kinds, &linearised);
+            let slope = dot(&point.g, d) - mu * (v0 - v_lin).max(0.0);
+            let d_norm2 = dot(d, d);
+            if slope >= 0.0 || d_norm2 == 0.0 {
+                // No descent: at this accuracy the point is as good as the QP can tell.
+                status = if sol.elastic_violation > s.feasibility_tolerance {
+                    Status::Infeasible
+                } else {
+                    Status::LineSearchFailed
+                };
+                let it = record(0.0, effort.evaluations, mu);
+                observe(&it);
+                history.push(it);
+                last_qp = Some(sol);
+                break;
+            }
+            let phi0 = point.f + mu * v0;
+            let merit = Merit {
+                problem: RefCell::new(&mut *problem),
+                kinds: &kinds,
+                scaling: &scaling,
+                lower: &lower,
+                upper: &upper,
+                mu,
+                evaluations: Cell::new(0),
+                eval_time: Cell::new(0.0),
+                last: RefCell::new(None),
+            };
+            let slope_vector: Vec<f64> = d.iter().map(|v| v * slope / d_norm2).collect();
+            let mut search = BacktrackingLineSearch::new(
+                ArmijoCondition::new(s.armijo).map_err(argmin_error)?,
+            )
+            .rho(0.5)
+            .map_err(argmin_error)?;
+            use argmin::solver::linesearch::LineSearch;
+            search.search_direction(d.clone());
+            search.initial_step_length(1.0).map_err(argmin_error)?;
+            let x_start = point.x.clone();
+            let outcome = Executor::new(merit, search)
+                .configure(|state| {
+                    state
+                        .param(x_start)
+                        .gradient(slope_vector)
+                        .cost(phi0)
+                        .max_iters(s.max_backtracks)
+                })
+                .run();
+            let (merit, accepted) = match outcome {
+                Ok(res) => {
+                    let accepted = matches!(
+                        res.state().get_termination_status(),
+                        TerminationStatus::Terminated(TerminationReason::SolverConverged)
+                    );
+                    let merit = res.problem.problem.expect("problem returned by argmin");
+                    (Some(merit), accepted)
+                }
+                Err(_) => (None, false),
+            };
+            let Some(merit) = merit else {
+                status = Status::LineSearchFailed;
+                break;
+            };
+            effort.evaluations += merit.evaluations.get();
+            effort.evaluation_time_s += merit.eval_time.get();
+            let last = merit.last.into_inner();
+            let it_alpha;
+            let (new_x, new_values) = match (accepted, last) {
+                (true, Some((x, v))) => {
+                    it_alpha = step_ratio(&point.x, &x, d);
+                    (x, v)
+                }
+                _ => {
+                    status = Status::LineSearchFailed;
+                    let it = record(0.0, effort.evaluations, mu);
+                    observe(&it);
+                    history.push(it);
+                    last_qp = Some(sol);
+                    break;
+                }
+            };
+            let it = record(it_alpha, effort.evaluations, mu);
+            observe(&it);
+            history.push(it);
+
+            let t = Instant::now();
+            let grads = problem.gradients(&new_x);
+            effort.evaluation_time_s += t.elapsed().as_secs_f64();
+            effort.gradient_evaluations += 1;
+            let grads = match grads {
+                Ok(g) => g,
+                Err(_) => {
+                    status = Status::EvaluationFailed;
+                    last_qp = Some(sol);
+                    break;
+                }
+            };
+            let new_point = make_point(new_x, new_values, grads);
+            // Damped BFGS on the change of the Lagrangian gradient (same multipliers).
+            let lag = |p: &Point| -> Vec<f64> {
+                let mut g = p.g.clone();
+                for (row, l) in p.jac.iter().zip(&lambda) {
+                    for (gi, ri) in g.iter_mut().zip(row) {
+                        *gi += l * ri;
+                    }
+                }
+                g
+            };
+            let (g_new, g_old) = (lag(&new_point), lag(&point));
+            // Secant pair on the curved variables only.
+            let step: Vec<f64> = (0..n)
+                .map(|i| if curved[i] { new_point.x[i] - point.x[i] } else { 0.0 })
+                .collect();
+            let y: Vec<f64> = (0..n)
+                .map(|i| if curved[i] { g_new[i] - g_old[i] } else { 0.0 })
+                .collect();
+            curvature.update(&step, &y, first_update);
+            first_update = false;
+            point = new_point;
+            last_qp = Some(sol);
+            effort.iterations = iteration + 1;
+        }
+        Ok(self.finish(
+            status,
+            &point,
+            last_qp.as_ref(),
+            &scaling,
+            &kinds,
+            kkt,
+            history,
+            effort,
+            start,
+        ))
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn finish(
+        &self,
+        status: Status,
+        point: &Point,
+        qp: Option<&QpSolution>,
+        scaling: &Scaling,
+        kinds: &[ConstraintKind],
+        kkt: Kkt,
+        history: Vec<Iteration>,
+        mut effort: Effort,
+        start: Instant,
+    ) -> OptimisationResult {
+        effort.wall_time_s = start.elapsed().as_secs_f64();
+        let n = point.x.len();
+        let unscale = |v: f64| v / scaling.objective;
+        let mut multipliers = vec![0.0; kinds.len()];
+        let (mut zl, mut zu) = (vec![0.0; n], vec![0.0; n]);
+        if let Some(q) = qp {
+            let (mut ie, mut ii) = (0, 0);
+            for (i, k) in kinds.iter().enumerate() {
+                let scaled = match k {
+                    ConstraintKind::Equality => {
+                        ie += 1;
+                        q.eq_multipliers[ie - 1]
+                    }
+                    ConstraintKind::Inequality => {
+                        ii += 1;
+                        q.in_multipliers[ii - 1].max(0.0)
+                    }
+                };
+                multipliers[i] = unscale(scaled * scaling.constraints[i]);
+            }
+            zl = q.lower_multipliers.iter().map(|v| unscale(v.max(0.0))).collect();
+            zu = q.upper_multipliers.iter().map(|v| unscale(v.max(0.0))).collect();
+        }
+        OptimisationResult {
+            status,
+            x: point.x.clone(),
+            objective: point.values.objective,
+            constraints: point.values.constraints.clone(),
+            multipliers,
+            bound_multipliers_lower: zl,
+            bound_multipliers_upper: zu,
+            kkt,
+            max_violation: max_violation(kinds, &point.values.constraints),
+            history,
+            effort,
+        }
+    }
+}
+
+/// KKT measures at `point` with the QP's multipliers.
+fn measure_kkt(
+    point: &Point,
+    lambda: &[f64],
+    sol: &QpSolution,
+    kinds: &[ConstraintKind],
+    lower: &[f64],
+    upper: &[f64],
+) -> Kkt {
+    let n = point.x.len();
+    let mut r = point.g.clone();
+    for (row, l) in point.jac.iter().zip(lambda) {
+        for (ri, ji) in r.iter_mut().zip(row) {
+            *ri += l * ji;
+        }
+    }
+    let mut complementarity: f64 = 0.0;
+    for i in 0..n {
+        let (zl, zu) = (sol.lower_multipliers[i].max(0.0), sol.upper_multipliers[i].max(0.0));
+        r[i] += zu - zl;
+        complementarity = complementarity
+            .max(zl * (point.x[i] - lower[i]).abs())
+            .max(zu * (upper[i] - point.x[i]).abs());
+    }
+    for ((k, c), l) in kinds.iter().zip(&point.c).zip(lambda) {
+        if *k == ConstraintKind::Inequality {
+            complementarity = complementarity.max((l * c).abs());
+        }
+    }
+    Kkt {
+        stationarity: r.iter().fold(0.0, |m, v| m.max(v.abs())),
+        feasibility: max_violation(kinds, &point.c),
+        complementarity,
+    }
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// The step length α with x_new ≈ x + α d.
+fn step_ratio(x: &[f64], x_new: &[f64], d: &[f64]) -> f64 {
+    let dd = dot(d, d);
+    if dd == 0.0 {
+        return 0.0;
+    }
+    let diff: Vec<f64> = x_new.iter().zip(x).map(|(a, b)| a - b).collect();
+    dot(&diff, d) / dd
+}
+
+fn argmin_error(e: argmin::core::Error) -> Error {
+    Error::Numerical {
+        routine: "line search",
+        reason: e.to_string(),
+    }
+}

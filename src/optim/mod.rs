@@ -12,6 +12,7 @@
 //! then treats the point as unacceptable and backtracks instead of aborting.
 
 pub mod hessian;
+pub mod polish;
 pub mod qp;
 pub mod sqp;
 

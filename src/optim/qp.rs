@@ -118,7 +118,10 @@ impl QpSubproblem {
         DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
-            .tol_gap_abs(self.tolerance)
+            // Near convergence the QP's optimal value is tiny (of the order of the squared
+            // step): an absolute gap tolerance must be far below it or the step's descent
+            // is lost in the solver's noise.
+            .tol_gap_abs(1e-14)
             .tol_gap_rel(self.tolerance)
             .tol_feas(self.tolerance)
             .tol_ktratio(1e-8)

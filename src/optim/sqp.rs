@@ -342,7 +342,7 @@ impl Sqp {
             let (ce, je) = rows(&eq);
             let (ci, ji) = rows(&ineq);
             let t = Instant::now();
-            let sol = qp.solve(&QpData {
+            let data = QpData {
                 curvature: &curvature,
                 gradient: &point.g,
                 eq_values: &ce,
@@ -352,7 +352,11 @@ impl Sqp {
                 step_lower: &step_lower,
                 step_upper: &step_upper,
                 elastic_penalty: s.elastic_penalty,
-            })?;
+            };
+            let mut sol = qp.solve(&data)?;
+            if let Some(polished) = super::polish::polish(&data, &sol) {
+                sol = polished;
+            }
             effort.qp_time_s += t.elapsed().as_secs_f64();
             effort.qp_solves += 1;
             let qp_ok = matches!(

@@ -1,0 +1,199 @@
+//! Polishing an interior-point QP solution on its active set.
+//!
+//! An interior-point solution stays a little inside every active bound and constraint (by
+//! about the solver's tolerance). Near an SQP solution the step, and the decrease it
+//! predicts, shrink below that offset, and the step stops being a descent direction. Here
+//! the active set is read off the interior-point solution (a bound or inequality is active
+//! when its multiplier exceeds its slack) and the equality-constrained QP on that set,
+//!
+//! ```text
+//!   B_FF d_F + g_F + J_AFᵀ λ = −B_F,X d_X      (free variables F, fixed X at their bounds)
+//!   J_A d + c_A = 0                             (active constraints A)
+//! ```
+//!
+//! is solved directly, to machine precision. The polished solution is used only if it is
+//! consistent: free variables inside their bounds, inactive constraints satisfied and all
+//! multipliers of the right sign; otherwise the interior-point solution is kept.
+
+use super::hessian::Curvature;
+use super::qp::{QpData, QpSolution};
+use nalgebra::{DMatrix, DVector};
+
+/// The polished solution, or `None` when the active-set solve is not consistent.
+pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
+    if sol.elastic_violation > 1e-9 {
+        return None;
+    }
+    let n = data.gradient.len();
+    let (m_eq, m_in) = (data.eq_values.len(), data.in_values.len());
+    let d0 = &sol.step;
+    // Fixed variables: at lower (−1), at upper (+1), free (0).
+    let mut fixed = vec![0i8; n];
+    for i in 0..n {
+        let gap_l = d0[i] - data.step_lower[i];
+        let gap_u = data.step_upper[i] - d0[i];
+        if sol.lower_multipliers[i] > gap_l.max(0.0) && sol.lower_multipliers[i] > 0.0 {
+            fixed[i] = -1;
+        } else if sol.upper_multipliers[i] > gap_u.max(0.0) && sol.upper_multipliers[i] > 0.0 {
+            fixed[i] = 1;
+        }
+        if data.step_lower[i] == data.step_upper[i] {
+            fixed[i] = -1;
+        }
+    }
+    // Active constraints: all equalities, inequalities whose multiplier exceeds the slack.
+    let mut rows: Vec<(&[f64], f64, bool)> = Vec::new(); // (row, value, is inequality)
+    let mut active_in = vec![false; m_in];
+    for k in 0..m_eq {
+        rows.push((&data.eq_jacobian[k], data.eq_values[k], false));
+    }
+    for k in 0..m_in {
+        let slack = -(data.in_values[k] + dot(&data.in_jacobian[k], d0));
+        if sol.in_multipliers[k] > slack.max(0.0) && sol.in_multipliers[k] > 0.0 {
+            active_in[k] = true;
+            rows.push((&data.in_jacobian[k], data.in_values[k], true));
+        }
+    }
+    let m = rows.len();
+    let mut d = vec![0.0; n];
+    for i in 0..n {
+        d[i] = match fixed[i] {
+            -1 => data.step_lower[i],
+            1 => data.step_upper[i],
+            _ => 0.0,
+        };
+    }
+    let free: Vec<usize> = (0..n).filter(|&i| fixed[i] == 0).collect();
+    let bd_fixed = data.curvature.times(&d); // B d with free entries still zero
+    // Right-hand sides with the fixed part moved over.
+    let rhs_stat: Vec<f64> = free.iter().map(|&i| -data.gradient[i] - bd_fixed[i]).collect();
+    let rhs_cons: Vec<f64> = rows.iter().map(|(row, c, _)| -c - dot(row, &d)).collect();
+    let lambda: Vec<f64> = match data.curvature {
+        Curvature::Dense(b) => {
+            let nf = free.len();
+            let size = nf + m;
+            let mut k = DMatrix::zeros(size, size);
+            for (a, &i) in free.iter().enumerate() {
+                for (c, &j) in free.iter().enumerate() {
+                    k[(a, c)] = b[(i, j)];
+                }
+                for (r, (row, _, _)) in rows.iter().enumerate() {
+                    k[(a, nf + r)] = row[i];
+                    k[(nf + r, a)] = row[i];
+                }
+            }
+            let rhs = DVector::from_iterator(size, rhs_stat.iter().chain(&rhs_cons).copied());
+            let x = k.lu().solve(&rhs)?;
+            for (a, &i) in free.iter().enumerate() {
+                d[i] = x[a];
+            }
+            (0..m).map(|r| x[nf + r]).collect()
+        }
+        Curvature::Diagonal(diag) => {
+            // Free variables with curvature (P) are eliminated; those without (Z, the few
+            // linear variables) stay in a small dense system with the multipliers.
+            let (p, z): (Vec<usize>, Vec<usize>) = free.iter().partition(|&&i| diag[i] > 0.0);
+            let nz = z.len();
+            let size = m + nz;
+            let mut k = DMatrix::zeros(size, size);
+            let mut rhs = DVector::zeros(size);
+            let free_pos = |i: usize| free.iter().position(|&f| f == i).expect("free");
+            for r in 0..m {
+                let (row_r, _, _) = rows[r];
+                for s in 0..m {
+                    let (row_s, _, _) = rows[s];
+                    k[(r, s)] = -p.iter().map(|&i| row_r[i] * row_s[i] / diag[i]).sum::<f64>();
+                }
+                for (c, &i) in z.iter().enumerate() {
+                    k[(r, m + c)] = row_r[i];
+                    k[(m + c, r)] = row_r[i];
+                }
+                rhs[r] = rhs_cons[r] - p.iter().map(|&i| row_r[i] * rhs_stat[free_pos(i)] / diag[i]).sum::<f64>();
+            }
+            for (c, &i) in z.iter().enumerate() {
+                rhs[m + c] = rhs_stat[free_pos(i)];
+            }
+            let x = k.lu().solve(&rhs)?;
+            let lambda: Vec<f64> = (0..m).map(|r| x[r]).collect();
+            for &i in &p {
+                let jl: f64 = rows.iter().zip(&lambda).map(|((row, _, _), l)| row[i] * l).sum();
+                d[i] = (rhs_stat[free_pos(i)] - jl) / diag[i];
+            }
+            for (c, &i) in z.iter().enumerate() {
+                d[i] = x[m + c];
+            }
+            lambda
+        }
+    };
+    if d.iter().chain(&lambda).any(|v| !v.is_finite()) {
+        return None;
+    }
+    // Consistency checks.
+    let scale = 1.0 + data.gradient.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let tol = 1e-9;
+    for &i in &free {
+        if d[i] < data.step_lower[i] - tol || d[i] > data.step_upper[i] + tol {
+            return None;
+        }
+    }
+    let mut eq_multipliers = vec![0.0; m_eq];
+    let mut in_multipliers = vec![0.0; m_in];
+    let mut r = 0;
+    for item in eq_multipliers.iter_mut() {
+        *item = lambda[r];
+        r += 1;
+    }
+    for k in 0..m_in {
+        if active_in[k] {
+            if lambda[r] < -tol * scale {
+                return None;
+            }
+            in_multipliers[k] = lambda[r].max(0.0);
+            r += 1;
+        } else if data.in_values[k] + dot(&data.in_jacobian[k], &d) > tol {
+            return None;
+        }
+    }
+    // Bound multipliers from the stationarity residual of the fixed variables.
+    let bd = data.curvature.times(&d);
+    let mut lower_multipliers = vec![0.0; n];
+    let mut upper_multipliers = vec![0.0; n];
+    for i in 0..n {
+        if fixed[i] == 0 {
+            continue;
+        }
+        let mut res = bd[i] + data.gradient[i];
+        for (k, row) in data.eq_jacobian.iter().enumerate() {
+            res += row[i] * eq_multipliers[k];
+        }
+        for (k, row) in data.in_jacobian.iter().enumerate() {
+            res += row[i] * in_multipliers[k];
+        }
+        // Stationarity: res + z_u − z_l = 0.
+        if fixed[i] < 0 {
+            if res < -tol * scale {
+                return None;
+            }
+            lower_multipliers[i] = res.max(0.0);
+        } else {
+            if res > tol * scale {
+                return None;
+            }
+            upper_multipliers[i] = (-res).max(0.0);
+        }
+    }
+    Some(QpSolution {
+        step: d,
+        eq_multipliers,
+        in_multipliers,
+        lower_multipliers,
+        upper_multipliers,
+        elastic_violation: 0.0,
+        status: sol.status,
+        iterations: sol.iterations,
+    })
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}

@@ -48,6 +48,12 @@ pub struct SqpSettings {
     pub max_backtracks: u64,
     /// Penalty on the elastic slacks of the QP, relative to the scaled objective.
     pub elastic_penalty: f64,
+    /// Move limit: no step changes a (curved) variable by more than this fraction of its
+    /// magnitude. It is halved after a backtracking line search and doubled back (up to
+    /// this value) after a full step that hit it, like a trust region; it keeps the
+    /// quasi-Newton model from leaping into regions it knows nothing about (thin-walled
+    /// near-hinges when maximising a higher frequency).
+    pub move_limit: f64,
 }
 
 impl Default for SqpSettings {
@@ -61,6 +67,7 @@ impl Default for SqpSettings {
             armijo: 1e-4,
             max_backtracks: 40,
             elastic_penalty: 1e2,
+            move_limit: 0.5,
         }
     }
 }
@@ -82,6 +89,7 @@ impl SqpSettings {
         positive("feasibility_tolerance", self.feasibility_tolerance)?;
         positive("armijo", self.armijo)?;
         positive("elastic_penalty", self.elastic_penalty)?;
+        positive("move_limit", self.move_limit)?;
         if self.armijo >= 0.5 {
             return Err(Error::invalid(
                 "optimise.solver.armijo",
@@ -321,6 +329,7 @@ impl Sqp {
         };
         let curved: Vec<bool> = problem.linear_variables().iter().map(|l| !l).collect();
         let mut curvature = Curvature::identity_on(&curved, dense);
+        let mut move_limit = s.move_limit;
         let mut qp = QpSubproblem::new(n, eq.len(), ineq.len(), dense);
         let mut mu: f64 = 1.0;
         let mut history = Vec::new();
@@ -331,8 +340,19 @@ impl Sqp {
 
         for iteration in 0..s.max_iterations {
             effort.iterations = iteration;
-            let step_lower: Vec<f64> = lower.iter().zip(&point.x).map(|(l, x)| l - x).collect();
-            let step_upper: Vec<f64> = upper.iter().zip(&point.x).map(|(u, x)| u - x).collect();
+            let limit = |i: usize| move_limit * point.x[i].abs().max(1e-3 * (upper[i] - lower[i]));
+            let step_lower: Vec<f64> = (0..n)
+                .map(|i| {
+                    let l = lower[i] - point.x[i];
+                    if curved[i] { l.max(-limit(i)) } else { l }
+                })
+                .collect();
+            let step_upper: Vec<f64> = (0..n)
+                .map(|i| {
+                    let u = upper[i] - point.x[i];
+                    if curved[i] { u.min(limit(i)) } else { u }
+                })
+                .collect();
             let rows = |idx: &[usize]| -> (Vec<f64>, Vec<Vec<f64>>) {
                 (
                     idx.iter().map(|&i| point.c[i]).collect(),
@@ -499,6 +519,19 @@ impl Sqp {
                     break;
                 }
             };
+            // Adapt the move limit like a trust-region radius.
+            let hit_limit = (0..n).any(|i| {
+                curved[i]
+                    && ((d[i] - step_lower[i]).abs() <= 1e-12 * (1.0 + d[i].abs())
+                        && step_lower[i] > lower[i] - point.x[i]
+                        || (d[i] - step_upper[i]).abs() <= 1e-12 * (1.0 + d[i].abs())
+                            && step_upper[i] < upper[i] - point.x[i])
+            });
+            if it_alpha < 0.999 {
+                move_limit = (0.5 * move_limit).max(1e-4);
+            } else if hit_limit {
+                move_limit = (2.0 * move_limit).min(s.move_limit);
+            }
             let it = record(it_alpha, effort.evaluations, mu);
             observe(&it);
             history.push(it);

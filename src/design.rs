@@ -122,17 +122,26 @@ impl LinkDesignProblem {
         let link = &spec.reference;
         let n = link.n_elements();
         if spec.lower_m.len() != n || spec.upper_m.len() != n {
-            return Err(Error::invalid("optimise.bounds", "need one bound per element"));
+            return Err(Error::invalid(
+                "optimise.bounds",
+                "need one bound per element",
+            ));
         }
         for e in 0..n {
             let (l, u) = (spec.lower_m[e], spec.upper_m[e]);
             if !(l.is_finite() && u.is_finite()) {
-                return Err(Error::invalid("optimise.bounds", format!("element {e}: bounds must be finite")));
+                return Err(Error::invalid(
+                    "optimise.bounds",
+                    format!("element {e}: bounds must be finite"),
+                ));
             }
             if l <= link.section.min_design() {
                 return Err(Error::invalid(
                     "optimise.lower_bound",
-                    format!("element {e}: {l} m is not an admissible {}", link.section.design_name()),
+                    format!(
+                        "element {e}: {l} m is not an admissible {}",
+                        link.section.design_name()
+                    ),
                 ));
             }
             if l > u {
@@ -143,10 +152,17 @@ impl LinkDesignProblem {
             }
         }
         if !(spec.mass_factor.is_finite() && spec.mass_factor > 0.0) {
-            return Err(Error::invalid("optimise.mass_factor", format!("must be positive, got {}", spec.mass_factor)));
+            return Err(Error::invalid(
+                "optimise.mass_factor",
+                format!("must be positive, got {}", spec.mass_factor),
+            ));
         }
         let section = link.section;
-        let reference_area: Vec<f64> = link.design.iter().map(|&x| section.properties(x).area_m2).collect();
+        let reference_area: Vec<f64> = link
+            .design
+            .iter()
+            .map(|&x| section.properties(x).area_m2)
+            .collect();
         let element_mass_per_ratio: Vec<f64> = (0..n)
             .map(|e| link.material.density_kg_m3 * link.element_lengths_m[e] * reference_area[e])
             .collect();
@@ -154,7 +170,11 @@ impl LinkDesignProblem {
         // Mass bounds implied by the diameter bounds: the budget must lie between them.
         let mass_at = |xs: &[f64]| -> f64 {
             (0..n)
-                .map(|e| link.material.density_kg_m3 * link.element_lengths_m[e] * section.properties(xs[e]).area_m2)
+                .map(|e| {
+                    link.material.density_kg_m3
+                        * link.element_lengths_m[e]
+                        * section.properties(xs[e]).area_m2
+                })
                 .sum()
         };
         let (m_lo, m_hi) = (mass_at(&spec.lower_m), mass_at(&spec.upper_m));
@@ -180,13 +200,19 @@ impl LinkDesignProblem {
         let on_hub = match spec.hub {
             Some(hub) => Some(System::new(&Model::new(
                 link.clone(),
-                Support::Hub { hub, joint: spec.joint },
+                Support::Hub {
+                    hub,
+                    joint: spec.joint,
+                },
                 spec.payload,
             )?)?),
             None => None,
         };
         if configuration_of(&spec.goal) == Some(Configuration::System) && on_hub.is_none() {
-            return Err(Error::invalid("optimise.configuration", "a system frequency needs a [hub]"));
+            return Err(Error::invalid(
+                "optimise.configuration",
+                "a system frequency needs a [hub]",
+            ));
         }
         match spec.goal {
             Goal::MaxFrequency { mode, .. } if mode == 0 => {
@@ -259,7 +285,10 @@ impl LinkDesignProblem {
             .zip(&self.reference_area)
             .map(|(&r, &a)| {
                 if !(r.is_finite() && r > 0.0) {
-                    return Err(Error::invalid("design", format!("area ratio {r} is not positive")));
+                    return Err(Error::invalid(
+                        "design",
+                        format!("area ratio {r} is not positive"),
+                    ));
                 }
                 self.section.design_for_area(r * a)
             })
@@ -275,7 +304,10 @@ impl LinkDesignProblem {
     }
 
     pub fn mass_of_ratios(&self, v: &[f64]) -> f64 {
-        v.iter().zip(&self.element_mass_per_ratio).map(|(a, b)| a * b).sum()
+        v.iter()
+            .zip(&self.element_mass_per_ratio)
+            .map(|(a, b)| a * b)
+            .sum()
     }
 
     pub fn reference_mass_kg(&self) -> f64 {
@@ -305,7 +337,10 @@ impl LinkDesignProblem {
         let mut statics = None;
         self.clamped.set_design(&design)?;
         if needs_static {
-            statics = Some(solve_static(&self.clamped, &tip_force(&self.clamped, self.spec.tip_force_n))?);
+            statics = Some(solve_static(
+                &self.clamped,
+                &tip_force(&self.clamped, self.spec.tip_force_n),
+            )?);
         }
         let want = configuration_of(&self.spec.goal);
         if want == Some(Configuration::Beam) || self.state.is_none() {
@@ -389,7 +424,9 @@ impl LinkDesignProblem {
 
     /// The analyses at ratios v (for reports), after the optimiser is done.
     pub fn link_at(&self, v: &[f64]) -> Result<Link> {
-        self.spec.reference.with_design(self.design_of(&v[..self.n_elements()])?)
+        self.spec
+            .reference
+            .with_design(self.design_of(&v[..self.n_elements()])?)
     }
 }
 
@@ -423,7 +460,10 @@ impl NlpProblem for LinkDesignProblem {
             k.push(ConstraintKind::Inequality);
         }
         let (upper, lower) = self.bound_modes();
-        k.extend(std::iter::repeat_n(ConstraintKind::Inequality, upper.len() + lower.len()));
+        k.extend(std::iter::repeat_n(
+            ConstraintKind::Inequality,
+            upper.len() + lower.len(),
+        ));
         k
     }
 
@@ -434,13 +474,22 @@ impl NlpProblem for LinkDesignProblem {
         let mut constraints = vec![(self.mass_of_ratios(&x[..n]) - budget) / self.reference_mass];
         let state = self.state.as_ref().expect("analysed");
         if let Some(limit) = self.spec.tip_deflection_limit_m {
-            let tip = state.statics.as_ref().expect("static analysis").tip_deflection_m;
+            let tip = state
+                .statics
+                .as_ref()
+                .expect("static analysis")
+                .tip_deflection_m;
             constraints.push(tip / limit - 1.0);
         }
         let (upper, lower) = self.bound_modes();
         let objective = match (self.spec.goal, configuration_of(&self.spec.goal)) {
             (Goal::MinTipDeflection, _) => {
-                state.statics.as_ref().expect("static analysis").tip_deflection_m / self.tip_ref
+                state
+                    .statics
+                    .as_ref()
+                    .expect("static analysis")
+                    .tip_deflection_m
+                    / self.tip_ref
             }
             (goal, Some(c)) => {
                 let modes = self.modes_of(c).expect("analysed");
@@ -460,7 +509,10 @@ impl NlpProblem for LinkDesignProblem {
             }
             _ => unreachable!("frequency goals have a configuration"),
         };
-        Ok(Values { objective, constraints })
+        Ok(Values {
+            objective,
+            constraints,
+        })
     }
 
     fn gradients(&mut self, x: &[f64]) -> Result<Gradients> {
@@ -479,13 +531,21 @@ impl NlpProblem for LinkDesignProblem {
             out.resize(dim, 0.0);
             out
         };
-        let mut mass_row: Vec<f64> = self.element_mass_per_ratio.iter().map(|m| m / self.reference_mass).collect();
+        let mut mass_row: Vec<f64> = self
+            .element_mass_per_ratio
+            .iter()
+            .map(|m| m / self.reference_mass)
+            .collect();
         mass_row.resize(dim, 0.0);
         let mut jacobian = vec![mass_row];
         let state = self.state.as_ref().expect("analysed");
         let tip_grad = || -> Vec<f64> {
             let s = state.statics.as_ref().expect("static analysis");
-            to_ratio(tip_deflection_gradient(&self.clamped, s, self.spec.tip_force_n))
+            to_ratio(tip_deflection_gradient(
+                &self.clamped,
+                s,
+                self.spec.tip_force_n,
+            ))
         };
         if let Some(limit) = self.spec.tip_deflection_limit_m {
             jacobian.push(tip_grad().into_iter().map(|g| g / limit).collect());
@@ -508,8 +568,14 @@ impl NlpProblem for LinkDesignProblem {
                     let i = modes.rigid_body_modes + j;
                     let lambda = modes.eigenvalues[i];
                     let f = lambda.sqrt() / (2.0 * std::f64::consts::PI);
-                    let s = 1.0 / (8.0 * std::f64::consts::PI * std::f64::consts::PI * f * self.f_ref);
-                    let g = eigenvalue_gradient(system, lambda, &modes.chain_shapes[i], &modes.shapes[i]);
+                    let s =
+                        1.0 / (8.0 * std::f64::consts::PI * std::f64::consts::PI * f * self.f_ref);
+                    let g = eigenvalue_gradient(
+                        system,
+                        lambda,
+                        &modes.chain_shapes[i],
+                        &modes.shapes[i],
+                    );
                     to_ratio(g.into_iter().map(|v| v * s).collect())
                 };
                 for &j in &upper {
@@ -528,6 +594,9 @@ impl NlpProblem for LinkDesignProblem {
                 }
             }
         }
-        Ok(Gradients { objective, jacobian })
+        Ok(Gradients {
+            objective,
+            jacobian,
+        })
     }
 }

@@ -119,9 +119,18 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
     };
     plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
         .map_err(|_| plot_err("could not load the embedded font".to_string()))?;
-    let nodes_mm: Vec<f64> = design.link.node_positions_m().iter().map(|x| x * 1e3).collect();
+    let nodes_mm: Vec<f64> = design
+        .link
+        .node_positions_m()
+        .iter()
+        .map(|x| x * 1e3)
+        .collect();
     let section = design.link.section;
-    let depth_mm: Vec<f64> = design.design_m.iter().map(|&x| section.depth(x) * 1e3).collect();
+    let depth_mm: Vec<f64> = design
+        .design_m
+        .iter()
+        .map(|&x| section.depth(x) * 1e3)
+        .collect();
     let uniform_mm: Vec<f64> = design
         .spec
         .reference
@@ -166,7 +175,10 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
         let grey = RGBColor(120, 120, 120);
         for sign in [1.0, -1.0] {
             let s = chart
-                .draw_series(LineSeries::new(stepped(&uniform_mm, sign), grey.stroke_width(1)))
+                .draw_series(LineSeries::new(
+                    stepped(&uniform_mm, sign),
+                    grey.stroke_width(1),
+                ))
                 .map_err(|e| plot_err(e.to_string()))?;
             if sign > 0.0 {
                 s.label("uniform").legend(move |(x, y)| {
@@ -174,7 +186,10 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
                 });
             }
             let s = chart
-                .draw_series(LineSeries::new(stepped(&depth_mm, sign), blue.stroke_width(2)))
+                .draw_series(LineSeries::new(
+                    stepped(&depth_mm, sign),
+                    blue.stroke_width(2),
+                ))
                 .map_err(|e| plot_err(e.to_string()))?;
             if sign > 0.0 {
                 s.label("optimised").legend(move |(x, y)| {
@@ -205,7 +220,10 @@ pub fn write_results(dir: &Path, design: &OptimisedDesign, problem: &Problem) ->
     let files = [
         ("profile.csv", profile_csv(design)?),
         ("history.csv", history_csv(design)?),
-        ("summary.json", to_json(&design.summary(problem)).into_bytes()),
+        (
+            "summary.json",
+            to_json(&design.summary(problem)).into_bytes(),
+        ),
         ("profile.svg", profile_svg(design, &title)?),
         ("profile.dxf", profile_dxf(design)?),
     ];

@@ -39,10 +39,18 @@ pub fn perturbed_design(link: &Link, spread: f64, seed: u64) -> Vec<f64> {
 /// with the first payload case.
 pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec<QuantityCheck>> {
     let link = problem.link.with_design(design.to_vec())?;
-    let payload = problem.payloads.first().map(|c| c.payload).unwrap_or_default();
+    let payload = problem
+        .payloads
+        .first()
+        .map(|c| c.payload)
+        .unwrap_or_default();
     let settings = ModalSettings::default();
     let build = |support: Support, x: &[f64]| -> Result<System> {
-        System::new(&Model::new(link.with_design(x.to_vec())?, support, payload)?)
+        System::new(&Model::new(
+            link.with_design(x.to_vec())?,
+            support,
+            payload,
+        )?)
     };
     let mut out = Vec::new();
     let clamped = build(Support::Clamped, design)?;
@@ -89,12 +97,16 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
         let modes = solve_modes(&system, count, &settings)?;
         for k in 0..count {
             let g = frequency_gradient(&system, &modes, k)?;
-            let c = check_gradient(
-                |x| Ok(solve_modes(&build(support, x)?, count, &settings)?.elastic_frequencies_hz()[k]),
-                design,
-                &g,
-                step,
-            )?;
+            let c =
+                check_gradient(
+                    |x| {
+                        Ok(solve_modes(&build(support, x)?, count, &settings)?
+                            .elastic_frequencies_hz()[k])
+                    },
+                    design,
+                    &g,
+                    step,
+                )?;
             let gap = relative_gap(&modes, k);
             out.push(QuantityCheck {
                 quantity: format!("{name}_frequency_{}_hz", k + 1),
@@ -110,5 +122,9 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
 
 /// Problem-file payloads are fixed masses; the check uses the first case.
 pub fn payload_of(problem: &Problem) -> Payload {
-    problem.payloads.first().map(|c| c.payload).unwrap_or_default()
+    problem
+        .payloads
+        .first()
+        .map(|c| c.payload)
+        .unwrap_or_default()
 }

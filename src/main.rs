@@ -6,7 +6,11 @@ use linkopt::spec::Problem;
 use std::path::{Path, PathBuf};
 
 #[derive(Parser)]
-#[command(name = "linkopt", version, about = "Shape optimisation of flexible robot links")]
+#[command(
+    name = "linkopt",
+    version,
+    about = "Shape optimisation of flexible robot links"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -109,7 +113,8 @@ fn run() -> Result<i32> {
                 .with_context(|| format!("optimising {}", file.display()))?;
             let summary = design.summary(&problem);
             let converged = summary.status == "converged";
-            if !converged && linkopt::export::existing_status(&out).as_deref() == Some("converged") {
+            if !converged && linkopt::export::existing_status(&out).as_deref() == Some("converged")
+            {
                 bail!(
                     "the run ended with status `{}`; {} holds a converged result, which is kept",
                     summary.status,
@@ -154,7 +159,10 @@ fn run() -> Result<i32> {
                     "{:<28} {:>14.2e}{}",
                     c.quantity,
                     c.relative_error,
-                    c.note.as_ref().map(|n| format!("  ({n})")).unwrap_or_default()
+                    c.note
+                        .as_ref()
+                        .map(|n| format!("  ({n})"))
+                        .unwrap_or_default()
                 );
                 if c.note.is_none() {
                     worst = worst.max(c.relative_error);

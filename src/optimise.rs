@@ -51,7 +51,12 @@ pub fn objective_of(goal: &Goal, r: &CaseReport) -> (String, f64) {
         } => {
             let f = freqs(configuration);
             (
-                format!("{}_bandwidth_{}_{}_hz", prefix(configuration), lower_mode, lower_mode + 1),
+                format!(
+                    "{}_bandwidth_{}_{}_hz",
+                    prefix(configuration),
+                    lower_mode,
+                    lower_mode + 1
+                ),
                 f[*lower_mode] - f[lower_mode - 1],
             )
         }

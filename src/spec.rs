@@ -247,7 +247,8 @@ impl Problem {
 
     /// The design problem of the `[optimise]` section and its start design (m).
     pub fn design_problem(&self) -> Result<(crate::design::DesignSpec, Vec<f64>)> {
-        self.build_design_problem().map_err(|e| e.in_file(&self.file))
+        self.build_design_problem()
+            .map_err(|e| e.in_file(&self.file))
     }
 
     fn build_design_problem(&self) -> Result<(crate::design::DesignSpec, Vec<f64>)> {
@@ -267,7 +268,10 @@ impl Problem {
             return Err(invalid("optimise.mode", "modes are numbered from 1"));
         }
         let goal = match o.objective {
-            ObjectiveKind::MaxFrequency => Goal::MaxFrequency { configuration, mode },
+            ObjectiveKind::MaxFrequency => Goal::MaxFrequency {
+                configuration,
+                mode,
+            },
             ObjectiveKind::MaxBandwidth => Goal::MaxBandwidth {
                 configuration,
                 lower_mode: mode,
@@ -283,7 +287,10 @@ impl Problem {
             }
         };
         if configuration == Configuration::System && self.hub.is_none() {
-            return Err(invalid("optimise.configuration", "\"system\" needs a [hub] section"));
+            return Err(invalid(
+                "optimise.configuration",
+                "\"system\" needs a [hub] section",
+            ));
         }
         let modes_needed = match goal {
             Goal::MaxFrequency { mode, .. } => mode + 1,
@@ -293,13 +300,19 @@ impl Problem {
         if modes_needed > 2 * n {
             return Err(invalid(
                 "optimise.mode",
-                format!("mode {mode} needs {modes_needed} modes but {n} elements have only {}", 2 * n),
+                format!(
+                    "mode {mode} needs {modes_needed} modes but {n} elements have only {}",
+                    2 * n
+                ),
             ));
         }
         let reference_mass = link.mass_kg();
         let mu = finite("optimise.payload_ratio", o.payload_ratio.unwrap_or(0.0))?;
         if mu < 0.0 {
-            return Err(invalid("optimise.payload_ratio", format!("must not be negative, got {mu}")));
+            return Err(invalid(
+                "optimise.payload_ratio",
+                format!("must not be negative, got {mu}"),
+            ));
         }
         let base_payload = self.payloads.first().map(|c| c.payload).unwrap_or_default();
         let payload = crate::fem::Payload {
@@ -312,9 +325,16 @@ impl Problem {
         };
         let mass_factor = finite("optimise.mass_factor", o.mass_factor.unwrap_or(1.0))?;
         if mass_factor <= 0.0 {
-            return Err(invalid("optimise.mass_factor", format!("must be positive, got {mass_factor}")));
+            return Err(invalid(
+                "optimise.mass_factor",
+                format!("must be positive, got {mass_factor}"),
+            ));
         }
-        let bound = |ratio: Option<f64>, metres: Option<f64>, name: &str, default: f64| -> Result<Vec<f64>> {
+        let bound = |ratio: Option<f64>,
+                     metres: Option<f64>,
+                     name: &str,
+                     default: f64|
+         -> Result<Vec<f64>> {
             match (ratio, metres) {
                 (Some(_), Some(_)) => Err(invalid(
                     &format!("optimise.{name}_bound_ratio"),
@@ -356,16 +376,18 @@ impl Problem {
                 crate::fem::Support::Clamped,
                 payload,
             )?)?;
-            crate::analysis::solve_static(&system, &crate::analysis::tip_force(&system, self.tip_force_n))?
-                .tip_deflection_m
+            crate::analysis::solve_static(
+                &system,
+                &crate::analysis::tip_force(&system, self.tip_force_n),
+            )?
+            .tip_deflection_m
         };
-        let tip_deflection_limit_m = match (o.tip_deflection_limit_m, o.tip_deflection_limit_ratio) {
-            (Some(_), Some(_)) => {
-                return Err(invalid(
-                    "optimise.tip_deflection_limit_m",
-                    "give either `tip_deflection_limit_m` or `tip_deflection_limit_ratio`, not both",
-                ))
-            }
+        let tip_deflection_limit_m = match (o.tip_deflection_limit_m, o.tip_deflection_limit_ratio)
+        {
+            (Some(_), Some(_)) => return Err(invalid(
+                "optimise.tip_deflection_limit_m",
+                "give either `tip_deflection_limit_m` or `tip_deflection_limit_ratio`, not both",
+            )),
             (Some(v), None) => Some((v, "optimise.tip_deflection_limit_m")),
             (None, Some(r)) => Some((r * tip_ref, "optimise.tip_deflection_limit_ratio")),
             (None, None) => None,

@@ -104,7 +104,9 @@ impl Curvature {
                         }
                     }
                 }
-                Curvature::Diagonal(d) => d.iter_mut().filter(|v| **v != 0.0).for_each(|v| *v = gamma),
+                Curvature::Diagonal(d) => {
+                    d.iter_mut().filter(|v| **v != 0.0).for_each(|v| *v = gamma)
+                }
             }
         }
         let bs = self.times(s);

@@ -63,7 +63,8 @@ pub trait NlpProblem {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Status {
-    /// Stationarity, feasibility and complementarity below their tolerances.
+    /// Stationarity, feasibility and complementarity below their tolerances (or below the
+    /// acceptable tolerances where the function values allow no further progress).
     Converged,
     /// The iteration limit was reached first.
     MaxIterations,
@@ -105,7 +106,9 @@ pub struct Kkt {
 impl Kkt {
     /// The largest of the three measures.
     pub fn error(&self) -> f64 {
-        self.stationarity.max(self.feasibility).max(self.complementarity)
+        self.stationarity
+            .max(self.feasibility)
+            .max(self.complementarity)
     }
 }
 

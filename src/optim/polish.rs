@@ -65,8 +65,11 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
     }
     let free: Vec<usize> = (0..n).filter(|&i| fixed[i] == 0).collect();
     let bd_fixed = data.curvature.times(&d); // B d with free entries still zero
-    // Right-hand sides with the fixed part moved over.
-    let rhs_stat: Vec<f64> = free.iter().map(|&i| -data.gradient[i] - bd_fixed[i]).collect();
+                                             // Right-hand sides with the fixed part moved over.
+    let rhs_stat: Vec<f64> = free
+        .iter()
+        .map(|&i| -data.gradient[i] - bd_fixed[i])
+        .collect();
     let rhs_cons: Vec<f64> = rows.iter().map(|(row, c, _)| -c - dot(row, &d)).collect();
     let lambda: Vec<f64> = match data.curvature {
         Curvature::Dense(b) => {
@@ -102,13 +105,19 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
                 let (row_r, _, _) = rows[r];
                 for s in 0..m {
                     let (row_s, _, _) = rows[s];
-                    k[(r, s)] = -p.iter().map(|&i| row_r[i] * row_s[i] / diag[i]).sum::<f64>();
+                    k[(r, s)] = -p
+                        .iter()
+                        .map(|&i| row_r[i] * row_s[i] / diag[i])
+                        .sum::<f64>();
                 }
                 for (c, &i) in z.iter().enumerate() {
                     k[(r, m + c)] = row_r[i];
                     k[(m + c, r)] = row_r[i];
                 }
-                rhs[r] = rhs_cons[r] - p.iter().map(|&i| row_r[i] * rhs_stat[free_pos(i)] / diag[i]).sum::<f64>();
+                rhs[r] = rhs_cons[r]
+                    - p.iter()
+                        .map(|&i| row_r[i] * rhs_stat[free_pos(i)] / diag[i])
+                        .sum::<f64>();
             }
             for (c, &i) in z.iter().enumerate() {
                 rhs[m + c] = rhs_stat[free_pos(i)];
@@ -116,7 +125,11 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
             let x = k.lu().solve(&rhs)?;
             let lambda: Vec<f64> = (0..m).map(|r| x[r]).collect();
             for &i in &p {
-                let jl: f64 = rows.iter().zip(&lambda).map(|((row, _, _), l)| row[i] * l).sum();
+                let jl: f64 = rows
+                    .iter()
+                    .zip(&lambda)
+                    .map(|((row, _, _), l)| row[i] * l)
+                    .sum();
                 d[i] = (rhs_stat[free_pos(i)] - jl) / diag[i];
             }
             for (c, &i) in z.iter().enumerate() {

@@ -20,8 +20,7 @@ use super::hessian::Curvature;
 use crate::error::{Error, Result};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
-    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus,
-    SupportedConeT,
+    DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, SolverStatus, SupportedConeT,
 };
 
 /// Data of one subproblem.
@@ -171,8 +170,20 @@ impl QpSubproblem {
     fn build(&self, p: Vec<f64>, q: &[f64], a: Vec<f64>, b: &[f64]) -> Result<DefaultSolver<f64>> {
         let nv = self.n + 2 * self.m_eq + self.m_in;
         let rows = self.m_eq + self.m_in + 2 * self.n + 2 * self.m_eq + self.m_in;
-        let pm = CscMatrix::new(nv, nv, self.p_pattern.0.clone(), self.p_pattern.1.clone(), p);
-        let am = CscMatrix::new(rows, nv, self.a_pattern.0.clone(), self.a_pattern.1.clone(), a);
+        let pm = CscMatrix::new(
+            nv,
+            nv,
+            self.p_pattern.0.clone(),
+            self.p_pattern.1.clone(),
+            p,
+        );
+        let am = CscMatrix::new(
+            rows,
+            nv,
+            self.a_pattern.0.clone(),
+            self.a_pattern.1.clone(),
+            a,
+        );
         let mut cones = Vec::new();
         if self.m_eq > 0 {
             cones.push(SupportedConeT::ZeroConeT(self.m_eq));
@@ -187,7 +198,10 @@ impl QpSubproblem {
     /// Solve the subproblem for `data`.
     pub fn solve(&mut self, data: &QpData) -> Result<QpSolution> {
         if data.curvature.is_dense() != self.dense {
-            return Err(Error::invalid("curvature", "does not match the QP's structure"));
+            return Err(Error::invalid(
+                "curvature",
+                "does not match the QP's structure",
+            ));
         }
         let (p, q, a, b) = self.values(data);
         let reused = match self.solver.as_mut() {

@@ -38,6 +38,10 @@ pub struct SqpSettings {
     pub max_iterations: usize,
     /// Tolerance on the scaled stationarity and complementarity.
     pub tolerance: f64,
+    /// A point whose KKT measures are below this counts as converged when no step can
+    /// reduce the merit function any further at the precision of the function values
+    /// (the line search fails there); the reported KKT error says how close it came.
+    pub acceptable_tolerance: f64,
     /// Tolerance on the scaled constraint violation.
     pub feasibility_tolerance: f64,
     pub hessian: HessianKind,
@@ -60,7 +64,8 @@ impl Default for SqpSettings {
     fn default() -> Self {
         SqpSettings {
             max_iterations: 300,
-            tolerance: 1e-6,
+            tolerance: 1e-8,
+            acceptable_tolerance: 1e-6,
             feasibility_tolerance: 1e-9,
             hessian: HessianKind::Auto,
             dense_limit: 64,
@@ -86,6 +91,7 @@ impl SqpSettings {
             }
         };
         positive("tolerance", self.tolerance)?;
+        positive("acceptable_tolerance", self.acceptable_tolerance)?;
         positive("feasibility_tolerance", self.feasibility_tolerance)?;
         positive("armijo", self.armijo)?;
         positive("elastic_penalty", self.elastic_penalty)?;
@@ -191,7 +197,8 @@ impl CostFunction for Merit<'_> {
         let x = self.clip(x);
         let t = Instant::now();
         let values = self.problem.borrow_mut().values(&x);
-        self.eval_time.set(self.eval_time.get() + t.elapsed().as_secs_f64());
+        self.eval_time
+            .set(self.eval_time.get() + t.elapsed().as_secs_f64());
         self.evaluations.set(self.evaluations.get() + 1);
         // A failed or non-finite evaluation is an unacceptable point, not an abort.
         let Ok(values) = values else {
@@ -266,7 +273,9 @@ impl Sqp {
             .collect();
 
         let t = Instant::now();
-        let first = problem.values(&x).and_then(|v| Ok((v, problem.gradients(&x)?)));
+        let first = problem
+            .values(&x)
+            .and_then(|v| Ok((v, problem.gradients(&x)?)));
         effort.evaluation_time_s += t.elapsed().as_secs_f64();
         effort.evaluations += 1;
         effort.gradient_evaluations += 1;
@@ -291,7 +300,11 @@ impl Sqp {
                 .zip(&scaling.constraints)
                 .map(|(v, s)| v * s)
                 .collect();
-            let g = grads.objective.iter().map(|v| v * scaling.objective).collect();
+            let g = grads
+                .objective
+                .iter()
+                .map(|v| v * scaling.objective)
+                .collect();
             let jac = grads
                 .jacobian
                 .iter()
@@ -344,13 +357,21 @@ impl Sqp {
             let step_lower: Vec<f64> = (0..n)
                 .map(|i| {
                     let l = lower[i] - point.x[i];
-                    if curved[i] { l.max(-limit(i)) } else { l }
+                    if curved[i] {
+                        l.max(-limit(i))
+                    } else {
+                        l
+                    }
                 })
                 .collect();
             let step_upper: Vec<f64> = (0..n)
                 .map(|i| {
                     let u = upper[i] - point.x[i];
-                    if curved[i] { u.min(limit(i)) } else { u }
+                    if curved[i] {
+                        u.min(limit(i))
+                    } else {
+                        u
+                    }
                 })
                 .collect();
             let rows = |idx: &[usize]| -> (Vec<f64>, Vec<Vec<f64>>) {
@@ -381,7 +402,8 @@ impl Sqp {
             effort.qp_solves += 1;
             let qp_ok = matches!(
                 sol.status,
-                clarabel::solver::SolverStatus::Solved | clarabel::solver::SolverStatus::AlmostSolved
+                clarabel::solver::SolverStatus::Solved
+                    | clarabel::solver::SolverStatus::AlmostSolved
             );
 
             // Multipliers in the constraint order.
@@ -446,6 +468,8 @@ impl Sqp {
                 // No descent: at this accuracy the point is as good as the QP can tell.
                 status = if sol.elastic_violation > s.feasibility_tolerance {
                     Status::Infeasible
+                } else if acceptable(&kkt, s) {
+                    Status::Converged
                 } else {
                     Status::LineSearchFailed
                 };
@@ -468,11 +492,10 @@ impl Sqp {
                 last: RefCell::new(None),
             };
             let slope_vector: Vec<f64> = d.iter().map(|v| v * slope / d_norm2).collect();
-            let mut search = BacktrackingLineSearch::new(
-                ArmijoCondition::new(s.armijo).map_err(argmin_error)?,
-            )
-            .rho(0.5)
-            .map_err(argmin_error)?;
+            let mut search =
+                BacktrackingLineSearch::new(ArmijoCondition::new(s.armijo).map_err(argmin_error)?)
+                    .rho(0.5)
+                    .map_err(argmin_error)?;
             use argmin::solver::linesearch::LineSearch;
             search.search_direction(d.clone());
             search.initial_step_length(1.0).map_err(argmin_error)?;
@@ -505,13 +528,24 @@ impl Sqp {
             effort.evaluation_time_s += merit.eval_time.get();
             let last = merit.last.into_inner();
             let it_alpha;
+            // A step too small to change x measurably is no progress either: at the
+            // precision of the function values the merit function is flat here.
+            let negligible = |x: &[f64]| {
+                x.iter()
+                    .zip(&point.x)
+                    .all(|(a, b)| (a - b).abs() <= 1e-13 * (1.0 + b.abs()))
+            };
             let (new_x, new_values) = match (accepted, last) {
-                (true, Some((x, v))) => {
+                (true, Some((x, v))) if !negligible(&x) => {
                     it_alpha = step_ratio(&point.x, &x, d);
                     (x, v)
                 }
                 _ => {
-                    status = Status::LineSearchFailed;
+                    status = if acceptable(&kkt, s) {
+                        Status::Converged
+                    } else {
+                        Status::LineSearchFailed
+                    };
                     let it = record(0.0, effort.evaluations, mu);
                     observe(&it);
                     history.push(it);
@@ -562,7 +596,13 @@ impl Sqp {
             let (g_new, g_old) = (lag(&new_point), lag(&point));
             // Secant pair on the curved variables only.
             let step: Vec<f64> = (0..n)
-                .map(|i| if curved[i] { new_point.x[i] - point.x[i] } else { 0.0 })
+                .map(|i| {
+                    if curved[i] {
+                        new_point.x[i] - point.x[i]
+                    } else {
+                        0.0
+                    }
+                })
                 .collect();
             let y: Vec<f64> = (0..n)
                 .map(|i| if curved[i] { g_new[i] - g_old[i] } else { 0.0 })
@@ -619,8 +659,16 @@ impl Sqp {
                 };
                 multipliers[i] = unscale(scaled * scaling.constraints[i]);
             }
-            zl = q.lower_multipliers.iter().map(|v| unscale(v.max(0.0))).collect();
-            zu = q.upper_multipliers.iter().map(|v| unscale(v.max(0.0))).collect();
+            zl = q
+                .lower_multipliers
+                .iter()
+                .map(|v| unscale(v.max(0.0)))
+                .collect();
+            zu = q
+                .upper_multipliers
+                .iter()
+                .map(|v| unscale(v.max(0.0)))
+                .collect();
         }
         OptimisationResult {
             status,
@@ -636,6 +684,13 @@ impl Sqp {
             effort,
         }
     }
+}
+
+/// Whether the KKT measures meet the acceptable tolerances.
+fn acceptable(kkt: &Kkt, s: &SqpSettings) -> bool {
+    kkt.stationarity <= s.acceptable_tolerance
+        && kkt.complementarity <= s.acceptable_tolerance
+        && kkt.feasibility <= s.feasibility_tolerance
 }
 
 /// KKT measures at `point` with the QP's multipliers.
@@ -656,7 +711,10 @@ fn measure_kkt(
     }
     let mut complementarity: f64 = 0.0;
     for i in 0..n {
-        let (zl, zu) = (sol.lower_multipliers[i].max(0.0), sol.upper_multipliers[i].max(0.0));
+        let (zl, zu) = (
+            sol.lower_multipliers[i].max(0.0),
+            sol.upper_multipliers[i].max(0.0),
+        );
         r[i] += zu - zl;
         complementarity = complementarity
             .max(zl * (point.x[i] - lower[i]).abs())

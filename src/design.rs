@@ -215,10 +215,10 @@ impl LinkDesignProblem {
             ));
         }
         match spec.goal {
-            Goal::MaxFrequency { mode, .. } if mode == 0 => {
+            Goal::MaxFrequency { mode: 0, .. } => {
                 return Err(Error::invalid("optimise.mode", "modes are numbered from 1"))
             }
-            Goal::MaxBandwidth { lower_mode, .. } if lower_mode == 0 => {
+            Goal::MaxBandwidth { lower_mode: 0, .. } => {
                 return Err(Error::invalid("optimise.mode", "modes are numbered from 1"))
             }
             _ => {}

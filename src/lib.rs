@@ -8,6 +8,7 @@
 //! [`report`] runs the standard analyses of a problem.
 
 pub mod analysis;
+pub mod bench;
 pub mod design;
 pub mod error;
 pub mod export;

@@ -42,6 +42,20 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Time the optimiser on the thesis problems and over element counts.
+    Bench {
+        /// Problem files to time (default: every problems/thesis-*.toml with [optimise]).
+        files: Vec<PathBuf>,
+        /// Runs per problem; the median is reported.
+        #[arg(long, default_value_t = 5)]
+        repeat: usize,
+        /// Also run the scaling study (max f1 and min tip deflection at these element
+        /// counts).
+        #[arg(long, value_delimiter = ',')]
+        scaling: Vec<usize>,
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
     /// Compare every analytic sensitivity with central differences at a perturbed design.
     CheckGradients {
         file: PathBuf,
@@ -141,6 +155,69 @@ fn run() -> Result<i32> {
             );
             println!("  wrote {}", out.display());
             Ok(if converged { 0 } else { 2 })
+        }
+        Command::Bench {
+            files,
+            repeat,
+            scaling,
+            json,
+        } => {
+            let files = if files.is_empty() {
+                let mut f: Vec<PathBuf> = std::fs::read_dir("problems")
+                    .context("listing problems/")?
+                    .filter_map(|e| e.ok().map(|e| e.path()))
+                    .filter(|p| {
+                        p.extension().is_some_and(|x| x == "toml")
+                            && std::fs::read_to_string(p).is_ok_and(|t| t.contains("[optimise]"))
+                    })
+                    .collect();
+                f.sort();
+                f
+            } else {
+                files
+            };
+            let mut rows = Vec::new();
+            println!(
+                "{:<42} {:>5} {:>9} {:>12} {:>5} {:>6} {:>12} {:>8}",
+                "problem", "n", "status", "median (ms)", "iter", "evals", "1 eval (ms)", "ratio"
+            );
+            let print = |r: &linkopt::bench::BenchRow| {
+                println!(
+                    "{:<42} {:>5} {:>9} {:>12.3} {:>5} {:>6} {:>12.4} {:>8.1}",
+                    r.problem,
+                    r.n_elements,
+                    if r.status == "converged" {
+                        "ok"
+                    } else {
+                        r.status.as_str()
+                    },
+                    r.median_time_s * 1e3,
+                    r.iterations,
+                    r.evaluations,
+                    r.baseline_evaluation_s * 1e3,
+                    r.time_in_evaluations
+                );
+            };
+            for f in &files {
+                let r = linkopt::bench::bench_problem(f, None, repeat)?;
+                print(&r);
+                rows.push(r);
+            }
+            for &n in &scaling {
+                for f in [
+                    "problems/thesis-prob2-max-beam-f1.toml",
+                    "problems/thesis-prob1-min-tip-deflection.toml",
+                ] {
+                    let reps = if n <= 100 { repeat } else { 1 };
+                    let r = linkopt::bench::bench_problem(Path::new(f), Some(n), reps)?;
+                    print(&r);
+                    rows.push(r);
+                }
+            }
+            if let Some(path) = json {
+                linkopt::io::write_atomic(&path, linkopt::io::to_json(&rows).as_bytes())?;
+            }
+            Ok(0)
         }
         Command::CheckGradients {
             file,

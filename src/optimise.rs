@@ -86,7 +86,7 @@ pub fn optimise_spec(
     settings: SqpSettings,
     observe: &mut dyn FnMut(&Iteration),
 ) -> Result<OptimisedDesign> {
-    let mut nlp = LinkDesignProblem::new(spec.clone())?;
+    let mut nlp = LinkDesignProblem::new(spec.clone()).map_err(|e| e.in_file(&problem.file))?;
     let start_ratios = nlp.ratios_of(start_m);
     let x0 = nlp.start_point(&start_ratios)?;
     let result = Sqp::new(settings).run(&mut nlp, &x0, observe)?;

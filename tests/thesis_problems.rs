@@ -138,3 +138,29 @@ fn section_3_7_5_higher_modes_and_bandwidth() {
     let bw = |r: &linkopt::report::CaseReport| r.beam_frequencies_hz[1] - r.beam_frequencies_hz[0];
     assert!(bw(&d.report) > 1.3 * bw(&d.uniform));
 }
+
+#[test]
+fn committed_results_are_what_the_code_produces() {
+    // results/NAME/summary.json is the exported result of problems/NAME.toml: rerunning
+    // gives the same optimum.
+    let mut checked = 0;
+    for entry in std::fs::read_dir("results").unwrap() {
+        let dir = entry.unwrap().path();
+        if !dir.is_dir() {
+            continue;
+        }
+        let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+        let saved: serde_json::Value = serde_json::from_str(&text).unwrap();
+        assert_eq!(saved["status"], "converged", "{name}");
+        let (_, d) = run(&name);
+        let objective = saved["objective"].as_f64().unwrap();
+        let (_, now) = linkopt::optimise::objective_of(&d.spec.goal, &d.report);
+        assert!(
+            ((now - objective) / objective).abs() <= 1e-9,
+            "{name}: {now} vs {objective}"
+        );
+        checked += 1;
+    }
+    assert_eq!(checked, 11);
+}

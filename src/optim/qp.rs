@@ -60,8 +60,8 @@ pub struct QpSubproblem {
     dense: bool,
     p_pattern: (Vec<usize>, Vec<usize>),
     a_pattern: (Vec<usize>, Vec<usize>),
-    solver: Option<DefaultSolver<f64>>,
-    pub tolerance: f64,
+    /// Reusable clarabel solvers: [loose, tight].
+    solvers: [Option<DefaultSolver<f64>>; 2],
 }
 
 impl QpSubproblem {
@@ -108,22 +108,22 @@ impl QpSubproblem {
             dense,
             p_pattern,
             a_pattern: (colptr, rowval),
-            solver: None,
-            tolerance: 1e-9,
+            solvers: [None, None],
         }
     }
 
-    fn settings(&self) -> DefaultSettings<f64> {
+    /// Loose settings only need to reveal the active set for [`super::polish`]; tight ones
+    /// serve when polishing fails. Near convergence the QP's optimal value is tiny (of the
+    /// order of the squared step), so the tight absolute gap tolerance is far below it.
+    fn settings(tight: bool) -> DefaultSettings<f64> {
+        let (gap_abs, rel) = if tight { (1e-14, 1e-9) } else { (1e-9, 1e-7) };
         DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
-            // Near convergence the QP's optimal value is tiny (of the order of the squared
-            // step): an absolute gap tolerance must be far below it or the step's descent
-            // is lost in the solver's noise.
-            .tol_gap_abs(1e-14)
-            .tol_gap_rel(self.tolerance)
-            .tol_feas(self.tolerance)
-            .tol_ktratio(1e-8)
+            .tol_gap_abs(gap_abs)
+            .tol_gap_rel(rel)
+            .tol_feas(rel)
+            .tol_ktratio(if tight { 1e-8 } else { 1e-6 })
             .max_iter(100)
             .build()
             .expect("valid clarabel settings")
@@ -167,7 +167,14 @@ impl QpSubproblem {
         (p, q, a, b)
     }
 
-    fn build(&self, p: Vec<f64>, q: &[f64], a: Vec<f64>, b: &[f64]) -> Result<DefaultSolver<f64>> {
+    fn build(
+        &self,
+        p: Vec<f64>,
+        q: &[f64],
+        a: Vec<f64>,
+        b: &[f64],
+        tight: bool,
+    ) -> Result<DefaultSolver<f64>> {
         let nv = self.n + 2 * self.m_eq + self.m_in;
         let rows = self.m_eq + self.m_in + 2 * self.n + 2 * self.m_eq + self.m_in;
         let pm = CscMatrix::new(
@@ -189,13 +196,16 @@ impl QpSubproblem {
             cones.push(SupportedConeT::ZeroConeT(self.m_eq));
         }
         cones.push(SupportedConeT::NonnegativeConeT(rows - self.m_eq));
-        DefaultSolver::new(&pm, q, &am, b, &cones, self.settings()).map_err(|e| Error::Numerical {
-            routine: "QP subproblem",
-            reason: format!("clarabel refused the problem: {e:?}"),
+        DefaultSolver::new(&pm, q, &am, b, &cones, Self::settings(tight)).map_err(|e| {
+            Error::Numerical {
+                routine: "QP subproblem",
+                reason: format!("clarabel refused the problem: {e:?}"),
+            }
         })
     }
 
-    /// Solve the subproblem for `data`.
+    /// Solve the subproblem for `data`: a loose interior-point solve polished on its active
+    /// set, or, if that polish is inconsistent, a tight solve (polished if possible).
     pub fn solve(&mut self, data: &QpData) -> Result<QpSolution> {
         if data.curvature.is_dense() != self.dense {
             return Err(Error::invalid(
@@ -203,8 +213,18 @@ impl QpSubproblem {
                 "does not match the QP's structure",
             ));
         }
+        let loose = self.solve_ipm(data, false)?;
+        if let Some(p) = super::polish::polish(data, &loose) {
+            return Ok(p);
+        }
+        let tight = self.solve_ipm(data, true)?;
+        Ok(super::polish::polish(data, &tight).unwrap_or(tight))
+    }
+
+    fn solve_ipm(&mut self, data: &QpData, tight: bool) -> Result<QpSolution> {
+        let slot = usize::from(tight);
         let (p, q, a, b) = self.values(data);
-        let reused = match self.solver.as_mut() {
+        let reused = match self.solvers[slot].as_mut() {
             Some(solver) => {
                 let ok = solver.update_P(&p).is_ok()
                     && solver.update_A(&a).is_ok()
@@ -223,11 +243,14 @@ impl QpSubproblem {
             None => false,
         };
         if !reused {
-            let mut solver = self.build(p, &q, a, &b)?;
+            let mut solver = self.build(p, &q, a, &b, tight)?;
             solver.solve();
-            self.solver = Some(solver);
+            self.solvers[slot] = Some(solver);
         }
-        let sol = &self.solver.as_ref().expect("solver just built").solution;
+        let sol = &self.solvers[slot]
+            .as_ref()
+            .expect("solver just built")
+            .solution;
         let (n, m_eq, m_in) = (self.n, self.m_eq, self.m_in);
         let z = &sol.z;
         let x = &sol.x;

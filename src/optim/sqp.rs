@@ -252,7 +252,7 @@ impl Sqp {
             ));
         }
         for i in 0..n {
-            if !(lower[i] <= upper[i]) {
+            if lower[i].is_nan() || upper[i].is_nan() || lower[i] > upper[i] {
                 return Err(Error::invalid(
                     format!("bounds[{i}]"),
                     format!("lower bound {} exceeds upper bound {}", lower[i], upper[i]),
@@ -279,10 +279,7 @@ impl Sqp {
         effort.evaluation_time_s += t.elapsed().as_secs_f64();
         effort.evaluations += 1;
         effort.gradient_evaluations += 1;
-        let (values0, grads0) = match first {
-            Ok(v) => v,
-            Err(e) => return Err(e),
-        };
+        let (values0, grads0) = first?;
         let inf_norm = |v: &[f64]| v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
         let scaling = Scaling {
             objective: 1.0 / inf_norm(&grads0.objective).max(1e-8),
@@ -342,11 +339,11 @@ impl Sqp {
         };
         let curved: Vec<bool> = problem.linear_variables().iter().map(|l| !l).collect();
         let mut curvature = Curvature::identity_on(&curved, dense);
+        let mut first_update = true;
         let mut move_limit = s.move_limit;
         let mut qp = QpSubproblem::new(n, eq.len(), ineq.len(), dense);
         let mut mu: f64 = 1.0;
         let mut history = Vec::new();
-        let mut first_update = true;
         let mut status = Status::MaxIterations;
         let mut last_qp: Option<QpSolution> = None;
         let mut kkt = Kkt::default();
@@ -394,10 +391,7 @@ impl Sqp {
                 step_upper: &step_upper,
                 elastic_penalty: s.elastic_penalty,
             };
-            let mut sol = qp.solve(&data)?;
-            if let Some(polished) = super::polish::polish(&data, &sol) {
-                sol = polished;
-            }
+            let sol = qp.solve(&data)?;
             effort.qp_time_s += t.elapsed().as_secs_f64();
             effort.qp_solves += 1;
             let qp_ok = matches!(

@@ -53,7 +53,10 @@ fn scaling(c: &mut Criterion) {
     let mut group = c.benchmark_group("scaling");
     group.sample_size(10);
     for (name, sizes) in [
-        ("thesis-prob1-min-tip-deflection", &[20usize, 100, 500, 2000][..]),
+        (
+            "thesis-prob1-min-tip-deflection",
+            &[20usize, 100, 500, 2000][..],
+        ),
         // At 2000 elements max f1 runs into its iteration limit (about 6 s); see README.
         ("thesis-prob2-max-beam-f1", &[20, 100, 500][..]),
     ] {

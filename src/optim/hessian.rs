@@ -107,8 +107,10 @@ impl Curvature {
         }
         let sy: f64 = s.iter().zip(y).map(|(a, b)| a * b).sum();
         let yy: f64 = y.iter().map(|a| a * a).sum();
-        if first && sy > 0.0 {
-            let gamma = yy / sy;
+        if first {
+            // Along a step of negative curvature the Shanno-Phua factor is undefined; the
+            // size of the gradient change per unit step still sets the model's scale.
+            let gamma = if sy > 0.0 { yy / sy } else { (yy / ss).sqrt() };
             match self {
                 Curvature::Dense(b) => {
                     for i in 0..b.nrows() {

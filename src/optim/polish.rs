@@ -86,7 +86,7 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
                 }
             }
             let rhs = DVector::from_iterator(size, rhs_stat.iter().chain(&rhs_cons).copied());
-            let x = k.lu().solve(&rhs)?;
+            let x = solve_small(k, rhs)?;
             for (a, &i) in free.iter().enumerate() {
                 d[i] = x[a];
             }
@@ -122,7 +122,7 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
             for (c, &i) in z.iter().enumerate() {
                 rhs[m + c] = rhs_stat[free_pos(i)];
             }
-            let x = k.lu().solve(&rhs)?;
+            let x = solve_small(k, rhs)?;
             let lambda: Vec<f64> = (0..m).map(|r| x[r]).collect();
             for &i in &p {
                 let jl: f64 = rows
@@ -205,6 +205,14 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
         status: sol.status,
         iterations: sol.iterations,
     })
+}
+
+/// Solve a small dense system (empty systems have the empty solution).
+fn solve_small(k: DMatrix<f64>, rhs: DVector<f64>) -> Option<DVector<f64>> {
+    if rhs.is_empty() {
+        return Some(rhs);
+    }
+    k.lu().solve(&rhs)
 }
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -535,7 +535,9 @@ impl Sqp {
                     (x, v)
                 }
                 _ => {
-                    status = if acceptable(&kkt, s) {
+                    status = if sol.elastic_violation > s.feasibility_tolerance {
+                        Status::Infeasible
+                    } else if acceptable(&kkt, s) {
                         Status::Converged
                     } else {
                         Status::LineSearchFailed

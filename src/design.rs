@@ -19,7 +19,9 @@
 //! Constraints: mass = α·M or mass ≤ α·M (M the reference link's mass), optionally static
 //! tip deflection ≤ δ₀; bounds on every diameter.
 
-use crate::analysis::{solve_modes, solve_static, tip_force, ModalSettings, Modes, StaticResponse};
+use crate::analysis::{
+    solve_modes_from, solve_static, tip_force, ModalSettings, Modes, StaticResponse,
+};
 use crate::error::{Error, Result};
 use crate::fem::{Hub, Joint, Link, Model, Payload, Section, Support, System};
 use crate::optim::{ConstraintKind, Gradients, NlpProblem, Values};
@@ -343,16 +345,26 @@ impl LinkDesignProblem {
             )?);
         }
         let want = configuration_of(&self.spec.goal);
+        // Warm starts from the last analysed design: consecutive designs of an
+        // optimisation are close, so the previous subspace is nearly invariant.
+        let warm = |m: Option<&ModalState>| m.map(|m| m.modes.subspace.clone());
+        let previous_beam = warm(self.state.as_ref().and_then(|s| s.beam.as_ref()));
+        let previous_system = warm(self.state.as_ref().and_then(|s| s.system.as_ref()));
         if want == Some(Configuration::Beam) || self.state.is_none() {
             beam = Some(ModalState {
-                modes: solve_modes(&self.clamped, count, &self.modal)?,
+                modes: solve_modes_from(
+                    &self.clamped,
+                    count,
+                    &self.modal,
+                    previous_beam.as_deref(),
+                )?,
             });
         }
         if let Some(sys) = self.on_hub.as_mut() {
             if want == Some(Configuration::System) || self.state.is_none() {
                 sys.set_design(&design)?;
                 system = Some(ModalState {
-                    modes: solve_modes(sys, count, &self.modal)?,
+                    modes: solve_modes_from(sys, count, &self.modal, previous_system.as_deref())?,
                 });
             }
         }

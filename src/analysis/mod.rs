@@ -4,5 +4,5 @@ pub mod analytic;
 pub mod modal;
 pub mod statics;
 
-pub use modal::{solve_modes, ModalSettings, Modes};
+pub use modal::{solve_modes, solve_modes_from, ModalSettings, Modes};
 pub use statics::{solve_static, tip_force, StaticResponse};

@@ -60,6 +60,8 @@ pub struct Modes {
     pub rigid_body_modes: usize,
     /// Subspace iterations used.
     pub iterations: usize,
+    /// The final trial subspace (chain coordinates): a warm start for a nearby design.
+    pub subspace: Vec<Vec<f64>>,
 }
 
 impl Modes {
@@ -90,6 +92,18 @@ impl Modes {
 
 /// The rigid-body modes and the lowest `count` elastic modes of `system`.
 pub fn solve_modes(system: &System, count: usize, settings: &ModalSettings) -> Result<Modes> {
+    solve_modes_from(system, count, settings, None)
+}
+
+/// As [`solve_modes`], starting the subspace iteration from `start` (typically
+/// [`Modes::subspace`] of a nearby design), which saves most iterations inside an
+/// optimisation loop. The start only changes how fast the iteration converges.
+pub fn solve_modes_from(
+    system: &System,
+    count: usize,
+    settings: &ModalSettings,
+    start: Option<&[Vec<f64>]>,
+) -> Result<Modes> {
     let n = system.n_dofs();
     let rigid = mass_orthonormal_rigid_modes(system);
     let r = rigid.len();
@@ -108,51 +122,62 @@ pub fn solve_modes(system: &System, count: usize, settings: &ModalSettings) -> R
     // Mode k converges like (λ_k/λ_{p+1}) per iteration; for beams (λ ∝ k⁴) p = 2k is ample.
     let p = (2 * count).max(count + 4).min(n - r);
     let m_rigid: Vec<Vec<f64>> = rigid.iter().map(|v| chain_mass(system, v)).collect();
-    let mut scratch = vec![0.0; 2 * n];
 
     // Deterministic, well-spread start vectors.
     let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
     let mut x = Mat::<f64>::from_fn(n, p, |_, _| next_random(&mut seed));
+    if let Some(start) = start {
+        for (c, v) in start.iter().take(p).enumerate() {
+            if v.len() == n && v.iter().all(|a| a.is_finite()) {
+                x.col_as_slice_mut(c).copy_from_slice(v);
+            }
+        }
+    }
     for c in 0..p {
         remove_rigid(x.col_as_slice_mut(c), &rigid, &m_rigid);
     }
 
     let mut theta: Vec<f64> = vec![f64::INFINITY; p];
     let mut mx = Mat::<f64>::zeros(n, p);
+    let mut b = Mat::<f64>::zeros(n, p);
     let mut y = Mat::<f64>::zeros(n, p);
     let mut my = Mat::<f64>::zeros(n, p);
     let mut d = vec![0.0; n];
     let mut md = vec![0.0; n];
+    let mut block = BlockBuffers::new(n, p);
+    block.mass_mul(system, &x, &mut mx);
     let mut iterations = 0;
     let mut residuals: Vec<f64> = Vec::new();
     loop {
         iterations += 1;
         for c in 0..p {
-            // B = M X, in the range of K: no load on the rigid-body coordinates.
-            let mxc = mx.col_as_slice_mut(c);
-            system.chain_mass_mul_with(x.col_as_slice(c), mxc, &mut scratch);
+            // B = M X in the range of K (no load on the rigid-body coordinates), then
+            // Y = K⁺ B, M-orthogonal to the rigid-body modes.
+            let bc = b.col_as_slice_mut(c);
+            bc.copy_from_slice(mx.col_as_slice(c));
             for (v, mv) in rigid.iter().zip(&m_rigid) {
-                axpy(-dot(v, mxc), mv, mxc);
+                axpy(-dot(v, bc), mv, bc);
             }
-            // Y = K⁺ B, then M-orthogonal to the rigid-body modes.
             let yc = y.col_as_slice_mut(c);
-            yc.copy_from_slice(mx.col_as_slice(c));
+            yc.copy_from_slice(b.col_as_slice(c));
             system.chain_stiffness_solve_in_place(yc);
             remove_rigid(yc, &rigid, &m_rigid);
-            system.chain_mass_mul_with(y.col_as_slice(c), my.col_as_slice_mut(c), &mut scratch);
         }
-        // Residuals of the current Ritz pairs: ‖θ y − x‖_M for the wanted modes. The
-        // residual has a rounding floor that grows with the conditioning of the design
-        // (about 1e-11 for a link with a near-hinge); once it stops falling below 1e-7 the
-        // pairs are as accurate as the arithmetic allows.
+        block.mass_mul(system, &y, &mut my);
+        // Residuals of the current Ritz pairs: ‖θ y − x‖_M for the wanted modes, with
+        // M(θy − x) = θ·My − Mx from products already at hand. The residual has a
+        // rounding floor that grows with the conditioning of the design (about 1e-11 for
+        // a link with a near-hinge); once it stops falling below 1e-7 the pairs are as
+        // accurate as the arithmetic allows.
         let converged = iterations > 1 && {
             let mut worst: f64 = 0.0;
             for c in 0..count {
                 let (yc, xc) = (y.col_as_slice(c), x.col_as_slice(c));
+                let (myc, mxc) = (my.col_as_slice(c), mx.col_as_slice(c));
                 for i in 0..n {
                     d[i] = theta[c] * yc[i] - xc[i];
+                    md[i] = theta[c] * myc[i] - mxc[i];
                 }
-                system.chain_mass_mul_with(&d, &mut md, &mut scratch);
                 worst = worst.max(dot(&d, &md).max(0.0).sqrt());
             }
             residuals.push(worst);
@@ -160,27 +185,33 @@ pub fn solve_modes(system: &System, count: usize, settings: &ModalSettings) -> R
             let stalled = k > 4 && worst < 1e-7 && worst > 0.5 * residuals[k - 4];
             worst <= settings.tolerance || stalled
         };
-        // Rayleigh-Ritz in span(Y): Yᵀ K Y = Yᵀ M X and Yᵀ M Y. Once X holds approximate
+        // Rayleigh-Ritz in span(Y): Yᵀ K Y = Yᵀ B and Yᵀ M Y. Once X holds approximate
         // eigenvectors, Y's columns are nearly M-orthogonal and only differ in scale, so a
         // diagonal scaling makes Yᵀ M Y close to I. From random starts (the first
         // iteration) they all lean towards the first mode instead; then Y is
         // M-orthonormalised explicitly first.
-        let mut ritz_pair = scaled_ritz(&y, &mx, &my)?;
+        let mut ritz_pair = scaled_ritz(&y, &b, &my)?;
         if ritz_pair.is_none() {
-            orthonormalise(
-                system, &mut y, &mut mx, &mut my, &rigid, &m_rigid, &mut seed,
-            )?;
-            ritz_pair = scaled_ritz(&y, &mx, &my)?;
+            orthonormalise(system, &mut y, &mut b, &mut my, &rigid, &m_rigid, &mut seed)?;
+            ritz_pair = scaled_ritz(&y, &b, &my)?;
         }
         let (values, z) = ritz_pair.ok_or_else(|| Error::Numerical {
             routine: "subspace iteration",
             reason: "trial vectors stayed linearly dependent".to_string(),
         })?;
-        // X ← Y Z.
+        // X ← Y Z and M X = (M Y) Z.
         matmul(
             x.as_mut(),
             Accum::Replace,
             y.as_ref(),
+            z.as_ref(),
+            1.0,
+            Par::Seq,
+        );
+        matmul(
+            mx.as_mut(),
+            Accum::Replace,
+            my.as_ref(),
             z.as_ref(),
             1.0,
             Par::Seq,
@@ -232,6 +263,7 @@ pub fn solve_modes(system: &System, count: usize, settings: &ModalSettings) -> R
         chain_shapes,
         rigid_body_modes: r,
         iterations,
+        subspace: (0..p).map(|c| x.col_as_slice(c).to_vec()).collect(),
     })
 }
 
@@ -240,8 +272,8 @@ pub fn solve_modes(system: &System, count: usize, settings: &ModalSettings) -> R
 /// for its Cholesky factor to be trusted (condition above ~1e8).
 fn scaled_ritz(y: &Mat<f64>, ky: &Mat<f64>, my: &Mat<f64>) -> Result<Option<(Vec<f64>, Mat<f64>)>> {
     let p = y.ncols();
-    let gram = y.transpose() * my;
-    let stiff = y.transpose() * ky;
+    let gram = transpose_times(y, my);
+    let stiff = transpose_times(y, ky);
     let mut scale = vec![0.0; p];
     for (c, s) in scale.iter_mut().enumerate() {
         let g = gram[(c, c)];
@@ -281,6 +313,55 @@ fn scaled_ritz(y: &Mat<f64>, ky: &Mat<f64>, my: &Mat<f64>) -> Result<Option<(Vec
         values,
         Mat::from_fn(p, p, |i, j| z[(i, j)] * scale[i]),
     )))
+}
+
+/// Aᵀ B, sequentially (the result must not depend on the thread count).
+fn transpose_times(a: &Mat<f64>, b: &Mat<f64>) -> Mat<f64> {
+    let mut out = Mat::<f64>::zeros(a.ncols(), b.ncols());
+    matmul(
+        out.as_mut(),
+        Accum::Replace,
+        a.transpose(),
+        b.as_ref(),
+        1.0,
+        Par::Seq,
+    );
+    out
+}
+
+/// Row-major buffers for multiplying all trial vectors by M_c at once.
+struct BlockBuffers {
+    width: usize,
+    rows_in: Vec<f64>,
+    rows_out: Vec<f64>,
+    scratch: Vec<f64>,
+}
+
+impl BlockBuffers {
+    fn new(n: usize, width: usize) -> Self {
+        BlockBuffers {
+            width,
+            rows_in: vec![0.0; n * width],
+            rows_out: vec![0.0; n * width],
+            scratch: vec![0.0; 2 * n * width],
+        }
+    }
+
+    /// out = M_c a for column-major n × width matrices.
+    fn mass_mul(&mut self, system: &System, a: &Mat<f64>, out: &mut Mat<f64>) {
+        let w = self.width;
+        for c in 0..w {
+            for (i, v) in a.col_as_slice(c).iter().enumerate() {
+                self.rows_in[i * w + c] = *v;
+            }
+        }
+        system.chain_mass_mul_rows(&self.rows_in, &mut self.rows_out, w, &mut self.scratch);
+        for c in 0..w {
+            for (i, v) in out.col_as_slice_mut(c).iter_mut().enumerate() {
+                *v = self.rows_out[i * w + c];
+            }
+        }
+    }
 }
 
 /// M-orthonormalise Y by modified Gram-Schmidt, twice, applying the same column operations

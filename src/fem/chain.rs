@@ -79,6 +79,69 @@ impl System {
         }
     }
 
+    /// Q = T C for `width` chain vectors stored row by row (entry (i, j) at i·width + j).
+    pub fn chain_to_nodal_rows(&self, c: &[f64], q: &mut [f64], width: usize) {
+        let row = |i: usize| i * width..(i + 1) * width;
+        if let Some(r) = self.rotor_dof {
+            q[row(r)].copy_from_slice(&c[row(r)]);
+        }
+        if let Some(h) = self.hub_dof {
+            for j in 0..width {
+                q[h * width + j] =
+                    c[h * width + j] + self.rotor_dof.map_or(0.0, |r| c[r * width + j]);
+            }
+        }
+        let mut w = vec![0.0; width];
+        let mut t = vec![0.0; width];
+        for (e, &h) in self.link.element_lengths_m.iter().enumerate() {
+            let i = self.first_node_dof + 2 * e;
+            for j in 0..width {
+                w[j] += h * t[j] + c[i * width + j];
+                t[j] += c[(i + 1) * width + j];
+                q[i * width + j] = w[j];
+                q[(i + 1) * width + j] = t[j];
+            }
+        }
+    }
+
+    /// G_c = Tᵀ G_q for `width` vectors stored row by row.
+    pub fn nodal_to_chain_forces_rows(&self, g: &[f64], out: &mut [f64], width: usize) {
+        let hs = &self.link.element_lengths_m;
+        let mut gw_next = vec![0.0; width];
+        let mut gt_next = vec![0.0; width];
+        let mut h_next = 0.0;
+        for e in (0..hs.len()).rev() {
+            let i = self.first_node_dof + 2 * e;
+            for j in 0..width {
+                let gw = g[i * width + j] + gw_next[j];
+                let gt = g[(i + 1) * width + j] + gt_next[j] + h_next * gw_next[j];
+                out[i * width + j] = gw;
+                out[(i + 1) * width + j] = gt;
+                gw_next[j] = gw;
+                gt_next[j] = gt;
+            }
+            h_next = hs[e];
+        }
+        for j in 0..width {
+            if let Some(h) = self.hub_dof {
+                out[h * width + j] = g[h * width + j];
+            }
+            if let Some(r) = self.rotor_dof {
+                out[r * width + j] =
+                    g[r * width + j] + self.hub_dof.map_or(0.0, |h| g[h * width + j]);
+            }
+        }
+    }
+
+    /// Y = M_c X for `width` chain vectors stored row by row; `scratch` holds
+    /// 2·n_dofs·width values.
+    pub fn chain_mass_mul_rows(&self, x: &[f64], y: &mut [f64], width: usize, scratch: &mut [f64]) {
+        let (q, f) = scratch.split_at_mut(self.n_dofs * width);
+        self.chain_to_nodal_rows(x, q, width);
+        self.mass_mul_rows(q, f, width);
+        self.nodal_to_chain_forces_rows(f, y, width);
+    }
+
     /// y = M_c x = Tᵀ M T x.
     pub fn chain_mass_mul(&self, x: &[f64], y: &mut [f64]) {
         let mut scratch = vec![0.0; 2 * self.n_dofs];
@@ -103,9 +166,8 @@ impl System {
         if let (Some(h), Some(k)) = (self.hub_dof, self.joint_stiffness) {
             x[h] /= k;
         }
-        for (e, p) in self.props.iter().enumerate() {
+        for (e, f) in self.flexibilities.iter().enumerate() {
             let i = self.first_node_dof + 2 * e;
-            let f = self.element.clamped_flexibility(p);
             let u = f * Vector2::new(x[i], x[i + 1]);
             x[i] = u[0];
             x[i + 1] = u[1];

@@ -88,6 +88,9 @@ pub struct System {
     pub(crate) element: Arc<dyn BeamElement>,
     pub(crate) link: Link,
     pub(crate) props: Vec<ElementProperties>,
+    /// Cantilever flexibility of each element at the current design (see
+    /// [`super::chain`]), kept with the design because every solve needs it.
+    pub(crate) flexibilities: Vec<nalgebra::Matrix2<f64>>,
     /// Elastic DOFs of each element (for K and strain energy).
     pub(crate) stiffness_maps: Vec<DofMap>,
     /// Absolute motion of each element (for M and kinetic energy).
@@ -312,6 +315,7 @@ impl System {
             tip_dofs: (tip_w, tip_t),
             element: Arc::new(EulerBernoulli),
             props: Vec::new(),
+            flexibilities: Vec::new(),
             link: link.clone(),
             stiffness_maps,
             mass_maps,
@@ -349,6 +353,11 @@ impl System {
         self.link.design.copy_from_slice(design);
         self.props = (0..self.link.n_elements())
             .map(|e| self.link.element_properties(e))
+            .collect();
+        self.flexibilities = self
+            .props
+            .iter()
+            .map(|p| self.element.clamped_flexibility(p))
             .collect();
         self.k_values.iter_mut().for_each(|v| *v = 0.0);
         self.m_values.iter_mut().for_each(|v| *v = 0.0);
@@ -465,6 +474,23 @@ impl System {
     /// y = M x.
     pub fn mass_mul(&self, x: &[f64], y: &mut [f64]) {
         csc_mul(&self.m_pattern, &self.m_values, x, y);
+    }
+
+    /// Y = M X for `width` vectors stored row by row (entry (i, j) at i·width + j), so that
+    /// each matrix entry is loaded once for all vectors.
+    pub fn mass_mul_rows(&self, x: &[f64], y: &mut [f64], width: usize) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        let p = &self.m_pattern;
+        for c in 0..p.n {
+            let xc = &x[c * width..(c + 1) * width];
+            for k in p.col_ptr[c]..p.col_ptr[c + 1] {
+                let v = self.m_values[k];
+                let r = p.row_idx[k];
+                for (yi, xi) in y[r * width..(r + 1) * width].iter_mut().zip(xc) {
+                    *yi += v * xi;
+                }
+            }
+        }
     }
 
     /// qᵀ K q as a sum of element strain energies and spring energies (each term ≥ 0).

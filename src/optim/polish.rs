@@ -25,7 +25,7 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
         return None;
     }
     let n = data.gradient.len();
-    let (m_eq, m_in) = (data.eq_values.len(), data.in_values.len());
+    let m_in = data.in_values.len();
     let d0 = &sol.step;
     // Fixed variables: at lower (−1), at upper (+1), free (0).
     let mut fixed = vec![0i8; n];
@@ -41,17 +41,61 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
             fixed[i] = -1;
         }
     }
-    // Active constraints: all equalities, inequalities whose multiplier exceeds the slack.
-    let mut rows: Vec<(&[f64], f64, bool)> = Vec::new(); // (row, value, is inequality)
+    // Active inequalities: those whose multiplier exceeds the slack.
     let mut active_in = vec![false; m_in];
-    for k in 0..m_eq {
-        rows.push((&data.eq_jacobian[k], data.eq_values[k], false));
-    }
     for k in 0..m_in {
         let slack = -(data.in_values[k] + dot(&data.in_jacobian[k], d0));
         if sol.in_multipliers[k] > slack.max(0.0) && sol.in_multipliers[k] > 0.0 {
             active_in[k] = true;
-            rows.push((&data.in_jacobian[k], data.in_values[k], true));
+        }
+    }
+    // The interior-point solution may misjudge a few members of the active set; each
+    // pass moves the variables and constraints that the direct solve shows on the wrong
+    // side, as an active-set method would, and solves again.
+    for _pass in 0..10 {
+        match solve_on(data, sol, &fixed, &active_in) {
+            Ok(p) => return Some(p),
+            Err(changes) if !changes.is_empty() => {
+                for change in changes {
+                    match change {
+                        Change::Fix(i, side) => fixed[i] = side,
+                        Change::Free(i) => fixed[i] = 0,
+                        Change::Activate(k) => active_in[k] = true,
+                        Change::Deactivate(k) => active_in[k] = false,
+                    }
+                }
+            }
+            Err(_) => return None,
+        }
+    }
+    None
+}
+
+/// A correction of the active set found by a direct solve.
+enum Change {
+    Fix(usize, i8),
+    Free(usize),
+    Activate(usize),
+    Deactivate(usize),
+}
+
+/// The equality-constrained QP on the given active set, or every inconsistency found
+/// (none when the system cannot be solved at all).
+fn solve_on(
+    data: &QpData,
+    sol: &QpSolution,
+    fixed: &[i8],
+    active_in: &[bool],
+) -> Result<QpSolution, Vec<Change>> {
+    let n = data.gradient.len();
+    let (m_eq, m_in) = (data.eq_values.len(), data.in_values.len());
+    let mut rows: Vec<(&[f64], f64)> = Vec::new();
+    for k in 0..m_eq {
+        rows.push((&data.eq_jacobian[k], data.eq_values[k]));
+    }
+    for k in 0..m_in {
+        if active_in[k] {
+            rows.push((&data.in_jacobian[k], data.in_values[k]));
         }
     }
     let m = rows.len();
@@ -70,7 +114,7 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
         .iter()
         .map(|&i| -data.gradient[i] - bd_fixed[i])
         .collect();
-    let rhs_cons: Vec<f64> = rows.iter().map(|(row, c, _)| -c - dot(row, &d)).collect();
+    let rhs_cons: Vec<f64> = rows.iter().map(|(row, c)| -c - dot(row, &d)).collect();
     let lambda: Vec<f64> = match data.curvature {
         Curvature::Dense(b) => {
             let nf = free.len();
@@ -80,13 +124,13 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
                 for (c, &j) in free.iter().enumerate() {
                     k[(a, c)] = b[(i, j)];
                 }
-                for (r, (row, _, _)) in rows.iter().enumerate() {
+                for (r, (row, _)) in rows.iter().enumerate() {
                     k[(a, nf + r)] = row[i];
                     k[(nf + r, a)] = row[i];
                 }
             }
             let rhs = DVector::from_iterator(size, rhs_stat.iter().chain(&rhs_cons).copied());
-            let x = solve_small(k, rhs)?;
+            let x = solve_small(k, rhs).ok_or_else(Vec::new)?;
             for (a, &i) in free.iter().enumerate() {
                 d[i] = x[a];
             }
@@ -100,11 +144,15 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
             let size = m + nz;
             let mut k = DMatrix::zeros(size, size);
             let mut rhs = DVector::zeros(size);
-            let free_pos = |i: usize| free.iter().position(|&f| f == i).expect("free");
+            let mut position = vec![usize::MAX; n];
+            for (a, &i) in free.iter().enumerate() {
+                position[i] = a;
+            }
+            let free_pos = |i: usize| position[i];
             for r in 0..m {
-                let (row_r, _, _) = rows[r];
+                let (row_r, _) = rows[r];
                 for s in 0..m {
-                    let (row_s, _, _) = rows[s];
+                    let (row_s, _) = rows[s];
                     k[(r, s)] = -p
                         .iter()
                         .map(|&i| row_r[i] * row_s[i] / diag[i])
@@ -122,13 +170,13 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
             for (c, &i) in z.iter().enumerate() {
                 rhs[m + c] = rhs_stat[free_pos(i)];
             }
-            let x = solve_small(k, rhs)?;
+            let x = solve_small(k, rhs).ok_or_else(Vec::new)?;
             let lambda: Vec<f64> = (0..m).map(|r| x[r]).collect();
             for &i in &p {
                 let jl: f64 = rows
                     .iter()
                     .zip(&lambda)
-                    .map(|((row, _, _), l)| row[i] * l)
+                    .map(|((row, _), l)| row[i] * l)
                     .sum();
                 d[i] = (rhs_stat[free_pos(i)] - jl) / diag[i];
             }
@@ -139,14 +187,17 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
         }
     };
     if d.iter().chain(&lambda).any(|v| !v.is_finite()) {
-        return None;
+        return Err(Vec::new());
     }
+    let mut changes = Vec::new();
     // Consistency checks.
     let scale = 1.0 + data.gradient.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let tol = 1e-9;
     for &i in &free {
-        if d[i] < data.step_lower[i] - tol || d[i] > data.step_upper[i] + tol {
-            return None;
+        if d[i] < data.step_lower[i] - tol {
+            changes.push(Change::Fix(i, -1));
+        } else if d[i] > data.step_upper[i] + tol {
+            changes.push(Change::Fix(i, 1));
         }
     }
     let mut eq_multipliers = vec![0.0; m_eq];
@@ -159,12 +210,12 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
     for k in 0..m_in {
         if active_in[k] {
             if lambda[r] < -tol * scale {
-                return None;
+                changes.push(Change::Deactivate(k));
             }
             in_multipliers[k] = lambda[r].max(0.0);
             r += 1;
         } else if data.in_values[k] + dot(&data.in_jacobian[k], &d) > tol {
-            return None;
+            changes.push(Change::Activate(k));
         }
     }
     // Bound multipliers from the stationarity residual of the fixed variables.
@@ -185,17 +236,20 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
         // Stationarity: res + z_u − z_l = 0.
         if fixed[i] < 0 {
             if res < -tol * scale {
-                return None;
+                changes.push(Change::Free(i));
             }
             lower_multipliers[i] = res.max(0.0);
         } else {
             if res > tol * scale {
-                return None;
+                changes.push(Change::Free(i));
             }
             upper_multipliers[i] = (-res).max(0.0);
         }
     }
-    Some(QpSolution {
+    if !changes.is_empty() {
+        return Err(changes);
+    }
+    Ok(QpSolution {
         step: d,
         eq_multipliers,
         in_multipliers,
@@ -204,6 +258,7 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
         elastic_violation: 0.0,
         status: sol.status,
         iterations: sol.iterations,
+        route: sol.route,
     })
 }
 

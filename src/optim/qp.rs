@@ -49,7 +49,10 @@ pub struct QpSolution {
     /// Σ of the elastic slacks: the ℓ1 violation of the linearised constraints at d.
     pub elastic_violation: f64,
     pub status: SolverStatus,
+    /// Interior-point iterations, over both solves when the tight one was needed.
     pub iterations: u32,
+    /// How the solution was obtained: "polished", "tight+polished" or "tight".
+    pub route: &'static str,
 }
 
 /// A reusable QP subproblem of fixed dimensions.
@@ -116,14 +119,14 @@ impl QpSubproblem {
     /// serve when polishing fails. Near convergence the QP's optimal value is tiny (of the
     /// order of the squared step), so the tight absolute gap tolerance is far below it.
     fn settings(tight: bool) -> DefaultSettings<f64> {
-        let (gap_abs, rel) = if tight { (1e-14, 1e-9) } else { (1e-9, 1e-7) };
+        let (gap_abs, rel) = if tight { (1e-14, 1e-9) } else { (1e-7, 1e-5) };
         DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
             .tol_gap_abs(gap_abs)
             .tol_gap_rel(rel)
             .tol_feas(rel)
-            .tol_ktratio(if tight { 1e-8 } else { 1e-6 })
+            .tol_ktratio(if tight { 1e-8 } else { 1e-4 })
             .max_iter(100)
             .build()
             .expect("valid clarabel settings")
@@ -215,10 +218,23 @@ impl QpSubproblem {
         }
         let loose = self.solve_ipm(data, false)?;
         if let Some(p) = super::polish::polish(data, &loose) {
-            return Ok(p);
+            return Ok(QpSolution {
+                route: "polished",
+                ..p
+            });
         }
-        let tight = self.solve_ipm(data, true)?;
-        Ok(super::polish::polish(data, &tight).unwrap_or(tight))
+        let mut tight = self.solve_ipm(data, true)?;
+        tight.iterations += loose.iterations;
+        Ok(match super::polish::polish(data, &tight) {
+            Some(p) => QpSolution {
+                route: "tight+polished",
+                ..p
+            },
+            None => QpSolution {
+                route: "tight",
+                ..tight
+            },
+        })
     }
 
     fn solve_ipm(&mut self, data: &QpData, tight: bool) -> Result<QpSolution> {
@@ -264,6 +280,7 @@ impl QpSubproblem {
             elastic_violation,
             status: sol.status,
             iterations: sol.iterations,
+            route: "interior-point",
         })
     }
 }

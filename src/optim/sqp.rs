@@ -415,7 +415,7 @@ impl Sqp {
                 max_violation: max_violation(&kinds, &point.values.constraints),
                 kkt_error: kkt.error(),
                 step_length: step,
-                qp_status: format!("{:?}", sol.status),
+                qp_status: format!("{:?} ({})", sol.status, sol.route),
                 qp_iterations: sol.iterations,
                 penalty: mu,
                 evaluations,

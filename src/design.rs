@@ -78,6 +78,9 @@ pub struct DesignSpec {
     /// Bounds on the design variable of every element, m.
     pub lower_m: Vec<f64>,
     pub upper_m: Vec<f64>,
+    /// Follow the goal's mode by its shape (MAC against the last accepted design's mode)
+    /// instead of by its place in the sorted spectrum (frequency goals only).
+    pub track_mode: bool,
 }
 
 /// Frequencies (Hz) with their shapes, per configuration.
@@ -108,6 +111,11 @@ pub struct LinkDesignProblem {
     on_hub: Option<System>,
     state: Option<State>,
     modal: ModalSettings,
+    /// Shape (nodal coordinates) of the goal's mode at the last accepted design.
+    goal_shape: Option<Vec<f64>>,
+    /// Times the goal's mode changed identity (MAC < 0.8 with its shape at the previous
+    /// accepted design): a sign that frequencies crossed.
+    pub mode_switches: usize,
 }
 
 fn configuration_of(goal: &Goal) -> Option<Configuration> {
@@ -237,6 +245,8 @@ impl LinkDesignProblem {
             on_hub,
             state: None,
             modal: ModalSettings::default(),
+            goal_shape: None,
+            mode_switches: 0,
         };
         // Reference values at the reference link.
         let ones = vec![1.0; n];
@@ -244,8 +254,14 @@ impl LinkDesignProblem {
         let state = problem.state.as_ref().expect("just analysed");
         problem.tip_ref = state.statics.as_ref().map_or(1.0, |s| s.tip_deflection_m);
         if let Some(c) = configuration_of(&problem.spec.goal) {
+            let k = problem.first_mode_needed();
             let modes = problem.modes_of(c).expect("analysed");
-            problem.f_ref = modes.elastic_frequencies_hz()[problem.first_mode_needed()];
+            let (f, shape) = (
+                modes.elastic_frequencies_hz()[k],
+                modes.elastic_shapes()[k].clone(),
+            );
+            problem.f_ref = f;
+            problem.goal_shape = Some(shape);
         }
         Ok(problem)
     }
@@ -275,6 +291,8 @@ impl LinkDesignProblem {
     /// Number of elastic modes to compute.
     fn modes_needed(&self) -> usize {
         match self.spec.goal {
+            // Room for the tracked mode to move up the spectrum.
+            Goal::MaxFrequency { mode, .. } if self.spec.track_mode => mode + 3,
             Goal::MaxFrequency { mode, .. } => mode + 1,
             Goal::MaxBandwidth { lower_mode, .. } => lower_mode + 2,
             Goal::MinTipDeflection => 1,
@@ -383,9 +401,43 @@ impl LinkDesignProblem {
         js.iter().map(|&j| f[j] / self.f_ref).collect()
     }
 
+    /// The elastic mode (0-based) of `modes` whose shape matches the goal's mode at the
+    /// last accepted design best, by the modal assurance criterion.
+    fn tracked_index(&self, modes: &Modes, system: &System) -> usize {
+        let k = self.first_mode_needed();
+        let Some(reference) = self.goal_shape.as_ref() else {
+            return k;
+        };
+        let shapes = modes.elastic_shapes();
+        (0..shapes.len())
+            .map(|j| (j, mac(system, reference, &shapes[j])))
+            .fold(
+                (k, -1.0),
+                |best, (j, m)| if m > best.1 { (j, m) } else { best },
+            )
+            .0
+    }
+
+    fn goal_system(&self, c: Configuration) -> &System {
+        match c {
+            Configuration::Beam => &self.clamped,
+            Configuration::System => self.on_hub.as_ref().expect("hub system"),
+        }
+    }
+
     /// (upper-side modes, lower-side modes) of the bound formulation, 0-based.
     fn bound_modes(&self) -> (Vec<usize>, Vec<usize>) {
         match self.spec.goal {
+            Goal::MaxFrequency {
+                configuration,
+                mode,
+            } if self.spec.track_mode => {
+                let j = match self.modes_of(configuration) {
+                    Some(m) => self.tracked_index(m, self.goal_system(configuration)),
+                    None => mode - 1,
+                };
+                (vec![j], vec![])
+            }
             Goal::MaxFrequency { mode, .. } => (vec![mode - 1, mode], vec![]),
             Goal::MaxBandwidth { lower_mode, .. } => {
                 let k = lower_mode - 1;
@@ -440,6 +492,56 @@ impl LinkDesignProblem {
             .reference
             .with_design(self.design_of(&v[..self.n_elements()])?)
     }
+}
+
+impl LinkDesignProblem {
+    /// Gradients are asked for at accepted points only: there the goal's mode shape is
+    /// compared with the previous one (a mode switch when MAC < 0.8) and becomes the new
+    /// reference for tracking.
+    fn accept_goal_shape(&mut self) {
+        let Some(c) = configuration_of(&self.spec.goal) else {
+            return;
+        };
+        let Some(modes) = self.modes_of(c) else {
+            return;
+        };
+        let system = self.goal_system(c);
+        let j = if self.spec.track_mode {
+            self.tracked_index(modes, system)
+        } else {
+            self.first_mode_needed()
+        };
+        let shape = modes.elastic_shapes()[j].clone();
+        if let Some(previous) = &self.goal_shape {
+            if mac(system, previous, &shape) < 0.8 {
+                self.mode_switches += 1;
+            }
+        }
+        self.goal_shape = Some(shape);
+    }
+
+    /// The elastic mode (0-based) the goal follows at the last analysed design.
+    pub fn goal_mode_index(&self) -> Option<usize> {
+        let (upper, lower) = self.bound_modes();
+        match self.spec.goal {
+            Goal::MaxFrequency { .. } => upper.first().copied(),
+            Goal::MaxBandwidth { .. } => lower.last().copied(),
+            Goal::MinTipDeflection => None,
+        }
+    }
+}
+
+/// Modal assurance criterion (aᵀMb)² / ((aᵀMa)(bᵀMb)) of two shapes: 1 for the same
+/// shape, 0 for M-orthogonal ones.
+pub fn mac(system: &System, a: &[f64], b: &[f64]) -> f64 {
+    let mut mb = vec![0.0; b.len()];
+    system.mass_mul(b, &mut mb);
+    let mut ma = vec![0.0; a.len()];
+    system.mass_mul(a, &mut ma);
+    let ab: f64 = a.iter().zip(&mb).map(|(x, y)| x * y).sum();
+    let aa: f64 = a.iter().zip(&ma).map(|(x, y)| x * y).sum();
+    let bb: f64 = b.iter().zip(&mb).map(|(x, y)| x * y).sum();
+    ab * ab / (aa * bb)
 }
 
 impl NlpProblem for LinkDesignProblem {
@@ -530,6 +632,7 @@ impl NlpProblem for LinkDesignProblem {
     fn gradients(&mut self, x: &[f64]) -> Result<Gradients> {
         let n = self.n_elements();
         self.analyse(&x[..n])?;
+        self.accept_goal_shape();
         let dim = self.dimension();
         let design = self.design_of(&x[..n])?;
         // ∂x_e/∂v_e = A_ref,e / (dA/dx)_e.

@@ -23,6 +23,10 @@ pub struct OptimisedDesign {
     /// The same for the reference (uniform) link of mass M.
     pub uniform: CaseReport,
     pub payload_ratio: f64,
+    /// Times the goal's mode changed identity between accepted designs (MAC < 0.8).
+    pub mode_switches: usize,
+    /// The elastic mode (1-based) the goal followed at the optimum.
+    pub goal_mode: Option<usize>,
 }
 
 /// Name, unit and value of the goal's quantity in a report.
@@ -92,6 +96,8 @@ pub fn optimise_spec(
     let result = Sqp::new(settings).run(&mut nlp, &x0, observe)?;
     let n = nlp.n_elements();
     let design_m = nlp.design_of(&result.x[..n])?;
+    let mode_switches = nlp.mode_switches;
+    let goal_mode = nlp.goal_mode_index().map(|k| k + 1);
     let link = spec.reference.with_design(design_m.clone())?;
     let payload_ratio = spec.payload.mass_kg / spec.reference.mass_kg();
     let needed = match spec.goal {
@@ -100,7 +106,7 @@ pub fn optimise_spec(
         Goal::MinTipDeflection => 1,
     };
     let mut analysis = problem.clone();
-    analysis.modes = analysis.modes.max(needed);
+    analysis.modes = analysis.modes.max(needed).max(goal_mode.unwrap_or(0));
     let report = analyse_link(&analysis, &link, payload_ratio, spec.payload)?;
     let uniform = analyse_link(&analysis, &spec.reference, payload_ratio, spec.payload)?;
     Ok(OptimisedDesign {
@@ -112,6 +118,8 @@ pub fn optimise_spec(
         report,
         uniform,
         payload_ratio,
+        mode_switches,
+        goal_mode,
     })
 }
 
@@ -167,12 +175,30 @@ pub struct Summary {
     pub system_frequencies_hz: Option<Vec<f64>>,
     pub tip_deflection_m: f64,
     pub uniform: AnalysisSummary,
+    /// Times the objective's mode changed identity between accepted designs.
+    pub mode_switches: usize,
+    /// The elastic mode (1-based, sorted by frequency) the objective refers to at the
+    /// optimum; differs from the file's `mode` only with `track_mode`.
+    pub goal_mode: Option<usize>,
     pub design_m: Vec<f64>,
 }
 
 impl OptimisedDesign {
+    /// The goal as the optimum refers to it: with mode tracking, the mode found by shape.
+    pub fn reported_goal(&self) -> Goal {
+        match (self.spec.goal, self.goal_mode) {
+            (Goal::MaxFrequency { configuration, .. }, Some(mode)) if self.spec.track_mode => {
+                Goal::MaxFrequency {
+                    configuration,
+                    mode,
+                }
+            }
+            (goal, _) => goal,
+        }
+    }
+
     pub fn summary(&self, problem: &Problem) -> Summary {
-        let (name, value) = objective_of(&self.spec.goal, &self.report);
+        let (name, value) = objective_of(&self.reported_goal(), &self.report);
         let (_, uniform_value) = objective_of(&self.spec.goal, &self.uniform);
         let r = &self.result;
         Summary {
@@ -199,6 +225,8 @@ impl OptimisedDesign {
             system_frequencies_hz: self.report.system_frequencies_hz.clone(),
             tip_deflection_m: self.report.tip_deflection_m,
             uniform: AnalysisSummary::from(&self.uniform),
+            mode_switches: self.mode_switches,
+            goal_mode: self.goal_mode,
             design_m: self.design_m.clone(),
         }
     }

@@ -68,6 +68,9 @@ pub struct OptimiseSpec {
     pub upper_bound_m: Option<f64>,
     /// Start design (design variable per element, m); the reference link by default.
     pub start_m: Option<Vec<f64>>,
+    /// Follow the objective's mode by its shape (modal assurance criterion) rather than
+    /// by its place in the sorted spectrum; max-frequency only.
+    pub track_mode: Option<bool>,
     pub solver: Option<crate::optim::SqpSettings>,
 }
 
@@ -418,6 +421,13 @@ impl Problem {
         if let Some(settings) = &o.solver {
             settings.validate()?;
         }
+        let track_mode = o.track_mode.unwrap_or(false);
+        if track_mode && o.objective != ObjectiveKind::MaxFrequency {
+            return Err(invalid(
+                "optimise.track_mode",
+                "mode tracking applies to max-frequency objectives only",
+            ));
+        }
         Ok((
             DesignSpec {
                 reference: link.clone(),
@@ -431,6 +441,7 @@ impl Problem {
                 tip_force_n: self.tip_force_n,
                 lower_m,
                 upper_m,
+                track_mode,
             },
             start,
         ))

@@ -164,3 +164,35 @@ fn committed_results_are_what_the_code_produces() {
     }
     assert_eq!(checked, 11);
 }
+
+#[test]
+fn mode_tracking_by_shape() {
+    // Max f1 never changes mode identity: tracking by MAC gives the same optimum.
+    let (problem, plain) = run("thesis-prob2-max-beam-f1");
+    assert_eq!(plain.mode_switches, 0);
+    let mut tracked_problem = problem.clone();
+    tracked_problem.optimise.as_mut().unwrap().track_mode = Some(true);
+    let tracked = optimise(&tracked_problem, None, &mut |_| {}).unwrap();
+    assert_eq!(tracked.result.status, Status::Converged);
+    assert_eq!(tracked.goal_mode, Some(1));
+    let rel =
+        (tracked.report.beam_frequencies_hz[0] / plain.report.beam_frequencies_hz[0] - 1.0).abs();
+    assert!(rel < 1e-9, "{rel}");
+    // Maximising the sorted third frequency passes through mode crossings, which the
+    // summary reports.
+    let (_, f3) = run("thesis-3.7.5-max-f3");
+    assert!(f3.mode_switches > 0);
+    assert_eq!(f3.goal_mode, Some(3));
+}
+
+#[test]
+fn track_mode_needs_a_frequency_objective() {
+    let text = std::fs::read_to_string("problems/thesis-prob1-min-tip-deflection.toml").unwrap()
+        + "track_mode = true\n";
+    let p = Problem::from_toml(&text, "t.toml").unwrap();
+    let e = p.design_problem().unwrap_err().to_string();
+    assert!(
+        e.contains("t.toml") && e.contains("optimise.track_mode"),
+        "{e}"
+    );
+}

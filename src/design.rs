@@ -19,6 +19,7 @@
 //! Constraints: mass = α·M or mass ≤ α·M (M the reference link's mass), optionally static
 //! tip deflection ≤ δ₀; bounds on every diameter.
 
+use crate::analysis::modal::mac;
 use crate::analysis::{
     solve_modes_from, solve_static, tip_force, ModalSettings, Modes, StaticResponse,
 };
@@ -529,19 +530,6 @@ impl LinkDesignProblem {
             Goal::MinTipDeflection => None,
         }
     }
-}
-
-/// Modal assurance criterion (aᵀMb)² / ((aᵀMa)(bᵀMb)) of two shapes: 1 for the same
-/// shape, 0 for M-orthogonal ones.
-pub fn mac(system: &System, a: &[f64], b: &[f64]) -> f64 {
-    let mut mb = vec![0.0; b.len()];
-    system.mass_mul(b, &mut mb);
-    let mut ma = vec![0.0; a.len()];
-    system.mass_mul(a, &mut ma);
-    let ab: f64 = a.iter().zip(&mb).map(|(x, y)| x * y).sum();
-    let aa: f64 = a.iter().zip(&ma).map(|(x, y)| x * y).sum();
-    let bb: f64 = b.iter().zip(&mb).map(|(x, y)| x * y).sum();
-    ab * ab / (aa * bb)
 }
 
 impl NlpProblem for LinkDesignProblem {

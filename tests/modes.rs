@@ -162,3 +162,14 @@ fn hub_system_frequency_rises_with_hub_inertia() {
     let (_, c) = modes_of(thesis_link(20), Support::Clamped, Payload::default(), 1);
     assert!(last > c.elastic_frequencies_hz()[0]);
 }
+
+#[test]
+fn modal_assurance_criterion_tells_modes_apart() {
+    use linkopt::analysis::modal::mac;
+    let (system, modes) = modes_of(thesis_link(20), Support::Clamped, Payload::default(), 3);
+    let s = modes.elastic_shapes();
+    assert!((mac(&system, &s[0], &s[0]) - 1.0).abs() < 1e-14);
+    assert!(mac(&system, &s[0], &s[1]) < 1e-20);
+    let scaled: Vec<f64> = s[1].iter().map(|v| -3.0 * v).collect();
+    assert!((mac(&system, &s[1], &scaled) - 1.0).abs() < 1e-14);
+}

@@ -12,8 +12,10 @@
 //! then treats the point as unacceptable and backtracks instead of aborting.
 
 pub mod hessian;
+mod merit;
 pub mod polish;
 pub mod qp;
+mod settings;
 pub mod sqp;
 
 pub use hessian::HessianKind;

@@ -18,99 +18,19 @@
 //! variables are expected to be of unit size (the link design problems use area ratios).
 
 use super::hessian::{Curvature, HessianKind};
+use super::merit::{max_violation, violation, Merit, Scaling};
 use super::qp::{QpData, QpSolution, QpSubproblem};
+pub use super::settings::SqpSettings;
 use super::{
     ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
     Values,
 };
 use crate::error::{Error, Result};
-use argmin::core::{CostFunction, Executor, Gradient, State, TerminationReason, TerminationStatus};
+use argmin::core::{Executor, State, TerminationReason, TerminationStatus};
 use argmin::solver::linesearch::condition::ArmijoCondition;
 use argmin::solver::linesearch::BacktrackingLineSearch;
-use serde::Deserialize;
 use std::cell::{Cell, RefCell};
 use std::time::Instant;
-
-/// Controls of the SQP solver; every field has a default.
-#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SqpSettings {
-    pub max_iterations: usize,
-    /// Tolerance on the scaled stationarity and complementarity.
-    pub tolerance: f64,
-    /// A point whose KKT measures are below this counts as converged when no step can
-    /// reduce the merit function any further at the precision of the function values
-    /// (the line search fails there); the reported KKT error says how close it came.
-    pub acceptable_tolerance: f64,
-    /// Tolerance on the scaled constraint violation.
-    pub feasibility_tolerance: f64,
-    pub hessian: HessianKind,
-    /// With `hessian = auto`, problems up to this many variables use dense BFGS.
-    pub dense_limit: usize,
-    /// Armijo constant of the line search.
-    pub armijo: f64,
-    pub max_backtracks: u64,
-    /// Penalty on the elastic slacks of the QP, relative to the scaled objective.
-    pub elastic_penalty: f64,
-    /// Move limit: no step changes a (curved) variable by more than this fraction of its
-    /// magnitude. It is halved after a backtracking line search and doubled back (up to
-    /// this value) after a full step that hit it, like a trust region; it keeps the
-    /// quasi-Newton model from leaping into regions it knows nothing about (thin-walled
-    /// near-hinges when maximising a higher frequency).
-    pub move_limit: f64,
-}
-
-impl Default for SqpSettings {
-    fn default() -> Self {
-        SqpSettings {
-            max_iterations: 300,
-            tolerance: 1e-8,
-            acceptable_tolerance: 1e-6,
-            feasibility_tolerance: 1e-9,
-            hessian: HessianKind::Auto,
-            dense_limit: 64,
-            armijo: 1e-4,
-            max_backtracks: 40,
-            elastic_penalty: 1e2,
-            move_limit: 0.5,
-        }
-    }
-}
-
-impl SqpSettings {
-    /// Check the settings; errors name the field.
-    pub fn validate(&self) -> Result<()> {
-        let positive = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(Error::invalid(
-                    format!("optimise.solver.{name}"),
-                    format!("must be a positive number, got {v}"),
-                ))
-            }
-        };
-        positive("tolerance", self.tolerance)?;
-        positive("acceptable_tolerance", self.acceptable_tolerance)?;
-        positive("feasibility_tolerance", self.feasibility_tolerance)?;
-        positive("armijo", self.armijo)?;
-        positive("elastic_penalty", self.elastic_penalty)?;
-        positive("move_limit", self.move_limit)?;
-        if self.armijo >= 0.5 {
-            return Err(Error::invalid(
-                "optimise.solver.armijo",
-                format!("must be below 0.5, got {}", self.armijo),
-            ));
-        }
-        if self.max_iterations == 0 {
-            return Err(Error::invalid(
-                "optimise.solver.max_iterations",
-                "must be at least 1",
-            ));
-        }
-        Ok(())
-    }
-}
 
 /// The SQP solver.
 #[derive(Clone, Debug, Default)]
@@ -128,12 +48,6 @@ impl Optimizer for Sqp {
     }
 }
 
-/// Scale factors: scaled f = sf·f, scaled c_i = sc_i·c_i.
-struct Scaling {
-    objective: f64,
-    constraints: Vec<f64>,
-}
-
 /// A point with its scaled values and gradients.
 struct Point {
     x: Vec<f64>,
@@ -142,88 +56,6 @@ struct Point {
     c: Vec<f64>,
     g: Vec<f64>,
     jac: Vec<Vec<f64>>,
-}
-
-fn violation(kinds: &[ConstraintKind], c: &[f64]) -> f64 {
-    kinds
-        .iter()
-        .zip(c)
-        .map(|(k, v)| match k {
-            ConstraintKind::Equality => v.abs(),
-            ConstraintKind::Inequality => v.max(0.0),
-        })
-        .sum()
-}
-
-fn max_violation(kinds: &[ConstraintKind], c: &[f64]) -> f64 {
-    kinds
-        .iter()
-        .zip(c)
-        .map(|(k, v)| match k {
-            ConstraintKind::Equality => v.abs(),
-            ConstraintKind::Inequality => v.max(0.0),
-        })
-        .fold(0.0, f64::max)
-}
-
-/// The merit function as an argmin problem (only values are ever asked for: the line
-/// search is given the slope at the start point).
-struct Merit<'a> {
-    problem: RefCell<&'a mut dyn NlpProblem>,
-    kinds: &'a [ConstraintKind],
-    scaling: &'a Scaling,
-    lower: &'a [f64],
-    upper: &'a [f64],
-    mu: f64,
-    evaluations: Cell<usize>,
-    eval_time: Cell<f64>,
-    /// The values of the last point evaluated, to reuse when it is accepted.
-    last: RefCell<Option<(Vec<f64>, Values)>>,
-}
-
-impl Merit<'_> {
-    fn clip(&self, x: &[f64]) -> Vec<f64> {
-        x.iter()
-            .zip(self.lower.iter().zip(self.upper))
-            .map(|(v, (l, u))| v.clamp(*l, *u))
-            .collect()
-    }
-}
-
-impl CostFunction for Merit<'_> {
-    type Param = Vec<f64>;
-    type Output = f64;
-    fn cost(&self, x: &Vec<f64>) -> std::result::Result<f64, argmin::core::Error> {
-        let x = self.clip(x);
-        let t = Instant::now();
-        let values = self.problem.borrow_mut().values(&x);
-        self.eval_time
-            .set(self.eval_time.get() + t.elapsed().as_secs_f64());
-        self.evaluations.set(self.evaluations.get() + 1);
-        // A failed or non-finite evaluation is an unacceptable point, not an abort.
-        let Ok(values) = values else {
-            return Ok(f64::INFINITY);
-        };
-        let c: Vec<f64> = values
-            .constraints
-            .iter()
-            .zip(&self.scaling.constraints)
-            .map(|(v, s)| v * s)
-            .collect();
-        let phi = self.scaling.objective * values.objective + self.mu * violation(self.kinds, &c);
-        *self.last.borrow_mut() = Some((x, values));
-        Ok(if phi.is_finite() { phi } else { f64::INFINITY })
-    }
-}
-
-impl Gradient for Merit<'_> {
-    type Param = Vec<f64>;
-    type Gradient = Vec<f64>;
-    fn gradient(&self, _: &Vec<f64>) -> std::result::Result<Vec<f64>, argmin::core::Error> {
-        Err(argmin::core::Error::msg(
-            "the merit line search uses only the slope at its start point",
-        ))
-    }
 }
 
 impl Sqp {
@@ -460,13 +292,7 @@ impl Sqp {
             let d_norm2 = dot(d, d);
             if slope >= 0.0 || d_norm2 == 0.0 {
                 // No descent: at this accuracy the point is as good as the QP can tell.
-                status = if sol.elastic_violation > s.feasibility_tolerance {
-                    Status::Infeasible
-                } else if acceptable(&kkt, s) {
-                    Status::Converged
-                } else {
-                    Status::LineSearchFailed
-                };
+                status = stalled_status(&sol, &kkt, s);
                 let it = record(0.0, effort.evaluations, mu);
                 observe(&it);
                 history.push(it);
@@ -535,13 +361,7 @@ impl Sqp {
                     (x, v)
                 }
                 _ => {
-                    status = if sol.elastic_violation > s.feasibility_tolerance {
-                        Status::Infeasible
-                    } else if acceptable(&kkt, s) {
-                        Status::Converged
-                    } else {
-                        Status::LineSearchFailed
-                    };
+                    status = stalled_status(&sol, &kkt, s);
                     let it = record(0.0, effort.evaluations, mu);
                     observe(&it);
                     history.push(it);
@@ -679,6 +499,20 @@ impl Sqp {
             history,
             effort,
         }
+    }
+}
+
+/// The outcome when no step makes progress: infeasible if the QP could not satisfy its
+/// linearised constraints, converged if the point meets the acceptable tolerances (the
+/// merit function is flat at the precision of the function values), else a failed line
+/// search.
+fn stalled_status(sol: &QpSolution, kkt: &Kkt, s: &SqpSettings) -> Status {
+    if sol.elastic_violation > s.feasibility_tolerance {
+        Status::Infeasible
+    } else if acceptable(kkt, s) {
+        Status::Converged
+    } else {
+        Status::LineSearchFailed
     }
 }
 

@@ -1,0 +1,86 @@
+//! Settings of the SQP solver.
+
+use super::hessian::HessianKind;
+use crate::error::{Error, Result};
+use serde::Deserialize;
+
+/// Controls of the SQP solver; every field has a default.
+#[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SqpSettings {
+    pub max_iterations: usize,
+    /// Tolerance on the scaled stationarity and complementarity.
+    pub tolerance: f64,
+    /// A point whose KKT measures are below this counts as converged when no step can
+    /// reduce the merit function any further at the precision of the function values
+    /// (the line search fails there); the reported KKT error says how close it came.
+    pub acceptable_tolerance: f64,
+    /// Tolerance on the scaled constraint violation.
+    pub feasibility_tolerance: f64,
+    pub hessian: HessianKind,
+    /// With `hessian = auto`, problems up to this many variables use dense BFGS.
+    pub dense_limit: usize,
+    /// Armijo constant of the line search.
+    pub armijo: f64,
+    pub max_backtracks: u64,
+    /// Penalty on the elastic slacks of the QP, relative to the scaled objective.
+    pub elastic_penalty: f64,
+    /// Move limit: no step changes a (curved) variable by more than this fraction of its
+    /// magnitude. It is halved after a backtracking line search and doubled back (up to
+    /// this value) after a full step that hit it, like a trust region; it keeps the
+    /// quasi-Newton model from leaping into regions it knows nothing about (thin-walled
+    /// near-hinges when maximising a higher frequency).
+    pub move_limit: f64,
+}
+
+impl Default for SqpSettings {
+    fn default() -> Self {
+        SqpSettings {
+            max_iterations: 300,
+            tolerance: 1e-8,
+            acceptable_tolerance: 1e-6,
+            feasibility_tolerance: 1e-9,
+            hessian: HessianKind::Auto,
+            dense_limit: 64,
+            armijo: 1e-4,
+            max_backtracks: 40,
+            elastic_penalty: 1e2,
+            move_limit: 0.5,
+        }
+    }
+}
+
+impl SqpSettings {
+    /// Check the settings; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        let positive = |name: &str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(Error::invalid(
+                    format!("optimise.solver.{name}"),
+                    format!("must be a positive number, got {v}"),
+                ))
+            }
+        };
+        positive("tolerance", self.tolerance)?;
+        positive("acceptable_tolerance", self.acceptable_tolerance)?;
+        positive("feasibility_tolerance", self.feasibility_tolerance)?;
+        positive("armijo", self.armijo)?;
+        positive("elastic_penalty", self.elastic_penalty)?;
+        positive("move_limit", self.move_limit)?;
+        if self.armijo >= 0.5 {
+            return Err(Error::invalid(
+                "optimise.solver.armijo",
+                format!("must be below 0.5, got {}", self.armijo),
+            ));
+        }
+        if self.max_iterations == 0 {
+            return Err(Error::invalid(
+                "optimise.solver.max_iterations",
+                "must be at least 1",
+            ));
+        }
+        Ok(())
+    }
+}

@@ -267,6 +267,19 @@ pub fn solve_modes_from(
     })
 }
 
+/// Modal assurance criterion (aᵀMb)² / ((aᵀMa)(bᵀMb)) of two shapes in nodal
+/// coordinates of `system`: 1 for the same shape, 0 for M-orthogonal ones.
+pub fn mac(system: &System, a: &[f64], b: &[f64]) -> f64 {
+    let mut mb = vec![0.0; b.len()];
+    system.mass_mul(b, &mut mb);
+    let mut ma = vec![0.0; a.len()];
+    system.mass_mul(a, &mut ma);
+    let ab: f64 = a.iter().zip(&mb).map(|(x, y)| x * y).sum();
+    let aa: f64 = a.iter().zip(&ma).map(|(x, y)| x * y).sum();
+    let bb: f64 = b.iter().zip(&mb).map(|(x, y)| x * y).sum();
+    ab * ab / (aa * bb)
+}
+
 /// Ritz values and coefficients from span(Y) with `kx = K Y` and `my = M Y`, after scaling
 /// Y's columns to unit M-norm. `None` when the scaled Gram matrix is too ill-conditioned
 /// for its Cholesky factor to be trusted (condition above ~1e8).

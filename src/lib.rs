@@ -20,5 +20,6 @@ pub mod optimise;
 pub mod report;
 pub mod sensitivity;
 pub mod spec;
+pub mod sweep;
 
 pub use error::{Error, Result};

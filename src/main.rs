@@ -42,6 +42,19 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Frequencies and tip deflection of a link over a range of payload ratios.
+    Sweep {
+        file: PathBuf,
+        /// Use the design of this profile.csv (from `optimise`) instead of the file's.
+        #[arg(long)]
+        design: Option<PathBuf>,
+        /// start:end:step of µ = payload mass / M.
+        #[arg(long, default_value = "0:0.5:0.05")]
+        payload_ratios: String,
+        /// Write the curves as CSV to this path.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Time the optimiser on the thesis problems and over element counts.
     Bench {
         /// Problem files to time (default: every problems/thesis-*.toml with [optimise]).
@@ -155,6 +168,49 @@ fn run() -> Result<i32> {
             );
             println!("  wrote {}", out.display());
             Ok(if converged { 0 } else { 2 })
+        }
+        Command::Sweep {
+            file,
+            design,
+            payload_ratios,
+            out,
+        } => {
+            let problem = load(&file, None)?;
+            let link = match design {
+                Some(path) => {
+                    let d = linkopt::sweep::read_profile(&path)?;
+                    let n = d.len();
+                    let mut p = problem.clone();
+                    if n != p.link.n_elements() {
+                        p.remesh(n)?;
+                    }
+                    p.link
+                        .with_design(d)
+                        .map_err(|e| e.in_file(&path.display().to_string()))?
+                }
+                None => problem.link.clone(),
+            };
+            let parts: Vec<f64> = payload_ratios
+                .split(':')
+                .map(|v| v.trim().parse::<f64>())
+                .collect::<std::result::Result<_, _>>()
+                .with_context(|| {
+                    format!("--payload-ratios {payload_ratios}: expected start:end:step")
+                })?;
+            if parts.len() != 3 {
+                bail!("--payload-ratios {payload_ratios}: expected start:end:step");
+            }
+            let ratios = linkopt::sweep::ratio_range(parts[0], parts[1], parts[2])?;
+            let reports = linkopt::sweep::sweep(&problem, &link, &ratios)?;
+            let csv = linkopt::sweep::sweep_csv(&reports)?;
+            match out {
+                Some(path) => {
+                    linkopt::io::write_atomic(&path, &csv)?;
+                    println!("{} payload cases → {}", reports.len(), path.display());
+                }
+                None => print!("{}", String::from_utf8_lossy(&csv)),
+            }
+            Ok(0)
         }
         Command::Bench {
             files,

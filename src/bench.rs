@@ -4,7 +4,7 @@
 
 use crate::design::LinkDesignProblem;
 use crate::error::Result;
-use crate::optim::{NlpProblem, OptimisationResult, Sqp, SqpSettings};
+use crate::optim::{NlpProblem, OptimisationResult, Sqp};
 use crate::spec::Problem;
 use serde::Serialize;
 use std::path::Path;
@@ -107,9 +107,4 @@ pub fn bench_problem(file: &Path, elements: Option<usize>, repeats: usize) -> Re
         time_in_evaluations: median_time_s / baseline,
         qp_time_share: r.effort.qp_time_s / r.effort.wall_time_s,
     })
-}
-
-/// The settings used by default (for reports).
-pub fn default_settings() -> SqpSettings {
-    SqpSettings::default()
 }

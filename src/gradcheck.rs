@@ -3,7 +3,7 @@
 
 use crate::analysis::{solve_modes, solve_static, tip_force, ModalSettings};
 use crate::error::Result;
-use crate::fem::{Link, Model, Payload, Support, System};
+use crate::fem::{Link, Model, Support, System};
 use crate::sensitivity::{
     check_gradient, frequency_gradient, mass_gradient, relative_gap, tip_deflection_gradient,
 };
@@ -118,13 +118,4 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
         }
     }
     Ok(out)
-}
-
-/// Problem-file payloads are fixed masses; the check uses the first case.
-pub fn payload_of(problem: &Problem) -> Payload {
-    problem
-        .payloads
-        .first()
-        .map(|c| c.payload)
-        .unwrap_or_default()
 }

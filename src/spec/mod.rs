@@ -175,11 +175,6 @@ impl Problem {
         })
     }
 
-    /// The payload model of case `case`.
-    pub fn payload(&self, case: usize) -> Payload {
-        self.payloads[case].payload
-    }
-
     /// Replace the mesh of the link by `n` equal elements (design sampled at midpoints);
     /// payload masses, bounds, the mass budget and a given start design keep their
     /// meaning (the start design is sampled the same way).

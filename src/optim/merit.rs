@@ -12,28 +12,22 @@ pub(crate) struct Scaling {
     pub constraints: Vec<f64>,
 }
 
+/// The violation of each constraint value: |c| for equalities, max(0, c) for inequalities.
+fn violations<'a>(kinds: &'a [ConstraintKind], c: &'a [f64]) -> impl Iterator<Item = f64> + 'a {
+    kinds.iter().zip(c).map(|(k, v)| match k {
+        ConstraintKind::Equality => v.abs(),
+        ConstraintKind::Inequality => v.max(0.0),
+    })
+}
+
 /// ℓ1 violation of constraint values.
 pub(crate) fn violation(kinds: &[ConstraintKind], c: &[f64]) -> f64 {
-    kinds
-        .iter()
-        .zip(c)
-        .map(|(k, v)| match k {
-            ConstraintKind::Equality => v.abs(),
-            ConstraintKind::Inequality => v.max(0.0),
-        })
-        .sum()
+    violations(kinds, c).sum()
 }
 
 /// Largest violation of constraint values.
 pub(crate) fn max_violation(kinds: &[ConstraintKind], c: &[f64]) -> f64 {
-    kinds
-        .iter()
-        .zip(c)
-        .map(|(k, v)| match k {
-            ConstraintKind::Equality => v.abs(),
-            ConstraintKind::Inequality => v.max(0.0),
-        })
-        .fold(0.0, f64::max)
+    violations(kinds, c).fold(0.0, f64::max)
 }
 
 /// The merit function as an argmin problem (only values are ever asked for: the line

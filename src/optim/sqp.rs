@@ -252,24 +252,25 @@ impl Sqp {
                 penalty: mu,
                 evaluations,
             };
+            // End the run at this iterate with `$status`, recording its last row.
+            macro_rules! stop {
+                ($status:expr) => {{
+                    status = $status;
+                    let it = record(0.0, effort.evaluations, mu);
+                    observe(&it);
+                    history.push(it);
+                    last_qp = Some(sol);
+                    break;
+                }};
+            }
             if !qp_ok {
-                status = Status::QpFailed;
-                let it = record(0.0, effort.evaluations, mu);
-                observe(&it);
-                history.push(it);
-                last_qp = Some(sol);
-                break;
+                stop!(Status::QpFailed);
             }
             if kkt.stationarity <= s.tolerance
                 && kkt.complementarity <= s.tolerance
                 && kkt.feasibility <= s.feasibility_tolerance
             {
-                status = Status::Converged;
-                let it = record(0.0, effort.evaluations, mu);
-                observe(&it);
-                history.push(it);
-                last_qp = Some(sol);
-                break;
+                stop!(Status::Converged);
             }
 
             // Penalty parameter: never decreased, so the merit stays the same function
@@ -292,12 +293,7 @@ impl Sqp {
             let d_norm2 = dot(d, d);
             if slope >= 0.0 || d_norm2 == 0.0 {
                 // No descent: at this accuracy the point is as good as the QP can tell.
-                status = stalled_status(&sol, &kkt, s);
-                let it = record(0.0, effort.evaluations, mu);
-                observe(&it);
-                history.push(it);
-                last_qp = Some(sol);
-                break;
+                stop!(stalled_status(&sol, &kkt, s));
             }
             let phi0 = point.f + mu * v0;
             let merit = Merit {
@@ -360,14 +356,7 @@ impl Sqp {
                     it_alpha = step_ratio(&point.x, &x, d);
                     (x, v)
                 }
-                _ => {
-                    status = stalled_status(&sol, &kkt, s);
-                    let it = record(0.0, effort.evaluations, mu);
-                    observe(&it);
-                    history.push(it);
-                    last_qp = Some(sol);
-                    break;
-                }
+                _ => stop!(stalled_status(&sol, &kkt, s)),
             };
             // Adapt the move limit like a trust-region radius.
             let hit_limit = (0..n).any(|i| {

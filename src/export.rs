@@ -167,12 +167,14 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
         chart
             .configure_mesh()
             .x_desc("position along the link (mm)")
-            .y_desc("half-diameter (mm)")
+            .y_desc("radius (mm)")
             .label_style(("sans-serif", 13))
+            .light_line_style(WHITE)
+            .bold_line_style(RGBColor(225, 225, 225))
             .draw()
             .map_err(|e| plot_err(e.to_string()))?;
         let blue = RGBColor(31, 119, 180);
-        let grey = RGBColor(120, 120, 120);
+        let grey = RGBColor(255, 127, 14);
         for sign in [1.0, -1.0] {
             let s = chart
                 .draw_series(LineSeries::new(
@@ -182,7 +184,7 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
                 .map_err(|e| plot_err(e.to_string()))?;
             if sign > 0.0 {
                 s.label("uniform").legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(1))
+                    PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2))
                 });
             }
             let s = chart
@@ -199,6 +201,7 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperRight)
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .label_font(("sans-serif", 13))

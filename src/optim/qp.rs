@@ -128,6 +128,10 @@ impl QpSubproblem {
             .tol_feas(rel)
             .tol_ktratio(if tight { 1e-8 } else { 1e-4 })
             .max_iter(100)
+            // Iterative refinement of the KKT solves buys accuracy the polish supplies
+            // anyway; without it a loose solve is about a quarter faster (measured on the
+            // thesis problems and at 2000 elements).
+            .iterative_refinement_enable(tight)
             .build()
             .expect("valid clarabel settings")
     }

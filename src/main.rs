@@ -31,11 +31,13 @@ enum Command {
     },
     /// Optimise the link as the file's [optimise] section says and write the results.
     Optimise {
+        /// Problem file (TOML) with an [optimise] section.
         file: PathBuf,
         /// Output directory for profile.csv, history.csv, summary.json, profile.svg and
         /// profile.dxf.
         #[arg(long)]
         out: PathBuf,
+        /// Use this many equal elements (bounds, mass budget and start keep their meaning).
         #[arg(long)]
         elements: Option<usize>,
         /// No per-iteration progress on stderr.
@@ -44,6 +46,7 @@ enum Command {
     },
     /// Frequencies and tip deflection of a link over a range of payload ratios.
     Sweep {
+        /// Problem file (TOML): link, supports and the reference mass M of µ.
         file: PathBuf,
         /// Use the design of this profile.csv (from `optimise`) instead of the file's.
         #[arg(long)]
@@ -71,7 +74,9 @@ enum Command {
     },
     /// Compare every analytic sensitivity with central differences at a perturbed design.
     CheckGradients {
+        /// Problem file (TOML).
         file: PathBuf,
+        /// Use this many equal elements.
         #[arg(long)]
         elements: Option<usize>,
         /// Relative perturbation of the design around the file's (uniformly random).

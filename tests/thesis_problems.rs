@@ -196,3 +196,23 @@ fn track_mode_needs_a_frequency_objective() {
         "{e}"
     );
 }
+
+#[test]
+fn a_tip_deflection_limit_keeps_the_lower_modes_up() {
+    // Table 3.8's Prob-II: mass = M and δ_tip ≤ δ_tip of the uniform link. Maximising f3
+    // under it raises the first three frequencies together instead of necking the link.
+    let text = std::fs::read_to_string("problems/thesis-3.7.5-max-f3.toml").unwrap()
+        + "tip_deflection_limit_ratio = 1.0\n";
+    let p = Problem::from_toml(&text, "limited.toml").unwrap();
+    let d = optimise(&p, None, &mut |_| {}).unwrap();
+    assert_converged("f3 with tip limit", &d, true);
+    assert!(d.report.tip_deflection_m <= d.uniform.tip_deflection_m * (1.0 + 1e-9));
+    for k in 0..3 {
+        assert!(
+            d.report.beam_frequencies_hz[k] > d.uniform.beam_frequencies_hz[k],
+            "mode {}",
+            k + 1
+        );
+    }
+    assert!(d.report.beam_frequencies_hz[2] / d.uniform.beam_frequencies_hz[2] > 1.15);
+}

@@ -192,3 +192,26 @@ fn payload_offset_acts_through_a_rigid_arm() {
         assert!((with[i][j] - base[i][j] - v).abs() <= 1e-15, "({i}, {j})");
     }
 }
+
+#[test]
+fn a_static_load_on_a_free_hub_is_a_singular_model_error() {
+    let support = Support::Hub {
+        hub: thesis_hub(),
+        joint: None,
+    };
+    let system =
+        System::new(&Model::new(thesis_link(10), support, Payload::default()).unwrap()).unwrap();
+    let e = solve_static(&system, &tip_force(&system, 1.0)).unwrap_err();
+    assert!(matches!(e, linkopt::Error::Singular { .. }), "{e}");
+    assert!(e.to_string().contains("rigid-body mode"), "{e}");
+    // A zero joint stiffness is refused before any model is built.
+    let zero = Support::Hub {
+        hub: thesis_hub(),
+        joint: Some(Joint {
+            stiffness_nm_per_rad: 0.0,
+            rotor: Rotor::Fixed,
+        }),
+    };
+    let e = Model::new(thesis_link(10), zero, Payload::default()).unwrap_err();
+    assert!(e.to_string().contains("joint.stiffness_nm_per_rad"), "{e}");
+}

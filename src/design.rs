@@ -331,10 +331,6 @@ impl LinkDesignProblem {
             .sum()
     }
 
-    pub fn reference_mass_kg(&self) -> f64 {
-        self.reference_mass
-    }
-
     fn modes_of(&self, c: Configuration) -> Option<&Modes> {
         let s = self.state.as_ref()?;
         match c {
@@ -485,13 +481,6 @@ impl LinkDesignProblem {
             }
         }
         Ok(x)
-    }
-
-    /// The analyses at ratios v (for reports), after the optimiser is done.
-    pub fn link_at(&self, v: &[f64]) -> Result<Link> {
-        self.spec
-            .reference
-            .with_design(self.design_of(&v[..self.n_elements()])?)
     }
 }
 

@@ -241,6 +241,16 @@ mod tests {
     use super::*;
 
     #[test]
+    fn angular_frequency_of_the_first_clamped_root() {
+        // The reference link: f1 = 12.7391 Hz (REFERENCE.md).
+        let ei = 71.1e9 * std::f64::consts::PI * 0.01f64.powi(4) / 64.0;
+        let rho_a = 2710.0 * std::f64::consts::PI * 0.01 * 0.01 / 4.0;
+        let root = LinkParameters::cantilever_with_tip_mass(0.0).roots(1).unwrap()[0];
+        let f = angular_frequency(root, 0.75, ei, rho_a) / (2.0 * std::f64::consts::PI);
+        assert!((f - 12.7391).abs() < 5e-5, "{f}");
+    }
+
+    #[test]
     fn jacobi_derivative_matches_central_difference() {
         let p = LinkParameters {
             joint_stiffness: 7.0,

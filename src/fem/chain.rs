@@ -38,24 +38,6 @@ impl System {
         }
     }
 
-    /// c = T⁻¹ q.
-    pub fn nodal_to_chain(&self, q: &[f64], c: &mut [f64]) {
-        if let Some(r) = self.rotor_dof {
-            c[r] = q[r];
-        }
-        if let Some(h) = self.hub_dof {
-            c[h] = q[h] - self.rotor_dof.map_or(0.0, |r| q[r]);
-        }
-        let (mut w, mut t) = (0.0, 0.0);
-        for (e, &h) in self.link.element_lengths_m.iter().enumerate() {
-            let i = self.first_node_dof + 2 * e;
-            c[i] = q[i] - w - h * t;
-            c[i + 1] = q[i + 1] - t;
-            w = q[i];
-            t = q[i + 1];
-        }
-    }
-
     /// g_c = Tᵀ g_q: generalised forces in chain coordinates from nodal forces.
     pub fn nodal_to_chain_forces(&self, g: &[f64], out: &mut [f64]) {
         let hs = &self.link.element_lengths_m;

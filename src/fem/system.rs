@@ -528,11 +528,6 @@ impl System {
         elements + lumped
     }
 
-    /// y = K x (nodal coordinates).
-    pub fn stiffness_mul(&self, x: &[f64], y: &mut [f64]) {
-        csc_mul(&self.k_pattern, &self.k_values, x, y);
-    }
-
     /// Dense K over all DOFs, for tests and small exports.
     pub fn dense_stiffness(&self) -> Vec<Vec<f64>> {
         dense(&self.k_pattern, &self.k_values)

@@ -47,19 +47,6 @@ impl Curvature {
         c
     }
 
-    /// Replace B by diag(values).
-    pub fn set_diagonal(&mut self, values: &[f64]) {
-        match self {
-            Curvature::Dense(b) => {
-                b.fill(0.0);
-                for (i, v) in values.iter().enumerate() {
-                    b[(i, i)] = *v;
-                }
-            }
-            Curvature::Diagonal(d) => d.copy_from_slice(values),
-        }
-    }
-
     /// Zero the rows and columns of the variables that are not `curved`.
     pub fn restrict(&mut self, curved: &[bool]) {
         match self {

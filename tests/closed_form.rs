@@ -21,7 +21,7 @@ fn cantilever_frequency_errors(n: usize) -> Vec<f64> {
 #[test]
 fn cantilever_frequencies_converge_at_the_hermite_rate() {
     let e40 = cantilever_frequency_errors(40);
-    // REFERENCE.md: about 3.3e-9, 1.3e-7 and 1e-6 at n = 40.
+    // Expected at n = 40: about 3.3e-9, 1.3e-7 and 1e-6.
     assert!(e40[0] <= 1e-8, "f1 error {:e}", e40[0]);
     assert!(e40[1] <= 5e-7, "f2 error {:e}", e40[1]);
     assert!(e40[2] <= 5e-6, "f3 error {:e}", e40[2]);
@@ -108,7 +108,8 @@ fn static_deflection_under_a_tip_moment_and_a_joint_spring() {
 
 #[test]
 fn tip_mass_roots_match_the_closed_form() {
-    // REFERENCE.md: µ = 0.05 → 1.791171, µ = 0.2 → 1.616400.
+    // Roots of 1 + cos β cosh β + µβ(cos β sinh β − sin β cosh β) = 0:
+    // µ = 0.05 → 1.791171, µ = 0.2 → 1.616400.
     for (mu, printed) in [(0.05, 1.791171), (0.2, 1.616400)] {
         let root = LinkParameters::cantilever_with_tip_mass(mu)
             .roots(1)
@@ -153,7 +154,7 @@ fn tip_rotary_inertia_matches_the_closed_form() {
         let r = rel(l.sqrt(), eigenvalue_of_root(&link, g).sqrt());
         assert!(r <= 1e-7, "root {g}: {r:e}");
     }
-    // Rotary inertia alone lowers the second mode more than the first (seed 001's finding).
+    // Rotary inertia alone lowers the second mode more than the first (Reddy et al.'s finding).
     let only_inertia = LinkParameters {
         payload_inertia: 0.5,
         ..LinkParameters::cantilever_with_tip_mass(0.0)

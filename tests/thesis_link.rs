@@ -1,4 +1,4 @@
-//! The thesis' section 3.6 uniform link against REFERENCE.md.
+//! The thesis' section 3.6 uniform link against its reference values.
 
 mod common;
 use common::*;
@@ -33,7 +33,7 @@ fn shipped_problem_reproduces_the_reference_values() {
 
 #[test]
 fn exact_cantilever_frequencies_of_the_reference_link() {
-    // REFERENCE.md gives the exact (continuum) f1..f4: 12.7391, 79.8345, 223.539, 438.047.
+    // The exact (continuum) f1..f4: 12.7391, 79.8345, 223.539, 438.047.
     let (_, modes) = modes_of(thesis_link(400), Support::Clamped, Payload::default(), 4);
     let f = modes.elastic_frequencies_hz();
     for (fi, printed) in f.iter().zip([12.7391, 79.8345, 223.539, 438.047]) {

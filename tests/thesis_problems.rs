@@ -1,5 +1,5 @@
 //! The thesis' shape problems: each shipped problem file converges, keeps its mass budget
-//! and reaches or beats the thesis' optimised figures (REFERENCE.md), compared as ratios
+//! and reaches or beats the thesis' optimised figures (Tables 3.6, 3.7), compared as ratios
 //! to the uniform link because the thesis' frequencies carry a constant 0.064 % offset.
 
 use linkopt::optim::Status;
@@ -115,8 +115,8 @@ fn prob3_max_system_frequency() {
     let ours = f(&d.report) / f(&d.uniform);
     // Thesis: 93.431 Hz against 36.227 Hz (ratio 2.5790). With n = 20 and bounds
     // 0.2 d … 3 d the converged optimum is 2.5664 (93.04 Hz), and random starts reach the
-    // same point (tests/random_starts.rs); REFERENCE.md records that an independent
-    // reproduction did not reach the thesis' figure either. Assert our optimum.
+    // same point (tests/random_starts.rs); an independent reproduction did not reach the
+    // thesis' figure either. Assert our optimum.
     assert!((ours - 2.5664).abs() < 1e-3, "{ours}");
     assert!(ours > 2.0955, "more mass must not lower the optimum");
 }

@@ -1,12 +1,12 @@
-//! Closed-form characteristic equations of a uniform link (seed 001), solved with argmin's
+//! Closed-form characteristic equations of a uniform link (Reddy et al. 2014), solved with argmin's
 //! Brent root finder.
 //!
 //! # The flexible-link, flexible-joint model
 //! A uniform Euler-Bernoulli link of length L, stiffness EI and mass per length ρA is
 //! pinned at its root to a hub of rotary inertia I_h, held by a torsional joint spring K to
 //! a fixed rotor, and carries a tip mass m_p with rotary inertia I_p. The hub radius is
-//! ignored (seed 001's assumptions). With ξ = x/L, γ⁴ = ρA ω² L⁴/EI and the
-//! non-dimensional parameters (seed 001 eq. 19)
+//! ignored (as in Reddy et al.). With ξ = x/L, γ⁴ = ρA ω² L⁴/EI and the
+//! non-dimensional parameters (Reddy et al. eq. 19)
 //!
 //! ```text
 //!   K_k = K L / EI,  K_ih = I_h / I_b,  K_mp = m_p / (ρA L),  K_ip = I_p / I_b,  I_b = ρA L³/3,
@@ -22,10 +22,10 @@
 //!
 //! With φ = A cos γξ + B sin γξ + C cosh γξ + D sinh γξ these are four linear equations in
 //! (A, B, C, D); the characteristic equation is the vanishing of their determinant
-//! (seed 001 eq. 16–21, re-derived here because the printed form is garbled). K_k = 0 gives
+//! (Reddy et al. eq. 16–21, re-derived here because the printed form is garbled). K_k = 0 gives
 //! the pinned-free roots (with the rigid-body root γ = 0), K_k = ∞ the clamped-free roots.
 //!
-//! The sensitivity index of a root with respect to the joint stiffness (seed 001 eq. 29–30)
+//! The sensitivity index of a root with respect to the joint stiffness (Reddy et al. eq. 29–30)
 //! is `S_k = (K_k/γ)·dγ/dK_k`, with dγ/dK_k = −(∂F/∂K_k)/(∂F/∂γ) from the implicit
 //! function theorem on the determinant F.
 
@@ -58,7 +58,7 @@ impl LinkParameters {
         }
     }
 
-    /// A link on a torsional spring K_k, without hub or payload (seed 001 Table 1).
+    /// A link on a torsional spring K_k, without hub or payload (Reddy et al., Table 1).
     pub fn on_spring(kk: f64) -> Self {
         LinkParameters {
             joint_stiffness: kk,
@@ -205,7 +205,7 @@ impl LinkParameters {
         })
     }
 
-    /// Sensitivity index S_k = (K_k/γ)·dγ/dK_k of a root (seed 001 eq. 30).
+    /// Sensitivity index S_k = (K_k/γ)·dγ/dK_k of a root (Reddy et al. eq. 30).
     ///
     /// For the rigid-body root γ = 0 of a link without spring, this is the limit 1/4 of a
     /// pendulum on a vanishing spring (γ⁴ ∝ K_k); for a clamped root it is 0.
@@ -221,7 +221,7 @@ impl LinkParameters {
     }
 }
 
-/// Angular frequency ω = γ²/L² · √(EI/ρA) of root γ (seed 001 eq. 24).
+/// Angular frequency ω = γ²/L² · √(EI/ρA) of root γ (Reddy et al. eq. 24).
 pub fn angular_frequency(gamma: f64, length_m: f64, ei: f64, mass_per_length: f64) -> f64 {
     gamma * gamma / (length_m * length_m) * (ei / mass_per_length).sqrt()
 }
@@ -242,10 +242,12 @@ mod tests {
 
     #[test]
     fn angular_frequency_of_the_first_clamped_root() {
-        // The reference link: f1 = 12.7391 Hz (REFERENCE.md).
+        // The thesis' section 3.6 link: f1 = 12.7391 Hz exactly.
         let ei = 71.1e9 * std::f64::consts::PI * 0.01f64.powi(4) / 64.0;
         let rho_a = 2710.0 * std::f64::consts::PI * 0.01 * 0.01 / 4.0;
-        let root = LinkParameters::cantilever_with_tip_mass(0.0).roots(1).unwrap()[0];
+        let root = LinkParameters::cantilever_with_tip_mass(0.0)
+            .roots(1)
+            .unwrap()[0];
         let f = angular_frequency(root, 0.75, ei, rho_a) / (2.0 * std::f64::consts::PI);
         assert!((f - 12.7391).abs() < 5e-5, "{f}");
     }

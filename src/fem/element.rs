@@ -65,7 +65,7 @@ pub trait BeamElement: Send + Sync {
     }
 }
 
-/// The Euler-Bernoulli element with Hermite cubic shape functions (seed 003 eq. 4.1, 4.2)
+/// The Euler-Bernoulli element with Hermite cubic shape functions (thesis eq. 4.1, 4.2)
 /// and consistent mass.
 ///
 /// With ξ = x/h the shape functions are N₁ = 1 − 3ξ² + 2ξ³, N₂ = h(ξ − 2ξ² + ξ³),
@@ -78,7 +78,7 @@ pub trait BeamElement: Send + Sync {
 ///              ⎣ 6h  2h²  −6h  4h² ⎦                 ⎣−13h  −3h² −22h   4h² ⎦
 /// ```
 ///
-/// (seed 003 eq. 4.16 for K_e). Both are linear in EI and ρA, so their derivatives with
+/// (thesis eq. 4.16 for K_e). Both are linear in EI and ρA, so their derivatives with
 /// respect to the design variable are the same matrices scaled by E·dI/dx and ρ·dA/dx.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct EulerBernoulli;

@@ -15,14 +15,14 @@ pub struct Hub {
 /// The motor side of a flexible joint.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Rotor {
-    /// The rotor is held still (the "constrained modes" of seed 001): the joint spring ties
+    /// The rotor is held still (the "constrained modes" of Reddy et al. 2014): the joint spring ties
     /// the hub to the ground.
     Fixed,
     /// The rotor turns freely with rotary inertia I_r (kg·m²).
     Free { inertia_kg_m2: f64 },
 }
 
-/// A torsional spring between a rotor and the hub (seed 001).
+/// A torsional spring between a rotor and the hub (Reddy et al. 2014).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Joint {
     /// Torsional stiffness k, N·m/rad.

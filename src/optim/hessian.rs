@@ -1,8 +1,8 @@
 //! Curvature models for the SQP's QP subproblems.
 //!
 //! A dense damped BFGS matrix gives superlinear convergence but makes clarabel's KKT
-//! system dense (12 ms per QP at n = 200 against 0.6 ms for a diagonal one, measured in
-//! ../shared/CRATES.md), so large problems use a diagonal model that keeps the QP sparse.
+//! system dense (its factorisation then grows like n³), so large problems use a diagonal
+//! model that keeps the QP sparse.
 
 use nalgebra::DMatrix;
 use serde::Deserialize;

@@ -4,7 +4,7 @@
 use linkopt::analysis::{solve_modes, ModalSettings, Modes};
 use linkopt::fem::*;
 
-/// Clamped-free roots βL of 1 + cos βL cosh βL = 0 (REFERENCE.md, extended precision).
+/// Clamped-free roots βL of 1 + cos βL cosh βL = 0 (extended precision).
 pub const CLAMPED_ROOTS: [f64; 4] = [
     1.875_104_068_711_961,
     4.694_091_132_974_175,

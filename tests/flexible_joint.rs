@@ -1,4 +1,4 @@
-//! Seed 001 (flexible link on a flexible joint): Table 1 through the characteristic
+//! The flexible link on a flexible joint of Reddy et al. 2014: Table 1 through the characteristic
 //! equation and through the finite-element model, and the sensitivity index S_k.
 
 mod common;
@@ -8,7 +8,7 @@ use linkopt::fem::*;
 
 const KK: [f64; 5] = [0.0, 1.0, 20.0, 100.0, f64::INFINITY];
 
-/// Seed 001 Table 1 (K_ih = K_mp = K_ip = 0), one row per mode, columns as in `KK`.
+/// Reddy et al. 2014, Table 1 (K_ih = K_mp = K_ip = 0), one row per mode, columns as in `KK`.
 ///
 /// The printed mode-2 entry for K_k = 20, 4.35127, is a misprint: the characteristic
 /// equation and the FE model both give 4.51272 (the printed value also breaks the table's
@@ -105,7 +105,7 @@ fn table1_from_the_finite_element_model() {
 
 #[test]
 fn hub_inertia_roots_agree_between_the_two_models() {
-    // Seed 001 Tables 2 and 4 contradict the K_k → ∞ limit (a clamped root cannot depend on
+    // Reddy et al.'s Tables 2 and 4 contradict the K_k → ∞ limit (a clamped root cannot depend on
     // hub inertia), so the FE model is the check here, not the printed values.
     for (kk, kih) in [(0.0, 0.05), (20.0, 0.05), (1.0, 0.1), (0.1, 10.0)] {
         let analytic = LinkParameters {

@@ -98,8 +98,8 @@ pub fn format_table(problem: &Problem, reports: &[CaseReport]) -> String {
     let _ = writeln!(out);
     let _ = writeln!(
         out,
-        "  {:>6}  {:>11}  {:<44}  system frequencies (Hz)",
-        "µ", "payload kg", "beam frequencies (Hz)"
+        "  {:>6}  {:>11}  {:>43}  {:>43}",
+        "µ", "payload kg", "beam frequencies (Hz)", "system frequencies (Hz)"
     );
     for r in reports {
         let beam: Vec<String> = r.beam_frequencies_hz.iter().map(|f| fmt_hz(*f)).collect();
@@ -109,7 +109,7 @@ pub fn format_table(problem: &Problem, reports: &[CaseReport]) -> String {
         };
         let _ = writeln!(
             out,
-            "  {:>6.3}  {:>11.6}  {:<44}  {}",
+            "  {:>6.3}  {:>11.6}  {:>43}  {:>43}",
             r.payload_ratio,
             r.payload_mass_kg,
             beam.join(" "),

@@ -26,7 +26,7 @@ use crate::analysis::{
 use crate::error::{Error, Result};
 use crate::fem::{Hub, Joint, Link, Model, Payload, Section, Support, System};
 use crate::optim::{ConstraintKind, Gradients, NlpProblem, Values};
-use crate::sensitivity::{eigenvalue_gradient, tip_deflection_gradient};
+use crate::sensitivity::{frequency_gradient, tip_deflection_gradient};
 
 /// Which configuration a frequency belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -52,6 +52,26 @@ pub enum Goal {
         configuration: Configuration,
         lower_mode: usize,
     },
+}
+
+impl Goal {
+    /// The highest elastic mode (1-based) the goal's quantity involves (0 for none).
+    pub fn highest_mode(&self) -> usize {
+        match self {
+            Goal::MaxFrequency { mode, .. } => *mode,
+            Goal::MaxBandwidth { lower_mode, .. } => lower_mode + 1,
+            Goal::MinTipDeflection => 0,
+        }
+    }
+
+    /// Elastic modes the bound formulation evaluates: one above the goal's own, so that
+    /// the constraint of a neighbouring mode is there when the two meet.
+    pub fn modes_evaluated(&self) -> usize {
+        match self {
+            Goal::MinTipDeflection => 1,
+            _ => self.highest_mode() + 1,
+        }
+    }
 }
 
 /// Whether the mass budget is an equality or an upper limit.
@@ -294,9 +314,7 @@ impl LinkDesignProblem {
         match self.spec.goal {
             // Room for the tracked mode to move up the spectrum.
             Goal::MaxFrequency { mode, .. } if self.spec.track_mode => mode + 3,
-            Goal::MaxFrequency { mode, .. } => mode + 1,
-            Goal::MaxBandwidth { lower_mode, .. } => lower_mode + 2,
-            Goal::MinTipDeflection => 1,
+            goal => goal.modes_evaluated(),
         }
     }
 
@@ -656,27 +674,17 @@ impl NlpProblem for LinkDesignProblem {
                         self.modes_of(c).expect("analysed"),
                     ),
                 };
-                let freq_grad = |j: usize| -> Vec<f64> {
-                    let i = modes.rigid_body_modes + j;
-                    let lambda = modes.eigenvalues[i];
-                    let f = lambda.sqrt() / (2.0 * std::f64::consts::PI);
-                    let s =
-                        1.0 / (8.0 * std::f64::consts::PI * std::f64::consts::PI * f * self.f_ref);
-                    let g = eigenvalue_gradient(
-                        system,
-                        lambda,
-                        &modes.chain_shapes[i],
-                        &modes.shapes[i],
-                    );
-                    to_ratio(g.into_iter().map(|v| v * s).collect())
+                let freq_grad = |j: usize| -> Result<Vec<f64>> {
+                    let g = frequency_gradient(system, modes, j)?;
+                    Ok(to_ratio(g.into_iter().map(|v| v / self.f_ref).collect()))
                 };
                 for &j in &upper {
-                    let mut row: Vec<f64> = freq_grad(j).into_iter().map(|v| -v).collect();
+                    let mut row: Vec<f64> = freq_grad(j)?.into_iter().map(|v| -v).collect();
                     row[n] = 1.0;
                     jacobian.push(row);
                 }
                 for &j in &lower {
-                    let mut row = freq_grad(j);
+                    let mut row = freq_grad(j)?;
                     row[n + 1] = -1.0;
                     jacobian.push(row);
                 }

@@ -7,7 +7,7 @@
 //! `summary.json`.
 
 use crate::error::{Error, Result};
-use crate::io::{to_json, write_atomic};
+use crate::io::{csv_error, to_json, write_atomic};
 use crate::optimise::OptimisedDesign;
 use crate::spec::Problem;
 use std::path::Path;
@@ -19,12 +19,8 @@ const FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
 /// `profile.csv`: one row per element.
 pub fn profile_csv(design: &OptimisedDesign) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let csv_err = |e: csv::Error| Error::Numerical {
-        routine: "CSV writer",
-        reason: e.to_string(),
-    };
     w.write_record(["element", "x_start_m", "x_end_m", "design_m", "diameter_m"])
-        .map_err(csv_err)?;
+        .map_err(csv_error)?;
     let nodes = design.link.node_positions_m();
     for (e, &x) in design.design_m.iter().enumerate() {
         w.write_record([
@@ -34,27 +30,18 @@ pub fn profile_csv(design: &OptimisedDesign) -> Result<Vec<u8>> {
             format!("{x:.12e}"),
             format!("{:.12e}", design.link.section.depth(x)),
         ])
-        .map_err(csv_err)?;
+        .map_err(csv_error)?;
     }
-    w.into_inner().map_err(|e| Error::Numerical {
-        routine: "CSV writer",
-        reason: e.to_string(),
-    })
+    w.into_inner().map_err(csv_error)
 }
 
 /// `history.csv`: one row per SQP iteration.
 pub fn history_csv(design: &OptimisedDesign) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for it in &design.result.history {
-        w.serialize(it).map_err(|e| Error::Numerical {
-            routine: "CSV writer",
-            reason: e.to_string(),
-        })?;
+        w.serialize(it).map_err(csv_error)?;
     }
-    w.into_inner().map_err(|e| Error::Numerical {
-        routine: "CSV writer",
-        reason: e.to_string(),
-    })
+    w.into_inner().map_err(csv_error)
 }
 
 /// The stepped half-profile (x, radius) in metres: along the axis from the root, over the
@@ -173,30 +160,21 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
             .bold_line_style(RGBColor(225, 225, 225))
             .draw()
             .map_err(|e| plot_err(e.to_string()))?;
-        let blue = RGBColor(31, 119, 180);
-        let grey = RGBColor(255, 127, 14);
-        for sign in [1.0, -1.0] {
-            let s = chart
-                .draw_series(LineSeries::new(
-                    stepped(&uniform_mm, sign),
-                    grey.stroke_width(1),
-                ))
-                .map_err(|e| plot_err(e.to_string()))?;
-            if sign > 0.0 {
-                s.label("uniform").legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], grey.stroke_width(2))
-                });
-            }
-            let s = chart
-                .draw_series(LineSeries::new(
-                    stepped(&depth_mm, sign),
-                    blue.stroke_width(2),
-                ))
-                .map_err(|e| plot_err(e.to_string()))?;
-            if sign > 0.0 {
-                s.label("optimised").legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], blue.stroke_width(2))
-                });
+        let uniform = (uniform_mm.as_slice(), RGBColor(255, 127, 14), "uniform");
+        let optimised = (depth_mm.as_slice(), RGBColor(31, 119, 180), "optimised");
+        for (profile, colour, label) in [uniform, optimised] {
+            for sign in [1.0, -1.0] {
+                let series = chart
+                    .draw_series(LineSeries::new(
+                        stepped(profile, sign),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(|e| plot_err(e.to_string()))?;
+                if sign > 0.0 {
+                    series.label(label).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+                }
             }
         }
         chart

@@ -39,3 +39,11 @@ pub fn to_json<T: serde::Serialize>(value: &T) -> String {
     s.push('\n');
     s
 }
+
+/// The error of a CSV writer (writing to memory fails only on bad records).
+pub fn csv_error(e: impl std::fmt::Display) -> Error {
+    Error::Numerical {
+        routine: "CSV writer",
+        reason: e.to_string(),
+    }
+}

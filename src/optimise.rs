@@ -100,11 +100,7 @@ pub fn optimise_spec(
     let goal_mode = nlp.goal_mode_index().map(|k| k + 1);
     let link = spec.reference.with_design(design_m.clone())?;
     let payload_ratio = spec.payload.mass_kg / spec.reference.mass_kg();
-    let needed = match spec.goal {
-        Goal::MaxFrequency { mode, .. } => mode,
-        Goal::MaxBandwidth { lower_mode, .. } => lower_mode + 1,
-        Goal::MinTipDeflection => 1,
-    };
+    let needed = spec.goal.highest_mode().max(1);
     let mut analysis = problem.clone();
     analysis.modes = analysis.modes.max(needed).max(goal_mode.unwrap_or(0));
     let report = analyse_link(&analysis, &link, payload_ratio, spec.payload)?;

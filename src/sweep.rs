@@ -3,6 +3,7 @@
 
 use crate::error::{Error, Result};
 use crate::fem::{Link, Payload};
+use crate::io::csv_error;
 use crate::report::{analyse_link, CaseReport};
 use crate::spec::Problem;
 use rayon::prelude::*;
@@ -102,17 +103,13 @@ pub fn sweep_csv(reports: &[CaseReport]) -> Result<Vec<u8>> {
         .first()
         .is_some_and(|r| r.system_frequencies_hz.is_some());
     let mut w = csv::Writer::from_writer(Vec::new());
-    let err = |e: csv::Error| Error::Numerical {
-        routine: "CSV writer",
-        reason: e.to_string(),
-    };
     let mut header = vec!["payload_ratio".to_string(), "payload_mass_kg".to_string()];
     header.extend((1..=modes).map(|k| format!("beam_f{k}_hz")));
     if system {
         header.extend((1..=modes).map(|k| format!("system_f{k}_hz")));
     }
     header.push("tip_deflection_m".into());
-    w.write_record(&header).map_err(err)?;
+    w.write_record(&header).map_err(csv_error)?;
     for r in reports {
         let mut row = vec![
             format!("{:.9}", r.payload_ratio),
@@ -123,10 +120,7 @@ pub fn sweep_csv(reports: &[CaseReport]) -> Result<Vec<u8>> {
             row.extend(s.iter().map(|f| format!("{f:.12e}")));
         }
         row.push(format!("{:.12e}", r.tip_deflection_m));
-        w.write_record(&row).map_err(err)?;
+        w.write_record(&row).map_err(csv_error)?;
     }
-    w.into_inner().map_err(|e| Error::Numerical {
-        routine: "CSV writer",
-        reason: e.to_string(),
-    })
+    w.into_inner().map_err(csv_error)
 }

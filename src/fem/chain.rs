@@ -22,43 +22,12 @@ use nalgebra::{Vector2, Vector4};
 impl System {
     /// q = T c.
     pub fn chain_to_nodal(&self, c: &[f64], q: &mut [f64]) {
-        if let Some(r) = self.rotor_dof {
-            q[r] = c[r];
-        }
-        if let Some(h) = self.hub_dof {
-            q[h] = c[h] + self.rotor_dof.map_or(0.0, |r| c[r]);
-        }
-        let (mut w, mut t) = (0.0, 0.0);
-        for (e, &h) in self.link.element_lengths_m.iter().enumerate() {
-            let i = self.first_node_dof + 2 * e;
-            w += h * t + c[i];
-            t += c[i + 1];
-            q[i] = w;
-            q[i + 1] = t;
-        }
+        self.chain_to_nodal_rows(c, q, 1);
     }
 
     /// g_c = Tᵀ g_q: generalised forces in chain coordinates from nodal forces.
     pub fn nodal_to_chain_forces(&self, g: &[f64], out: &mut [f64]) {
-        let hs = &self.link.element_lengths_m;
-        let n = hs.len();
-        let (mut gw_next, mut gt_next, mut h_next) = (0.0, 0.0, 0.0);
-        for e in (0..n).rev() {
-            let i = self.first_node_dof + 2 * e;
-            let gw = g[i] + gw_next;
-            let gt = g[i + 1] + gt_next + h_next * gw_next;
-            out[i] = gw;
-            out[i + 1] = gt;
-            gw_next = gw;
-            gt_next = gt;
-            h_next = hs[e];
-        }
-        if let Some(h) = self.hub_dof {
-            out[h] = g[h];
-        }
-        if let Some(r) = self.rotor_dof {
-            out[r] = g[r] + self.hub_dof.map_or(0.0, |h| g[h]);
-        }
+        self.nodal_to_chain_forces_rows(g, out, 1);
     }
 
     /// Q = T C for `width` chain vectors stored row by row (entry (i, j) at i·width + j).

@@ -105,11 +105,7 @@ impl Problem {
                 "\"system\" needs a [hub] section",
             ));
         }
-        let modes_needed = match goal {
-            Goal::MaxFrequency { mode, .. } => mode + 1,
-            Goal::MaxBandwidth { lower_mode, .. } => lower_mode + 2,
-            Goal::MinTipDeflection => 1,
-        };
+        let modes_needed = goal.modes_evaluated();
         if modes_needed > 2 * n {
             return Err(invalid(
                 "optimise.mode",

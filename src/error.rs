@@ -23,10 +23,24 @@ pub enum Error {
     Parse { file: String, message: String },
 
     /// A value is out of its admissible range. `field` is the dotted path of the field in
-    /// the problem file (or the name of the argument for library calls).
-    #[error("{file}: field `{field}`: {reason}")]
+    /// the problem file (or the name of the argument for library calls); `file` names the
+    /// file once it is known.
+    #[error("{}field `{field}`: {reason}", file.as_deref().map(|f| format!("{f}: ")).unwrap_or_default())]
     Invalid {
-        file: String,
+        file: Option<String>,
+        field: String,
+        reason: String,
+    },
+
+    /// A command-line argument is out of its admissible range (`argument` as typed, for
+    /// example `--elements`).
+    #[error("argument {argument}: {reason}")]
+    Argument { argument: String, reason: String },
+
+    /// A model or run would need more memory than the machine has.
+    #[error("{}field `{field}`: {reason}", file.as_deref().map(|f| format!("{f}: ")).unwrap_or_default())]
+    TooLarge {
+        file: Option<String>,
         field: String,
         reason: String,
     },
@@ -48,21 +62,53 @@ impl Error {
     /// An [`Error::Invalid`] for a library argument (no file involved).
     pub fn invalid(field: impl Into<String>, reason: impl Into<String>) -> Self {
         Error::Invalid {
-            file: "<input>".to_string(),
+            file: None,
             field: field.into(),
             reason: reason.into(),
         }
     }
 
-    /// Attach a file name to an error raised without one.
-    pub fn in_file(self, file: &str) -> Self {
+    /// An [`Error::Argument`] for a command-line argument.
+    pub fn argument(argument: impl Into<String>, reason: impl Into<String>) -> Self {
+        Error::Argument {
+            argument: argument.into(),
+            reason: reason.into(),
+        }
+    }
+
+    /// Attach a file name to an error raised without one (an error that already names a
+    /// file keeps it).
+    pub fn in_file(self, name: &str) -> Self {
         match self {
-            Error::Invalid { field, reason, .. } => Error::Invalid {
-                file: file.to_string(),
+            Error::Invalid {
+                file: None,
+                field,
+                reason,
+            } => Error::Invalid {
+                file: Some(name.to_string()),
+                field,
+                reason,
+            },
+            Error::TooLarge {
+                file: None,
+                field,
+                reason,
+            } => Error::TooLarge {
+                file: Some(name.to_string()),
                 field,
                 reason,
             },
             other => other,
+        }
+    }
+
+    /// Whether the message already names a file (or a command-line argument), so that a
+    /// caller adds no context that repeats it.
+    pub fn names_its_source(&self) -> bool {
+        match self {
+            Error::Io { .. } | Error::Parse { .. } | Error::Argument { .. } => true,
+            Error::Invalid { file, .. } | Error::TooLarge { file, .. } => file.is_some(),
+            _ => false,
         }
     }
 }

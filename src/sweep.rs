@@ -79,7 +79,7 @@ pub fn read_profile(path: &Path) -> Result<Vec<f64>> {
         })?;
         if row.element != i + 1 {
             return Err(Error::Invalid {
-                file: file.clone(),
+                file: Some(file.clone()),
                 field: format!("element (row {})", i + 1),
                 reason: format!("expected element {}, found {}", i + 1, row.element),
             });
@@ -88,7 +88,7 @@ pub fn read_profile(path: &Path) -> Result<Vec<f64>> {
     }
     if design.is_empty() {
         return Err(Error::Invalid {
-            file,
+            file: Some(file),
             field: "design_m".into(),
             reason: "the profile has no elements".into(),
         });

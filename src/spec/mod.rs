@@ -476,15 +476,11 @@ impl ProblemFile {
         if modes == 0 {
             return Err(invalid("analysis.modes", "must be at least 1, got 0"));
         }
-        if modes > 2 * n {
-            return Err(invalid(
-                "analysis.modes",
-                format!(
-                    "asks for {modes} modes but {n} elements have only {} (add elements)",
-                    2 * n
-                ),
-            ));
-        }
+        // The cantilever has the fewest elastic DOFs (2 per element) of the configurations.
+        crate::analysis::modal::check_mode_count(modes, 2 * n).map_err(|e| match e {
+            Error::Invalid { reason, .. } => invalid("analysis.modes", reason),
+            other => other,
+        })?;
         let tip_force_n = finite(
             "analysis.tip_force_n",
             self.analysis

@@ -28,6 +28,8 @@ use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
 use nalgebra::DMatrix;
 
+mod dense;
+
 /// Controls of the eigen solver.
 #[derive(Clone, Copy, Debug)]
 pub struct ModalSettings {
@@ -107,21 +109,96 @@ pub fn solve_modes_from(
     let n = system.n_dofs();
     let rigid = mass_orthonormal_rigid_modes(system);
     let r = rigid.len();
+    check_mode_count(count, n - r)?;
+    let m_rigid: Vec<Vec<f64>> = rigid.iter().map(|v| chain_mass(system, v)).collect();
+    if uses_dense_solver(count, n - r) {
+        let found = dense::lowest_modes(system, count, &rigid, &m_rigid)?;
+        return finish(system, found, &rigid);
+    }
+    match subspace_iteration(system, count, settings, start, &rigid, &m_rigid) {
+        Ok(found) => finish(system, found, &rigid),
+        // Where the iteration cannot settle (a spectrum of extreme spread), the dense
+        // solver of a model this size is the reliable answer.
+        Err(Error::Numerical { .. }) if n - r <= DENSE_MAX_DOFS => {
+            let mut found = dense::lowest_modes(system, count, &rigid, &m_rigid)?;
+            found.iterations += settings.max_iterations;
+            finish(system, found, &rigid)
+        }
+        Err(e) => Err(e),
+    }
+}
+
+/// Largest model (elastic DOFs) solved by the dense eigensolver: O(n³) work, 3000 DOFs
+/// take a few seconds.
+pub const DENSE_MAX_DOFS: usize = 3000;
+
+/// Trial vectors of the subspace iteration for `count` wanted modes. Mode k converges like
+/// (λ_k/λ_{p+1}) per iteration; for beams (λ ∝ k⁴) p = 2k is ample.
+fn subspace_width(count: usize) -> usize {
+    (2 * count).max(count + 4)
+}
+
+/// Whether `count` modes of a model with `elastic_dofs` elastic DOFs go to the dense
+/// solver: when the subspace would span (nearly) the whole space anyway.
+fn uses_dense_solver(count: usize, elastic_dofs: usize) -> bool {
+    subspace_width(count) >= elastic_dofs
+}
+
+/// The most elastic modes [`solve_modes`] computes for a model with `elastic_dofs`
+/// elastic DOFs: all of them up to [`DENSE_MAX_DOFS`], else as many as the subspace
+/// iteration takes.
+pub fn max_mode_count(elastic_dofs: usize) -> usize {
+    if elastic_dofs <= DENSE_MAX_DOFS {
+        elastic_dofs
+    } else {
+        (elastic_dofs - 1) / 2
+    }
+}
+
+/// Check a mode count against [`max_mode_count`]: the one rule that problem validation
+/// and the solver share.
+pub fn check_mode_count(count: usize, elastic_dofs: usize) -> Result<()> {
     if count == 0 {
         return Err(Error::invalid("modes", "must ask for at least one mode"));
     }
-    if count > n - r {
+    let max = max_mode_count(elastic_dofs);
+    if count > max {
+        let why = if count <= elastic_dofs {
+            format!(
+                "; more than half of a model's spectrum needs the dense eigensolver, used up to {DENSE_MAX_DOFS} DOFs"
+            )
+        } else {
+            " (add elements)".to_string()
+        };
         return Err(Error::invalid(
             "modes",
-            format!(
-                "asks for {count} elastic modes but the model has only {} (add elements)",
-                n - r
-            ),
+            format!("asks for {count} elastic modes but a model with {elastic_dofs} elastic DOFs gives at most {max}{why}"),
         ));
     }
-    // Mode k converges like (λ_k/λ_{p+1}) per iteration; for beams (λ ∝ k⁴) p = 2k is ample.
-    let p = (2 * count).max(count + 4).min(n - r);
-    let m_rigid: Vec<Vec<f64>> = rigid.iter().map(|v| chain_mass(system, v)).collect();
+    Ok(())
+}
+
+/// What an eigensolver hands to [`finish`].
+struct Found {
+    /// Chain vectors of the wanted elastic modes (any scale).
+    vectors: Vec<Vec<f64>>,
+    iterations: usize,
+    /// The final trial subspace, for warm starts.
+    subspace: Vec<Vec<f64>>,
+}
+
+/// Subspace iteration: the chain vectors of the `count` wanted modes.
+fn subspace_iteration(
+    system: &System,
+    count: usize,
+    settings: &ModalSettings,
+    start: Option<&[Vec<f64>]>,
+    rigid: &[Vec<f64>],
+    m_rigid: &[Vec<f64>],
+) -> Result<Found> {
+    let n = system.n_dofs();
+    let r = rigid.len();
+    let p = subspace_width(count).min(n - r);
 
     // Deterministic, well-spread start vectors.
     let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
@@ -134,7 +211,7 @@ pub fn solve_modes_from(
         }
     }
     for c in 0..p {
-        remove_rigid(x.col_as_slice_mut(c), &rigid, &m_rigid);
+        remove_rigid(x.col_as_slice_mut(c), rigid, m_rigid);
     }
 
     let mut theta: Vec<f64> = vec![f64::INFINITY; p];
@@ -148,6 +225,8 @@ pub fn solve_modes_from(
     block.mass_mul(system, &x, &mut mx);
     let mut iterations = 0;
     let mut residuals: Vec<f64> = Vec::new();
+    // The wanted Ritz values of the last three iterations.
+    let mut ritz_history: Vec<Vec<f64>> = Vec::new();
     loop {
         iterations += 1;
         for c in 0..p {
@@ -155,13 +234,13 @@ pub fn solve_modes_from(
             // Y = K⁺ B, M-orthogonal to the rigid-body modes.
             let bc = b.col_as_slice_mut(c);
             bc.copy_from_slice(mx.col_as_slice(c));
-            for (v, mv) in rigid.iter().zip(&m_rigid) {
+            for (v, mv) in rigid.iter().zip(m_rigid) {
                 axpy(-dot(v, bc), mv, bc);
             }
             let yc = y.col_as_slice_mut(c);
             yc.copy_from_slice(b.col_as_slice(c));
             system.chain_stiffness_solve_in_place(yc);
-            remove_rigid(yc, &rigid, &m_rigid);
+            remove_rigid(yc, rigid, m_rigid);
         }
         block.mass_mul(system, &y, &mut my);
         // Residuals of the current Ritz pairs: ‖θ y − x‖_M for the wanted modes, with
@@ -182,9 +261,24 @@ pub fn solve_modes_from(
             }
             residuals.push(worst);
             let k = residuals.len();
-            let stalled = k > 4 && worst < 1e-7 && worst > 0.5 * residuals[k - 4];
-            worst <= settings.tolerance || stalled
+            let stalled = k > 4 && worst > 0.5 * residuals[k - 4];
+            // A spectrum of extreme spread (a payload 1e4 times the link's mass) puts the
+            // residual's floor higher, at 1e-5 and above, while the Ritz values agree to
+            // the last digits: then the residual measures rounding, not error.
+            let settled = ritz_history.len() >= 3
+                && (0..count).all(|c| {
+                    ritz_history
+                        .iter()
+                        .all(|t: &Vec<f64>| (t[c] - theta[c]).abs() <= 1e-12 * theta[c].abs())
+                });
+            worst <= settings.tolerance || (stalled && (worst < 1e-7 || settled))
         };
+        if iterations > 1 {
+            if ritz_history.len() == 3 {
+                ritz_history.remove(0);
+            }
+            ritz_history.push(theta[..count].to_vec());
+        }
         // Rayleigh-Ritz in span(Y): Yᵀ K Y = Yᵀ B and Yᵀ M Y. Once X holds approximate
         // eigenvectors, Y's columns are nearly M-orthogonal and only differ in scale, so a
         // diagonal scaling makes Yᵀ M Y close to I. From random starts (the first
@@ -192,7 +286,7 @@ pub fn solve_modes_from(
         // M-orthonormalised explicitly first.
         let mut ritz_pair = scaled_ritz(&y, &b, &my)?;
         if ritz_pair.is_none() {
-            orthonormalise(system, &mut y, &mut b, &mut my, &rigid, &m_rigid, &mut seed)?;
+            orthonormalise(system, &mut y, &mut b, &mut my, rigid, m_rigid, &mut seed)?;
             ritz_pair = scaled_ritz(&y, &b, &my)?;
         }
         let (values, z) = ritz_pair.ok_or_else(|| Error::Numerical {
@@ -231,11 +325,24 @@ pub fn solve_modes_from(
         }
     }
 
-    // Eigenvalues as Rayleigh quotients of element energies; shapes M-normalised and
-    // returned in nodal coordinates.
-    let mut elastic: Vec<(f64, Vec<f64>, Vec<f64>)> = Vec::with_capacity(count);
-    for col in 0..count {
-        let mut c = x.col_as_slice(col).to_vec();
+    Ok(Found {
+        vectors: (0..count).map(|c| x.col_as_slice(c).to_vec()).collect(),
+        iterations,
+        subspace: (0..p).map(|c| x.col_as_slice(c).to_vec()).collect(),
+    })
+}
+
+/// The modes from converged chain vectors of the elastic modes: eigenvalues as
+/// Rayleigh quotients of element energies, shapes M-normalised, in nodal coordinates.
+fn finish(system: &System, found: Found, rigid: &[Vec<f64>]) -> Result<Modes> {
+    let Found {
+        vectors,
+        iterations,
+        subspace,
+    } = found;
+    let r = rigid.len();
+    let mut elastic: Vec<(f64, Vec<f64>, Vec<f64>)> = Vec::with_capacity(vectors.len());
+    for mut c in vectors {
         let s = 1.0 / system.chain_mass_energy2(&c).sqrt();
         c.iter_mut().for_each(|a| *a *= s);
         let lambda = system.chain_stiffness_energy2(&c) / system.chain_mass_energy2(&c);
@@ -263,7 +370,7 @@ pub fn solve_modes_from(
         chain_shapes,
         rigid_body_modes: r,
         iterations,
-        subspace: (0..p).map(|c| x.col_as_slice(c).to_vec()).collect(),
+        subspace,
     })
 }
 
@@ -377,9 +484,12 @@ impl BlockBuffers {
     }
 }
 
-/// M-orthonormalise Y by modified Gram-Schmidt, twice, applying the same column operations
-/// to K Y and M Y so that they stay consistent without multiplying by K. A column with no
-/// direction of its own left is replaced by a fresh pseudo-random one.
+/// M-orthonormalise Y by modified Gram-Schmidt, twice, recomputing K y and M y of every
+/// column from the finished vector rather than carrying them through the column
+/// operations: where the columns all lean towards one mode (a heavy payload makes the
+/// first mode dominate every trial vector by a factor λ₂/λ₁ of 10⁸), carried products
+/// keep that dominant part's rounding and the orthogonalised remainder is lost. A column
+/// with no direction of its own left is replaced by a fresh pseudo-random one.
 fn orthonormalise(
     system: &System,
     y: &mut Mat<f64>,
@@ -390,39 +500,53 @@ fn orthonormalise(
     seed: &mut u64,
 ) -> Result<()> {
     let p = y.ncols();
-    let project_out = |y: &mut Mat<f64>, ky: &mut Mat<f64>, my: &mut Mat<f64>, c: usize| {
+    // Against the finished columns k < c, whose M y_k is exact to rounding.
+    let project_out = |y: &mut Mat<f64>, my: &Mat<f64>, c: usize| {
         for _pass in 0..2 {
             for k in 0..c {
-                let a = dot(y.col_as_slice(k), my.col_as_slice(c));
-                for m in [&mut *y, &mut *ky, &mut *my] {
-                    let (src, dst) = two_columns(m, k, c);
-                    axpy(-a, src, dst);
-                }
+                let a = dot(my.col_as_slice(k), y.col_as_slice(c));
+                let (src, dst) = two_columns(y, k, c);
+                axpy(-a, src, dst);
             }
         }
     };
+    let scale_of = |y: &Mat<f64>, c: usize| -> f64 {
+        y.col_as_slice(c)
+            .iter()
+            .fold(0.0_f64, |m, v| m.max(v.abs()))
+    };
     for c in 0..p {
-        project_out(y, ky, my, c);
-        let mut norm2 = dot(y.col_as_slice(c), my.col_as_slice(c));
-        if !norm2.is_finite() {
+        let before = scale_of(y, c);
+        project_out(y, my, c);
+        remove_rigid(y.col_as_slice_mut(c), rigid, m_rigid);
+        let left = scale_of(y, c);
+        if !(before.is_finite() && left.is_finite()) {
             return Err(Error::Numerical {
                 routine: "subspace iteration",
                 reason: format!("trial vector {c} is not finite"),
             });
         }
-        if norm2 <= 1e-28 {
+        // Nothing of its own left: less than rounding of what was projected away.
+        if left <= 1e-13 * before || left == 0.0 {
             let col = y.col_as_slice_mut(c);
             col.iter_mut().for_each(|v| *v = next_random(seed));
             remove_rigid(col, rigid, m_rigid);
-            system.chain_stiffness_mul(y.col_as_slice(c), ky.col_as_slice_mut(c));
-            system.chain_mass_mul(y.col_as_slice(c), my.col_as_slice_mut(c));
-            project_out(y, ky, my, c);
-            norm2 = dot(y.col_as_slice(c), my.col_as_slice(c));
+            project_out(y, my, c);
+            remove_rigid(y.col_as_slice_mut(c), rigid, m_rigid);
+        }
+        system.chain_mass_mul(y.col_as_slice(c), my.col_as_slice_mut(c));
+        let norm2 = dot(y.col_as_slice(c), my.col_as_slice(c));
+        if !(norm2.is_finite() && norm2 > 0.0) {
+            return Err(Error::Numerical {
+                routine: "subspace iteration",
+                reason: format!("trial vector {c} collapsed (M-norm² = {norm2})"),
+            });
         }
         let s = 1.0 / norm2.sqrt();
-        for m in [&mut *y, &mut *ky, &mut *my] {
+        for m in [&mut *y, &mut *my] {
             m.col_as_slice_mut(c).iter_mut().for_each(|v| *v *= s);
         }
+        system.chain_stiffness_mul(y.col_as_slice(c), ky.col_as_slice_mut(c));
     }
     Ok(())
 }
@@ -478,14 +602,14 @@ fn mass_orthonormal_rigid_modes(system: &System) -> Vec<Vec<f64>> {
     out
 }
 
-fn chain_mass(system: &System, v: &[f64]) -> Vec<f64> {
+pub(crate) fn chain_mass(system: &System, v: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; v.len()];
     system.chain_mass_mul(v, &mut out);
     out
 }
 
 /// v ← v − Σ r (rᵀ M v) for M-orthonormal rigid modes r.
-fn remove_rigid(v: &mut [f64], rigid: &[Vec<f64>], m_rigid: &[Vec<f64>]) {
+pub(crate) fn remove_rigid(v: &mut [f64], rigid: &[Vec<f64>], m_rigid: &[Vec<f64>]) {
     for (r, mr) in rigid.iter().zip(m_rigid) {
         let a = dot(mr, v);
         axpy(-a, r, v);

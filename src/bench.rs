@@ -7,7 +7,6 @@ use crate::error::Result;
 use crate::optim::{NlpProblem, OptimisationResult, Sqp};
 use crate::spec::Problem;
 use serde::Serialize;
-use std::path::Path;
 use std::time::Instant;
 
 /// The optimiser alone on a problem: build the design problem, pick the start point, run
@@ -75,15 +74,27 @@ pub struct BenchRow {
     pub qp_time_share: f64,
 }
 
-/// Benchmark `file` at its own element count or at `elements`.
-pub fn bench_problem(file: &Path, elements: Option<usize>, repeats: usize) -> Result<BenchRow> {
-    let mut problem = Problem::from_path(file)?;
+/// Benchmark `problem` (named `name` in the report) at its own element count or at
+/// `elements`, `repeats` ≥ 1 times.
+pub fn bench_problem(
+    name: &str,
+    problem: &Problem,
+    elements: Option<usize>,
+    repeats: usize,
+) -> Result<BenchRow> {
+    if repeats == 0 {
+        return Err(crate::Error::argument(
+            "--repeat",
+            "must be at least 1, got 0",
+        ));
+    }
+    let mut problem = problem.clone();
     if let Some(n) = elements {
         problem.remesh(n)?;
     }
     let mut times = Vec::with_capacity(repeats);
     let mut last = None;
-    for _ in 0..repeats.max(1) {
+    for _ in 0..repeats {
         let t = Instant::now();
         let r = solve(&problem)?;
         times.push(t.elapsed().as_secs_f64());
@@ -93,13 +104,10 @@ pub fn bench_problem(file: &Path, elements: Option<usize>, repeats: usize) -> Re
     let median_time_s = median(&mut times);
     let baseline = evaluation_baseline(&problem, 5)?;
     Ok(BenchRow {
-        problem: file
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_default(),
+        problem: name.to_string(),
         n_elements: problem.link.n_elements(),
         status: r.status.as_str().to_string(),
-        repeats: repeats.max(1),
+        repeats,
         median_time_s,
         iterations: r.effort.iterations,
         evaluations: r.effort.evaluations,
@@ -107,4 +115,31 @@ pub fn bench_problem(file: &Path, elements: Option<usize>, repeats: usize) -> Re
         time_in_evaluations: median_time_s / baseline,
         qp_time_share: r.effort.qp_time_s / r.effort.wall_time_s,
     })
+}
+
+/// The shipped problems with an `[optimise]` section, by name: what `linkopt bench` times
+/// when it is given no files.
+pub fn shipped_optimisation_problems() -> Result<Vec<(String, Problem)>> {
+    crate::shipped::PROBLEMS
+        .iter()
+        .map(|(name, text)| {
+            Problem::from_toml(text, &format!("problems/{name}.toml"))
+                .map(|p| (name.to_string(), p))
+        })
+        .filter(|r| !matches!(r, Ok((_, p)) if p.optimise.is_none()))
+        .collect()
+}
+
+/// The two problems of the scaling study (max beam f1, min tip deflection), shipped.
+pub fn scaling_problems() -> Result<Vec<(String, Problem)>> {
+    [
+        "thesis-prob2-max-beam-f1",
+        "thesis-prob1-min-tip-deflection",
+    ]
+    .iter()
+    .map(|name| {
+        let text = crate::shipped::problem_text(name).expect("a shipped problem");
+        Problem::from_toml(text, &format!("problems/{name}.toml")).map(|p| (name.to_string(), p))
+    })
+    .collect()
 }

@@ -104,6 +104,21 @@ pub struct DesignSpec {
     pub track_mode: bool,
 }
 
+impl DesignSpec {
+    /// Number of elastic modes the design problem computes per analysis: what problem
+    /// validation checks against the model, so that the two cannot disagree.
+    pub fn modes_needed(&self) -> usize {
+        match self.goal {
+            // Room for the tracked mode to move up the spectrum, as far as there are
+            // modes (a cantilever of n elements has 2n).
+            Goal::MaxFrequency { mode, .. } if self.track_mode => {
+                (mode + 3).min(2 * self.reference.n_elements()).max(mode)
+            }
+            goal => goal.modes_evaluated(),
+        }
+    }
+}
+
 /// Frequencies (Hz) with their shapes, per configuration.
 struct ModalState {
     modes: Modes,
@@ -170,8 +185,10 @@ impl LinkDesignProblem {
                 return Err(Error::invalid(
                     "optimise.lower_bound",
                     format!(
-                        "element {e}: {l} m is not an admissible {}",
-                        link.section.design_name()
+                        "element {e}: a lower bound of {l} m leaves no admissible {}: it must \
+                         exceed {} m (twice the wall thickness of the tube)",
+                        link.section.design_name(),
+                        link.section.min_design()
                     ),
                 ));
             }
@@ -309,13 +326,8 @@ impl LinkDesignProblem {
         }
     }
 
-    /// Number of elastic modes to compute.
     fn modes_needed(&self) -> usize {
-        match self.spec.goal {
-            // Room for the tracked mode to move up the spectrum.
-            Goal::MaxFrequency { mode, .. } if self.spec.track_mode => mode + 3,
-            goal => goal.modes_evaluated(),
-        }
+        self.spec.modes_needed()
     }
 
     /// Diameters (design values) of area ratios v.

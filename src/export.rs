@@ -1,13 +1,13 @@
 //! Result files of an optimisation: `profile.csv`, `history.csv`, `summary.json`,
 //! `profile.svg` and `profile.dxf`.
 //!
-//! All five are generated in memory first and then written atomically one by one
-//! ([`crate::io::write_atomic`]), so a failure leaves earlier files intact and never a
-//! half-written one. Every byte is a function of the input except `wall_time_s` in
+//! All five are generated in memory first and then written as one result set
+//! ([`crate::result_set`]): a failure or a kill leaves the previous complete set, never a
+//! mixture. Every byte is a function of the input except `wall_time_s` in
 //! `summary.json`.
 
 use crate::error::{Error, Result};
-use crate::io::{csv_error, to_json, write_atomic};
+use crate::io::{csv_error, to_json};
 use crate::optimise::OptimisedDesign;
 use crate::spec::Problem;
 use std::path::Path;
@@ -190,7 +190,17 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
     Ok(svg.into_bytes())
 }
 
-/// Write the five result files into `dir` (created if needed).
+/// The files of an optimisation's result set, in the order they are written.
+pub const RESULT_FILES: [&str; 5] = [
+    "profile.csv",
+    "history.csv",
+    "summary.json",
+    "profile.svg",
+    "profile.dxf",
+];
+
+/// Write the five result files into `dir` as one unit ([`crate::result_set`]): a reader
+/// sees the previous complete set or the new one, never a mixture.
 pub fn write_results(dir: &Path, design: &OptimisedDesign, problem: &Problem) -> Result<()> {
     let title = if problem.title.is_empty() {
         problem.file.clone()
@@ -199,28 +209,20 @@ pub fn write_results(dir: &Path, design: &OptimisedDesign, problem: &Problem) ->
     };
     // Everything is generated before the first byte is written.
     let files = [
-        ("profile.csv", profile_csv(design)?),
-        ("history.csv", history_csv(design)?),
+        (RESULT_FILES[0], profile_csv(design)?),
+        (RESULT_FILES[1], history_csv(design)?),
         (
-            "summary.json",
+            RESULT_FILES[2],
             to_json(&design.summary(problem)).into_bytes(),
         ),
-        ("profile.svg", profile_svg(design, &title)?),
-        ("profile.dxf", profile_dxf(design)?),
+        (RESULT_FILES[3], profile_svg(design, &title)?),
+        (RESULT_FILES[4], profile_dxf(design)?),
     ];
-    std::fs::create_dir_all(dir).map_err(|cause| Error::Io {
-        path: dir.to_path_buf(),
-        cause,
-    })?;
-    for (name, bytes) in files {
-        write_atomic(&dir.join(name), &bytes)?;
-    }
-    Ok(())
+    crate::result_set::write_result_set(dir, &files)
 }
 
-/// The status recorded in an existing `summary.json` in `dir`, if any.
+/// The status recorded in the result set in `dir`, if `dir` holds a complete one (a
+/// partial or damaged set is not trusted).
 pub fn existing_status(dir: &Path) -> Option<String> {
-    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
-    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
-    value.get("status")?.as_str().map(str::to_string)
+    crate::result_set::complete_status(dir, &RESULT_FILES)
 }

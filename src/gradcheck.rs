@@ -2,7 +2,7 @@
 //! central differences, at a perturbed design.
 
 use crate::analysis::{solve_modes, solve_static, tip_force, ModalSettings};
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::fem::{Link, Model, Support, System};
 use crate::sensitivity::{
     check_gradient, frequency_gradient, mass_gradient, relative_gap, tip_deflection_gradient,
@@ -18,6 +18,57 @@ pub struct QuantityCheck {
     /// Note, e.g. that a mode is too close to its neighbour for a simple-eigenvalue
     /// gradient.
     pub note: Option<String>,
+}
+
+/// The largest relative error a check may show and pass.
+pub const TOLERANCE: f64 = 1e-6;
+
+/// The verdict over all checks: the worst relative error of the checks that count (those
+/// without a note) and whether they all pass. Any NaN or infinite error fails, and is the
+/// worst.
+pub fn verdict(checks: &[QuantityCheck]) -> (f64, bool) {
+    let mut worst: f64 = 0.0;
+    for c in checks.iter().filter(|c| c.note.is_none()) {
+        let e = c.relative_error;
+        if !e.is_finite() {
+            return (e, false);
+        }
+        worst = worst.max(e);
+    }
+    (worst, worst <= TOLERANCE)
+}
+
+/// Check the command-line options of a gradient check against the link: a positive,
+/// finite step small enough to keep the differenced designs admissible (≤ 0.1), and a
+/// spread in [0, 1) that keeps every perturbed design value admissible.
+pub fn validate_options(link: &Link, step: f64, spread: f64) -> Result<()> {
+    if !(step.is_finite() && step > 0.0 && step <= 0.1) {
+        return Err(Error::argument(
+            "--step",
+            format!("must be a relative step in (0, 0.1], got {step}"),
+        ));
+    }
+    if !(spread.is_finite() && (0.0..1.0).contains(&spread)) {
+        return Err(Error::argument(
+            "--spread",
+            format!("must lie in [0, 1) so that every diameter stays positive, got {spread}"),
+        ));
+    }
+    let min = link.section.min_design();
+    let smallest = link.design.iter().cloned().fold(f64::INFINITY, f64::min);
+    // The smallest value a perturbed, then differenced design can take.
+    let reach = smallest * (1.0 - spread) * (1.0 - step);
+    if reach <= min {
+        return Err(Error::argument(
+            "--spread",
+            format!(
+                "{spread} takes the smallest {} of {smallest} m down to {reach} m, below the \
+                 {min} m a tube with this wall needs",
+                link.section.design_name()
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// A design within ±`spread` of the problem's, from a fixed pseudo-random sequence.

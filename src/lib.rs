@@ -18,7 +18,9 @@ pub mod io;
 pub mod optim;
 pub mod optimise;
 pub mod report;
+pub mod result_set;
 pub mod sensitivity;
+pub mod shipped;
 pub mod spec;
 pub mod sweep;
 

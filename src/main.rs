@@ -1,9 +1,31 @@
 //! The `linkopt` command line.
+//!
+//! Exit codes (stable; README "Exit codes"):
+//! 0 success · 1 error (bad input, I/O, numerical failure) · 2 usage error (the command line
+//! itself) · 3 optimisation did not converge (its results were written) · 4 did not
+//! converge and the directory's converged result was kept · 5 gradient check failed.
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use linkopt::io::{output_target, write_output, OutputTarget};
 use linkopt::spec::Problem;
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// The exit codes of the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Exit {
+    Success = 0,
+    Error = 1,
+    /// clap's own code for a command line it cannot parse.
+    #[allow(dead_code)]
+    Usage = 2,
+    NotConverged = 3,
+    NotConvergedKept = 4,
+    GradientCheckFailed = 5,
+}
 
 #[derive(Parser)]
 #[command(
@@ -22,7 +44,8 @@ enum Command {
     Analyse {
         /// Problem file (TOML).
         file: PathBuf,
-        /// Also write the results as JSON to this path.
+        /// Also write the results as JSON to this path (`-`: standard output, the table
+        /// then goes to standard error).
         #[arg(long)]
         json: Option<PathBuf>,
         /// Use this many equal elements for every link (convergence studies).
@@ -34,13 +57,13 @@ enum Command {
         /// Problem file (TOML) with an [optimise] section.
         file: PathBuf,
         /// Output directory for profile.csv, history.csv, summary.json, profile.svg and
-        /// profile.dxf.
+        /// profile.dxf, replaced as one unit.
         #[arg(long)]
         out: PathBuf,
         /// Use this many equal elements (bounds, mass budget and start keep their meaning).
         #[arg(long)]
         elements: Option<usize>,
-        /// No per-iteration progress on stderr.
+        /// No progress display.
         #[arg(long)]
         quiet: bool,
     },
@@ -48,27 +71,29 @@ enum Command {
     Sweep {
         /// Problem file (TOML): link, supports and the reference mass M of µ.
         file: PathBuf,
-        /// Use the design of this profile.csv (from `optimise`) instead of the file's.
+        /// Use the design of this profile.csv (from `optimise`) instead of the file's; it
+        /// must have the link's elements.
         #[arg(long)]
         design: Option<PathBuf>,
         /// start:end:step of µ = payload mass / M.
         #[arg(long, default_value = "0:0.5:0.05")]
         payload_ratios: String,
-        /// Write the curves as CSV to this path.
+        /// Write the curves as CSV to this path (`-` or none: standard output).
         #[arg(long)]
         out: Option<PathBuf>,
     },
     /// Time the optimiser on the thesis problems and over element counts.
     Bench {
-        /// Problem files to time (default: every problems/thesis-*.toml with [optimise]).
+        /// Problem files to time (default: the shipped thesis problems with [optimise]).
         files: Vec<PathBuf>,
-        /// Runs per problem; the median is reported.
+        /// Runs per problem (at least 1); the median is reported.
         #[arg(long, default_value_t = 5)]
         repeat: usize,
         /// Also run the scaling study (max f1 and min tip deflection at these element
         /// counts).
         #[arg(long, value_delimiter = ',')]
         scaling: Vec<usize>,
+        /// Write the rows as JSON to this path (`-`: standard output).
         #[arg(long)]
         json: Option<PathBuf>,
     },
@@ -79,36 +104,68 @@ enum Command {
         /// Use this many equal elements.
         #[arg(long)]
         elements: Option<usize>,
-        /// Relative perturbation of the design around the file's (uniformly random).
+        /// Relative perturbation of the design around the file's (uniformly random), in
+        /// [0, 1).
         #[arg(long, default_value_t = 0.3)]
         spread: f64,
         #[arg(long, default_value_t = 1)]
         seed: u64,
-        /// Relative finite-difference step.
+        /// Relative finite-difference step, in (0, 0.1].
         #[arg(long, default_value_t = 1e-6)]
         step: f64,
     },
 }
 
 fn main() {
-    match run() {
-        Ok(code) => std::process::exit(code),
+    let code = match run() {
+        Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");
-            std::process::exit(1);
+            Exit::Error
         }
+    };
+    std::process::exit(code as i32);
+}
+
+/// A library error as the user reads it: with "while doing X with FILE" only where the
+/// message does not already name its file or argument.
+fn explain(e: linkopt::Error, doing: &str, file: &Path) -> anyhow::Error {
+    if e.names_its_source() {
+        anyhow::Error::new(e)
+    } else {
+        anyhow::Error::new(e).context(format!("{doing} {}", file.display()))
     }
 }
 
 fn load(file: &Path, elements: Option<usize>) -> Result<Problem> {
-    let mut problem = Problem::from_path(file)?;
+    let mut problem = Problem::from_path(file).map_err(|e| explain(e, "reading", file))?;
     if let Some(n) = elements {
-        problem.remesh(n)?;
+        problem
+            .remesh(n)
+            .map_err(|e| explain(e, "re-meshing", file))?;
+    }
+    for w in &problem.warnings {
+        eprintln!("warning: {}: {w}", file.display());
     }
     Ok(problem)
 }
 
-fn run() -> Result<i32> {
+/// A progress display on standard error, shown only when it is a terminal.
+fn progress(enabled: bool, template: &str) -> ProgressBar {
+    if !(enabled && std::io::stderr().is_terminal()) {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new_spinner();
+    bar.set_style(ProgressStyle::with_template(template).expect("a valid template"));
+    bar.enable_steady_tick(Duration::from_millis(120));
+    bar
+}
+
+fn target(path: &Path, option: &str, inputs: &[&Path]) -> Result<OutputTarget> {
+    Ok(output_target(path, option, inputs)?)
+}
+
+fn run() -> Result<Exit> {
     let cli = Cli::parse();
     match cli.command {
         Command::Analyse {
@@ -116,170 +173,97 @@ fn run() -> Result<i32> {
             json,
             elements,
         } => {
+            let json = json.map(|p| target(&p, "--json", &[&file])).transpose()?;
             let problem = load(&file, elements)?;
-            let reports = linkopt::report::analyse(&problem)
-                .with_context(|| format!("analysing {}", file.display()))?;
-            print!("{}", linkopt::report::format_table(&problem, &reports));
-            if let Some(path) = json {
-                linkopt::io::write_atomic(&path, linkopt::io::to_json(&reports).as_bytes())?;
-                println!("wrote {}", path.display());
+            let bar = progress(
+                problem.link.n_elements() >= 2000,
+                "{spinner} analysing {msg} ({elapsed})",
+            );
+            let cases = problem.payloads.len();
+            bar.set_message(format!(
+                "{} elements: payload case 1 of {cases}",
+                problem.link.n_elements()
+            ));
+            let reports = linkopt::report::analyse_with_progress(&problem, &mut |k| {
+                bar.set_message(format!(
+                    "{} elements: payload case {} of {cases}",
+                    problem.link.n_elements(),
+                    (k + 1).min(cases)
+                ))
+            })
+            .map_err(|e| explain(e, "analysing", &file))?;
+            bar.finish_and_clear();
+            let table = linkopt::report::format_table(&problem, &reports);
+            match &json {
+                Some(OutputTarget::Stdout) => eprint!("{table}"),
+                _ => print!("{table}"),
             }
-            Ok(0)
+            if let Some(t) = json {
+                write_output(&t, linkopt::io::to_json(&reports).as_bytes())?;
+                if let OutputTarget::File(p) | OutputTarget::Stream(p) = &t {
+                    println!("wrote {}", p.display());
+                }
+            }
+            Ok(Exit::Success)
         }
         Command::Optimise {
             file,
             out,
             elements,
             quiet,
-        } => {
-            let problem = load(&file, elements)?;
-            let mut progress = |it: &linkopt::optim::Iteration| {
-                if !quiet {
-                    eprintln!(
-                        "  iter {:>3}  objective {:>+.10e}  violation {:.1e}  kkt {:.1e}  step {:.3}",
-                        it.iteration, it.objective, it.max_violation, it.kkt_error, it.step_length
-                    );
-                }
-            };
-            let design = linkopt::optimise::optimise(&problem, None, &mut progress)
-                .with_context(|| format!("optimising {}", file.display()))?;
-            let summary = design.summary(&problem);
-            let converged = summary.status == "converged";
-            if !converged && linkopt::export::existing_status(&out).as_deref() == Some("converged")
-            {
-                bail!(
-                    "the run ended with status `{}`; {} holds a converged result, which is kept",
-                    summary.status,
-                    out.display()
-                );
-            }
-            linkopt::export::write_results(&out, &design, &problem)?;
-            println!(
-                "{}: {} after {} iterations ({} evaluations, {:.3} s)",
-                file.display(),
-                summary.status,
-                summary.iterations,
-                summary.evaluations,
-                summary.wall_time_s
-            );
-            println!(
-                "  {} = {:.6e} ({:.4}× the uniform link's {:.6e}); mass {:.6} kg (budget {:.6} kg)",
-                summary.objective_name,
-                summary.objective,
-                summary.objective_ratio,
-                summary.uniform_objective,
-                summary.mass_kg,
-                summary.mass_budget_kg
-            );
-            println!("  wrote {}", out.display());
-            Ok(if converged { 0 } else { 2 })
-        }
+        } => optimise(&file, &out, elements, quiet),
         Command::Sweep {
             file,
             design,
             payload_ratios,
             out,
         } => {
-            let problem = load(&file, None)?;
-            let link = match design {
-                Some(path) => {
-                    let d = linkopt::sweep::read_profile(&path)?;
-                    let n = d.len();
-                    let mut p = problem.clone();
-                    if n != p.link.n_elements() {
-                        p.remesh(n)?;
-                    }
-                    p.link
-                        .with_design(d)
-                        .map_err(|e| e.in_file(&path.display().to_string()))?
-                }
-                None => problem.link.clone(),
+            let mut inputs: Vec<&Path> = vec![&file];
+            if let Some(d) = &design {
+                inputs.push(d);
+            }
+            let out = match out {
+                Some(p) => target(&p, "--out", &inputs)?,
+                None => OutputTarget::Stdout,
             };
             let parts: Vec<f64> = payload_ratios
                 .split(':')
                 .map(|v| v.trim().parse::<f64>())
                 .collect::<std::result::Result<_, _>>()
                 .with_context(|| {
-                    format!("--payload-ratios {payload_ratios}: expected start:end:step")
+                    format!("argument --payload-ratios {payload_ratios}: expected start:end:step")
                 })?;
             if parts.len() != 3 {
-                bail!("--payload-ratios {payload_ratios}: expected start:end:step");
+                bail!("argument --payload-ratios {payload_ratios}: expected start:end:step");
             }
             let ratios = linkopt::sweep::ratio_range(parts[0], parts[1], parts[2])?;
-            let reports = linkopt::sweep::sweep(&problem, &link, &ratios)?;
+            let problem = load(&file, None)?;
+            let link = match &design {
+                Some(path) => linkopt::sweep::link_with_profile(&problem.link, path)?,
+                None => problem.link.clone(),
+            };
+            let bar = progress(
+                true,
+                "{spinner} sweep: {pos}/{len} payload cases ({elapsed})",
+            );
+            bar.set_length(ratios.len() as u64);
+            let reports =
+                linkopt::sweep::sweep_with_progress(&problem, &link, &ratios, &|| bar.inc(1))
+                    .map_err(|e| explain(e, "sweeping", &file))?;
+            bar.finish_and_clear();
             let csv = linkopt::sweep::sweep_csv(&reports)?;
-            match out {
-                Some(path) => {
-                    linkopt::io::write_atomic(&path, &csv)?;
-                    println!("{} payload cases → {}", reports.len(), path.display());
-                }
-                None => print!("{}", String::from_utf8_lossy(&csv)),
+            write_output(&out, &csv)?;
+            if let OutputTarget::File(p) | OutputTarget::Stream(p) = &out {
+                println!("{} payload cases → {}", reports.len(), p.display());
             }
-            Ok(0)
+            Ok(Exit::Success)
         }
         Command::Bench {
             files,
             repeat,
             scaling,
             json,
-        } => {
-            let files = if files.is_empty() {
-                let mut f: Vec<PathBuf> = std::fs::read_dir("problems")
-                    .context("listing problems/")?
-                    .filter_map(|e| e.ok().map(|e| e.path()))
-                    .filter(|p| {
-                        p.extension().is_some_and(|x| x == "toml")
-                            && std::fs::read_to_string(p).is_ok_and(|t| t.contains("[optimise]"))
-                    })
-                    .collect();
-                f.sort();
-                f
-            } else {
-                files
-            };
-            let mut rows = Vec::new();
-            println!(
-                "{:<42} {:>5} {:>9} {:>12} {:>5} {:>6} {:>12} {:>8}",
-                "problem", "n", "status", "median (ms)", "iter", "evals", "1 eval (ms)", "ratio"
-            );
-            let print = |r: &linkopt::bench::BenchRow| {
-                println!(
-                    "{:<42} {:>5} {:>9} {:>12.3} {:>5} {:>6} {:>12.4} {:>8.1}",
-                    r.problem,
-                    r.n_elements,
-                    if r.status == "converged" {
-                        "ok"
-                    } else {
-                        r.status.as_str()
-                    },
-                    r.median_time_s * 1e3,
-                    r.iterations,
-                    r.evaluations,
-                    r.baseline_evaluation_s * 1e3,
-                    r.time_in_evaluations
-                );
-            };
-            for f in &files {
-                let r = linkopt::bench::bench_problem(f, None, repeat)?;
-                print(&r);
-                rows.push(r);
-            }
-            for &n in &scaling {
-                for f in [
-                    "problems/thesis-prob2-max-beam-f1.toml",
-                    "problems/thesis-prob1-min-tip-deflection.toml",
-                ] {
-                    let reps = if n <= 100 { repeat } else { 1 };
-                    let r = linkopt::bench::bench_problem(Path::new(f), Some(n), reps)?;
-                    print(&r);
-                    rows.push(r);
-                }
-            }
-            if let Some(path) = json {
-                linkopt::io::write_atomic(&path, linkopt::io::to_json(&rows).as_bytes())?;
-            }
-            Ok(0)
-        }
+        } => bench(files, repeat, scaling, json),
         Command::CheckGradients {
             file,
             elements,
@@ -288,10 +272,11 @@ fn run() -> Result<i32> {
             step,
         } => {
             let problem = load(&file, elements)?;
+            linkopt::gradcheck::validate_options(&problem.link, step, spread)?;
             let design = linkopt::gradcheck::perturbed_design(&problem.link, spread, seed);
-            let checks = linkopt::gradcheck::check_problem(&problem, &design, step)?;
+            let checks = linkopt::gradcheck::check_problem(&problem, &design, step)
+                .map_err(|e| explain(e, "checking the gradients of", &file))?;
             println!("{:<28} {:>14}", "quantity", "relative error");
-            let mut worst: f64 = 0.0;
             for c in &checks {
                 println!(
                     "{:<28} {:>14.2e}{}",
@@ -302,12 +287,178 @@ fn run() -> Result<i32> {
                         .map(|n| format!("  ({n})"))
                         .unwrap_or_default()
                 );
-                if c.note.is_none() {
-                    worst = worst.max(c.relative_error);
-                }
             }
+            let (worst, passed) = linkopt::gradcheck::verdict(&checks);
             println!("worst: {worst:.2e}");
-            Ok(if worst <= 1e-6 { 0 } else { 2 })
+            Ok(if passed {
+                Exit::Success
+            } else {
+                Exit::GradientCheckFailed
+            })
         }
     }
+}
+
+fn optimise(file: &Path, out: &Path, elements: Option<usize>, quiet: bool) -> Result<Exit> {
+    if out.as_os_str() == "-" {
+        bail!("argument --out -: a result set is a directory of five files, not a stream");
+    }
+    if let Ok(meta) = std::fs::metadata(out) {
+        if !meta.is_dir() {
+            bail!(
+                "argument --out {}: is not a directory: a result set is a directory of files",
+                out.display()
+            );
+        }
+    }
+    if linkopt::io::same_file(out, file) {
+        bail!("argument --out {}: is the input file", out.display());
+    }
+    let problem = load(file, elements)?;
+    let bar = progress(
+        !quiet,
+        "{spinner} optimising: iteration {pos}  {msg} ({elapsed})",
+    );
+    let mut observe = |it: &linkopt::optim::Iteration| {
+        bar.set_position(it.iteration as u64);
+        bar.set_message(format!(
+            "objective {:+.8e}  violation {:.1e}  kkt {:.1e}",
+            it.objective, it.max_violation, it.kkt_error
+        ));
+    };
+    let design = linkopt::optimise::optimise(&problem, None, &mut observe)
+        .map_err(|e| explain(e, "optimising", file))?;
+    bar.finish_and_clear();
+    let summary = design.summary(&problem);
+    if !summary.start_projected_elements.is_empty() {
+        eprintln!(
+            "note: {}: the start design lay outside the bounds at element(s) {}; it was \
+             projected onto them",
+            file.display(),
+            list(&summary.start_projected_elements)
+        );
+    }
+    let converged = summary.status == "converged";
+    if !converged && linkopt::export::existing_status(out).as_deref() == Some("converged") {
+        eprintln!(
+            "the run ended with status `{}`; {} holds a complete converged result, which is \
+             kept (nothing written)",
+            summary.status,
+            out.display()
+        );
+        return Ok(Exit::NotConvergedKept);
+    }
+    linkopt::export::write_results(out, &design, &problem)?;
+    println!(
+        "{}: {} after {} iterations ({} evaluations, {:.3} s)",
+        file.display(),
+        summary.status,
+        summary.iterations,
+        summary.evaluations,
+        summary.wall_time_s
+    );
+    println!(
+        "  {} = {:.6e} ({:.4}× the uniform link's {:.6e}); mass {:.6} kg (budget {:.6} kg)",
+        summary.objective_name,
+        summary.objective,
+        summary.objective_ratio,
+        summary.uniform_objective,
+        summary.mass_kg,
+        summary.mass_budget_kg
+    );
+    println!("  wrote {}", out.display());
+    Ok(if converged {
+        Exit::Success
+    } else {
+        Exit::NotConverged
+    })
+}
+
+fn list(elements: &[usize]) -> String {
+    let shown: Vec<String> = elements.iter().take(10).map(|e| e.to_string()).collect();
+    if elements.len() > 10 {
+        format!("{} … ({} in all)", shown.join(", "), elements.len())
+    } else {
+        shown.join(", ")
+    }
+}
+
+fn bench(
+    files: Vec<PathBuf>,
+    repeat: usize,
+    scaling: Vec<usize>,
+    json: Option<PathBuf>,
+) -> Result<Exit> {
+    if repeat == 0 {
+        bail!("argument --repeat: must be at least 1, got 0");
+    }
+    let inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
+    let json = json.map(|p| target(&p, "--json", &inputs)).transpose()?;
+    // Every problem is read and checked before the first run is timed.
+    let problems: Vec<(String, Problem)> = if files.is_empty() {
+        linkopt::bench::shipped_optimisation_problems()?
+    } else {
+        files
+            .iter()
+            .map(|f| {
+                let p = load(f, None)?;
+                p.design_problem()
+                    .map_err(|e| explain(e, "setting up the optimisation of", f))?;
+                let name = f
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                Ok((name, p))
+            })
+            .collect::<Result<_>>()?
+    };
+    let scaling_problems = if scaling.is_empty() {
+        Vec::new()
+    } else {
+        linkopt::bench::scaling_problems()?
+    };
+    for &n in &scaling {
+        for (_, p) in &scaling_problems {
+            p.clone().remesh(n)?;
+        }
+    }
+    let mut rows = Vec::new();
+    println!(
+        "{:<42} {:>5} {:>9} {:>12} {:>5} {:>6} {:>12} {:>8}",
+        "problem", "n", "status", "median (ms)", "iter", "evals", "1 eval (ms)", "ratio"
+    );
+    let print = |r: &linkopt::bench::BenchRow| {
+        println!(
+            "{:<42} {:>5} {:>9} {:>12.3} {:>5} {:>6} {:>12.4} {:>8.1}",
+            r.problem,
+            r.n_elements,
+            if r.status == "converged" {
+                "ok"
+            } else {
+                r.status.as_str()
+            },
+            r.median_time_s * 1e3,
+            r.iterations,
+            r.evaluations,
+            r.baseline_evaluation_s * 1e3,
+            r.time_in_evaluations
+        );
+    };
+    for (name, p) in &problems {
+        let r = linkopt::bench::bench_problem(name, p, None, repeat)?;
+        print(&r);
+        rows.push(r);
+    }
+    for &n in &scaling {
+        for (name, p) in &scaling_problems {
+            let reps = if n <= 100 { repeat } else { 1 };
+            let r = linkopt::bench::bench_problem(name, p, Some(n), reps)?;
+            print(&r);
+            rows.push(r);
+        }
+    }
+    if let Some(t) = json {
+        write_output(&t, linkopt::io::to_json(&rows).as_bytes())?;
+    }
+    Ok(Exit::Success)
 }

@@ -27,6 +27,19 @@ pub struct OptimisedDesign {
     pub mode_switches: usize,
     /// The elastic mode (1-based) the goal followed at the optimum.
     pub goal_mode: Option<usize>,
+    /// Elements (1-based) whose start value lay outside the bounds and was projected
+    /// onto them before the run.
+    pub start_projected_elements: Vec<usize>,
+}
+
+/// Elements (1-based) of `start_m` outside the bounds of `spec`.
+pub fn start_outside_bounds(spec: &DesignSpec, start_m: &[f64]) -> Vec<usize> {
+    start_m
+        .iter()
+        .enumerate()
+        .filter(|&(e, &x)| x < spec.lower_m[e] || x > spec.upper_m[e])
+        .map(|(e, _)| e + 1)
+        .collect()
 }
 
 /// Name, unit and value of the goal's quantity in a report.
@@ -90,6 +103,7 @@ pub fn optimise_spec(
     settings: SqpSettings,
     observe: &mut dyn FnMut(&Iteration),
 ) -> Result<OptimisedDesign> {
+    let start_projected_elements = start_outside_bounds(&spec, start_m);
     let mut nlp = LinkDesignProblem::new(spec.clone()).map_err(|e| e.in_file(&problem.file))?;
     let start_ratios = nlp.ratios_of(start_m);
     let x0 = nlp.start_point(&start_ratios)?;
@@ -116,6 +130,7 @@ pub fn optimise_spec(
         payload_ratio,
         mode_switches,
         goal_mode,
+        start_projected_elements,
     })
 }
 
@@ -176,6 +191,9 @@ pub struct Summary {
     /// The elastic mode (1-based, sorted by frequency) the objective refers to at the
     /// optimum; differs from the file's `mode` only with `track_mode`.
     pub goal_mode: Option<usize>,
+    /// Elements (1-based) whose start value lay outside the bounds and was projected onto
+    /// them.
+    pub start_projected_elements: Vec<usize>,
     pub design_m: Vec<f64>,
 }
 
@@ -223,6 +241,7 @@ impl OptimisedDesign {
             uniform: AnalysisSummary::from(&self.uniform),
             mode_switches: self.mode_switches,
             goal_mode: self.goal_mode,
+            start_projected_elements: self.start_projected_elements.clone(),
             design_m: self.design_m.clone(),
         }
     }

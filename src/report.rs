@@ -68,11 +68,25 @@ pub fn analyse_link(
 
 /// Analyse the problem's link for every payload case.
 pub fn analyse(problem: &Problem) -> Result<Vec<CaseReport>> {
-    problem
-        .payloads
-        .iter()
-        .map(|case| analyse_link(problem, &problem.link, case.ratio, case.payload))
-        .collect()
+    analyse_with_progress(problem, &mut |_| {})
+}
+
+/// As [`analyse`], calling `done(k)` after the k-th case (1-based).
+pub fn analyse_with_progress(
+    problem: &Problem,
+    done: &mut dyn FnMut(usize),
+) -> Result<Vec<CaseReport>> {
+    let mut out = Vec::with_capacity(problem.payloads.len());
+    for (k, case) in problem.payloads.iter().enumerate() {
+        out.push(analyse_link(
+            problem,
+            &problem.link,
+            case.ratio,
+            case.payload,
+        )?);
+        done(k + 1);
+    }
+    Ok(out)
 }
 
 /// A plain-text table of the reports, for the terminal.
@@ -107,11 +121,22 @@ pub fn format_table(problem: &Problem, reports: &[CaseReport]) -> String {
             Some(s) => s.iter().map(|f| fmt_hz(*f)).collect::<Vec<_>>().join(" "),
             None => "(no hub)".to_string(),
         };
+        // Fixed decimals while they fit the columns, exponents beyond.
+        let ratio = if r.payload_ratio < 100.0 {
+            format!("{:.3}", r.payload_ratio)
+        } else {
+            format!("{:.1e}", r.payload_ratio)
+        };
+        let mass = if r.payload_mass_kg < 1000.0 {
+            format!("{:.6}", r.payload_mass_kg)
+        } else {
+            format!("{:.4e}", r.payload_mass_kg)
+        };
         let _ = writeln!(
             out,
-            "  {:>6.3}  {:>11.6}  {:>43}  {:>43}",
-            r.payload_ratio,
-            r.payload_mass_kg,
+            "  {:>6}  {:>11}  {:>43}  {:>43}",
+            ratio,
+            mass,
             beam.join(" "),
             system
         );

@@ -134,6 +134,12 @@ pub fn check_gradient(
     analytic: &[f64],
     step: f64,
 ) -> Result<GradientCheck> {
+    if !(step.is_finite() && step > 0.0) {
+        return Err(Error::invalid(
+            "step",
+            format!("a finite-difference step must be a positive number, got {step}"),
+        ));
+    }
     let mut fd = vec![0.0; x.len()];
     let mut xp = x.to_vec();
     for i in 0..x.len() {
@@ -147,11 +153,19 @@ pub fn check_gradient(
     }
     let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
     let diff: Vec<f64> = analytic.iter().zip(&fd).map(|(a, b)| a - b).collect();
-    let worst_component = analytic
-        .iter()
-        .zip(&fd)
-        .map(|(a, b)| (a - b).abs())
-        .fold(0.0, f64::max);
+    // NaN must survive the maximum (f64::max would drop it and report a perfect check).
+    let worst_component =
+        analytic
+            .iter()
+            .zip(&fd)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, |m: f64, v| {
+                if m.is_nan() || v.is_nan() {
+                    f64::NAN
+                } else {
+                    m.max(v)
+                }
+            });
     Ok(GradientCheck {
         relative_error: norm(&diff) / norm(analytic).max(1e-300),
         worst_component_error: worst_component / norm(analytic).max(1e-300),

@@ -39,6 +39,16 @@ pub fn ratio_range(start: f64, end: f64, step: f64) -> Result<Vec<f64>> {
 /// problem's reference link), in parallel; the result is in the order of `ratios`
 /// whatever the thread count.
 pub fn sweep(problem: &Problem, link: &Link, ratios: &[f64]) -> Result<Vec<CaseReport>> {
+    sweep_with_progress(problem, link, ratios, &|| {})
+}
+
+/// As [`sweep`], calling `tick` once per finished case (from any thread).
+pub fn sweep_with_progress(
+    problem: &Problem,
+    link: &Link,
+    ratios: &[f64],
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<CaseReport>> {
     let reference_mass = problem.link.mass_kg();
     let base = problem
         .payloads
@@ -54,46 +64,141 @@ pub fn sweep(problem: &Problem, link: &Link, ratios: &[f64]) -> Result<Vec<CaseR
                 mass_kg: mu * reference_mass,
                 ..base
             };
-            analyse_link(problem, link, mu, payload)
+            let report = analyse_link(problem, link, mu, payload);
+            tick();
+            report
         })
         .collect()
 }
 
-/// The design (one value per element, m) from a `profile.csv` written by `optimise`.
-pub fn read_profile(path: &Path) -> Result<Vec<f64>> {
-    #[derive(serde::Deserialize)]
-    struct Row {
-        element: usize,
-        design_m: f64,
-    }
+/// Element boundaries of a profile must match the link's to this fraction of the link's
+/// length (`profile.csv` stores them to 13 significant digits).
+pub const BOUNDARY_TOLERANCE: f64 = 1e-9;
+
+/// One row of a `profile.csv`.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Deserialize)]
+pub struct ProfileRow {
+    pub element: usize,
+    /// Element boundaries, m (optional in hand-written profiles).
+    pub x_start_m: Option<f64>,
+    pub x_end_m: Option<f64>,
+    pub design_m: f64,
+}
+
+/// The rows of a `profile.csv` written by `optimise` (other columns are ignored).
+pub fn read_profile_rows(path: &Path) -> Result<Vec<ProfileRow>> {
     let file = path.display().to_string();
-    let mut reader = csv::Reader::from_path(path).map_err(|e| Error::Parse {
+    let parse = |e: csv::Error| Error::Parse {
         file: file.clone(),
         message: e.to_string(),
+    };
+    let mut reader = csv::Reader::from_path(path).map_err(|e| match e.kind() {
+        csv::ErrorKind::Io(_) => Error::Io {
+            path: path.to_path_buf(),
+            cause: std::io::Error::other(e.to_string()),
+        },
+        _ => parse(e),
     })?;
-    let mut design = Vec::new();
-    for (i, row) in reader.deserialize::<Row>().enumerate() {
-        let row = row.map_err(|e| Error::Parse {
-            file: file.clone(),
-            message: e.to_string(),
-        })?;
+    let mut rows = Vec::new();
+    for (i, row) in reader.deserialize::<ProfileRow>().enumerate() {
+        let row = row.map_err(parse)?;
+        let at = |column: &str| format!("{column} (row {})", i + 1);
         if row.element != i + 1 {
             return Err(Error::Invalid {
                 file: Some(file.clone()),
-                field: format!("element (row {})", i + 1),
+                field: at("element"),
                 reason: format!("expected element {}, found {}", i + 1, row.element),
             });
         }
-        design.push(row.design_m);
+        for (column, v) in [
+            ("design_m", Some(row.design_m)),
+            ("x_start_m", row.x_start_m),
+            ("x_end_m", row.x_end_m),
+        ] {
+            if let Some(v) = v {
+                if !v.is_finite() {
+                    return Err(Error::Invalid {
+                        file: Some(file.clone()),
+                        field: at(column),
+                        reason: format!("must be a finite number, got {v}"),
+                    });
+                }
+            }
+        }
+        rows.push(row);
     }
-    if design.is_empty() {
+    if rows.is_empty() {
         return Err(Error::Invalid {
             file: Some(file),
             field: "design_m".into(),
             reason: "the profile has no elements".into(),
         });
     }
-    Ok(design)
+    Ok(rows)
+}
+
+/// The design (one value per element, m) from a `profile.csv` written by `optimise`.
+pub fn read_profile(path: &Path) -> Result<Vec<f64>> {
+    Ok(read_profile_rows(path)?
+        .iter()
+        .map(|r| r.design_m)
+        .collect())
+}
+
+/// `link` with the design of the profile at `path`, which must have been made for it:
+/// the same element count and, where the profile gives them, the same element boundaries
+/// (within [`BOUNDARY_TOLERANCE`] of the link's length).
+pub fn link_with_profile(link: &Link, path: &Path) -> Result<Link> {
+    let file = path.display().to_string();
+    let rows = read_profile_rows(path)?;
+    let n = link.n_elements();
+    if rows.len() != n {
+        return Err(Error::Invalid {
+            file: Some(file),
+            field: "element".into(),
+            reason: format!(
+                "the profile has {} elements but the link has {n}: a profile is analysed on \
+                 the mesh it was made for",
+                rows.len()
+            ),
+        });
+    }
+    let nodes = link.node_positions_m();
+    let tolerance = BOUNDARY_TOLERANCE * link.length_m();
+    for (e, row) in rows.iter().enumerate() {
+        for (column, given, expected) in [
+            ("x_start_m", row.x_start_m, nodes[e]),
+            ("x_end_m", row.x_end_m, nodes[e + 1]),
+        ] {
+            if let Some(x) = given {
+                if (x - expected).abs() > tolerance {
+                    return Err(Error::Invalid {
+                        file: Some(file.clone()),
+                        field: format!("{column} (row {})", e + 1),
+                        reason: format!(
+                            "{x} m, but element {} of the link {} at {expected} m (tolerance \
+                             {tolerance:.1e} m): the profile was made for another mesh or length",
+                            e + 1,
+                            if column == "x_start_m" {
+                                "starts"
+                            } else {
+                                "ends"
+                            }
+                        ),
+                    });
+                }
+            }
+        }
+    }
+    link.with_design(rows.iter().map(|r| r.design_m).collect())
+        .map_err(|e| match e {
+            Error::Invalid { reason, field, .. } => Error::Invalid {
+                file: Some(file.clone()),
+                field: format!("design_m ({field})"),
+                reason,
+            },
+            other => other,
+        })
 }
 
 /// CSV of a sweep: one row per payload ratio.

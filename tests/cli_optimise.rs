@@ -172,9 +172,10 @@ fn a_failed_run_never_overwrites_a_good_result() {
     let text = std::fs::read_to_string(p).unwrap() + "\n[optimise.solver]\nmax_iterations = 2\n";
     std::fs::write(&limited, text).unwrap();
     let o = optimise(&limited, &good, &[]);
+    // Exit code 4: not converged, the converged result kept.
     assert_eq!(
         o.status.code(),
-        Some(1),
+        Some(4),
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
@@ -188,7 +189,7 @@ fn a_failed_run_never_overwrites_a_good_result() {
     // the exit code says it did not converge.
     let fresh = dir.join("fresh");
     let o = optimise(&limited, &fresh, &[]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(3));
     assert_eq!(summary_without_timing(&fresh)["status"], "max-iterations");
 }
 
@@ -216,12 +217,7 @@ fn bad_optimise_input_is_reported_with_file_and_field() {
             "infeasible mass budget",
         ),
         ("mode = 1", "mode = 0", "optimise.mode", "numbered from 1"),
-        (
-            "mode = 1",
-            "mode = 99",
-            "optimise.mode",
-            "elements have only",
-        ),
+        ("mode = 1", "mode = 99", "optimise.mode", "gives at most"),
         (
             "payload_ratio = 0.0",
             "payload_ratio = -1.0",

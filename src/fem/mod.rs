@@ -3,6 +3,7 @@
 pub mod chain;
 pub mod element;
 pub mod link;
+pub mod memory;
 pub mod model;
 pub mod pattern;
 pub mod section;

@@ -27,10 +27,11 @@
 //! ```
 
 use crate::error::{Error, Result};
-use crate::fem::{Hub, Joint, Link, Material, Payload, Rotor, Section, Wall};
+use crate::fem::{Hub, Joint, Link, Payload, Rotor};
 use serde::Deserialize;
 use std::path::Path;
 
+mod link;
 mod optimise;
 pub use optimise::{ConfigurationKind, MassKind, ObjectiveKind, OptimiseSpec};
 
@@ -64,24 +65,76 @@ pub struct MaterialSpec {
     pub shear_modulus_pa: Option<f64>,
 }
 
+/// `[link.section]`. One flat table (rather than a serde enum tagged by `kind`) so that
+/// a misspelt key is reported at its own line; which keys belong to which kind is
+/// checked in validation.
 #[derive(Debug, Deserialize)]
-#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
-pub enum SectionSpec {
-    SolidCircular {
-        diameter_m: Option<f64>,
-        diameters_m: Option<Vec<f64>>,
-    },
-    HollowCircular {
-        outer_diameter_m: Option<f64>,
-        outer_diameters_m: Option<Vec<f64>>,
-        wall_thickness_ratio: Option<f64>,
-        wall_thickness_m: Option<f64>,
-    },
-    Rectangular {
-        width_m: f64,
-        height_m: Option<f64>,
-        heights_m: Option<Vec<f64>>,
-    },
+#[serde(deny_unknown_fields)]
+pub struct SectionSpec {
+    pub kind: SectionKind,
+    pub diameter_m: Option<f64>,
+    pub diameters_m: Option<Vec<f64>>,
+    pub outer_diameter_m: Option<f64>,
+    pub outer_diameters_m: Option<Vec<f64>>,
+    pub wall_thickness_ratio: Option<f64>,
+    pub wall_thickness_m: Option<f64>,
+    pub width_m: Option<f64>,
+    pub height_m: Option<f64>,
+    pub heights_m: Option<Vec<f64>>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum SectionKind {
+    SolidCircular,
+    HollowCircular,
+    Rectangular,
+}
+
+impl SectionKind {
+    fn name(self) -> &'static str {
+        match self {
+            SectionKind::SolidCircular => "solid-circular",
+            SectionKind::HollowCircular => "hollow-circular",
+            SectionKind::Rectangular => "rectangular",
+        }
+    }
+
+    /// The keys a section of this kind takes besides `kind`.
+    fn keys(self) -> &'static [&'static str] {
+        match self {
+            SectionKind::SolidCircular => &["diameter_m", "diameters_m"],
+            SectionKind::HollowCircular => &[
+                "outer_diameter_m",
+                "outer_diameters_m",
+                "wall_thickness_ratio",
+                "wall_thickness_m",
+            ],
+            SectionKind::Rectangular => &["width_m", "height_m", "heights_m"],
+        }
+    }
+}
+
+impl SectionSpec {
+    /// The keys given, in the order of the struct.
+    fn given(&self) -> Vec<&'static str> {
+        let mut keys = Vec::new();
+        let mut note = |present: bool, key: &'static str| {
+            if present {
+                keys.push(key)
+            }
+        };
+        note(self.diameter_m.is_some(), "diameter_m");
+        note(self.diameters_m.is_some(), "diameters_m");
+        note(self.outer_diameter_m.is_some(), "outer_diameter_m");
+        note(self.outer_diameters_m.is_some(), "outer_diameters_m");
+        note(self.wall_thickness_ratio.is_some(), "wall_thickness_ratio");
+        note(self.wall_thickness_m.is_some(), "wall_thickness_m");
+        note(self.width_m.is_some(), "width_m");
+        note(self.height_m.is_some(), "height_m");
+        note(self.heights_m.is_some(), "heights_m");
+        keys
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -150,6 +203,8 @@ pub struct Problem {
     pub tip_force_n: f64,
     /// The optimisation block, if any (validated when the design problem is built).
     pub optimise: Option<OptimiseSpec>,
+    /// What the file says that linkopt accepts but does not act on (shown to the user).
+    pub warnings: Vec<String>,
 }
 
 impl Problem {
@@ -179,6 +234,18 @@ impl Problem {
     /// payload masses, bounds, the mass budget and a given start design keep their
     /// meaning (the start design is sampled the same way).
     pub fn remesh(&mut self, n: usize) -> Result<()> {
+        let argument = |reason: String| Error::argument("--elements", reason);
+        if n == 0 {
+            return Err(argument("must be at least 1, got 0".into()));
+        }
+        crate::fem::memory::check_model_size(n, self.modes).map_err(argument)?;
+        crate::analysis::modal::check_mode_count(self.modes, 2 * n).map_err(|e| match e {
+            Error::Invalid { reason, .. } => argument(format!(
+                "{n} elements are too few for the {} modes of analysis.modes: {reason}",
+                self.modes
+            )),
+            other => other,
+        })?;
         let old = self.link.clone();
         self.link = old.remeshed(n).map_err(|e| e.in_file(&self.file))?;
         if let Some(start) = self.optimise.as_mut().and_then(|o| o.start_m.as_mut()) {
@@ -206,158 +273,19 @@ pub(crate) fn finite(field: &str, v: f64) -> Result<f64> {
     }
 }
 
-/// One value for every element: either a single uniform value or a list of length n.
-fn per_element(
-    single: Option<f64>,
-    list: Option<Vec<f64>>,
-    n: usize,
-    single_name: &str,
-    list_name: &str,
-) -> Result<Vec<f64>> {
-    match (single, list) {
-        (Some(_), Some(_)) => Err(invalid(
-            single_name,
-            format!("give either `{single_name}` or `{list_name}`, not both"),
-        )),
-        (None, None) => Err(invalid(
-            single_name,
-            format!("missing: give `{single_name}` (uniform) or `{list_name}` (per element)"),
-        )),
-        (Some(x), None) => Ok(vec![finite(single_name, x)?; n]),
-        (None, Some(v)) => {
-            if v.len() != n {
-                return Err(invalid(
-                    list_name,
-                    format!("has {} values for {n} elements", v.len()),
-                ));
-            }
-            for (i, &x) in v.iter().enumerate() {
-                finite(&format!("{list_name}[{i}]"), x)?;
-            }
-            Ok(v)
-        }
-    }
-}
-
 impl ProblemFile {
     fn validate(self) -> Result<Problem> {
-        let l = &self.link;
-        let length = finite("link.length_m", l.length_m)?;
-        if length <= 0.0 {
-            return Err(invalid(
-                "link.length_m",
-                format!("must be positive, got {length}"),
-            ));
+        let modes = self.analysis.as_ref().and_then(|a| a.modes).unwrap_or(4);
+        let link = link::link_of(&self.link, modes)?;
+        let n = link.n_elements();
+        let mut warnings = Vec::new();
+        if self.link.material.shear_modulus_pa.is_some() {
+            warnings.push(
+                "link.material.shear_modulus_pa is not used: no element of linkopt models \
+                 shear deformation yet (the Euler-Bernoulli element ignores it)"
+                    .to_string(),
+            );
         }
-        let element_lengths = match (l.elements, &l.element_lengths_m) {
-            (Some(_), Some(_)) => {
-                return Err(invalid(
-                    "link.elements",
-                    "give either `elements` or `element_lengths_m`, not both",
-                ))
-            }
-            (None, None) => {
-                return Err(invalid(
-                    "link.elements",
-                    "missing: give `elements` (equal lengths) or `element_lengths_m`",
-                ))
-            }
-            (Some(0), None) => return Err(invalid("link.elements", "must be at least 1, got 0")),
-            (Some(n), None) => vec![length / n as f64; n],
-            (None, Some(h)) => {
-                if h.is_empty() {
-                    return Err(invalid("link.element_lengths_m", "must not be empty"));
-                }
-                for (i, &v) in h.iter().enumerate() {
-                    let field = format!("link.element_lengths_m[{i}]");
-                    if finite(&field, v)? <= 0.0 {
-                        return Err(invalid(&field, format!("must be positive, got {v}")));
-                    }
-                }
-                let sum: f64 = h.iter().sum();
-                if (sum - length).abs() > 1e-9 * length {
-                    return Err(invalid(
-                        "link.element_lengths_m",
-                        format!("add up to {sum} m but link.length_m is {length} m"),
-                    ));
-                }
-                h.clone()
-            }
-        };
-        let n = element_lengths.len();
-        let material = Material {
-            youngs_modulus_pa: finite(
-                "link.material.youngs_modulus_pa",
-                l.material.youngs_modulus_pa,
-            )?,
-            density_kg_m3: finite("link.material.density_kg_m3", l.material.density_kg_m3)?,
-            shear_modulus_pa: l.material.shear_modulus_pa,
-        };
-        material.validate().map_err(prefix("link."))?;
-        let (section, design) = match &l.section {
-            SectionSpec::SolidCircular {
-                diameter_m,
-                diameters_m,
-            } => (
-                Section::SolidCircular,
-                per_element(
-                    *diameter_m,
-                    diameters_m.clone(),
-                    n,
-                    "link.section.diameter_m",
-                    "link.section.diameters_m",
-                )?,
-            ),
-            SectionSpec::HollowCircular {
-                outer_diameter_m,
-                outer_diameters_m,
-                wall_thickness_ratio,
-                wall_thickness_m,
-            } => {
-                let wall = match (wall_thickness_ratio, wall_thickness_m) {
-                    (Some(r), None) => Wall::ThicknessRatio(*r),
-                    (None, Some(t)) => Wall::Thickness(*t),
-                    _ => {
-                        return Err(invalid(
-                            "link.section.wall_thickness_ratio",
-                            "give exactly one of `wall_thickness_ratio` and `wall_thickness_m`",
-                        ))
-                    }
-                };
-                (
-                    Section::HollowCircular(wall),
-                    per_element(
-                        *outer_diameter_m,
-                        outer_diameters_m.clone(),
-                        n,
-                        "link.section.outer_diameter_m",
-                        "link.section.outer_diameters_m",
-                    )?,
-                )
-            }
-            SectionSpec::Rectangular {
-                width_m,
-                height_m,
-                heights_m,
-            } => (
-                Section::Rectangular { width_m: *width_m },
-                per_element(
-                    *height_m,
-                    heights_m.clone(),
-                    n,
-                    "link.section.height_m",
-                    "link.section.heights_m",
-                )?,
-            ),
-        };
-        section.validate().map_err(prefix("link."))?;
-        let link = Link {
-            material,
-            section,
-            element_lengths_m: element_lengths,
-            design,
-        };
-        link.validate()?;
 
         let hub = match &self.hub {
             None => None,
@@ -460,6 +388,15 @@ impl ProblemFile {
                     } else {
                         (v / link_mass, v)
                     };
+                    if !(ratio.is_finite() && mass.is_finite()) {
+                        return Err(invalid(
+                            &field,
+                            format!(
+                                "{v:e} gives a payload of {mass:e} kg, {ratio:e} times the \
+                                 link's {link_mass:e} kg: outside the range of double precision"
+                            ),
+                        ));
+                    }
                     cases.push(PayloadCase {
                         ratio,
                         payload: Payload {
@@ -472,10 +409,6 @@ impl ProblemFile {
                 cases
             }
         };
-        let modes = self.analysis.as_ref().and_then(|a| a.modes).unwrap_or(4);
-        if modes == 0 {
-            return Err(invalid("analysis.modes", "must be at least 1, got 0"));
-        }
         // The cantilever has the fewest elastic DOFs (2 per element) of the configurations.
         crate::analysis::modal::check_mode_count(modes, 2 * n).map_err(|e| match e {
             Error::Invalid { reason, .. } => invalid("analysis.modes", reason),
@@ -498,23 +431,7 @@ impl ProblemFile {
             modes,
             tip_force_n,
             optimise: self.optimise,
+            warnings,
         })
-    }
-}
-
-/// Prefix the field of an [`Error::Invalid`] (for errors raised by model types that only
-/// know their local field names).
-fn prefix(p: &'static str) -> impl Fn(Error) -> Error {
-    move |e| match e {
-        Error::Invalid {
-            file,
-            field,
-            reason,
-        } => Error::Invalid {
-            file,
-            field: format!("{p}{field}"),
-            reason,
-        },
-        other => other,
     }
 }

@@ -105,16 +105,6 @@ impl Problem {
                 "\"system\" needs a [hub] section",
             ));
         }
-        let modes_needed = goal.modes_evaluated();
-        if modes_needed > 2 * n {
-            return Err(invalid(
-                "optimise.mode",
-                format!(
-                    "mode {mode} needs {modes_needed} modes but {n} elements have only {}",
-                    2 * n
-                ),
-            ));
-        }
         let reference_mass = link.mass_kg();
         let mu = finite("optimise.payload_ratio", o.payload_ratio.unwrap_or(0.0))?;
         if mu < 0.0 {
@@ -168,16 +158,60 @@ impl Problem {
         };
         let lower_m = bound(o.lower_bound_ratio, o.lower_bound_m, "lower", 0.2)?;
         let upper_m = bound(o.upper_bound_ratio, o.upper_bound_m, "upper", 3.0)?;
+        // Name the bounds as the file gives them (a default ratio by its value).
+        let named = |ratio: Option<f64>, metres: Option<f64>, name: &str, default: f64| match (
+            ratio, metres,
+        ) {
+            (_, Some(m)) => (format!("optimise.{name}_bound_m"), format!("{m} m")),
+            (Some(r), None) => (format!("optimise.{name}_bound_ratio"), format!("{r}")),
+            (None, None) => (
+                format!("optimise.{name}_bound_ratio"),
+                format!("{default} (the default)"),
+            ),
+        };
+        let (lower_field, lower_given) = named(o.lower_bound_ratio, o.lower_bound_m, "lower", 0.2);
+        let (upper_field, upper_given) = named(o.upper_bound_ratio, o.upper_bound_m, "upper", 3.0);
+        let min = link.section.min_design();
         for e in 0..n {
+            if lower_m[e] <= min {
+                return Err(invalid(
+                    &lower_field,
+                    format!(
+                        "{lower_given} gives element {e} a lower bound of {} m, which leaves no \
+                         bore: a tube's outer diameter must exceed twice its wall thickness \
+                         ({min} m)",
+                        lower_m[e]
+                    ),
+                ));
+            }
             if lower_m[e] > upper_m[e] {
                 return Err(invalid(
-                    "optimise.lower_bound_ratio",
+                    &lower_field,
                     format!(
-                        "bounds contradict: lower bound {} m exceeds upper bound {} m (element {e})",
+                        "bounds contradict: {lower_field} = {lower_given} gives element {e} a \
+                         lower bound of {} m, above the {} m of {upper_field} = {upper_given}",
                         lower_m[e], upper_m[e]
                     ),
                 ));
             }
+        }
+        let tip_deflection_used = o.objective == ObjectiveKind::MinTipDeflection
+            || o.tip_deflection_limit_m.is_some()
+            || o.tip_deflection_limit_ratio.is_some();
+        if tip_deflection_used && self.tip_force_n <= 0.0 {
+            return Err(invalid(
+                "analysis.tip_force_n",
+                format!(
+                    "is {} N, but the tip deflection the [optimise] section {} is measured \
+                     under this force: give a positive force (1 N by default)",
+                    self.tip_force_n,
+                    if o.objective == ObjectiveKind::MinTipDeflection {
+                        "minimises"
+                    } else {
+                        "limits"
+                    }
+                ),
+            ));
         }
         let tip_ref = {
             let system = crate::fem::System::new(&crate::fem::Model::new(
@@ -234,22 +268,33 @@ impl Problem {
                 "mode tracking applies to max-frequency objectives only",
             ));
         }
-        Ok((
-            DesignSpec {
-                reference: link.clone(),
-                hub: self.hub,
-                joint: self.joint,
-                payload,
-                goal,
-                mass_rule,
-                mass_factor,
-                tip_deflection_limit_m: tip_deflection_limit_m.map(|(v, _)| v),
-                tip_force_n: self.tip_force_n,
-                lower_m,
-                upper_m,
-                track_mode,
-            },
-            start,
-        ))
+        let spec = DesignSpec {
+            reference: link.clone(),
+            hub: self.hub,
+            joint: self.joint,
+            payload,
+            goal,
+            mass_rule,
+            mass_factor,
+            tip_deflection_limit_m: tip_deflection_limit_m.map(|(v, _)| v),
+            tip_force_n: self.tip_force_n,
+            lower_m,
+            upper_m,
+            track_mode,
+        };
+        // The cantilever has the fewest elastic DOFs (2n) of the two configurations.
+        crate::analysis::modal::check_mode_count(spec.modes_needed(), 2 * n).map_err(|e| {
+            let reason = match e {
+                crate::Error::Invalid { reason, .. } => reason,
+                other => other.to_string(),
+            };
+            let why = if track_mode {
+                format!("mode {mode} with track_mode (which follows the mode through the {} modes above it)", spec.modes_needed() - mode)
+            } else {
+                format!("mode {mode} (the bound formulation also evaluates the mode above it)")
+            };
+            invalid("optimise.mode", format!("{why}: {reason}"))
+        })?;
+        Ok((spec, start))
     }
 }

@@ -149,3 +149,25 @@ pub(crate) fn require_non_negative(field: &str, value: f64) -> Result<()> {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn messages_name_a_file_only_when_there_is_one() {
+        let e = Error::invalid("link.length_m", "must be positive");
+        assert_eq!(e.to_string(), "field `link.length_m`: must be positive");
+        assert!(!e.names_its_source());
+        let e = e.in_file("a.toml");
+        assert_eq!(
+            e.to_string(),
+            "a.toml: field `link.length_m`: must be positive"
+        );
+        assert!(e.names_its_source());
+        // A file already named is kept.
+        assert!(e.in_file("b.toml").to_string().starts_with("a.toml"));
+        let e = Error::argument("--elements", "must be at least 1");
+        assert_eq!(e.to_string(), "argument --elements: must be at least 1");
+    }
+}

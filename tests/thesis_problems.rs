@@ -153,12 +153,32 @@ fn committed_results_are_what_the_code_produces() {
         let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
         let saved: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(saved["status"], "converged", "{name}");
-        let (_, d) = run(&name);
+        let (problem, d) = run(&name);
         let objective = saved["objective"].as_f64().unwrap();
         let (_, now) = linkopt::optimise::objective_of(&d.spec.goal, &d.report);
         assert!(
             ((now - objective) / objective).abs() <= 1e-9,
             "{name}: {now} vs {objective}"
+        );
+        // Every key the code writes is in the committed summary (regenerated when keys
+        // are added), and the committed profile is the optimum's.
+        let fresh = serde_json::to_value(d.summary(&problem)).unwrap();
+        let keys = |v: &serde_json::Value| -> Vec<String> {
+            let mut k: Vec<String> = v.as_object().unwrap().keys().cloned().collect();
+            k.sort();
+            k
+        };
+        assert_eq!(keys(&saved), keys(&fresh), "{name}: summary keys");
+        let profile = linkopt::sweep::read_profile(&dir.join("profile.csv")).unwrap();
+        assert_eq!(profile.len(), d.design_m.len(), "{name}");
+        for (a, b) in profile.iter().zip(&d.design_m) {
+            assert!(((a - b) / b).abs() <= 1e-6, "{name}: profile {a} vs {b}");
+        }
+        let history = std::fs::read_to_string(dir.join("history.csv")).unwrap();
+        assert_eq!(
+            history.lines().count(),
+            d.result.history.len() + 1,
+            "{name}: history rows"
         );
         checked += 1;
     }

@@ -1,0 +1,200 @@
+//! The problem-file reader and validator under mutated input: every shipped problem file
+//! with lines deleted, duplicated or retyped, numbers pushed to extremes and lists made
+//! the wrong length. Each mutant must give a valid problem (which then analyses without a
+//! panic) or an error that names its field (or, for TOML syntax, its line), in bounded
+//! time. A fixed seed keeps CI reproducible; `PROPTEST_CASES` raises the count locally.
+
+use linkopt::spec::Problem;
+use linkopt::Error;
+use proptest::prelude::*;
+use proptest::test_runner::{Config, RngSeed};
+use std::time::{Duration, Instant};
+
+/// Values a mutated entry may take: other types, extremes, edge cases.
+const VALUES: &[&str] = &[
+    "0",
+    "-1",
+    "1",
+    "0.0",
+    "-0.0",
+    "1e308",
+    "-1e308",
+    "1e-308",
+    "5e-324",
+    "nan",
+    "inf",
+    "-inf",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "1e200",
+    "1e-200",
+    "\"text\"",
+    "\"\"",
+    "true",
+    "[]",
+    "[1.0]",
+    "[0.0, -1.0]",
+    "{}",
+    "{ a = 1 }",
+    "2",
+    "100",
+    "0.5",
+    "1e6",
+];
+
+#[derive(Clone, Debug)]
+enum Mutation {
+    Delete(usize),
+    Duplicate(usize),
+    Retype(usize, usize),
+    /// Drop (false) or repeat (true) the last entry of an array value.
+    Resize(usize, bool),
+    /// Scale a number by a power of ten.
+    Scale(usize, i32),
+}
+
+fn mutation() -> impl Strategy<Value = Mutation> {
+    prop_oneof![
+        (0usize..64).prop_map(Mutation::Delete),
+        (0usize..64).prop_map(Mutation::Duplicate),
+        (0usize..64, 0..VALUES.len()).prop_map(|(l, v)| Mutation::Retype(l, v)),
+        (0usize..64, any::<bool>()).prop_map(|(l, grow)| Mutation::Resize(l, grow)),
+        (0usize..64, -320i32..320).prop_map(|(l, p)| Mutation::Scale(l, p)),
+    ]
+}
+
+/// Lines of the form `key = value` (the ones a mutation works on besides delete and
+/// duplicate).
+fn assignment(line: &str) -> Option<(&str, &str)> {
+    let t = line.trim_start();
+    if t.starts_with('#') || t.starts_with('[') {
+        return None;
+    }
+    line.split_once('=')
+}
+
+fn apply(text: &str, m: &Mutation) -> String {
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let pick = |l: usize| l % lines.len();
+    let assignments: Vec<usize> = (0..lines.len())
+        .filter(|&i| assignment(&lines[i]).is_some())
+        .collect();
+    let pick_assignment = |l: usize| assignments[l % assignments.len()];
+    match *m {
+        Mutation::Delete(l) => {
+            let i = pick(l);
+            lines.remove(i);
+        }
+        Mutation::Duplicate(l) => {
+            let i = pick(l);
+            let line = lines[i].clone();
+            lines.insert(i, line);
+        }
+        Mutation::Retype(l, v) => {
+            let i = pick_assignment(l);
+            let (key, _) = assignment(&lines[i]).unwrap();
+            lines[i] = format!("{key}= {}", VALUES[v]);
+        }
+        Mutation::Resize(l, grow) => {
+            let i = pick_assignment(l);
+            let (key, value) = assignment(&lines[i]).unwrap();
+            let value = value.trim();
+            if let Some(inner) = value.strip_prefix('[').and_then(|v| v.strip_suffix(']')) {
+                let mut items: Vec<&str> = inner.split(',').map(str::trim).collect();
+                if grow {
+                    let last = *items.last().unwrap();
+                    items.push(last);
+                } else {
+                    items.pop();
+                }
+                lines[i] = format!("{key}= [{}]", items.join(", "));
+            }
+        }
+        Mutation::Scale(l, p) => {
+            let i = pick_assignment(l);
+            let (key, value) = assignment(&lines[i]).unwrap();
+            if let Ok(v) = value.trim().parse::<f64>() {
+                lines[i] = format!("{key}= {:e}", v * 10f64.powi(p));
+            }
+        }
+    }
+    lines.join("\n") + "\n"
+}
+
+/// The check on one mutant: no panic (the harness catches one), bounded time, and an
+/// outcome a user can act on.
+fn check(text: &str) -> Result<(), TestCaseError> {
+    let start = Instant::now();
+    match Problem::from_toml(text, "fuzz.toml") {
+        Ok(problem) => {
+            // A valid problem of modest size must also analyse, or fail with an error.
+            if problem.link.n_elements() <= 400 {
+                let _ = linkopt::report::analyse(&problem);
+                if problem.optimise.is_some() {
+                    let _ = problem.design_problem();
+                }
+            }
+        }
+        Err(e) => {
+            let msg = e.to_string();
+            prop_assert!(msg.starts_with("fuzz.toml"), "no file: {msg}");
+            match &e {
+                Error::Invalid { field, .. } | Error::TooLarge { field, .. } => {
+                    prop_assert!(!field.is_empty(), "no field: {msg}");
+                }
+                Error::Parse { message, .. } => {
+                    prop_assert!(
+                        message.contains("line") || message.contains('`'),
+                        "neither line nor key: {msg}"
+                    );
+                }
+                other => prop_assert!(false, "unexpected kind of error: {other}"),
+            }
+        }
+    }
+    prop_assert!(
+        start.elapsed() < Duration::from_secs(10),
+        "took {:?}",
+        start.elapsed()
+    );
+    Ok(())
+}
+
+fn config() -> Config {
+    Config {
+        cases: std::env::var("PROPTEST_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(600),
+        rng_seed: RngSeed::Fixed(0x6c69_6e6b),
+        failure_persistence: None,
+        ..Config::default()
+    }
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn mutated_problem_files_are_read_or_refused_with_a_field(
+        file in 0..linkopt::shipped::PROBLEMS.len(),
+        mutations in proptest::collection::vec(mutation(), 1..4),
+    ) {
+        let mut text = linkopt::shipped::PROBLEMS[file].1.to_string();
+        for m in &mutations {
+            text = apply(&text, m);
+        }
+        check(&text)?;
+    }
+}
+
+#[test]
+fn every_shipped_file_reads_unchanged() {
+    for (name, text) in linkopt::shipped::PROBLEMS {
+        let p = Problem::from_toml(text, name).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(p.warnings.is_empty(), "{name}: {:?}", p.warnings);
+        if p.optimise.is_some() {
+            p.design_problem().unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+    }
+}

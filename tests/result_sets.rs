@@ -116,7 +116,7 @@ fn an_injected_write_failure_at_any_step_leaves_one_complete_set() {
         let o = optimise(&dir, 20, Some(format!("fail:{k}")));
         let is_new = assert_one_complete_set(&dir, &sets, &format!("fail:{k}"));
         let err = String::from_utf8_lossy(&o.stderr);
-        if k <= STEPS - 1 {
+        if k < STEPS {
             // Up to the swap the failure is an error and the old set stays.
             assert_eq!(o.status.code(), Some(1), "fail:{k}: {err}");
             assert!(err.contains("injected fault"), "fail:{k}: {err}");

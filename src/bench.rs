@@ -2,10 +2,10 @@
 //! problems, and a scaling study over the element count, each against a baseline measured
 //! in the same run (one evaluation of the problem's analyses at the start design).
 
-use crate::design::LinkDesignProblem;
 use crate::error::Result;
 use crate::optim::{NlpProblem, OptimisationResult, Sqp};
 use crate::spec::Problem;
+use crate::study::StudyProblem;
 use serde::Serialize;
 use std::time::Instant;
 
@@ -18,7 +18,7 @@ pub fn solve(problem: &Problem) -> Result<OptimisationResult> {
         .as_ref()
         .and_then(|o| o.solver)
         .unwrap_or_default();
-    let mut nlp = LinkDesignProblem::new(spec)?;
+    let mut nlp = StudyProblem::new(spec)?;
     let ratios = nlp.ratios_of(&start);
     let x0 = nlp.start_point(&ratios)?;
     Sqp::new(settings).run(&mut nlp, &x0, &mut |_| {})
@@ -27,7 +27,7 @@ pub fn solve(problem: &Problem) -> Result<OptimisationResult> {
 /// Median wall time (s) of one evaluation of values and gradients at the start design.
 pub fn evaluation_baseline(problem: &Problem, repeats: usize) -> Result<f64> {
     let (spec, start) = problem.design_problem()?;
-    let mut nlp = LinkDesignProblem::new(spec)?;
+    let mut nlp = StudyProblem::new(spec)?;
     let ratios = nlp.ratios_of(&start);
     let x0 = nlp.start_point(&ratios)?;
     let mut times = Vec::with_capacity(repeats);

@@ -9,7 +9,6 @@
 
 pub mod analysis;
 pub mod bench;
-pub mod design;
 pub mod error;
 pub mod export;
 pub mod fem;
@@ -22,6 +21,7 @@ pub mod result_set;
 pub mod sensitivity;
 pub mod shipped;
 pub mod spec;
+pub mod study;
 pub mod sweep;
 
 pub use error::{Error, Result};

@@ -358,13 +358,16 @@ fn optimise(file: &Path, out: &Path, elements: Option<usize>, quiet: bool) -> Re
         summary.wall_time_s
     );
     println!(
-        "  {} = {:.6e} ({:.4}× the uniform link's {:.6e}); mass {:.6} kg (budget {:.6} kg)",
+        "  {} = {:.6e} ({:.4}× the uniform link's {:.6e}); mass {:.6} kg ({})",
         summary.objective_name,
         summary.objective,
         summary.objective_ratio,
         summary.uniform_objective,
         summary.mass_kg,
-        summary.mass_budget_kg
+        match summary.mass_budget_kg {
+            Some(b) => format!("budget {b:.6} kg"),
+            None => "no budget".to_string(),
+        }
     );
     println!("  wrote {}", out.display());
     Ok(if converged {

@@ -1,27 +1,30 @@
-//! Optimising the link of a problem file: the design problem, the SQP run and the analyses
-//! of the optimised and the reference link.
+//! Optimising the link of a problem file: the study's program, the SQP run and the
+//! analyses of the optimised and the reference link on every case.
 
-use crate::design::{Configuration, DesignSpec, Goal, LinkDesignProblem};
 use crate::error::Result;
 use crate::fem::Link;
 use crate::optim::{Iteration, OptimisationResult, Sqp, SqpSettings};
 use crate::report::{analyse_link, CaseReport};
 use crate::spec::Problem;
+use crate::study::{Formulation, MassRule, OverCases, Response, Sense, StudyProblem};
 use serde::Serialize;
 
 /// An optimised link with its analyses.
 #[derive(Clone, Debug)]
 pub struct OptimisedDesign {
-    pub spec: DesignSpec,
+    pub spec: Formulation,
     pub result: OptimisationResult,
     /// Design variable per element, m.
     pub design_m: Vec<f64>,
     pub start_m: Vec<f64>,
     pub link: Link,
-    /// Analyses of the optimised link at the optimisation payload.
+    /// Analyses of the optimised link on the first case.
     pub report: CaseReport,
     /// The same for the reference (uniform) link of mass M.
     pub uniform: CaseReport,
+    /// Analyses of the optimised and the uniform link on every case.
+    pub cases: Vec<CaseReport>,
+    pub uniform_cases: Vec<CaseReport>,
     pub payload_ratio: f64,
     /// Times the goal's mode changed identity between accepted designs (MAC < 0.8).
     pub mode_switches: usize,
@@ -33,7 +36,7 @@ pub struct OptimisedDesign {
 }
 
 /// Elements (1-based) of `start_m` outside the bounds of `spec`.
-pub fn start_outside_bounds(spec: &DesignSpec, start_m: &[f64]) -> Vec<usize> {
+pub fn start_outside_bounds(spec: &Formulation, start_m: &[f64]) -> Vec<usize> {
     start_m
         .iter()
         .enumerate()
@@ -42,42 +45,106 @@ pub fn start_outside_bounds(spec: &DesignSpec, start_m: &[f64]) -> Vec<usize> {
         .collect()
 }
 
-/// Name, unit and value of the goal's quantity in a report.
-pub fn objective_of(goal: &Goal, r: &CaseReport) -> (String, f64) {
-    let freqs = |c: &Configuration| -> &[f64] {
+/// The value of a response in a case report (which must hold the modes it needs).
+pub fn response_value(response: &Response, r: &CaseReport) -> f64 {
+    let freqs = |c: crate::study::Configuration| -> &[f64] {
         match c {
-            Configuration::Beam => &r.beam_frequencies_hz,
-            Configuration::System => r.system_frequencies_hz.as_deref().unwrap_or(&[]),
+            crate::study::Configuration::Beam => &r.beam_frequencies_hz,
+            crate::study::Configuration::System => {
+                r.system_frequencies_hz.as_deref().unwrap_or(&[])
+            }
         }
     };
-    let prefix = |c: &Configuration| match c {
-        Configuration::Beam => "beam",
-        Configuration::System => "system",
-    };
-    match goal {
-        Goal::MaxFrequency {
+    let at = |f: &[f64], k: usize| f.get(k - 1).copied().unwrap_or(f64::NAN);
+    match *response {
+        Response::Mass => r.mass_kg,
+        Response::Frequency {
             configuration,
             mode,
-        } => (
-            format!("{}_frequency_{mode}_hz", prefix(configuration)),
-            freqs(configuration)[mode - 1],
-        ),
-        Goal::MaxBandwidth {
+        } => at(freqs(configuration), mode),
+        Response::Bandwidth {
             configuration,
             lower_mode,
         } => {
             let f = freqs(configuration);
-            (
-                format!(
-                    "{}_bandwidth_{}_{}_hz",
-                    prefix(configuration),
-                    lower_mode,
-                    lower_mode + 1
-                ),
-                f[*lower_mode] - f[lower_mode - 1],
-            )
+            at(f, lower_mode + 1) - at(f, lower_mode)
         }
-        Goal::MinTipDeflection => ("tip_deflection_m".to_string(), r.tip_deflection_m),
+        Response::FrequencyRatio {
+            configuration,
+            upper,
+            lower,
+        } => {
+            let f = freqs(configuration);
+            at(f, upper) / at(f, lower)
+        }
+        Response::TipDeflection => r.tip_deflection_m,
+        Response::Compliance => r.tip_force_n * r.tip_deflection_m,
+    }
+}
+
+/// Name of the objective as `summary.json` reports it: the first files' names for one
+/// case (`beam_frequency_1_hz`, `beam_bandwidth_1_2_hz`, `tip_deflection_m`), else the
+/// response name with how it is combined over the cases.
+pub fn objective_name(spec: &Formulation, response: &Response) -> String {
+    let o = &spec.objective;
+    let terms = spec.cases_of(response, &[]).len();
+    if terms == 1 && !o.relative {
+        return match *response {
+            Response::Frequency {
+                configuration,
+                mode,
+            } => format!("{}_frequency_{mode}_hz", configuration.prefix()),
+            Response::Bandwidth {
+                configuration,
+                lower_mode,
+            } => format!(
+                "{}_bandwidth_{lower_mode}_{}_hz",
+                configuration.prefix(),
+                lower_mode + 1
+            ),
+            r => r.name(),
+        };
+    }
+    let mut name = match (&o.over, o.sense, terms) {
+        (OverCases::WeightedSum(_), _, _) => format!("weighted_sum_{}", response.name()),
+        (_, _, 1) => response.name(),
+        (_, Sense::Maximise, _) => format!("min_over_cases_{}", response.name()),
+        (_, Sense::Minimise, _) => format!("max_over_cases_{}", response.name()),
+    };
+    if o.relative {
+        name.push_str("_relative_to_uniform");
+    }
+    name
+}
+
+/// The objective's value over the cases' reports (relative values against `uniform`).
+pub fn objective_value(
+    spec: &Formulation,
+    response: &Response,
+    reports: &[CaseReport],
+    uniform: &[CaseReport],
+) -> f64 {
+    let o = &spec.objective;
+    let values: Vec<f64> = spec
+        .cases_of(response, &[])
+        .into_iter()
+        .map(|j| {
+            let v = response_value(response, &reports[j]);
+            if o.relative {
+                v / response_value(&o.response, &uniform[j])
+            } else {
+                v
+            }
+        })
+        .collect();
+    match (&o.over, o.sense) {
+        (OverCases::WeightedSum(w), _) => values.iter().zip(w).map(|(v, w)| v * w).sum(),
+        (OverCases::WorstCase, Sense::Maximise) => {
+            values.iter().cloned().fold(f64::INFINITY, f64::min)
+        }
+        (OverCases::WorstCase, Sense::Minimise) => {
+            values.iter().cloned().fold(f64::NEG_INFINITY, f64::max)
+        }
     }
 }
 
@@ -95,16 +162,16 @@ pub fn optimise(
     optimise_spec(problem, spec, &start_m, settings, observe)
 }
 
-/// Optimise a design problem from the start design `start_m`.
+/// Optimise a formulation from the start design `start_m`.
 pub fn optimise_spec(
     problem: &Problem,
-    spec: DesignSpec,
+    spec: Formulation,
     start_m: &[f64],
     settings: SqpSettings,
     observe: &mut dyn FnMut(&Iteration),
 ) -> Result<OptimisedDesign> {
     let start_projected_elements = start_outside_bounds(&spec, start_m);
-    let mut nlp = LinkDesignProblem::new(spec.clone()).map_err(|e| e.in_file(&problem.file))?;
+    let mut nlp = StudyProblem::new(spec.clone()).map_err(|e| e.in_file(&problem.file))?;
     let start_ratios = nlp.ratios_of(start_m);
     let x0 = nlp.start_point(&start_ratios)?;
     let result = Sqp::new(settings).run(&mut nlp, &x0, observe)?;
@@ -113,25 +180,66 @@ pub fn optimise_spec(
     let mode_switches = nlp.mode_switches;
     let goal_mode = nlp.goal_mode_index().map(|k| k + 1);
     let link = spec.reference.with_design(design_m.clone())?;
-    let payload_ratio = spec.payload.mass_kg / spec.reference.mass_kg();
-    let needed = spec.goal.highest_mode().max(1);
+    // Enough modes for every response the formulation names.
+    let mut needed = spec.objective.response.highest_mode();
+    for c in &spec.constraints {
+        needed = needed.max(c.response.highest_mode());
+    }
     let mut analysis = problem.clone();
     analysis.modes = analysis.modes.max(needed).max(goal_mode.unwrap_or(0));
-    let report = analyse_link(&analysis, &link, payload_ratio, spec.payload)?;
-    let uniform = analyse_link(&analysis, &spec.reference, payload_ratio, spec.payload)?;
+    let mut cases = Vec::with_capacity(spec.cases.len());
+    let mut uniform_cases = Vec::with_capacity(spec.cases.len());
+    for case in &spec.cases {
+        cases.push(analyse_link(
+            &analysis,
+            &link,
+            case.payload_ratio,
+            case.payload,
+        )?);
+        uniform_cases.push(analyse_link(
+            &analysis,
+            &spec.reference,
+            case.payload_ratio,
+            case.payload,
+        )?);
+    }
     Ok(OptimisedDesign {
         start_m: nlp.design_of(&x0[..n])?,
+        payload_ratio: spec.cases[0].payload_ratio,
+        report: cases[0].clone(),
+        uniform: uniform_cases[0].clone(),
+        cases,
+        uniform_cases,
         spec,
         result,
         design_m,
         link,
-        report,
-        uniform,
-        payload_ratio,
         mode_switches,
         goal_mode,
         start_projected_elements,
     })
+}
+
+/// The analyses of one case, as `summary.json` lists them under `cases`.
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct CaseSummary {
+    pub payload_ratio: f64,
+    pub payload_mass_kg: f64,
+    pub beam_frequencies_hz: Vec<f64>,
+    pub system_frequencies_hz: Option<Vec<f64>>,
+    pub tip_deflection_m: f64,
+}
+
+impl From<&CaseReport> for CaseSummary {
+    fn from(r: &CaseReport) -> Self {
+        CaseSummary {
+            payload_ratio: r.payload_ratio,
+            payload_mass_kg: r.payload_mass_kg,
+            beam_frequencies_hz: r.beam_frequencies_hz.clone(),
+            system_frequencies_hz: r.system_frequencies_hz.clone(),
+            tip_deflection_m: r.tip_deflection_m,
+        }
+    }
 }
 
 /// The analysis keys of a report, as they appear in `summary.json`.
@@ -141,17 +249,8 @@ pub struct AnalysisSummary {
     pub beam_frequencies_hz: Vec<f64>,
     pub system_frequencies_hz: Option<Vec<f64>>,
     pub tip_deflection_m: f64,
-}
-
-impl From<&CaseReport> for AnalysisSummary {
-    fn from(r: &CaseReport) -> Self {
-        AnalysisSummary {
-            mass_kg: r.mass_kg,
-            beam_frequencies_hz: r.beam_frequencies_hz.clone(),
-            system_frequencies_hz: r.system_frequencies_hz.clone(),
-            tip_deflection_m: r.tip_deflection_m,
-        }
-    }
+    /// Every case of the formulation.
+    pub cases: Vec<CaseSummary>,
 }
 
 /// The content of `summary.json`.
@@ -160,7 +259,8 @@ pub struct Summary {
     pub problem: String,
     pub title: String,
     pub status: String,
-    /// The goal's quantity at the optimum (Hz or m, see `objective_name`).
+    /// The objective's value at the optimum (its unit is that of the response; see
+    /// `objective_name`).
     pub objective: f64,
     pub objective_name: String,
     /// The same quantity for the reference uniform link.
@@ -173,18 +273,23 @@ pub struct Summary {
     pub kkt_error: f64,
     pub stationarity: f64,
     pub complementarity: f64,
-    /// Largest constraint violation (mass relative to M; tip deflection relative to its
-    /// limit; bound-formulation rows relative to the reference frequency).
+    /// Largest constraint violation (mass relative to M; constraints relative to their
+    /// bounds; bound-formulation rows relative to the reference value).
     pub max_violation: f64,
     /// Optimiser wall time, start-up and file writing excluded.
     pub wall_time_s: f64,
     pub n_elements: usize,
+    /// µ of the first case.
     pub payload_ratio: f64,
-    pub mass_budget_kg: f64,
+    /// The mass budget, kg (`null` where the mass is free).
+    pub mass_budget_kg: Option<f64>,
     pub mass_kg: f64,
+    /// Analyses of the first case.
     pub beam_frequencies_hz: Vec<f64>,
     pub system_frequencies_hz: Option<Vec<f64>>,
     pub tip_deflection_m: f64,
+    /// Analyses of every case.
+    pub cases: Vec<CaseSummary>,
     pub uniform: AnalysisSummary,
     /// Times the objective's mode changed identity between accepted designs.
     pub mode_switches: usize,
@@ -198,29 +303,49 @@ pub struct Summary {
 }
 
 impl OptimisedDesign {
-    /// The goal as the optimum refers to it: with mode tracking, the mode found by shape.
-    pub fn reported_goal(&self) -> Goal {
-        match (self.spec.goal, self.goal_mode) {
-            (Goal::MaxFrequency { configuration, .. }, Some(mode)) if self.spec.track_mode => {
-                Goal::MaxFrequency {
+    /// The objective's response as the optimum refers to it: with mode tracking, the mode
+    /// found by shape.
+    pub fn reported_response(&self) -> Response {
+        match (self.spec.objective.response, self.goal_mode) {
+            (Response::Frequency { configuration, .. }, Some(mode)) if self.spec.track_mode => {
+                Response::Frequency {
                     configuration,
                     mode,
                 }
             }
-            (goal, _) => goal,
+            (r, _) => r,
         }
     }
 
+    /// The objective's value at the optimum and for the uniform link.
+    pub fn objective_values(&self) -> (f64, f64) {
+        let s = &self.spec;
+        (
+            objective_value(
+                s,
+                &self.reported_response(),
+                &self.cases,
+                &self.uniform_cases,
+            ),
+            objective_value(
+                s,
+                &s.objective.response,
+                &self.uniform_cases,
+                &self.uniform_cases,
+            ),
+        )
+    }
+
     pub fn summary(&self, problem: &Problem) -> Summary {
-        let (name, value) = objective_of(&self.reported_goal(), &self.report);
-        let (_, uniform_value) = objective_of(&self.spec.goal, &self.uniform);
+        let (value, uniform_value) = self.objective_values();
         let r = &self.result;
+        let cases: Vec<CaseSummary> = self.cases.iter().map(CaseSummary::from).collect();
         Summary {
             problem: problem.file.clone(),
             title: problem.title.clone(),
             status: r.status.as_str().to_string(),
             objective: value,
-            objective_name: name,
+            objective_name: objective_name(&self.spec, &self.reported_response()),
             uniform_objective: uniform_value,
             objective_ratio: value / uniform_value,
             iterations: r.effort.iterations,
@@ -233,12 +358,20 @@ impl OptimisedDesign {
             wall_time_s: r.effort.wall_time_s,
             n_elements: self.link.n_elements(),
             payload_ratio: self.payload_ratio,
-            mass_budget_kg: self.spec.mass_factor * self.spec.reference.mass_kg(),
+            mass_budget_kg: (self.spec.mass_rule != MassRule::Free)
+                .then(|| self.spec.mass_factor * self.spec.reference.mass_kg()),
             mass_kg: self.report.mass_kg,
             beam_frequencies_hz: self.report.beam_frequencies_hz.clone(),
             system_frequencies_hz: self.report.system_frequencies_hz.clone(),
             tip_deflection_m: self.report.tip_deflection_m,
-            uniform: AnalysisSummary::from(&self.uniform),
+            cases,
+            uniform: AnalysisSummary {
+                mass_kg: self.uniform.mass_kg,
+                beam_frequencies_hz: self.uniform.beam_frequencies_hz.clone(),
+                system_frequencies_hz: self.uniform.system_frequencies_hz.clone(),
+                tip_deflection_m: self.uniform.tip_deflection_m,
+                cases: self.uniform_cases.iter().map(CaseSummary::from).collect(),
+            },
             mode_switches: self.mode_switches,
             goal_mode: self.goal_mode,
             start_projected_elements: self.start_projected_elements.clone(),

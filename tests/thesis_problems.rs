@@ -155,7 +155,7 @@ fn committed_results_are_what_the_code_produces() {
         assert_eq!(saved["status"], "converged", "{name}");
         let (problem, d) = run(&name);
         let objective = saved["objective"].as_f64().unwrap();
-        let (_, now) = linkopt::optimise::objective_of(&d.spec.goal, &d.report);
+        let (now, _) = d.objective_values();
         assert!(
             ((now - objective) / objective).abs() <= 1e-9,
             "{name}: {now} vs {objective}"

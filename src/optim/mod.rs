@@ -54,6 +54,14 @@ pub trait NlpProblem {
     fn constraint_kinds(&self) -> Vec<ConstraintKind>;
     fn values(&mut self, x: &[f64]) -> Result<Values>;
     fn gradients(&mut self, x: &[f64]) -> Result<Gradients>;
+    /// `x` is accepted as the next iterate (and the start point is accepted first).
+    /// Every optimiser calls this before asking for the gradients there, so that a
+    /// problem can do what belongs to accepted points only: follow a mode by its shape,
+    /// count mode switches. Trial points of a line search are never accepted. By default
+    /// nothing is done.
+    fn accept(&mut self, _x: &[f64]) -> Result<()> {
+        Ok(())
+    }
     /// Variables that enter objective and constraints only linearly (their curvature is
     /// zero); by default none.
     fn linear_variables(&self) -> Vec<bool> {

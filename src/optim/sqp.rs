@@ -105,9 +105,10 @@ impl Sqp {
             .collect();
 
         let t = Instant::now();
-        let first = problem
-            .values(&x)
-            .and_then(|v| Ok((v, problem.gradients(&x)?)));
+        let first = problem.values(&x).and_then(|v| {
+            problem.accept(&x)?;
+            Ok((v, problem.gradients(&x)?))
+        });
         effort.evaluation_time_s += t.elapsed().as_secs_f64();
         effort.evaluations += 1;
         effort.gradient_evaluations += 1;
@@ -376,7 +377,9 @@ impl Sqp {
             history.push(it);
 
             let t = Instant::now();
-            let grads = problem.gradients(&new_x);
+            let grads = problem
+                .accept(&new_x)
+                .and_then(|_| problem.gradients(&new_x));
             effort.evaluation_time_s += t.elapsed().as_secs_f64();
             effort.gradient_evaluations += 1;
             let grads = match grads {

@@ -1,22 +1,56 @@
-//! The `[optimise]` section of a problem file and the design problem built from it.
+//! The `[optimise]` section of a problem file and the [`Formulation`] built from it.
+//!
+//! Two ways to state the objective, one of which a file uses:
+//! * the general form: `maximise = "beam_f1_hz"` or `minimise = "mass_kg"` (any response
+//!   of [`crate::study::response`]), over the cases `payload_ratios = [...]` or
+//!   `payload_range = { from, to, samples }`, combined by `over_cases = "worst-case"`
+//!   (default) or `"weighted-sum"` with `weights`, optionally `relative = true` (each
+//!   case's value over the uniform link's), with `[[optimise.constraints]]` tables
+//!   `{ response, at_least | at_most | equal, relative, cases }`;
+//! * the short form of the first files: `objective = "max-frequency"` (or
+//!   `"min-tip-deflection"`, `"max-bandwidth"`) with `configuration`, `mode`,
+//!   `payload_ratio` and the tip-deflection limit fields. It means exactly the general form
+//!   with one case.
+//!
+//! Validation runs no analysis: bounds relative to the uniform link's values are resolved
+//! when the program is set up.
 
 use super::{finite, invalid, Problem};
 use crate::error::Result;
+use crate::fem::Payload;
+use crate::study::{
+    AnalysisCase, Configuration, Constraint, Formulation, MassRule, Objective, OverCases, Relation,
+    Response, Sense,
+};
 use serde::Deserialize;
 
 /// The `[optimise]` section.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OptimiseSpec {
-    pub objective: ObjectiveKind,
-    /// "beam" (clamped) or "system" (on the hub); frequency objectives only.
+    /// Short form: the goal.
+    pub objective: Option<ObjectiveKind>,
+    /// Short form: "beam" (clamped) or "system" (on the hub); frequency objectives only.
     pub configuration: Option<ConfigurationKind>,
-    /// Mode number (1-based): the frequency to maximise, or the lower mode of the
-    /// bandwidth f_{k+1} − f_k.
+    /// Short form: mode number (1-based): the frequency to maximise, or the lower mode of
+    /// the bandwidth f_{k+1} − f_k.
     pub mode: Option<usize>,
-    /// µ = payload mass / M (M: the mass of the [link] as given).
+    /// Short form: µ = payload mass / M (M: the mass of the [link] as given).
     pub payload_ratio: Option<f64>,
-    /// "equal" (mass = factor·M) or "at-most" (mass ≤ factor·M).
+    /// General form: the response to maximise or to minimise.
+    pub maximise: Option<String>,
+    pub minimise: Option<String>,
+    /// The payload cases as ratios µ, or as a range.
+    pub payload_ratios: Option<Vec<f64>>,
+    pub payload_range: Option<RangeSpec>,
+    /// "worst-case" (default) or "weighted-sum".
+    pub over_cases: Option<OverCasesKind>,
+    pub weights: Option<Vec<f64>>,
+    /// Each case's value relative to the uniform link's value of that case.
+    pub relative: Option<bool>,
+    pub constraints: Option<Vec<ConstraintSpec>>,
+    /// "equal" (mass = factor·M), "at-most" (mass ≤ factor·M) or "free" (no budget; the
+    /// default when the objective is the mass).
     pub mass: Option<MassKind>,
     pub mass_factor: Option<f64>,
     pub tip_deflection_limit_m: Option<f64>,
@@ -30,9 +64,32 @@ pub struct OptimiseSpec {
     /// Start design (design variable per element, m); the reference link by default.
     pub start_m: Option<Vec<f64>>,
     /// Follow the objective's mode by its shape (modal assurance criterion) rather than
-    /// by its place in the sorted spectrum; max-frequency only.
+    /// by its place in the sorted spectrum; max-frequency of one case only.
     pub track_mode: Option<bool>,
     pub solver: Option<crate::optim::SqpSettings>,
+}
+
+/// `payload_range = { from = 0.0, to = 0.2, samples = 5 }`: equally spaced ratios.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    pub from: f64,
+    pub to: f64,
+    pub samples: usize,
+}
+
+/// One `[[optimise.constraints]]` table.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConstraintSpec {
+    pub response: String,
+    pub at_least: Option<f64>,
+    pub at_most: Option<f64>,
+    pub equal: Option<f64>,
+    /// The bound is a multiple of the uniform link's value of the same case.
+    pub relative: Option<bool>,
+    /// Case numbers (1-based) the constraint holds for; all by default.
+    pub cases: Option<Vec<usize>>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -55,73 +112,70 @@ pub enum ConfigurationKind {
 pub enum MassKind {
     Equal,
     AtMost,
+    Free,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum OverCasesKind {
+    WorstCase,
+    WeightedSum,
 }
 
 impl Problem {
-    /// The design problem of the `[optimise]` section and its start design (m).
-    pub fn design_problem(&self) -> Result<(crate::design::DesignSpec, Vec<f64>)> {
-        self.build_design_problem()
-            .map_err(|e| e.in_file(&self.file))
+    /// The formulation of the `[optimise]` section and its start design (m).
+    pub fn design_problem(&self) -> Result<(Formulation, Vec<f64>)> {
+        self.build_formulation().map_err(|e| e.in_file(&self.file))
     }
 
-    fn build_design_problem(&self) -> Result<(crate::design::DesignSpec, Vec<f64>)> {
-        use crate::design::{Configuration, DesignSpec, Goal, MassRule};
+    fn build_formulation(&self) -> Result<(Formulation, Vec<f64>)> {
         let o = self
             .optimise
             .as_ref()
             .ok_or_else(|| invalid("optimise", "missing: the file has no [optimise] section"))?;
         let link = &self.link;
         let n = link.n_elements();
-        let configuration = match o.configuration {
-            None | Some(ConfigurationKind::Beam) => Configuration::Beam,
-            Some(ConfigurationKind::System) => Configuration::System,
+        let objective = objective_of(o)?;
+        let cases = self.cases_of(o)?;
+        let mut constraints = Vec::new();
+        let tip_limit = match (o.tip_deflection_limit_m, o.tip_deflection_limit_ratio) {
+            (Some(_), Some(_)) => return Err(invalid(
+                "optimise.tip_deflection_limit_m",
+                "give either `tip_deflection_limit_m` or `tip_deflection_limit_ratio`, not both",
+            )),
+            (Some(v), None) => Some((v, false, "optimise.tip_deflection_limit_m")),
+            (None, Some(r)) => Some((r, true, "optimise.tip_deflection_limit_ratio")),
+            (None, None) => None,
         };
-        let mode = o.mode.unwrap_or(1);
-        if mode == 0 {
-            return Err(invalid("optimise.mode", "modes are numbered from 1"));
-        }
-        let goal = match o.objective {
-            ObjectiveKind::MaxFrequency => Goal::MaxFrequency {
-                configuration,
-                mode,
-            },
-            ObjectiveKind::MaxBandwidth => Goal::MaxBandwidth {
-                configuration,
-                lower_mode: mode,
-            },
-            ObjectiveKind::MinTipDeflection => {
-                if o.configuration.is_some() || o.mode.is_some() {
-                    return Err(invalid(
-                        "optimise.configuration",
-                        "min-tip-deflection is a static cantilever goal: leave out configuration and mode",
-                    ));
-                }
-                Goal::MinTipDeflection
+        if let Some((v, relative, field)) = tip_limit {
+            if finite(field, v)? <= 0.0 {
+                return Err(invalid(field, format!("must be positive, got {v}")));
             }
+            constraints.push(Constraint {
+                response: Response::TipDeflection,
+                relation: Relation::AtMost,
+                bound: v,
+                relative,
+                cases: vec![],
+                field: field.to_string(),
+            });
+        }
+        for (i, c) in o.constraints.iter().flatten().enumerate() {
+            constraints.push(constraint_of(c, i, cases.len())?);
+        }
+        let mass_rule = match o.mass {
+            Some(MassKind::Equal) => MassRule::Equal,
+            Some(MassKind::AtMost) => MassRule::AtMost,
+            Some(MassKind::Free) => MassRule::Free,
+            None if objective.response == Response::Mass => MassRule::Free,
+            None => MassRule::Equal,
         };
-        if configuration == Configuration::System && self.hub.is_none() {
+        if objective.response == Response::Mass && mass_rule == MassRule::Equal {
             return Err(invalid(
-                "optimise.configuration",
-                "\"system\" needs a [hub] section",
+                "optimise.mass",
+                "\"equal\" fixes the mass that the objective minimises: use \"free\" or \"at-most\"",
             ));
         }
-        let reference_mass = link.mass_kg();
-        let mu = finite("optimise.payload_ratio", o.payload_ratio.unwrap_or(0.0))?;
-        if mu < 0.0 {
-            return Err(invalid(
-                "optimise.payload_ratio",
-                format!("must not be negative, got {mu}"),
-            ));
-        }
-        let base_payload = self.payloads.first().map(|c| c.payload).unwrap_or_default();
-        let payload = crate::fem::Payload {
-            mass_kg: mu * reference_mass,
-            ..base_payload
-        };
-        let mass_rule = match o.mass.unwrap_or(MassKind::Equal) {
-            MassKind::Equal => MassRule::Equal,
-            MassKind::AtMost => MassRule::AtMost,
-        };
         let mass_factor = finite("optimise.mass_factor", o.mass_factor.unwrap_or(1.0))?;
         if mass_factor <= 0.0 {
             return Err(invalid(
@@ -129,6 +183,142 @@ impl Problem {
                 format!("must be positive, got {mass_factor}"),
             ));
         }
+        let (lower_m, upper_m) = self.bounds_of(o)?;
+        let start = match &o.start_m {
+            None => link.design.clone(),
+            Some(s) => {
+                if s.len() != n {
+                    return Err(invalid(
+                        "optimise.start_m",
+                        format!("has {} values for {n} elements", s.len()),
+                    ));
+                }
+                for (i, &v) in s.iter().enumerate() {
+                    let field = format!("optimise.start_m[{i}]");
+                    if finite(&field, v)? <= 0.0 {
+                        return Err(invalid(&field, format!("must be positive, got {v}")));
+                    }
+                }
+                s.clone()
+            }
+        };
+        if let Some(settings) = &o.solver {
+            settings.validate()?;
+        }
+        let track_mode = o.track_mode.unwrap_or(false);
+        if track_mode
+            && !(matches!(objective.response, Response::Frequency { .. })
+                && objective.sense == Sense::Maximise)
+        {
+            return Err(invalid(
+                "optimise.track_mode",
+                "mode tracking applies to max-frequency objectives only",
+            ));
+        }
+        let formulation = Formulation {
+            reference: link.clone(),
+            hub: self.hub,
+            joint: self.joint,
+            cases,
+            tip_force_n: self.tip_force_n,
+            objective,
+            constraints,
+            mass_rule,
+            mass_factor,
+            lower_m,
+            upper_m,
+            track_mode,
+        };
+        formulation.validate()?;
+        Ok((formulation, start))
+    }
+
+    /// The payload cases: the short form's one `payload_ratio`, or the general form's list
+    /// or range (one case of µ = 0 by default).
+    fn cases_of(&self, o: &OptimiseSpec) -> Result<Vec<AnalysisCase>> {
+        let ratios: Vec<(f64, String)> = match (
+            o.payload_ratio,
+            &o.payload_ratios,
+            &o.payload_range,
+        ) {
+            (Some(_), Some(_), _) | (Some(_), _, Some(_)) | (_, Some(_), Some(_)) => {
+                return Err(invalid(
+                    "optimise.payload_ratios",
+                    "give one of `payload_ratio`, `payload_ratios` and `payload_range`",
+                ))
+            }
+            (Some(mu), None, None) => vec![(mu, "optimise.payload_ratio".into())],
+            (None, Some(list), None) => {
+                if list.is_empty() {
+                    return Err(invalid(
+                        "optimise.payload_ratios",
+                        "must list at least one case",
+                    ));
+                }
+                list.iter()
+                    .enumerate()
+                    .map(|(i, &mu)| (mu, format!("optimise.payload_ratios[{i}]")))
+                    .collect()
+            }
+            (None, None, Some(r)) => {
+                let field = "optimise.payload_range";
+                let (from, to) = (finite(field, r.from)?, finite(field, r.to)?);
+                if r.samples == 0 || (r.samples == 1 && from != to) || to < from {
+                    return Err(invalid(
+                        field,
+                        format!(
+                            "needs from ≤ to and at least 2 samples (1 when from = to), got from = {from}, to = {to}, samples = {}",
+                            r.samples
+                        ),
+                    ));
+                }
+                if r.samples > 1000 {
+                    return Err(invalid(field, "more than 1000 samples"));
+                }
+                (0..r.samples)
+                    .map(|i| {
+                        let t = if r.samples == 1 {
+                            0.0
+                        } else {
+                            i as f64 / (r.samples - 1) as f64
+                        };
+                        (from + t * (to - from), field.to_string())
+                    })
+                    .collect()
+            }
+            (None, None, None) => vec![(0.0, "optimise.payload_ratio".into())],
+        };
+        let reference_mass = self.link.mass_kg();
+        let base = self.payloads.first().map(|c| c.payload).unwrap_or_default();
+        ratios
+            .into_iter()
+            .map(|(mu, field)| {
+                let mu = finite(&field, mu)?;
+                if mu < 0.0 {
+                    return Err(invalid(&field, format!("must not be negative, got {mu}")));
+                }
+                let mass = mu * reference_mass;
+                if !mass.is_finite() {
+                    return Err(invalid(
+                        &field,
+                        format!("{mu:e} gives a payload of {mass:e} kg"),
+                    ));
+                }
+                Ok(AnalysisCase {
+                    payload_ratio: mu,
+                    payload: Payload {
+                        mass_kg: mass,
+                        ..base
+                    },
+                })
+            })
+            .collect()
+    }
+
+    /// The bounds on every element's design value, m.
+    fn bounds_of(&self, o: &OptimiseSpec) -> Result<(Vec<f64>, Vec<f64>)> {
+        let link = &self.link;
+        let n = link.n_elements();
         let bound = |ratio: Option<f64>,
                      metres: Option<f64>,
                      name: &str,
@@ -195,106 +385,170 @@ impl Problem {
                 ));
             }
         }
-        let tip_deflection_used = o.objective == ObjectiveKind::MinTipDeflection
-            || o.tip_deflection_limit_m.is_some()
-            || o.tip_deflection_limit_ratio.is_some();
-        if tip_deflection_used && self.tip_force_n <= 0.0 {
-            return Err(invalid(
-                "analysis.tip_force_n",
-                format!(
-                    "is {} N, but the tip deflection the [optimise] section {} is measured \
-                     under this force: give a positive force (1 N by default)",
-                    self.tip_force_n,
-                    if o.objective == ObjectiveKind::MinTipDeflection {
-                        "minimises"
-                    } else {
-                        "limits"
-                    }
-                ),
-            ));
-        }
-        let tip_ref = {
-            let system = crate::fem::System::new(&crate::fem::Model::new(
-                link.clone(),
-                crate::fem::Support::Clamped,
-                payload,
-            )?)?;
-            crate::analysis::solve_static(
-                &system,
-                &crate::analysis::tip_force(&system, self.tip_force_n),
-            )?
-            .tip_deflection_m
-        };
-        let tip_deflection_limit_m = match (o.tip_deflection_limit_m, o.tip_deflection_limit_ratio)
-        {
-            (Some(_), Some(_)) => return Err(invalid(
-                "optimise.tip_deflection_limit_m",
-                "give either `tip_deflection_limit_m` or `tip_deflection_limit_ratio`, not both",
-            )),
-            (Some(v), None) => Some((v, "optimise.tip_deflection_limit_m")),
-            (None, Some(r)) => Some((r * tip_ref, "optimise.tip_deflection_limit_ratio")),
-            (None, None) => None,
-        };
-        if let Some((v, field)) = tip_deflection_limit_m {
-            if finite(field, v)? <= 0.0 {
-                return Err(invalid(field, format!("must be positive, got {v}")));
+        Ok((lower_m, upper_m))
+    }
+}
+
+/// The objective, from the general or the short form.
+fn objective_of(o: &OptimiseSpec) -> Result<Objective> {
+    let general = o.maximise.is_some() || o.minimise.is_some();
+    if o.objective.is_some() && general {
+        return Err(invalid(
+            "optimise.objective",
+            "give either `objective` (short form) or `maximise` / `minimise`, not both",
+        ));
+    }
+    if general {
+        for (given, field) in [
+            (o.configuration.is_some(), "optimise.configuration"),
+            (o.mode.is_some(), "optimise.mode"),
+        ] {
+            if given {
+                return Err(invalid(
+                    field,
+                    "belongs to the short form (`objective = ...`); with `maximise` / \
+                     `minimise` the response name says it (for example \"system_f2_hz\")",
+                ));
             }
         }
-        let start = match &o.start_m {
-            None => link.design.clone(),
-            Some(s) => {
-                if s.len() != n {
+        let (name, sense, field) = match (&o.maximise, &o.minimise) {
+            (Some(_), Some(_)) => {
+                return Err(invalid(
+                    "optimise.maximise",
+                    "give either `maximise` or `minimise`, not both",
+                ))
+            }
+            (Some(r), None) => (r, Sense::Maximise, "optimise.maximise"),
+            (None, Some(r)) => (r, Sense::Minimise, "optimise.minimise"),
+            (None, None) => unreachable!("one is given"),
+        };
+        let response = Response::parse(name, field)?;
+        let over = match (o.over_cases.unwrap_or(OverCasesKind::WorstCase), &o.weights) {
+            (OverCasesKind::WorstCase, None) => OverCases::WorstCase,
+            (OverCasesKind::WorstCase, Some(_)) => {
+                return Err(invalid(
+                    "optimise.weights",
+                    "weights belong to over_cases = \"weighted-sum\"",
+                ))
+            }
+            (OverCasesKind::WeightedSum, Some(w)) => OverCases::WeightedSum(w.clone()),
+            (OverCasesKind::WeightedSum, None) => {
+                return Err(invalid(
+                    "optimise.weights",
+                    "missing: over_cases = \"weighted-sum\" needs one weight per case",
+                ))
+            }
+        };
+        return Ok(Objective {
+            response,
+            sense,
+            over,
+            relative: o.relative.unwrap_or(false),
+        });
+    }
+    let kind = o.objective.ok_or_else(|| {
+        invalid(
+            "optimise.maximise",
+            "missing: give `maximise = \"RESPONSE\"` or `minimise = \"RESPONSE\"` (or the short \
+             form `objective = ...`)",
+        )
+    })?;
+    for (given, field) in [
+        (o.over_cases.is_some(), "optimise.over_cases"),
+        (o.weights.is_some(), "optimise.weights"),
+        (o.relative.is_some(), "optimise.relative"),
+    ] {
+        if given {
+            return Err(invalid(
+                field,
+                "belongs to the general form: use `maximise` / `minimise` with it",
+            ));
+        }
+    }
+    let configuration = match o.configuration {
+        None | Some(ConfigurationKind::Beam) => Configuration::Beam,
+        Some(ConfigurationKind::System) => Configuration::System,
+    };
+    let mode = o.mode.unwrap_or(1);
+    if mode == 0 {
+        return Err(invalid("optimise.mode", "modes are numbered from 1"));
+    }
+    let (response, sense) = match kind {
+        ObjectiveKind::MaxFrequency => (
+            Response::Frequency {
+                configuration,
+                mode,
+            },
+            Sense::Maximise,
+        ),
+        ObjectiveKind::MaxBandwidth => (
+            Response::Bandwidth {
+                configuration,
+                lower_mode: mode,
+            },
+            Sense::Maximise,
+        ),
+        ObjectiveKind::MinTipDeflection => {
+            if o.configuration.is_some() || o.mode.is_some() {
+                return Err(invalid(
+                    "optimise.configuration",
+                    "min-tip-deflection is a static cantilever goal: leave out configuration and mode",
+                ));
+            }
+            (Response::TipDeflection, Sense::Minimise)
+        }
+    };
+    Ok(Objective {
+        response,
+        sense,
+        over: OverCases::WorstCase,
+        relative: false,
+    })
+}
+
+fn constraint_of(c: &ConstraintSpec, i: usize, n_cases: usize) -> Result<Constraint> {
+    let field = format!("optimise.constraints[{i}]");
+    let response = Response::parse(&c.response, &format!("{field}.response"))?;
+    let (relation, bound, key) = match (c.at_least, c.at_most, c.equal) {
+        (Some(b), None, None) => (Relation::AtLeast, b, "at_least"),
+        (None, Some(b), None) => (Relation::AtMost, b, "at_most"),
+        (None, None, Some(b)) => (Relation::Equal, b, "equal"),
+        _ => {
+            return Err(invalid(
+                &field,
+                "give exactly one of `at_least`, `at_most` and `equal`",
+            ))
+        }
+    };
+    let bound_field = format!("{field}.{key}");
+    if finite(&bound_field, bound)? <= 0.0 {
+        return Err(invalid(
+            &bound_field,
+            format!("must be positive, got {bound}"),
+        ));
+    }
+    let cases = match &c.cases {
+        None => vec![],
+        Some(list) => {
+            let mut out = Vec::with_capacity(list.len());
+            for &k in list {
+                if k == 0 || k > n_cases {
                     return Err(invalid(
-                        "optimise.start_m",
-                        format!("has {} values for {n} elements", s.len()),
+                        &format!("{field}.cases"),
+                        format!("case numbers run from 1 to {n_cases}, got {k}"),
                     ));
                 }
-                for (i, &v) in s.iter().enumerate() {
-                    let field = format!("optimise.start_m[{i}]");
-                    if finite(&field, v)? <= 0.0 {
-                        return Err(invalid(&field, format!("must be positive, got {v}")));
-                    }
-                }
-                s.clone()
+                out.push(k - 1);
             }
-        };
-        if let Some(settings) = &o.solver {
-            settings.validate()?;
+            out
         }
-        let track_mode = o.track_mode.unwrap_or(false);
-        if track_mode && o.objective != ObjectiveKind::MaxFrequency {
-            return Err(invalid(
-                "optimise.track_mode",
-                "mode tracking applies to max-frequency objectives only",
-            ));
-        }
-        let spec = DesignSpec {
-            reference: link.clone(),
-            hub: self.hub,
-            joint: self.joint,
-            payload,
-            goal,
-            mass_rule,
-            mass_factor,
-            tip_deflection_limit_m: tip_deflection_limit_m.map(|(v, _)| v),
-            tip_force_n: self.tip_force_n,
-            lower_m,
-            upper_m,
-            track_mode,
-        };
-        // The cantilever has the fewest elastic DOFs (2n) of the two configurations.
-        crate::analysis::modal::check_mode_count(spec.modes_needed(), 2 * n).map_err(|e| {
-            let reason = match e {
-                crate::Error::Invalid { reason, .. } => reason,
-                other => other.to_string(),
-            };
-            let why = if track_mode {
-                format!("mode {mode} with track_mode (which follows the mode through the {} modes above it)", spec.modes_needed() - mode)
-            } else {
-                format!("mode {mode} (the bound formulation also evaluates the mode above it)")
-            };
-            invalid("optimise.mode", format!("{why}: {reason}"))
-        })?;
-        Ok((spec, start))
-    }
+    };
+    Ok(Constraint {
+        response,
+        relation,
+        bound,
+        relative: c.relative.unwrap_or(false),
+        cases,
+        field: bound_field,
+    })
 }

@@ -1,0 +1,148 @@
+//! Analysis cases: a payload on the link, analysed as a cantilever ("beam") and, where the
+//! problem has a hub, on its hub ("system"), under the static tip force.
+
+use crate::analysis::{
+    solve_modes_from, solve_static, tip_force, ModalSettings, Modes, StaticResponse,
+};
+use crate::error::Result;
+use crate::fem::{Hub, Joint, Link, Model, Payload, Support, System};
+
+use super::response::Configuration;
+
+/// One analysis case.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AnalysisCase {
+    /// µ = payload mass / reference link mass.
+    pub payload_ratio: f64,
+    pub payload: Payload,
+}
+
+/// What a case's analysis must deliver.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Needs {
+    /// Elastic modes of the cantilever (0: none).
+    pub beam_modes: usize,
+    /// Elastic modes on the hub (0: none).
+    pub system_modes: usize,
+    pub statics: bool,
+}
+
+impl Needs {
+    /// The union of two needs.
+    pub fn with(self, other: Needs) -> Needs {
+        Needs {
+            beam_modes: self.beam_modes.max(other.beam_modes),
+            system_modes: self.system_modes.max(other.system_modes),
+            statics: self.statics || other.statics,
+        }
+    }
+
+    pub fn modes(&mut self, c: Configuration) -> &mut usize {
+        match c {
+            Configuration::Beam => &mut self.beam_modes,
+            Configuration::System => &mut self.system_modes,
+        }
+    }
+}
+
+/// A case's systems and their analyses at the latest design.
+pub struct CaseAnalysis {
+    pub case: AnalysisCase,
+    pub tip_force_n: f64,
+    pub link_mass_kg: f64,
+    pub clamped: System,
+    pub on_hub: Option<System>,
+    beam: Option<Modes>,
+    system: Option<Modes>,
+    statics: Option<StaticResponse>,
+}
+
+impl CaseAnalysis {
+    pub fn new(
+        link: &Link,
+        hub: Option<Hub>,
+        joint: Option<Joint>,
+        case: AnalysisCase,
+        tip_force_n: f64,
+    ) -> Result<Self> {
+        let clamped = System::new(&Model::new(link.clone(), Support::Clamped, case.payload)?)?;
+        let on_hub = match hub {
+            Some(hub) => Some(System::new(&Model::new(
+                link.clone(),
+                Support::Hub { hub, joint },
+                case.payload,
+            )?)?),
+            None => None,
+        };
+        Ok(CaseAnalysis {
+            case,
+            tip_force_n,
+            link_mass_kg: link.mass_kg(),
+            clamped,
+            on_hub,
+            beam: None,
+            system: None,
+            statics: None,
+        })
+    }
+
+    /// Analyse the case at `design` (m per element) for `needs`, warm-starting the modal
+    /// analyses from the previous design's subspaces (consecutive designs of an
+    /// optimisation are close, so that subspace is nearly invariant).
+    pub fn analyse(&mut self, design: &[f64], needs: Needs, modal: &ModalSettings) -> Result<()> {
+        self.clamped.set_design(design)?;
+        self.link_mass_kg = self.clamped.link().mass_kg();
+        self.statics = if needs.statics {
+            Some(solve_static(
+                &self.clamped,
+                &tip_force(&self.clamped, self.tip_force_n),
+            )?)
+        } else {
+            None
+        };
+        let warm = |m: &Option<Modes>| m.as_ref().map(|m| m.subspace.clone());
+        self.beam = if needs.beam_modes > 0 {
+            let start = warm(&self.beam);
+            Some(solve_modes_from(
+                &self.clamped,
+                needs.beam_modes,
+                modal,
+                start.as_deref(),
+            )?)
+        } else {
+            None
+        };
+        self.system = match (needs.system_modes, self.on_hub.as_mut()) {
+            (0, _) | (_, None) => None,
+            (count, Some(sys)) => {
+                sys.set_design(design)?;
+                let start = warm(&self.system);
+                Some(solve_modes_from(sys, count, modal, start.as_deref())?)
+            }
+        };
+        Ok(())
+    }
+
+    /// Elastic frequencies (Hz) of a configuration analysed by the last [`Self::analyse`].
+    pub fn frequencies_hz(&self, c: Configuration) -> Vec<f64> {
+        self.modal(c).1.elastic_frequencies_hz()
+    }
+
+    /// The system and modes of a configuration analysed by the last [`Self::analyse`].
+    pub fn modal(&self, c: Configuration) -> (&System, &Modes) {
+        match c {
+            Configuration::Beam => (
+                &self.clamped,
+                self.beam.as_ref().expect("beam modes analysed"),
+            ),
+            Configuration::System => (
+                self.on_hub.as_ref().expect("a hub"),
+                self.system.as_ref().expect("system modes analysed"),
+            ),
+        }
+    }
+
+    pub fn statics(&self) -> &StaticResponse {
+        self.statics.as_ref().expect("static analysis")
+    }
+}

@@ -1,0 +1,360 @@
+//! A formulation: the objective, the constraints and the design space of a study, as plain
+//! data. [`Formulation::validate`] checks it without running any analysis;
+//! [`super::StudyProblem`] turns it into a nonlinear program.
+//!
+//! * **Objective**: minimise or maximise one response; over several cases either the
+//!   worst case (max-min or min-max, in the bound form β ≤ r_j or t ≥ r_j) or a weighted
+//!   sum; each case's value optionally relative to the uniform link's value of that case.
+//! * **Constraints**: any response ≤, ≥ or = a bound, absolute or relative to the uniform
+//!   link's value of the same case, on chosen cases (all by default).
+//! * The mass budget (= or ≤ α·M, or free) and bounds on every element's design value.
+
+use super::cases::{AnalysisCase, Needs};
+use super::response::{Configuration, Response};
+use crate::analysis::modal::check_mode_count;
+use crate::error::{Error, Result};
+use crate::fem::{Hub, Joint, Link};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Sense {
+    Minimise,
+    Maximise,
+}
+
+/// How an objective combines its values over the cases.
+#[derive(Clone, Debug, PartialEq)]
+pub enum OverCases {
+    /// The worst case: the smallest value when maximising, the largest when minimising.
+    WorstCase,
+    /// Σ w_j r_j, one weight per case.
+    WeightedSum(Vec<f64>),
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Objective {
+    pub response: Response,
+    pub sense: Sense,
+    pub over: OverCases,
+    /// Each case's value divided by the uniform link's value of that case.
+    pub relative: bool,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Relation {
+    AtMost,
+    AtLeast,
+    Equal,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Constraint {
+    pub response: Response,
+    pub relation: Relation,
+    /// The bound, in the response's unit, or a multiple of the uniform link's value where
+    /// `relative`.
+    pub bound: f64,
+    pub relative: bool,
+    /// Cases (0-based) the constraint holds for; empty: all.
+    pub cases: Vec<usize>,
+    /// Where it came from in the problem file, for messages.
+    pub field: String,
+}
+
+/// Whether the mass budget is an equality, an upper limit, or absent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MassRule {
+    Equal,
+    AtMost,
+    /// No mass constraint (a minimum-mass objective, say).
+    Free,
+}
+
+/// A complete study formulation.
+#[derive(Clone, Debug)]
+pub struct Formulation {
+    /// The reference link: its mass M sets the budget, its design the scale of the bounds
+    /// and the uniform values of relative objectives and constraints.
+    pub reference: Link,
+    pub hub: Option<Hub>,
+    pub joint: Option<Joint>,
+    pub cases: Vec<AnalysisCase>,
+    /// Static tip force, N.
+    pub tip_force_n: f64,
+    pub objective: Objective,
+    pub constraints: Vec<Constraint>,
+    pub mass_rule: MassRule,
+    /// Budget = mass_factor · M.
+    pub mass_factor: f64,
+    /// Bounds on the design variable of every element, m.
+    pub lower_m: Vec<f64>,
+    pub upper_m: Vec<f64>,
+    /// Follow the objective's mode by its shape (single-case frequency objectives).
+    pub track_mode: bool,
+}
+
+impl Objective {
+    /// Whether the objective is written in the bound form (auxiliary variables): worst
+    /// cases of several values, and every maximised frequency or bandwidth, whose smallest
+    /// value is not smooth where modes meet.
+    pub fn bound_form(&self, terms: usize) -> bool {
+        match self.over {
+            OverCases::WeightedSum(_) => false,
+            OverCases::WorstCase => {
+                terms > 1
+                    || (self.sense == Sense::Maximise
+                        && matches!(
+                            self.response,
+                            Response::Frequency { .. } | Response::Bandwidth { .. }
+                        ))
+            }
+        }
+    }
+}
+
+impl Formulation {
+    pub fn n_elements(&self) -> usize {
+        self.reference.n_elements()
+    }
+
+    /// The cases (0-based) a response is evaluated on: all for case-dependent responses,
+    /// the first for the others.
+    pub fn cases_of(&self, response: &Response, listed: &[usize]) -> Vec<usize> {
+        if !response.depends_on_case() {
+            return vec![0];
+        }
+        if listed.is_empty() {
+            (0..self.cases.len()).collect()
+        } else {
+            listed.to_vec()
+        }
+    }
+
+    /// Elastic modes the objective's rows involve per analysis (its own mode and the one
+    /// above it in the bound form; with tracking, room to follow the mode up).
+    fn objective_modes(&self) -> usize {
+        let o = &self.objective;
+        let terms = self.cases_of(&o.response, &[]).len();
+        match o.response {
+            Response::Frequency { mode, .. } if self.track_mode => {
+                (mode + 3).min(2 * self.n_elements()).max(mode)
+            }
+            Response::Frequency { mode, .. } if o.bound_form(terms) => mode + 1,
+            Response::Bandwidth { lower_mode, .. } if o.bound_form(terms) => lower_mode + 2,
+            r => r.highest_mode(),
+        }
+    }
+
+    /// What every case's analysis must deliver, and what only the first case needs
+    /// (responses that do not depend on the case).
+    pub fn needs(&self, case: usize) -> Needs {
+        let mut needs = Needs::default();
+        let mut add = |r: &Response, modes: usize, cases: &[usize]| {
+            if !cases.contains(&case) {
+                return;
+            }
+            if r.is_static() {
+                needs.statics = true;
+            }
+            if let Some(c) = r.configuration() {
+                let m = needs.modes(c);
+                *m = (*m).max(modes);
+            }
+        };
+        let o = &self.objective;
+        add(
+            &o.response,
+            self.objective_modes(),
+            &self.cases_of(&o.response, &[]),
+        );
+        for c in &self.constraints {
+            add(
+                &c.response,
+                c.response.highest_mode(),
+                &self.cases_of(&c.response, &c.cases),
+            );
+        }
+        needs
+    }
+
+    /// Check the formulation against the link without analysing anything: bounds,
+    /// mass budget, mode counts, cases and weights. Errors name the problem-file field.
+    pub fn validate(&self) -> Result<()> {
+        let link = &self.reference;
+        let n = link.n_elements();
+        if self.cases.is_empty() {
+            return Err(Error::invalid(
+                "optimise.payload_ratios",
+                "must list at least one case",
+            ));
+        }
+        if self.lower_m.len() != n || self.upper_m.len() != n {
+            return Err(Error::invalid(
+                "optimise.bounds",
+                "need one bound per element",
+            ));
+        }
+        let min = link.section.min_design();
+        for e in 0..n {
+            let (l, u) = (self.lower_m[e], self.upper_m[e]);
+            if !(l.is_finite() && u.is_finite()) {
+                return Err(Error::invalid(
+                    "optimise.bounds",
+                    format!("element {e}: bounds must be finite"),
+                ));
+            }
+            if l <= min {
+                return Err(Error::invalid(
+                    "optimise.lower_bound",
+                    format!(
+                        "element {e}: a lower bound of {l} m leaves no admissible {}: it must \
+                         exceed {min} m",
+                        link.section.design_name()
+                    ),
+                ));
+            }
+            if l > u {
+                return Err(Error::invalid(
+                    "optimise.bounds",
+                    format!("element {e}: lower bound {l} m exceeds upper bound {u} m"),
+                ));
+            }
+        }
+        if !(self.mass_factor.is_finite() && self.mass_factor > 0.0) {
+            return Err(Error::invalid(
+                "optimise.mass_factor",
+                format!("must be positive, got {}", self.mass_factor),
+            ));
+        }
+        let mass_at = |xs: &[f64]| -> f64 {
+            (0..n)
+                .map(|e| {
+                    link.material.density_kg_m3
+                        * link.element_lengths_m[e]
+                        * link.section.properties(xs[e]).area_m2
+                })
+                .sum()
+        };
+        let (m_lo, m_hi) = (mass_at(&self.lower_m), mass_at(&self.upper_m));
+        let budget = self.mass_factor * link.mass_kg();
+        match self.mass_rule {
+            MassRule::Equal if budget < m_lo * (1.0 - 1e-12) || budget > m_hi * (1.0 + 1e-12) => {
+                return Err(Error::invalid(
+                    "optimise.mass_factor",
+                    format!(
+                        "infeasible mass budget: {budget:.6} kg lies outside the {m_lo:.6} … {m_hi:.6} kg that the diameter bounds allow"
+                    ),
+                ))
+            }
+            MassRule::AtMost if budget < m_lo * (1.0 - 1e-12) => {
+                return Err(Error::invalid(
+                    "optimise.mass_factor",
+                    format!("infeasible mass budget: {budget:.6} kg is below the {m_lo:.6} kg of the lower bounds"),
+                ))
+            }
+            _ => {}
+        }
+        let needs_hub = |r: &Response| r.configuration() == Some(Configuration::System);
+        if self.hub.is_none()
+            && (needs_hub(&self.objective.response)
+                || self.constraints.iter().any(|c| needs_hub(&c.response)))
+        {
+            return Err(Error::invalid(
+                "optimise.configuration",
+                "a system frequency needs a [hub] section",
+            ));
+        }
+        if self.tip_force_n <= 0.0
+            && (self.objective.response.is_static()
+                || self.constraints.iter().any(|c| c.response.is_static()))
+        {
+            return Err(Error::invalid(
+                "analysis.tip_force_n",
+                format!(
+                    "is {} N, but a tip deflection or compliance of the [optimise] section is \
+                     measured under this force: give a positive force (1 N by default)",
+                    self.tip_force_n
+                ),
+            ));
+        }
+        if let OverCases::WeightedSum(w) = &self.objective.over {
+            let terms = self.cases_of(&self.objective.response, &[]).len();
+            if w.len() != terms {
+                return Err(Error::invalid(
+                    "optimise.weights",
+                    format!("has {} weights for {terms} cases", w.len()),
+                ));
+            }
+            if w.iter().any(|v| !(v.is_finite() && *v >= 0.0)) || w.iter().all(|v| *v == 0.0) {
+                return Err(Error::invalid(
+                    "optimise.weights",
+                    "must be non-negative numbers, not all zero",
+                ));
+            }
+        }
+        if self.track_mode
+            && !(matches!(self.objective.response, Response::Frequency { .. })
+                && self.objective.sense == Sense::Maximise
+                && self.cases.len() == 1)
+        {
+            return Err(Error::invalid(
+                "optimise.track_mode",
+                "mode tracking applies to max-frequency objectives of one case only",
+            ));
+        }
+        for c in &self.constraints {
+            if !(c.bound.is_finite() && c.bound > 0.0) {
+                return Err(Error::invalid(
+                    &c.field,
+                    format!("the bound must be a positive number, got {}", c.bound),
+                ));
+            }
+            if let Some(&k) = c.cases.iter().find(|&&k| k >= self.cases.len()) {
+                return Err(Error::invalid(
+                    &c.field,
+                    format!(
+                        "names case {} but the problem has {}",
+                        k + 1,
+                        self.cases.len()
+                    ),
+                ));
+            }
+        }
+        // Mode counts, by the solver's own rule; the cantilever has the fewest elastic
+        // DOFs (2n) of the two configurations.
+        let check = |modes: usize, field: &str, why: &str| -> Result<()> {
+            if modes == 0 {
+                return Ok(());
+            }
+            check_mode_count(modes, 2 * n).map_err(|e| {
+                let reason = match e {
+                    Error::Invalid { reason, .. } => reason,
+                    other => other.to_string(),
+                };
+                Error::invalid(field, format!("{why}: {reason}"))
+            })
+        };
+        let why = match self.objective.response {
+            Response::Frequency { mode, .. } if self.track_mode => format!(
+                "mode {mode} with track_mode (which follows the mode through the {} modes above it)",
+                self.objective_modes() - mode
+            ),
+            Response::Frequency { mode, .. } => {
+                format!("mode {mode} (the bound formulation also evaluates the mode above it)")
+            }
+            r => format!("{} needs {} modes", r.name(), self.objective_modes()),
+        };
+        check(self.objective_modes(), "optimise.mode", &why)?;
+        for c in &self.constraints {
+            check(
+                c.response.highest_mode(),
+                &c.field,
+                &format!(
+                    "{} needs {} modes",
+                    c.response.name(),
+                    c.response.highest_mode()
+                ),
+            )?;
+        }
+        Ok(())
+    }
+}

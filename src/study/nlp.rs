@@ -1,0 +1,742 @@
+//! A [`Formulation`] as a nonlinear program.
+//!
+//! # Variables
+//! The area ratios v_e = A_e / A_ref,e of the elements (A_ref the reference link's areas),
+//! not the diameters: the link mass Σ ρ h_e A_ref,e v_e is then *linear*, so every QP step
+//! keeps a mass equality exactly, and all variables are of unit size. Diameters follow from
+//! v through [`Section::design_for_area`]; gradients by the chain rule
+//! ∂/∂v_e = (A_ref,e / (dA/dx)_e) ∂/∂x_e. Auxiliary variables of the bound form follow.
+//!
+//! # Objective
+//! Values are scaled to O(1): by the uniform link's value of the same case where the
+//! objective is relative, else by one common reference value (the uniform link's value
+//! on the first case; for a bandwidth f_{k+1} − f_k, its f_k), so that a worst case over
+//! cases compares the values themselves.
+//! * direct: minimise ±Σ w_j r_j/s_j (one case, or a weighted sum);
+//! * max-min: maximise β subject to β ≤ r_j/s_j for every case j; a frequency f_k also
+//!   gets β ≤ f_{k+1}/s_j, so that the objective stays smooth where f_k and f_{k+1} meet;
+//! * min-max: minimise t subject to t ≥ r_j/s_j;
+//! * a maximised bandwidth f_{k+1} − f_k: per case β_j ≤ f_{k+1}/s, f_{k+2}/s and
+//!   γ_j ≥ f_k/s, f_{k−1}/s; maximise β − γ for one case, else t ≤ β_j − γ_j.
+//!
+//! # Constraints
+//! The mass budget (m − α M)/M (= 0 or ≤ 0) first, then every constraint row r/b − 1 ≤ 0
+//! (at most), 1 − r/b ≤ 0 (at least) or r/b − 1 = 0, then the rows of the bound form.
+
+use super::cases::{CaseAnalysis, Needs};
+use super::formulation::{Formulation, MassRule, OverCases, Relation, Sense};
+use super::response::{Configuration, Response};
+use crate::analysis::modal::mac;
+use crate::analysis::ModalSettings;
+use crate::error::{Error, Result};
+use crate::fem::Section;
+use crate::optim::{ConstraintKind, Gradients, NlpProblem, Values};
+
+/// One row of the bound form: aux variable `aux` against `response` on `case`, scaled by
+/// `scale`. `upper`: aux ≤ r/s (a maximised quantity's floor); else aux ≥ r/s.
+#[derive(Clone, Debug)]
+struct BoundRow {
+    aux: usize,
+    response: Response,
+    case: usize,
+    scale: f64,
+    upper: bool,
+}
+
+/// A constraint row.
+#[derive(Clone, Debug)]
+struct ConstraintRow {
+    response: Response,
+    case: usize,
+    relation: Relation,
+    /// The bound in the response's unit.
+    bound: f64,
+}
+
+/// How the objective is written.
+#[derive(Clone, Debug)]
+enum Layout {
+    /// ±Σ w_j r_j/s_j, no auxiliary variables.
+    Direct {
+        sign: f64,
+        terms: Vec<(usize, f64, f64)>,
+    },
+    /// Minimise Σ c_a · aux_a over the auxiliary variables, with the rows of the bound
+    /// form (and, for several bandwidth cases, rows t − (β_j − γ_j) ≤ 0).
+    Bound {
+        n_aux: usize,
+        cost: Vec<f64>,
+        rows: Vec<BoundRow>,
+        /// (t, β_j, γ_j) of a worst-case bandwidth.
+        differences: Vec<(usize, usize, usize)>,
+    },
+}
+
+/// A [`Formulation`] as an [`NlpProblem`] in the area ratios v (plus the auxiliary
+/// variables of the bound form).
+pub struct StudyProblem {
+    pub formulation: Formulation,
+    section: Section,
+    reference_area: Vec<f64>,
+    element_mass_per_ratio: Vec<f64>,
+    reference_mass: f64,
+    analyses: Vec<CaseAnalysis>,
+    needs: Vec<Needs>,
+    modal: ModalSettings,
+    analysed_at: Option<Vec<f64>>,
+    layout: Layout,
+    constraint_rows: Vec<ConstraintRow>,
+    /// Shape (nodal coordinates) of the objective's mode on the first case at the last
+    /// accepted design.
+    goal_shape: Option<Vec<f64>>,
+    /// Times the objective's mode changed identity between accepted designs (MAC < 0.8).
+    pub mode_switches: usize,
+    /// The uniform (reference) link's value of every response the formulation uses, per
+    /// case: (response, case, value).
+    uniform_values: Vec<(Response, usize, f64)>,
+}
+
+impl StudyProblem {
+    /// Validate the formulation, analyse the reference link on every case (scales and
+    /// relative bounds) and lay out the program.
+    pub fn new(formulation: Formulation) -> Result<Self> {
+        formulation.validate()?;
+        let link = &formulation.reference;
+        let n = link.n_elements();
+        let section = link.section;
+        let reference_area: Vec<f64> = link
+            .design
+            .iter()
+            .map(|&x| section.properties(x).area_m2)
+            .collect();
+        let element_mass_per_ratio: Vec<f64> = (0..n)
+            .map(|e| link.material.density_kg_m3 * link.element_lengths_m[e] * reference_area[e])
+            .collect();
+        let reference_mass = link.mass_kg();
+        let needs: Vec<Needs> = (0..formulation.cases.len())
+            .map(|j| formulation.needs(j))
+            .collect();
+        let analyses = formulation
+            .cases
+            .iter()
+            .map(|&case| {
+                CaseAnalysis::new(
+                    link,
+                    formulation.hub,
+                    formulation.joint,
+                    case,
+                    formulation.tip_force_n,
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let mut problem = StudyProblem {
+            formulation,
+            section,
+            reference_area,
+            element_mass_per_ratio,
+            reference_mass,
+            analyses,
+            needs,
+            modal: ModalSettings::default(),
+            analysed_at: None,
+            layout: Layout::Direct {
+                sign: 1.0,
+                terms: vec![],
+            },
+            constraint_rows: vec![],
+            goal_shape: None,
+            mode_switches: 0,
+            uniform_values: vec![],
+        };
+        problem.analyse(&vec![1.0; n])?;
+        problem.lay_out()?;
+        if let Some((c, j)) = problem.objective_mode() {
+            let (_, modes) = problem.analyses[0].modal(c);
+            problem.goal_shape = Some(modes.elastic_shapes()[j].clone());
+        }
+        Ok(problem)
+    }
+
+    pub fn n_elements(&self) -> usize {
+        self.formulation.n_elements()
+    }
+
+    /// The value of `response` on `case` at the last analysed design.
+    fn value(&self, response: &Response, case: usize) -> f64 {
+        match response {
+            Response::Mass => self.mass_of_ratios(self.analysed_at.as_deref().expect("analysed")),
+            r => r.value(&self.analyses[case]),
+        }
+    }
+
+    /// ∂(value)/∂v over the area ratios, padded with zeros to the program's dimension.
+    fn ratio_gradient(&self, response: &Response, case: usize, dx_dv: &[f64]) -> Result<Vec<f64>> {
+        let mut g = match response {
+            Response::Mass => self.element_mass_per_ratio.clone(),
+            r => r
+                .gradient(&self.analyses[case])?
+                .iter()
+                .zip(dx_dv)
+                .map(|(a, b)| a * b)
+                .collect(),
+        };
+        g.resize(self.dimension(), 0.0);
+        Ok(g)
+    }
+
+    /// The objective's and constraints' rows, from the analyses of the reference link.
+    fn lay_out(&mut self) -> Result<()> {
+        let f = self.formulation.clone();
+        let o = &f.objective;
+        let n = self.n_elements();
+        let terms = f.cases_of(&o.response, &[]);
+        // Scales: the uniform value per case (relative), else one common reference.
+        let common = match o.response {
+            Response::Bandwidth {
+                configuration,
+                lower_mode,
+            } => self.value(
+                &Response::Frequency {
+                    configuration,
+                    mode: lower_mode,
+                },
+                0,
+            ),
+            Response::FrequencyRatio { .. } => 1.0,
+            r => self.value(&r, 0),
+        };
+        let scale = |p: &Self, case: usize| -> f64 {
+            if o.relative {
+                p.value(&o.response, case)
+            } else {
+                common
+            }
+        };
+        for &j in &terms {
+            let v = scale(self, j);
+            if !(v.is_finite() && v > 0.0) {
+                return Err(Error::invalid(
+                    "optimise.objective",
+                    format!(
+                        "the uniform link's {} is {v} on case {}: it cannot scale the objective",
+                        o.response.name(),
+                        j + 1
+                    ),
+                ));
+            }
+        }
+        for &j in &terms {
+            self.uniform_values
+                .push((o.response, j, self.value(&o.response, j)));
+        }
+        self.layout = if !o.bound_form(terms.len()) {
+            let sign = if o.sense == Sense::Maximise {
+                -1.0
+            } else {
+                1.0
+            };
+            let weights = match &o.over {
+                OverCases::WeightedSum(w) => w.clone(),
+                OverCases::WorstCase => vec![1.0; terms.len()],
+            };
+            Layout::Direct {
+                sign,
+                terms: terms
+                    .iter()
+                    .zip(&weights)
+                    .map(|(&j, &w)| (j, scale(self, j), w))
+                    .collect(),
+            }
+        } else {
+            let mut rows = Vec::new();
+            let mut differences = Vec::new();
+            let (n_aux, cost) = match (o.response, o.sense) {
+                (
+                    Response::Bandwidth {
+                        configuration,
+                        lower_mode,
+                    },
+                    Sense::Maximise,
+                ) => {
+                    let single = terms.len() == 1;
+                    let first = if single { 0 } else { 1 };
+                    let freq = |mode: usize| Response::Frequency {
+                        configuration,
+                        mode,
+                    };
+                    for (i, &j) in terms.iter().enumerate() {
+                        let (b, g) = (n + first + 2 * i, n + first + 2 * i + 1);
+                        let s = scale(self, j);
+                        for mode in [lower_mode + 1, lower_mode + 2] {
+                            rows.push(BoundRow {
+                                aux: b,
+                                response: freq(mode),
+                                case: j,
+                                scale: s,
+                                upper: true,
+                            });
+                        }
+                        for mode in (lower_mode.saturating_sub(1).max(1))..=lower_mode {
+                            rows.push(BoundRow {
+                                aux: g,
+                                response: freq(mode),
+                                case: j,
+                                scale: s,
+                                upper: false,
+                            });
+                        }
+                        if !single {
+                            differences.push((n, b, g));
+                        }
+                    }
+                    if single {
+                        (2, vec![-1.0, 1.0])
+                    } else {
+                        let mut c = vec![0.0; 1 + 2 * terms.len()];
+                        c[0] = -1.0;
+                        (c.len(), c)
+                    }
+                }
+                (r, sense) => {
+                    let upper = sense == Sense::Maximise;
+                    for &j in &terms {
+                        let s = scale(self, j);
+                        let modes: Vec<Response> = match r {
+                            Response::Frequency {
+                                configuration,
+                                mode,
+                            } if upper && !f.track_mode => vec![
+                                r,
+                                Response::Frequency {
+                                    configuration,
+                                    mode: mode + 1,
+                                },
+                            ],
+                            _ => vec![r],
+                        };
+                        for m in modes {
+                            rows.push(BoundRow {
+                                aux: n,
+                                response: m,
+                                case: j,
+                                scale: s,
+                                upper,
+                            });
+                        }
+                    }
+                    (1, vec![if upper { -1.0 } else { 1.0 }])
+                }
+            };
+            Layout::Bound {
+                n_aux,
+                cost,
+                rows,
+                differences,
+            }
+        };
+        // Constraint rows, with relative bounds resolved on the uniform link.
+        self.constraint_rows = Vec::new();
+        for c in &f.constraints {
+            for j in f.cases_of(&c.response, &c.cases) {
+                let uniform = self.value(&c.response, j);
+                self.uniform_values.push((c.response, j, uniform));
+                let bound = if c.relative {
+                    c.bound * uniform
+                } else {
+                    c.bound
+                };
+                if !(bound.is_finite() && bound > 0.0) {
+                    return Err(Error::invalid(
+                        &c.field,
+                        format!("gives a bound of {bound} for case {}", j + 1),
+                    ));
+                }
+                self.constraint_rows.push(ConstraintRow {
+                    response: c.response,
+                    case: j,
+                    relation: c.relation,
+                    bound,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The uniform link's value of `response` on `case`, where the formulation uses it.
+    pub fn uniform_value(&self, response: &Response, case: usize) -> Option<f64> {
+        self.uniform_values
+            .iter()
+            .find(|(r, j, _)| r == response && *j == case)
+            .map(|(_, _, v)| *v)
+    }
+
+    /// Diameters (design values) of area ratios v.
+    pub fn design_of(&self, v: &[f64]) -> Result<Vec<f64>> {
+        v.iter()
+            .zip(&self.reference_area)
+            .map(|(&r, &a)| {
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(Error::invalid(
+                        "design",
+                        format!("area ratio {r} is not positive"),
+                    ));
+                }
+                self.section.design_for_area(r * a)
+            })
+            .collect()
+    }
+
+    /// Area ratios of design values x.
+    pub fn ratios_of(&self, x: &[f64]) -> Vec<f64> {
+        x.iter()
+            .zip(&self.reference_area)
+            .map(|(&d, &a)| self.section.properties(d).area_m2 / a)
+            .collect()
+    }
+
+    pub fn mass_of_ratios(&self, v: &[f64]) -> f64 {
+        v.iter()
+            .zip(&self.element_mass_per_ratio)
+            .map(|(a, b)| a * b)
+            .sum()
+    }
+
+    /// Run every case's analyses at ratios v (cached).
+    fn analyse(&mut self, v: &[f64]) -> Result<()> {
+        if self.analysed_at.as_deref() == Some(v) {
+            return Ok(());
+        }
+        let design = self.design_of(v)?;
+        for (a, needs) in self.analyses.iter_mut().zip(&self.needs) {
+            a.analyse(&design, *needs, &self.modal)?;
+        }
+        self.analysed_at = Some(v.to_vec());
+        Ok(())
+    }
+
+    /// The configuration and elastic mode (0-based) the objective follows on the first
+    /// case, for frequency and bandwidth objectives.
+    fn objective_mode(&self) -> Option<(Configuration, usize)> {
+        match self.formulation.objective.response {
+            Response::Frequency {
+                configuration,
+                mode,
+            } => Some((configuration, mode - 1)),
+            Response::Bandwidth {
+                configuration,
+                lower_mode,
+            } => Some((configuration, lower_mode - 1)),
+            _ => None,
+        }
+    }
+
+    /// The elastic mode (0-based) whose shape matches the objective's mode at the last
+    /// accepted design best, by the modal assurance criterion.
+    fn tracked_index(&self) -> Option<usize> {
+        let (c, k) = self.objective_mode()?;
+        let Some(reference) = self.goal_shape.as_ref() else {
+            return Some(k);
+        };
+        let (system, modes) = self.analyses[0].modal(c);
+        let shapes = modes.elastic_shapes();
+        Some(
+            (0..shapes.len())
+                .map(|j| (j, mac(system, reference, &shapes[j])))
+                .fold(
+                    (k, -1.0),
+                    |best, (j, m)| if m > best.1 { (j, m) } else { best },
+                )
+                .0,
+        )
+    }
+
+    /// The bound rows at the current analyses: with mode tracking, the one row follows
+    /// the tracked mode.
+    fn current_rows(&self) -> Vec<BoundRow> {
+        let Layout::Bound { rows, .. } = &self.layout else {
+            return vec![];
+        };
+        if !self.formulation.track_mode {
+            return rows.clone();
+        }
+        let j = self.tracked_index().expect("a frequency objective");
+        rows.iter()
+            .map(|r| match r.response {
+                Response::Frequency { configuration, .. } => BoundRow {
+                    response: Response::Frequency {
+                        configuration,
+                        mode: j + 1,
+                    },
+                    ..r.clone()
+                },
+                _ => r.clone(),
+            })
+            .collect()
+    }
+
+    /// The elastic mode (0-based) the objective follows at the last analysed design.
+    pub fn goal_mode_index(&self) -> Option<usize> {
+        if self.formulation.track_mode {
+            return self.tracked_index();
+        }
+        self.objective_mode().map(|(_, k)| k)
+    }
+
+    /// A feasible start: the given ratios clipped to the bounds and scaled to the mass
+    /// budget, followed by the auxiliary variables at their tightest values.
+    pub fn start_point(&mut self, v: &[f64]) -> Result<Vec<f64>> {
+        let (lo, hi) = self.bounds();
+        let n = self.n_elements();
+        let mut v: Vec<f64> = (0..n).map(|e| v[e].clamp(lo[e], hi[e])).collect();
+        let budget = self.formulation.mass_factor * self.reference_mass;
+        let must_scale = match self.formulation.mass_rule {
+            MassRule::Equal => true,
+            MassRule::AtMost => self.mass_of_ratios(&v) > budget,
+            MassRule::Free => false,
+        };
+        if must_scale {
+            // Scale towards the budget; repeat because clipping moves the mass.
+            for _ in 0..60 {
+                let m = self.mass_of_ratios(&v);
+                if (m - budget).abs() <= 1e-14 * budget {
+                    break;
+                }
+                let s = budget / m;
+                for e in 0..n {
+                    v[e] = (v[e] * s).clamp(lo[e], hi[e]);
+                }
+            }
+        }
+        self.analyse(&v)?;
+        let mut x = v;
+        if let Layout::Bound {
+            n_aux, differences, ..
+        } = &self.layout
+        {
+            let (n_aux, differences) = (*n_aux, differences.clone());
+            let mut aux: Vec<Option<f64>> = vec![None; n_aux];
+            for r in self.current_rows() {
+                let value = self.value(&r.response, r.case) / r.scale;
+                let slot = &mut aux[r.aux - n];
+                *slot = Some(match (*slot, r.upper) {
+                    (None, _) => value,
+                    (Some(a), true) => a.min(value),
+                    (Some(a), false) => a.max(value),
+                });
+            }
+            if let Some(&(t, _, _)) = differences.first() {
+                let t_value = differences
+                    .iter()
+                    .map(|&(_, b, g)| aux[b - n].unwrap_or(0.0) - aux[g - n].unwrap_or(0.0))
+                    .fold(f64::INFINITY, f64::min);
+                aux[t - n] = Some(t_value);
+            }
+            x.extend(aux.into_iter().map(|a| a.unwrap_or(0.0)));
+        }
+        Ok(x)
+    }
+
+    /// At an accepted design: compare the objective's mode shape with the previous one
+    /// (a mode switch when MAC < 0.8) and make it the new reference for tracking.
+    fn accept_goal_shape(&mut self) {
+        let Some((c, k)) = self.objective_mode() else {
+            return;
+        };
+        let j = if self.formulation.track_mode {
+            self.tracked_index().unwrap_or(k)
+        } else {
+            k
+        };
+        let (system, modes) = self.analyses[0].modal(c);
+        let shape = modes.elastic_shapes()[j].clone();
+        if let Some(previous) = &self.goal_shape {
+            if mac(system, previous, &shape) < 0.8 {
+                self.mode_switches += 1;
+            }
+        }
+        self.goal_shape = Some(shape);
+    }
+
+    fn n_aux(&self) -> usize {
+        match &self.layout {
+            Layout::Direct { .. } => 0,
+            Layout::Bound { n_aux, .. } => *n_aux,
+        }
+    }
+
+    fn constraint_value(row: &ConstraintRow, r: f64) -> f64 {
+        match row.relation {
+            Relation::AtMost | Relation::Equal => r / row.bound - 1.0,
+            Relation::AtLeast => 1.0 - r / row.bound,
+        }
+    }
+}
+
+impl NlpProblem for StudyProblem {
+    fn dimension(&self) -> usize {
+        self.n_elements() + self.n_aux()
+    }
+
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        let mut lo = self.ratios_of(&self.formulation.lower_m);
+        let mut hi = self.ratios_of(&self.formulation.upper_m);
+        for _ in 0..self.n_aux() {
+            lo.push(0.0);
+            hi.push(1e3);
+        }
+        (lo, hi)
+    }
+
+    fn linear_variables(&self) -> Vec<bool> {
+        let mut v = vec![false; self.n_elements()];
+        v.resize(self.dimension(), true);
+        v
+    }
+
+    fn constraint_kinds(&self) -> Vec<ConstraintKind> {
+        let mut k = Vec::new();
+        match self.formulation.mass_rule {
+            MassRule::Equal => k.push(ConstraintKind::Equality),
+            MassRule::AtMost => k.push(ConstraintKind::Inequality),
+            MassRule::Free => {}
+        }
+        for row in &self.constraint_rows {
+            k.push(match row.relation {
+                Relation::Equal => ConstraintKind::Equality,
+                _ => ConstraintKind::Inequality,
+            });
+        }
+        if let Layout::Bound {
+            rows, differences, ..
+        } = &self.layout
+        {
+            k.extend(std::iter::repeat_n(
+                ConstraintKind::Inequality,
+                rows.len() + differences.len(),
+            ));
+        }
+        k
+    }
+
+    fn values(&mut self, x: &[f64]) -> Result<Values> {
+        let n = self.n_elements();
+        self.analyse(&x[..n])?;
+        let mut constraints = Vec::new();
+        if self.formulation.mass_rule != MassRule::Free {
+            let budget = self.formulation.mass_factor * self.reference_mass;
+            constraints.push((self.mass_of_ratios(&x[..n]) - budget) / self.reference_mass);
+        }
+        for row in &self.constraint_rows {
+            constraints.push(Self::constraint_value(
+                row,
+                self.value(&row.response, row.case),
+            ));
+        }
+        let objective = match &self.layout {
+            Layout::Direct { sign, terms } => {
+                sign * terms
+                    .iter()
+                    .map(|&(j, s, w)| w * self.value(&self.formulation.objective.response, j) / s)
+                    .sum::<f64>()
+            }
+            Layout::Bound {
+                cost, differences, ..
+            } => {
+                for r in self.current_rows() {
+                    let value = self.value(&r.response, r.case) / r.scale;
+                    constraints.push(if r.upper {
+                        x[r.aux] - value
+                    } else {
+                        value - x[r.aux]
+                    });
+                }
+                for &(t, b, g) in differences {
+                    constraints.push(x[t] - (x[b] - x[g]));
+                }
+                cost.iter().zip(&x[n..]).map(|(c, a)| c * a).sum()
+            }
+        };
+        Ok(Values {
+            objective,
+            constraints,
+        })
+    }
+
+    fn accept(&mut self, x: &[f64]) -> Result<()> {
+        let n = self.n_elements();
+        self.analyse(&x[..n])?;
+        self.accept_goal_shape();
+        Ok(())
+    }
+
+    fn gradients(&mut self, x: &[f64]) -> Result<Gradients> {
+        let n = self.n_elements();
+        self.analyse(&x[..n])?;
+        let dim = self.dimension();
+        let design = self.design_of(&x[..n])?;
+        // ∂x_e/∂v_e = A_ref,e / (dA/dx)_e.
+        let dx_dv: Vec<f64> = design
+            .iter()
+            .zip(&self.reference_area)
+            .map(|(&d, &a)| a / self.section.properties(d).d_area)
+            .collect();
+        let mut jacobian = Vec::new();
+        if self.formulation.mass_rule != MassRule::Free {
+            let mut mass_row: Vec<f64> = self
+                .element_mass_per_ratio
+                .iter()
+                .map(|m| m / self.reference_mass)
+                .collect();
+            mass_row.resize(dim, 0.0);
+            jacobian.push(mass_row);
+        }
+        for row in &self.constraint_rows {
+            let g = self.ratio_gradient(&row.response, row.case, &dx_dv)?;
+            let s = match row.relation {
+                Relation::AtMost | Relation::Equal => 1.0 / row.bound,
+                Relation::AtLeast => -1.0 / row.bound,
+            };
+            jacobian.push(g.into_iter().map(|v| v * s).collect());
+        }
+        let objective = match &self.layout {
+            Layout::Direct { sign, terms } => {
+                let mut total = vec![0.0; dim];
+                for &(j, s, w) in terms {
+                    let g = self.ratio_gradient(&self.formulation.objective.response, j, &dx_dv)?;
+                    for (t, v) in total.iter_mut().zip(g) {
+                        *t += sign * w * v / s;
+                    }
+                }
+                total
+            }
+            Layout::Bound {
+                cost, differences, ..
+            } => {
+                for r in self.current_rows() {
+                    let g = self.ratio_gradient(&r.response, r.case, &dx_dv)?;
+                    let mut row: Vec<f64> = if r.upper {
+                        g.into_iter().map(|v| -v / r.scale).collect()
+                    } else {
+                        g.into_iter().map(|v| v / r.scale).collect()
+                    };
+                    row[r.aux] = if r.upper { 1.0 } else { -1.0 };
+                    jacobian.push(row);
+                }
+                for &(t, b, g) in differences {
+                    let mut row = vec![0.0; dim];
+                    row[t] = 1.0;
+                    row[b] = -1.0;
+                    row[g] = 1.0;
+                    jacobian.push(row);
+                }
+                let mut o = vec![0.0; dim];
+                o[n..].copy_from_slice(cost);
+                o
+            }
+        };
+        Ok(Gradients {
+            objective,
+            jacobian,
+        })
+    }
+}

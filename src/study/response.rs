@@ -1,0 +1,303 @@
+//! Responses: the quantities a study optimises or constrains, each a value and its
+//! gradient in the design variables, evaluated on an analysed case.
+//!
+//! | name | response |
+//! |---|---|
+//! | `mass_kg` | link mass Σ ρ A_e h_e |
+//! | `beam_f{k}_hz`, `system_f{k}_hz` | elastic frequency k of the cantilever / the hub configuration |
+//! | `beam_f{k+1}_minus_f{k}_hz` | bandwidth between adjacent frequencies |
+//! | `beam_f{j}_over_f{k}` | frequency ratio f_j / f_k |
+//! | `tip_deflection_m` | static tip deflection of the cantilever under the tip force |
+//! | `compliance_j` | compliance fᵀu of the same load (= force × tip deflection) |
+//!
+//! Gradients: frequencies by the simple-eigenvalue formula (see [`crate::sensitivity`]),
+//! ∂(f_j − f_k) and ∂(f_j/f_k) = (∂f_j − (f_j/f_k) ∂f_k)/f_k by the chain rule, the static
+//! responses by the adjoint of the tip load. Responses that only depend on the link
+//! (mass, and the static ones while loads do not depend on the payload) are evaluated on
+//! the first case only.
+
+use super::cases::CaseAnalysis;
+use crate::error::{Error, Result};
+use crate::sensitivity::{frequency_gradient, tip_deflection_gradient};
+
+/// Which configuration a frequency belongs to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Configuration {
+    /// The clamped link (thesis: beam frequency).
+    Beam,
+    /// The link on its hub (thesis: system frequency).
+    System,
+}
+
+impl Configuration {
+    pub fn prefix(self) -> &'static str {
+        match self {
+            Configuration::Beam => "beam",
+            Configuration::System => "system",
+        }
+    }
+}
+
+/// A response of a case (modes 1-based, elastic modes only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Response {
+    Mass,
+    Frequency {
+        configuration: Configuration,
+        mode: usize,
+    },
+    /// f_{lower_mode+1} − f_{lower_mode}.
+    Bandwidth {
+        configuration: Configuration,
+        lower_mode: usize,
+    },
+    /// f_upper / f_lower.
+    FrequencyRatio {
+        configuration: Configuration,
+        upper: usize,
+        lower: usize,
+    },
+    TipDeflection,
+    Compliance,
+}
+
+impl Response {
+    /// The name used in problem files and output columns.
+    pub fn name(&self) -> String {
+        match *self {
+            Response::Mass => "mass_kg".into(),
+            Response::Frequency {
+                configuration,
+                mode,
+            } => format!("{}_f{mode}_hz", configuration.prefix()),
+            Response::Bandwidth {
+                configuration,
+                lower_mode,
+            } => format!(
+                "{}_f{}_minus_f{lower_mode}_hz",
+                configuration.prefix(),
+                lower_mode + 1
+            ),
+            Response::FrequencyRatio {
+                configuration,
+                upper,
+                lower,
+            } => format!("{}_f{upper}_over_f{lower}", configuration.prefix()),
+            Response::TipDeflection => "tip_deflection_m".into(),
+            Response::Compliance => "compliance_j".into(),
+        }
+    }
+
+    /// Parse a response name (see the module table); `field` names it in errors.
+    pub fn parse(name: &str, field: &str) -> Result<Response> {
+        let bad = || {
+            Error::invalid(
+                field,
+                format!(
+                    "unknown response `{name}`; responses are mass_kg, beam_f1_hz (or system_…), \
+                     beam_f2_minus_f1_hz, beam_f2_over_f1, tip_deflection_m, compliance_j"
+                ),
+            )
+        };
+        match name {
+            "mass_kg" => return Ok(Response::Mass),
+            "tip_deflection_m" => return Ok(Response::TipDeflection),
+            "compliance_j" => return Ok(Response::Compliance),
+            _ => {}
+        }
+        let (configuration, rest) = if let Some(r) = name.strip_prefix("beam_") {
+            (Configuration::Beam, r)
+        } else if let Some(r) = name.strip_prefix("system_") {
+            (Configuration::System, r)
+        } else {
+            return Err(bad());
+        };
+        let mode = |s: &str| -> Result<usize> {
+            let k: usize = s
+                .strip_prefix('f')
+                .and_then(|k| k.parse().ok())
+                .ok_or_else(bad)?;
+            if k == 0 {
+                return Err(Error::invalid(field, "modes are numbered from 1"));
+            }
+            Ok(k)
+        };
+        // The objective names of summary.json, accepted as aliases.
+        if let Some(k) = rest
+            .strip_prefix("frequency_")
+            .and_then(|r| r.strip_suffix("_hz"))
+        {
+            return Ok(Response::Frequency {
+                configuration,
+                mode: mode(&format!("f{k}"))?,
+            });
+        }
+        if let Some(r) = rest.strip_suffix("_hz") {
+            if let Some((a, b)) = r.split_once("_minus_") {
+                let (upper, lower) = (mode(a)?, mode(b)?);
+                if upper != lower + 1 {
+                    return Err(Error::invalid(
+                        field,
+                        format!(
+                            "`{name}`: a bandwidth is between adjacent modes, f{} − f{lower}",
+                            lower + 1
+                        ),
+                    ));
+                }
+                return Ok(Response::Bandwidth {
+                    configuration,
+                    lower_mode: lower,
+                });
+            }
+            return Ok(Response::Frequency {
+                configuration,
+                mode: mode(r)?,
+            });
+        }
+        if let Some((a, b)) = rest.split_once("_over_") {
+            return Ok(Response::FrequencyRatio {
+                configuration,
+                upper: mode(a)?,
+                lower: mode(b)?,
+            });
+        }
+        Err(bad())
+    }
+
+    pub fn configuration(&self) -> Option<Configuration> {
+        match *self {
+            Response::Frequency { configuration, .. }
+            | Response::Bandwidth { configuration, .. }
+            | Response::FrequencyRatio { configuration, .. } => Some(configuration),
+            _ => None,
+        }
+    }
+
+    /// The highest elastic mode the response involves (0 for none).
+    pub fn highest_mode(&self) -> usize {
+        match *self {
+            Response::Frequency { mode, .. } => mode,
+            Response::Bandwidth { lower_mode, .. } => lower_mode + 1,
+            Response::FrequencyRatio { upper, lower, .. } => upper.max(lower),
+            _ => 0,
+        }
+    }
+
+    /// Whether the response needs the static analysis.
+    pub fn is_static(&self) -> bool {
+        matches!(self, Response::TipDeflection | Response::Compliance)
+    }
+
+    /// Whether the value changes with the payload case (frequencies do; the mass and the
+    /// static responses to a tip force do not).
+    pub fn depends_on_case(&self) -> bool {
+        self.configuration().is_some()
+    }
+
+    /// The response's value on an analysed case (`mass_kg`: the link's).
+    pub fn value(&self, a: &CaseAnalysis) -> f64 {
+        match *self {
+            Response::Mass => a.link_mass_kg,
+            Response::Frequency {
+                configuration,
+                mode,
+            } => a.frequencies_hz(configuration)[mode - 1],
+            Response::Bandwidth {
+                configuration,
+                lower_mode,
+            } => {
+                let f = a.frequencies_hz(configuration);
+                f[lower_mode] - f[lower_mode - 1]
+            }
+            Response::FrequencyRatio {
+                configuration,
+                upper,
+                lower,
+            } => {
+                let f = a.frequencies_hz(configuration);
+                f[upper - 1] / f[lower - 1]
+            }
+            Response::TipDeflection => a.statics().tip_deflection_m,
+            Response::Compliance => a.statics().compliance_j,
+        }
+    }
+
+    /// ∂(value)/∂x over the element design values x (m).
+    pub fn gradient(&self, a: &CaseAnalysis) -> Result<Vec<f64>> {
+        let freq = |c: Configuration, k: usize| -> Result<Vec<f64>> {
+            let (system, modes) = a.modal(c);
+            frequency_gradient(system, modes, k - 1)
+        };
+        Ok(match *self {
+            Response::Mass => a.clamped.link().mass_gradient(),
+            Response::Frequency {
+                configuration,
+                mode,
+            } => freq(configuration, mode)?,
+            Response::Bandwidth {
+                configuration,
+                lower_mode,
+            } => {
+                let hi = freq(configuration, lower_mode + 1)?;
+                let lo = freq(configuration, lower_mode)?;
+                hi.iter().zip(&lo).map(|(a, b)| a - b).collect()
+            }
+            Response::FrequencyRatio {
+                configuration,
+                upper,
+                lower,
+            } => {
+                let f = a.frequencies_hz(configuration);
+                let (fu, fl) = (f[upper - 1], f[lower - 1]);
+                let gu = freq(configuration, upper)?;
+                let gl = freq(configuration, lower)?;
+                gu.iter()
+                    .zip(&gl)
+                    .map(|(u, l)| (u - fu / fl * l) / fl)
+                    .collect()
+            }
+            Response::TipDeflection => {
+                tip_deflection_gradient(&a.clamped, a.statics(), a.tip_force_n)
+            }
+            Response::Compliance => {
+                crate::sensitivity::compliance_gradient(&a.clamped, a.statics())
+            }
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip() {
+        for r in [
+            Response::Mass,
+            Response::TipDeflection,
+            Response::Compliance,
+            Response::Frequency {
+                configuration: Configuration::System,
+                mode: 3,
+            },
+            Response::Bandwidth {
+                configuration: Configuration::Beam,
+                lower_mode: 1,
+            },
+            Response::FrequencyRatio {
+                configuration: Configuration::Beam,
+                upper: 2,
+                lower: 1,
+            },
+        ] {
+            assert_eq!(Response::parse(&r.name(), "f").unwrap(), r);
+        }
+        assert_eq!(
+            Response::parse("beam_frequency_2_hz", "f").unwrap(),
+            Response::parse("beam_f2_hz", "f").unwrap()
+        );
+        assert!(Response::parse("beam_f0_hz", "f").is_err());
+        assert!(Response::parse("beam_f3_minus_f1_hz", "f").is_err());
+        assert!(Response::parse("weight", "f").is_err());
+    }
+}

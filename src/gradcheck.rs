@@ -1,13 +1,12 @@
 //! `linkopt check-gradients`: every analytic sensitivity of a problem's link against
 //! central differences, at a perturbed design.
 
-use crate::analysis::{solve_modes, solve_static, tip_force, ModalSettings};
+use crate::analysis::ModalSettings;
 use crate::error::{Error, Result};
-use crate::fem::{Link, Model, Support, System};
-use crate::sensitivity::{
-    check_gradient, frequency_gradient, mass_gradient, relative_gap, tip_deflection_gradient,
-};
+use crate::fem::Link;
+use crate::sensitivity::{check_gradient, relative_gap};
 use crate::spec::Problem;
+use crate::study::{AnalysisCase, CaseAnalysis, Configuration, Needs, Response};
 
 /// The check of one quantity.
 #[derive(Clone, Debug)]
@@ -86,87 +85,101 @@ pub fn perturbed_design(link: &Link, spread: f64, seed: u64) -> Vec<f64> {
         .collect()
 }
 
-/// Check mass, tip deflection and the problem's beam and system frequencies at `design`
-/// with the first payload case.
+/// Check every response of [`crate::study::response`] at `design` on the first payload
+/// case: mass, tip deflection, compliance, the problem's beam and system frequencies, the
+/// bandwidths between adjacent ones and the ratios f_k / f_1.
 pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec<QuantityCheck>> {
     let link = problem.link.with_design(design.to_vec())?;
-    let payload = problem
+    let case = problem
         .payloads
         .first()
-        .map(|c| c.payload)
-        .unwrap_or_default();
-    let settings = ModalSettings::default();
-    let build = |support: Support, x: &[f64]| -> Result<System> {
-        System::new(&Model::new(
-            link.with_design(x.to_vec())?,
-            support,
-            payload,
-        )?)
-    };
-    let mut out = Vec::new();
-    let clamped = build(Support::Clamped, design)?;
-    let c = check_gradient(
-        |x| Ok(build(Support::Clamped, x)?.link().mass_kg()),
-        design,
-        &mass_gradient(&clamped),
-        step,
-    )?;
-    out.push(QuantityCheck {
-        quantity: "mass_kg".into(),
-        relative_error: c.relative_error,
-        note: None,
-    });
-    let force = problem.tip_force_n;
-    let r = solve_static(&clamped, &tip_force(&clamped, force))?;
-    let c = check_gradient(
-        |x| {
-            let s = build(Support::Clamped, x)?;
-            Ok(solve_static(&s, &tip_force(&s, force))?.tip_deflection_m)
-        },
-        design,
-        &tip_deflection_gradient(&clamped, &r, force),
-        step,
-    )?;
-    out.push(QuantityCheck {
-        quantity: "tip_deflection_m".into(),
-        relative_error: c.relative_error,
-        note: None,
-    });
-    let mut configurations = vec![("beam", Support::Clamped)];
-    if let Some(hub) = problem.hub {
-        configurations.push((
-            "system",
-            Support::Hub {
-                hub,
-                joint: problem.joint,
-            },
-        ));
-    }
+        .map(|c| AnalysisCase {
+            payload_ratio: c.ratio,
+            payload: c.payload,
+        })
+        .unwrap_or(AnalysisCase {
+            payload_ratio: 0.0,
+            payload: Default::default(),
+        });
     let count = problem.modes;
-    for (name, support) in configurations {
-        let system = build(support, design)?;
-        let modes = solve_modes(&system, count, &settings)?;
-        for k in 0..count {
-            let g = frequency_gradient(&system, &modes, k)?;
-            let c =
-                check_gradient(
-                    |x| {
-                        Ok(solve_modes(&build(support, x)?, count, &settings)?
-                            .elastic_frequencies_hz()[k])
-                    },
-                    design,
-                    &g,
-                    step,
-                )?;
-            let gap = relative_gap(&modes, k);
-            out.push(QuantityCheck {
-                quantity: format!("{name}_frequency_{}_hz", k + 1),
-                relative_error: c.relative_error,
-                note: (gap < 1e-4).then(|| {
-                    format!("relative eigenvalue gap {gap:.1e}: a simple-eigenvalue gradient is unreliable")
-                }),
+    let needs = Needs {
+        beam_modes: count,
+        system_modes: if problem.hub.is_some() { count } else { 0 },
+        statics: true,
+    };
+    let settings = ModalSettings::default();
+    let analysed = |x: &[f64]| -> Result<CaseAnalysis> {
+        let mut a =
+            CaseAnalysis::new(&link, problem.hub, problem.joint, case, problem.tip_force_n)?;
+        a.analyse(x, needs, &settings)?;
+        Ok(a)
+    };
+    let mut responses = vec![
+        Response::Mass,
+        Response::TipDeflection,
+        Response::Compliance,
+    ];
+    let mut configurations = vec![Configuration::Beam];
+    if problem.hub.is_some() {
+        configurations.push(Configuration::System);
+    }
+    for &configuration in &configurations {
+        for mode in 1..=count {
+            responses.push(Response::Frequency {
+                configuration,
+                mode,
             });
         }
+        for lower_mode in 1..count {
+            responses.push(Response::Bandwidth {
+                configuration,
+                lower_mode,
+            });
+        }
+        for upper in 2..=count {
+            responses.push(Response::FrequencyRatio {
+                configuration,
+                upper,
+                lower: 1,
+            });
+        }
+    }
+    let at = analysed(design)?;
+    let mut out = Vec::new();
+    for r in responses {
+        let g = r.gradient(&at)?;
+        let c = check_gradient(|x| Ok(r.value(&analysed(x)?)), design, &g, step)?;
+        // Simple-eigenvalue gradients need the modes involved to stand apart.
+        let gap = r.configuration().map(|conf| {
+            let (_, modes) = at.modal(conf);
+            let involved: Vec<usize> = match r {
+                Response::Frequency { mode, .. } => vec![mode],
+                Response::Bandwidth { lower_mode, .. } => vec![lower_mode, lower_mode + 1],
+                Response::FrequencyRatio { upper, lower, .. } => vec![upper, lower],
+                _ => vec![],
+            };
+            involved
+                .iter()
+                .map(|&k| relative_gap(modes, k - 1))
+                .fold(f64::INFINITY, f64::min)
+        });
+        // Frequencies keep the names this table has always used.
+        let quantity = match r {
+            Response::Frequency {
+                configuration,
+                mode,
+            } => format!("{}_frequency_{mode}_hz", configuration.prefix()),
+            r => r.name(),
+        };
+        out.push(QuantityCheck {
+            quantity,
+            relative_error: c.relative_error,
+            note: gap.filter(|&g| g < 1e-4).map(|g| {
+                format!(
+                    "relative eigenvalue gap {g:.1e}: a simple-eigenvalue gradient is unreliable"
+                )
+            }),
+        });
     }
     Ok(out)
 }

@@ -182,7 +182,7 @@ fn committed_results_are_what_the_code_produces() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 11);
+    assert_eq!(checked, 16);
 }
 
 #[test]

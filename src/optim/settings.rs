@@ -31,6 +31,9 @@ pub struct SqpSettings {
     /// quasi-Newton model from leaping into regions it knows nothing about (thin-walled
     /// near-hinges when maximising a higher frequency).
     pub move_limit: f64,
+    /// Try the step with a second-order correction before backtracking where the merit
+    /// function rejects the full step (see `optim::correction`).
+    pub second_order_correction: bool,
 }
 
 impl Default for SqpSettings {
@@ -46,6 +49,7 @@ impl Default for SqpSettings {
             max_backtracks: 40,
             elastic_penalty: 1e2,
             move_limit: 0.5,
+            second_order_correction: true,
         }
     }
 }

@@ -17,6 +17,7 @@
 //! point so that every function enters the QP with unit-size gradients; the problem's
 //! variables are expected to be of unit size (the link design problems use area ratios).
 
+use super::correction::second_order_correction;
 use super::hessian::{Curvature, HessianKind};
 use super::merit::{max_violation, violation, Merit, Scaling};
 use super::qp::{QpData, QpSolution, QpSubproblem};
@@ -26,7 +27,7 @@ use super::{
     Values,
 };
 use crate::error::{Error, Result};
-use argmin::core::{Executor, State, TerminationReason, TerminationStatus};
+use argmin::core::{CostFunction, Executor, State, TerminationReason, TerminationStatus};
 use argmin::solver::linesearch::condition::ArmijoCondition;
 use argmin::solver::linesearch::BacktrackingLineSearch;
 use std::cell::{Cell, RefCell};
@@ -49,6 +50,13 @@ impl Optimizer for Sqp {
 }
 
 /// A point with its scaled values and gradients.
+/// How a step was accepted: directly (the full step or its second-order correction), or
+/// by argmin's backtracking line search.
+enum LineSearchOutcome<'a, R> {
+    Direct(Merit<'a>),
+    Searched(R),
+}
+
 struct Point {
     x: Vec<f64>,
     values: Values,
@@ -308,6 +316,34 @@ impl Sqp {
                 eval_time: Cell::new(0.0),
                 last: RefCell::new(None),
             };
+            // The full step first; where the merit function rejects it, the step with its
+            // second-order correction (see `correction`), before any backtracking.
+            let full: Vec<f64> = point.x.iter().zip(d).map(|(x, di)| x + di).collect();
+            let sufficient = |phi: f64| phi <= phi0 + s.armijo * slope;
+            let mut direct: Option<(Vec<f64>, Values)> = None;
+            let phi_full = merit.cost(&full).map_err(argmin_error)?;
+            if sufficient(phi_full) {
+                direct = merit.last.borrow_mut().take();
+            } else if s.second_order_correction {
+                let at_full = merit.last.borrow().clone();
+                if let Some((x_full, v_full)) = at_full {
+                    let c_full: Vec<f64> = v_full
+                        .constraints
+                        .iter()
+                        .zip(&scaling.constraints)
+                        .map(|(v, sc)| v * sc)
+                        .collect();
+                    if let Some(dc) = second_order_correction(
+                        &point.jac, &kinds, &lambda, &c_full, &x_full, &lower, &upper,
+                    ) {
+                        let x_soc: Vec<f64> = x_full.iter().zip(&dc).map(|(x, c)| x + c).collect();
+                        let phi_soc = merit.cost(&x_soc).map_err(argmin_error)?;
+                        if sufficient(phi_soc) {
+                            direct = merit.last.borrow_mut().take();
+                        }
+                    }
+                }
+            }
             let slope_vector: Vec<f64> = d.iter().map(|v| v * slope / d_norm2).collect();
             let mut search =
                 BacktrackingLineSearch::new(ArmijoCondition::new(s.armijo).map_err(argmin_error)?)
@@ -317,17 +353,24 @@ impl Sqp {
             search.search_direction(d.clone());
             search.initial_step_length(1.0).map_err(argmin_error)?;
             let x_start = point.x.clone();
-            let outcome = Executor::new(merit, search)
-                .configure(|state| {
-                    state
-                        .param(x_start)
-                        .gradient(slope_vector)
-                        .cost(phi0)
-                        .max_iters(s.max_backtracks)
-                })
-                .run();
+            let outcome = if let Some(found) = direct {
+                *merit.last.borrow_mut() = Some(found);
+                Ok(LineSearchOutcome::Direct(merit))
+            } else {
+                Executor::new(merit, search)
+                    .configure(|state| {
+                        state
+                            .param(x_start)
+                            .gradient(slope_vector)
+                            .cost(phi0)
+                            .max_iters(s.max_backtracks)
+                    })
+                    .run()
+                    .map(LineSearchOutcome::Searched)
+            };
             let (merit, accepted) = match outcome {
-                Ok(res) => {
+                Ok(LineSearchOutcome::Direct(merit)) => (Some(merit), true),
+                Ok(LineSearchOutcome::Searched(res)) => {
                     let accepted = matches!(
                         res.state().get_termination_status(),
                         TerminationStatus::Terminated(TerminationReason::SolverConverged)

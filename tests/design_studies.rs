@@ -184,7 +184,9 @@ fn worst_case_bandwidth_and_weighted_sums() {
     let worst = gaps.iter().cloned().fold(f64::INFINITY, f64::min);
     assert!((worst - s.objective).abs() <= 1e-9 * worst, "{gaps:?}");
     assert!(s.objective_ratio > 1.2);
-    // A weighted sum of f1 over two payloads lies between the single-payload optima.
+    // A weighted sum of f1 over two payloads: at least what either single-payload optimum
+    // scores on it, each frequency below that payload's own optimum.
+    let pb = problem("thesis-prob2-max-beam-f1");
     let w = run(&with_optimise(
         "thesis-prob2-max-beam-f1",
         "[optimise]\nmaximise = \"beam_f1_hz\"\npayload_ratios = [0.0, 0.2]\n\
@@ -193,10 +195,12 @@ fn worst_case_bandwidth_and_weighted_sums() {
     let f: Vec<f64> = w.cases.iter().map(|c| c.beam_frequencies_hz[0]).collect();
     assert!(f[0] < 49.8104 && f[1] < 15.0296, "{f:?}");
     let sum = 0.5 * (f[0] + f[1]);
-    assert!(
-        sum > 0.5 * (49.81 + 7.0) && sum > 0.5 * (15.03 + 15.03),
-        "{f:?}"
-    );
+    for single in ["thesis-prob2-max-beam-f1", "thesis-prob2-max-beam-f1-mu0.2"] {
+        let d = run(&problem(single)).design_m;
+        let other = 0.5 * (beam_f1(&pb, &d, 0.0) + beam_f1(&pb, &d, 0.2));
+        assert!(sum >= other * (1.0 - 1e-9), "{single}: {other} > {sum}");
+    }
+    assert!((w.summary(&pb).objective - sum).abs() <= 1e-9 * sum);
     assert_eq!(
         w.summary(&problem("thesis-prob2-max-beam-f1"))
             .objective_name,

@@ -66,6 +66,13 @@ enum Command {
         /// No progress display.
         #[arg(long)]
         quiet: bool,
+        /// Run from this many start designs in parallel and keep the best (start 1: the
+        /// file's start design; the others seeded random multiples of the reference).
+        #[arg(long, default_value_t = 1)]
+        starts: usize,
+        /// Seed of the random starts.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Frequencies and tip deflection of a link over a range of payload ratios.
     Sweep {
@@ -211,7 +218,9 @@ fn run() -> Result<Exit> {
             out,
             elements,
             quiet,
-        } => optimise(&file, &out, elements, quiet),
+            starts,
+            seed,
+        } => optimise(&file, &out, elements, quiet, starts, seed),
         Command::Sweep {
             file,
             design,
@@ -299,7 +308,17 @@ fn run() -> Result<Exit> {
     }
 }
 
-fn optimise(file: &Path, out: &Path, elements: Option<usize>, quiet: bool) -> Result<Exit> {
+fn optimise(
+    file: &Path,
+    out: &Path,
+    elements: Option<usize>,
+    quiet: bool,
+    starts: usize,
+    seed: u64,
+) -> Result<Exit> {
+    if starts == 0 {
+        bail!("argument --starts: must be at least 1, got 0");
+    }
     if out.as_os_str() == "-" {
         bail!("argument --out -: a result set is a directory of five files, not a stream");
     }
@@ -326,8 +345,19 @@ fn optimise(file: &Path, out: &Path, elements: Option<usize>, quiet: bool) -> Re
             it.objective, it.max_violation, it.kkt_error
         ));
     };
-    let design = linkopt::optimise::optimise(&problem, None, &mut observe)
-        .map_err(|e| explain(e, "optimising", file))?;
+    let design = if starts == 1 {
+        linkopt::optimise::optimise(&problem, None, &mut observe)
+    } else {
+        let bar = progress(
+            !quiet,
+            "{spinner} optimising: {pos}/{len} starts done ({elapsed})",
+        );
+        bar.set_length(starts as u64);
+        let d = linkopt::optimise::optimise_multistart(&problem, starts, seed, &|| bar.inc(1));
+        bar.finish_and_clear();
+        d
+    }
+    .map_err(|e| explain(e, "optimising", file))?;
     bar.finish_and_clear();
     let summary = design.summary(&problem);
     if !summary.start_projected_elements.is_empty() {
@@ -369,6 +399,11 @@ fn optimise(file: &Path, out: &Path, elements: Option<usize>, quiet: bool) -> Re
             None => "no budget".to_string(),
         }
     );
+    if let (Some(n), Some(distinct), Some(best)) =
+        (summary.starts, summary.distinct_optima, summary.best_start)
+    {
+        println!("  {n} starts: {distinct} distinct optima; the best from start {best}");
+    }
     println!("  wrote {}", out.display());
     Ok(if converged {
         Exit::Success

@@ -33,6 +33,8 @@ pub struct OptimisedDesign {
     /// Elements (1-based) whose start value lay outside the bounds and was projected
     /// onto them before the run.
     pub start_projected_elements: Vec<usize>,
+    /// The runs of a multi-start, where there were several.
+    pub multistart: Option<crate::study::multistart::MultiStartSummary>,
 }
 
 /// Elements (1-based) of `start_m` outside the bounds of `spec`.
@@ -217,7 +219,66 @@ pub fn optimise_spec(
         mode_switches,
         goal_mode,
         start_projected_elements,
+        multistart: None,
     })
+}
+
+/// Optimise from `starts` start designs in parallel (see [`crate::study::multistart`])
+/// and keep the best; `on_done` is called as each start finishes (from any thread).
+pub fn optimise_multistart(
+    problem: &Problem,
+    starts: usize,
+    seed: u64,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<OptimisedDesign> {
+    use crate::study::multistart::{
+        best_and_distinct, start_design, MultiStartSummary, StartOutcome,
+    };
+    use rayon::prelude::*;
+    if starts == 0 {
+        return Err(crate::Error::argument(
+            "--starts",
+            "must be at least 1, got 0",
+        ));
+    }
+    let (spec, file_start) = problem.design_problem()?;
+    let settings = problem
+        .optimise
+        .as_ref()
+        .and_then(|o| o.solver)
+        .unwrap_or_default();
+    // One level of parallelism: the starts, not the small dense products inside them.
+    faer::set_global_parallelism(faer::Par::Seq);
+    let runs: Vec<Result<OptimisedDesign>> = (1..=starts)
+        .into_par_iter()
+        .map(|k| {
+            let x0 = start_design(&file_start, &spec.reference.design, seed, k);
+            let d = optimise_spec(problem, spec.clone(), &x0, settings, &mut |_| {});
+            on_done();
+            d
+        })
+        .collect();
+    let runs: Vec<OptimisedDesign> = runs.into_iter().collect::<Result<_>>()?;
+    let outcomes: Vec<StartOutcome> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, d)| StartOutcome {
+            start: i + 1,
+            status: d.result.status.as_str().to_string(),
+            objective: d.result.objective,
+            iterations: d.result.effort.iterations,
+        })
+        .collect();
+    let (best, distinct_optima) = best_and_distinct(&outcomes);
+    let mut chosen = runs.into_iter().nth(best).expect("a run per start");
+    chosen.multistart = Some(MultiStartSummary {
+        starts,
+        seed,
+        distinct_optima,
+        best_start: best + 1,
+        outcomes,
+    });
+    Ok(chosen)
 }
 
 /// The analyses of one case, as `summary.json` lists them under `cases`.
@@ -300,6 +361,16 @@ pub struct Summary {
     /// them.
     pub start_projected_elements: Vec<usize>,
     pub design_m: Vec<f64>,
+    /// Multi-start runs only: how many starts, how many distinct optima, which start won,
+    /// and every start's outcome.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub starts: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub distinct_optima: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub best_start: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub multistart: Option<crate::study::multistart::MultiStartSummary>,
 }
 
 impl OptimisedDesign {
@@ -376,6 +447,10 @@ impl OptimisedDesign {
             goal_mode: self.goal_mode,
             start_projected_elements: self.start_projected_elements.clone(),
             design_m: self.design_m.clone(),
+            starts: self.multistart.as_ref().map(|m| m.starts),
+            distinct_optima: self.multistart.as_ref().map(|m| m.distinct_optima),
+            best_start: self.multistart.as_ref().map(|m| m.best_start),
+            multistart: self.multistart.clone(),
         }
     }
 }

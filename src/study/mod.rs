@@ -11,6 +11,7 @@
 
 pub mod cases;
 pub mod formulation;
+pub mod multistart;
 pub mod nlp;
 pub mod response;
 

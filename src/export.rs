@@ -12,10 +12,6 @@ use crate::optimise::OptimisedDesign;
 use crate::spec::Problem;
 use std::path::Path;
 
-/// The DejaVu Sans font (see `assets/DejaVuSans-LICENSE.txt`), so that plots need no
-/// system fonts.
-const FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
-
 /// `profile.csv`: one row per element.
 pub fn profile_csv(design: &OptimisedDesign) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -104,8 +100,7 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
         routine: "SVG plot",
         reason: e,
     };
-    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
-        .map_err(|_| plot_err("could not load the embedded font".to_string()))?;
+    crate::plot::register_font()?;
     let nodes_mm: Vec<f64> = design
         .link
         .node_positions_m()

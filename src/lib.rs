@@ -16,6 +16,7 @@ pub mod gradcheck;
 pub mod io;
 pub mod optim;
 pub mod optimise;
+pub mod plot;
 pub mod report;
 pub mod result_set;
 pub mod sensitivity;

@@ -78,14 +78,16 @@ enum Command {
     Sweep {
         /// Problem file (TOML): link, supports and the reference mass M of µ.
         file: PathBuf,
-        /// Use the design of this profile.csv (from `optimise`) instead of the file's; it
-        /// must have the link's elements.
+        /// Sweep the design of this profile.csv (from `optimise`) instead of the file's;
+        /// repeatable, one curve set each; a profile must have the link's elements.
         #[arg(long)]
-        design: Option<PathBuf>,
+        design: Vec<PathBuf>,
         /// start:end:step of µ = payload mass / M.
         #[arg(long, default_value = "0:0.5:0.05")]
         payload_ratios: String,
-        /// Write the curves as CSV to this path (`-` or none: standard output).
+        /// Write the curves as CSV to this path (`-` or none: standard output) and, for a
+        /// file, the plot (frequency against µ, the uniform link and every design) beside
+        /// it with the extension .svg.
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -228,13 +230,18 @@ fn run() -> Result<Exit> {
             out,
         } => {
             let mut inputs: Vec<&Path> = vec![&file];
-            if let Some(d) = &design {
-                inputs.push(d);
-            }
+            inputs.extend(design.iter().map(PathBuf::as_path));
             let out = match out {
                 Some(p) => target(&p, "--out", &inputs)?,
                 None => OutputTarget::Stdout,
             };
+            let plot =
+                match &out {
+                    OutputTarget::File(p) if p.extension().is_none_or(|e| e != "svg") => Some(
+                        target(&p.with_extension("svg"), "--out (its plot)", &inputs)?,
+                    ),
+                    _ => None,
+                };
             let parts: Vec<f64> = payload_ratios
                 .split(':')
                 .map(|v| v.trim().parse::<f64>())
@@ -247,23 +254,77 @@ fn run() -> Result<Exit> {
             }
             let ratios = linkopt::sweep::ratio_range(parts[0], parts[1], parts[2])?;
             let problem = load(&file, None)?;
-            let link = match &design {
-                Some(path) => linkopt::sweep::link_with_profile(&problem.link, path)?,
-                None => problem.link.clone(),
-            };
+            // The rows: the file's link, or each design; the plot adds the uniform link.
+            let mut links = Vec::new();
+            for path in &design {
+                links.push((
+                    path.display().to_string(),
+                    linkopt::sweep::link_with_profile(&problem.link, path)?,
+                ));
+            }
+            let with_designs = !links.is_empty();
+            let uniform_added = plot.is_some() || !with_designs;
+            if uniform_added {
+                links.insert(0, ("uniform".to_string(), problem.link.clone()));
+            }
             let bar = progress(
                 true,
                 "{spinner} sweep: {pos}/{len} payload cases ({elapsed})",
             );
-            bar.set_length(ratios.len() as u64);
-            let reports =
-                linkopt::sweep::sweep_with_progress(&problem, &link, &ratios, &|| bar.inc(1))
-                    .map_err(|e| explain(e, "sweeping", &file))?;
+            bar.set_length((ratios.len() * links.len()) as u64);
+            let mut curves = Vec::with_capacity(links.len());
+            for (label, link) in links {
+                let reports =
+                    linkopt::sweep::sweep_with_progress(&problem, &link, &ratios, &|| bar.inc(1))
+                        .map_err(|e| explain(e, "sweeping", &file))?;
+                curves.push((label, reports));
+            }
             bar.finish_and_clear();
-            let csv = linkopt::sweep::sweep_csv(&reports)?;
+            // The table holds what was asked for: the designs, or the file's link.
+            let skip = usize::from(with_designs && uniform_added);
+            let rows = &curves[skip..];
+            let csv = linkopt::sweep::sweep_designs_csv(rows)?;
             write_output(&out, &csv)?;
+            if let Some(t) = &plot {
+                let title = if problem.title.is_empty() {
+                    file.display().to_string()
+                } else {
+                    problem.title.clone()
+                };
+                // Legends name a design by its result directory (or file stem).
+                let short = |label: &str| -> String {
+                    let p = Path::new(label);
+                    match (p.file_name(), p.parent().and_then(Path::file_name)) {
+                        (Some(f), Some(dir)) if f == "profile.csv" => {
+                            dir.to_string_lossy().into_owned()
+                        }
+                        _ => p
+                            .file_stem()
+                            .map_or(label.to_string(), |s| s.to_string_lossy().into_owned()),
+                    }
+                };
+                let named: Vec<(String, Vec<linkopt::report::CaseReport>)> = curves
+                    .iter()
+                    .enumerate()
+                    .map(|(i, (l, r))| {
+                        (
+                            if uniform_added && i == 0 {
+                                l.clone()
+                            } else {
+                                short(l)
+                            },
+                            r.clone(),
+                        )
+                    })
+                    .collect();
+                write_output(t, &linkopt::plot::sweep_svg(&title, &named)?)?;
+            }
             if let OutputTarget::File(p) | OutputTarget::Stream(p) = &out {
-                println!("{} payload cases → {}", reports.len(), p.display());
+                let cases: usize = rows.iter().map(|(_, r)| r.len()).sum();
+                println!("{cases} payload cases → {}", p.display());
+            }
+            if let Some(OutputTarget::File(p)) = &plot {
+                println!("plot → {}", p.display());
             }
             Ok(Exit::Success)
         }

@@ -229,3 +229,30 @@ pub fn sweep_csv(reports: &[CaseReport]) -> Result<Vec<u8>> {
     }
     w.into_inner().map_err(csv_error)
 }
+
+/// CSV of a sweep of several links: the columns of [`sweep_csv`] and a last column
+/// `design` naming the link of each row (`uniform` for the file's, else the profile).
+pub fn sweep_designs_csv(curves: &[(String, Vec<CaseReport>)]) -> Result<Vec<u8>> {
+    let mut out: Vec<u8> = Vec::new();
+    for (i, (label, reports)) in curves.iter().enumerate() {
+        let csv = sweep_csv(reports)?;
+        let text = String::from_utf8(csv).map_err(csv_error)?;
+        for (j, line) in text.lines().enumerate() {
+            if j == 0 {
+                if i == 0 {
+                    out.extend_from_slice(format!("{line},design\n").as_bytes());
+                }
+                continue;
+            }
+            let mut w = csv::WriterBuilder::new()
+                .has_headers(false)
+                .terminator(csv::Terminator::Any(b'\n'))
+                .from_writer(Vec::new());
+            w.write_record([label.as_str()]).map_err(csv_error)?;
+            let quoted =
+                String::from_utf8(w.into_inner().map_err(csv_error)?).map_err(csv_error)?;
+            out.extend_from_slice(format!("{line},{}", quoted).as_bytes());
+        }
+    }
+    Ok(out)
+}

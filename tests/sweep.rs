@@ -103,3 +103,55 @@ fn bad_ranges_are_errors() {
     assert!(ratio_range(0.0, f64::NAN, 0.1).is_err());
     assert_eq!(ratio_range(0.0, 0.2, 0.1).unwrap().len(), 3);
 }
+
+#[test]
+fn several_designs_are_swept_into_one_table_and_one_plot() {
+    let dir = std::env::temp_dir().join(format!("linkopt-sweep-designs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("curves.csv");
+    let designs = [
+        "results/thesis-prob2-max-beam-f1/profile.csv",
+        "results/thesis-prob2-max-beam-f1-mu0.2/profile.csv",
+    ];
+    let run = |threads: &str| {
+        let o = Command::new(env!("CARGO_BIN_EXE_linkopt"))
+            .args([
+                "sweep",
+                "problems/thesis-prob2-max-beam-f1.toml",
+                "--payload-ratios",
+                "0:0.2:0.05",
+            ])
+            .args(["--design", designs[0], "--design", designs[1], "--out"])
+            .arg(&out)
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        (
+            std::fs::read(&out).unwrap(),
+            std::fs::read(out.with_extension("svg")).unwrap(),
+        )
+    };
+    let (csv, svg) = run("1");
+    assert_eq!((csv.clone(), svg.clone()), run("2"));
+    let text = String::from_utf8(csv).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].ends_with(",design"), "{}", lines[0]);
+    // Five payload cases per design, in the order given; the table holds the designs only.
+    assert_eq!(lines.len(), 1 + 2 * 5);
+    assert!(lines[1].ends_with(designs[0]) && lines[6].ends_with(designs[1]));
+    // The µ = 0 row of the first design is its optimum (Prob-II, 49.81 Hz).
+    let f1: f64 = lines[1].split(',').nth(2).unwrap().parse().unwrap();
+    assert!((f1 - 49.8103).abs() < 1e-3, "{f1}");
+    // The plot overlays the uniform link and both designs, one panel per mode.
+    let svg = String::from_utf8(svg).unwrap();
+    assert!(svg.starts_with("<svg"));
+    for label in [
+        "uniform",
+        "thesis-prob2-max-beam-f1",
+        "thesis-prob2-max-beam-f1-mu0.2",
+        "beam f4 (Hz)",
+    ] {
+        assert!(svg.contains(label), "{label}");
+    }
+}

@@ -1,0 +1,110 @@
+//! SVG plots of sweeps and Pareto fronts (plotters, with an embedded font so that a fresh
+//! machine needs no system fonts).
+
+use crate::error::{Error, Result};
+use crate::report::CaseReport;
+use plotters::prelude::*;
+
+/// The DejaVu Sans font (see `assets/DejaVuSans-LICENSE.txt`).
+const FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
+
+/// Register the embedded font under "sans-serif".
+pub(crate) fn register_font() -> Result<()> {
+    plotters::style::register_font("sans-serif", FontStyle::Normal, FONT)
+        .map_err(|_| plot_error("could not load the embedded font".to_string()))
+}
+
+pub(crate) fn plot_error(reason: String) -> Error {
+    Error::Numerical {
+        routine: "SVG plot",
+        reason,
+    }
+}
+
+/// Colours of successive curves: the uniform link first (orange), then the designs.
+const COLOURS: [RGBColor; 6] = [
+    RGBColor(255, 127, 14),
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+];
+
+/// Beam frequency against payload ratio, one panel per mode, every curve set overlaid
+/// (the thesis' Fig. 3.28 / 3.29). `curves`: (label, reports over the same ratios).
+pub fn sweep_svg(title: &str, curves: &[(String, Vec<CaseReport>)]) -> Result<Vec<u8>> {
+    register_font()?;
+    let modes = curves
+        .iter()
+        .flat_map(|(_, r)| r.first())
+        .map(|r| r.beam_frequencies_hz.len())
+        .min()
+        .unwrap_or(0)
+        .min(4);
+    let err = |e: String| plot_error(e);
+    let mut svg = String::new();
+    {
+        let height = 60 + 260 * modes.max(1) as u32;
+        let root = SVGBackend::with_string(&mut svg, (900, height)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let root = root
+            .titled(title, ("sans-serif", 20))
+            .map_err(|e| err(e.to_string()))?;
+        let panels = root.split_evenly((modes.max(1), 1));
+        let mu_max = curves
+            .iter()
+            .flat_map(|(_, r)| r.iter().map(|c| c.payload_ratio))
+            .fold(0.0_f64, f64::max)
+            .max(1e-9);
+        for (k, panel) in panels.iter().enumerate().take(modes) {
+            let values = || {
+                curves
+                    .iter()
+                    .flat_map(|(_, r)| r.iter().map(|c| c.beam_frequencies_hz[k]))
+            };
+            let lo = values().fold(f64::INFINITY, f64::min);
+            let hi = values().fold(0.0_f64, f64::max);
+            let pad = 0.08 * (hi - lo).max(1e-9 * hi.max(1.0));
+            let mut chart = ChartBuilder::on(panel)
+                .margin(10)
+                .x_label_area_size(36)
+                .y_label_area_size(64)
+                .build_cartesian_2d(0.0..mu_max, (lo - pad)..(hi + pad))
+                .map_err(|e| err(e.to_string()))?;
+            chart
+                .configure_mesh()
+                .x_desc("payload ratio µ")
+                .y_desc(format!("beam f{} (Hz)", k + 1))
+                .label_style(("sans-serif", 13))
+                .light_line_style(WHITE)
+                .bold_line_style(RGBColor(225, 225, 225))
+                .draw()
+                .map_err(|e| err(e.to_string()))?;
+            for (i, (label, reports)) in curves.iter().enumerate() {
+                let colour = COLOURS[i % COLOURS.len()];
+                let series = chart
+                    .draw_series(LineSeries::new(
+                        reports
+                            .iter()
+                            .map(|c| (c.payload_ratio, c.beam_frequencies_hz[k])),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(|e| err(e.to_string()))?;
+                series.label(label.as_str()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 12))
+                .draw()
+                .map_err(|e| err(e.to_string()))?;
+        }
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Ok(svg.into_bytes())
+}

@@ -20,6 +20,7 @@ pub mod plot;
 pub mod report;
 pub mod result_set;
 pub mod sensitivity;
+pub mod shard;
 pub mod shipped;
 pub mod spec;
 pub mod study;

@@ -73,6 +73,9 @@ enum Command {
         /// Seed of the random starts.
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// Run the K-th of N shares of the starts (`linkopt merge` combines the pieces).
+        #[arg(long)]
+        shard: Option<String>,
     },
     /// Frequencies and tip deflection of a link over a range of payload ratios.
     Sweep {
@@ -90,6 +93,32 @@ enum Command {
         /// it with the extension .svg.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Sweep the K-th of N shares of the payload ratios (`linkopt merge` combines the
+        /// pieces).
+        #[arg(long)]
+        shard: Option<String>,
+    },
+    /// Trace the Pareto front of the file's [pareto] section by the ε-constraint method.
+    Pareto {
+        /// Problem file (TOML) with [optimise] (mass budget, bounds, case) and [pareto].
+        file: PathBuf,
+        /// Output directory for pareto.csv, pareto.svg and pareto.json.
+        #[arg(long)]
+        out: PathBuf,
+        /// Trace the K-th of N shares of the points (`linkopt merge` combines the pieces).
+        #[arg(long)]
+        shard: Option<String>,
+        /// No progress display.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Combine the outputs of `--shard K/N` runs into the whole run's output.
+    Merge {
+        /// The pieces: sweep CSV files, or Pareto or multi-start result directories.
+        pieces: Vec<PathBuf>,
+        /// The merged CSV file (sweeps) or result directory (Pareto, multi-start).
+        #[arg(long)]
+        out: PathBuf,
     },
     /// Time the optimiser on the thesis problems and over element counts.
     Bench {
@@ -222,13 +251,19 @@ fn run() -> Result<Exit> {
             quiet,
             starts,
             seed,
-        } => optimise(&file, &out, elements, quiet, starts, seed),
+            shard,
+        } => optimise(&file, &out, elements, quiet, starts, seed, shard),
         Command::Sweep {
             file,
             design,
             payload_ratios,
             out,
+            shard,
         } => {
+            let shard = shard
+                .map(|s| linkopt::shard::Shard::parse(&s))
+                .transpose()?
+                .unwrap_or(linkopt::shard::Shard::WHOLE);
             let mut inputs: Vec<&Path> = vec![&file];
             inputs.extend(design.iter().map(PathBuf::as_path));
             let out = match out {
@@ -253,6 +288,14 @@ fn run() -> Result<Exit> {
                 bail!("argument --payload-ratios {payload_ratios}: expected start:end:step");
             }
             let ratios = linkopt::sweep::ratio_range(parts[0], parts[1], parts[2])?;
+            let ratios = ratios[shard.range(ratios.len())].to_vec();
+            if ratios.is_empty() {
+                bail!(
+                    "argument --shard {}/{}: this share of the payload ratios is empty",
+                    shard.index,
+                    shard.count
+                );
+            }
             let problem = load(&file, None)?;
             // The rows: the file's link, or each design; the plot adds the uniform link.
             let mut links = Vec::new();
@@ -334,6 +377,13 @@ fn run() -> Result<Exit> {
             scaling,
             json,
         } => bench(files, repeat, scaling, json),
+        Command::Pareto {
+            file,
+            out,
+            shard,
+            quiet,
+        } => pareto(&file, &out, shard, quiet),
+        Command::Merge { pieces, out } => merge(&pieces, &out),
         Command::CheckGradients {
             file,
             elements,
@@ -376,10 +426,20 @@ fn optimise(
     quiet: bool,
     starts: usize,
     seed: u64,
+    shard: Option<String>,
 ) -> Result<Exit> {
     if starts == 0 {
         bail!("argument --starts: must be at least 1, got 0");
     }
+    let shard = match shard {
+        Some(s) => {
+            if starts == 1 {
+                bail!("argument --shard: shares the starts of a multi-start run; give --starts N");
+            }
+            linkopt::shard::Shard::parse(&s)?
+        }
+        None => linkopt::shard::Shard::WHOLE,
+    };
     if out.as_os_str() == "-" {
         bail!("argument --out -: a result set is a directory of five files, not a stream");
     }
@@ -414,7 +474,9 @@ fn optimise(
             "{spinner} optimising: {pos}/{len} starts done ({elapsed})",
         );
         bar.set_length(starts as u64);
-        let d = linkopt::optimise::optimise_multistart(&problem, starts, seed, &|| bar.inc(1));
+        bar.set_length(shard.range(starts).len() as u64);
+        let d =
+            linkopt::optimise::optimise_multistart(&problem, starts, seed, shard, &|| bar.inc(1));
         bar.finish_and_clear();
         d
     }
@@ -559,5 +621,93 @@ fn bench(
     if let Some(t) = json {
         write_output(&t, linkopt::io::to_json(&rows).as_bytes())?;
     }
+    Ok(Exit::Success)
+}
+
+fn pareto(file: &Path, out: &Path, shard: Option<String>, quiet: bool) -> Result<Exit> {
+    use linkopt::study::pareto::{pareto_files, ParetoStudy, PARETO_FILES};
+    let shard = shard
+        .map(|s| linkopt::shard::Shard::parse(&s))
+        .transpose()?
+        .unwrap_or(linkopt::shard::Shard::WHOLE);
+    if linkopt::io::same_file(out, file) {
+        bail!("argument --out {}: is the input file", out.display());
+    }
+    let problem = load(file, None)?;
+    let study = ParetoStudy::of(&problem)?;
+    let which: Vec<usize> = shard.range(study.points).map(|i| i + 1).collect();
+    if which.is_empty() {
+        bail!(
+            "argument --shard {}/{}: this share of the {} points is empty",
+            shard.index,
+            shard.count,
+            study.points
+        );
+    }
+    // One level of parallelism: the points, not the small dense products inside them.
+    faer::set_global_parallelism(faer::Par::Seq);
+    let bar = progress(
+        !quiet,
+        "{spinner} Pareto front: {pos}/{len} points ({elapsed})",
+    );
+    bar.set_length(which.len() as u64 + 2);
+    let ends = study
+        .end_points(&problem)
+        .map_err(|e| explain(e, "optimising the end points of", file))?;
+    bar.inc(2);
+    let points = study
+        .trace(&problem, &ends, &which, &|| bar.inc(1))
+        .map_err(|e| explain(e, "tracing the front of", file))?;
+    bar.finish_and_clear();
+    let files = pareto_files(&problem, &study, &points, shard)?;
+    linkopt::result_set::write_result_set(out, &files)?;
+    let converged = points
+        .iter()
+        .filter(|p| p.design.result.status == linkopt::optim::Status::Converged)
+        .count();
+    println!(
+        "{}: {} of {} points converged ({} to {}); wrote {} ({})",
+        file.display(),
+        converged,
+        points.len(),
+        study.first.response.name(),
+        study.second.response.name(),
+        out.display(),
+        PARETO_FILES.join(", ")
+    );
+    Ok(if converged == points.len() {
+        Exit::Success
+    } else {
+        Exit::NotConverged
+    })
+}
+
+fn merge(pieces: &[PathBuf], out: &Path) -> Result<Exit> {
+    if pieces.is_empty() {
+        bail!("argument PIECES: give the outputs of the shards to merge");
+    }
+    for p in pieces {
+        if linkopt::io::same_file(p, out) {
+            bail!("argument --out {}: is one of the pieces", out.display());
+        }
+    }
+    let all_dirs = pieces.iter().all(|p| p.is_dir());
+    if !all_dirs && pieces.iter().any(|p| p.is_dir()) {
+        bail!("argument PIECES: give either sweep CSV files or result directories, not both");
+    }
+    if !all_dirs {
+        let inputs: Vec<&Path> = pieces.iter().map(PathBuf::as_path).collect();
+        let t = target(out, "--out", &inputs)?;
+        write_output(&t, &linkopt::sweep::merge_sweep_csvs(pieces)?)?;
+        println!("merged {} sweep pieces → {}", pieces.len(), out.display());
+        return Ok(Exit::Success);
+    }
+    let files = if pieces[0].join("pareto.json").is_file() {
+        linkopt::study::pareto::merge_pareto(pieces)?
+    } else {
+        linkopt::study::multistart::merge_multistart(pieces)?
+    };
+    linkopt::result_set::write_result_set(out, &files)?;
+    println!("merged {} pieces → {}", pieces.len(), out.display());
     Ok(Exit::Success)
 }

@@ -229,6 +229,7 @@ pub fn optimise_multistart(
     problem: &Problem,
     starts: usize,
     seed: u64,
+    shard: crate::shard::Shard,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<OptimisedDesign> {
     use crate::study::multistart::{
@@ -249,7 +250,17 @@ pub fn optimise_multistart(
         .unwrap_or_default();
     // One level of parallelism: the starts, not the small dense products inside them.
     faer::set_global_parallelism(faer::Par::Seq);
-    let runs: Vec<Result<OptimisedDesign>> = (1..=starts)
+    let share = shard.range(starts);
+    if share.is_empty() {
+        return Err(crate::Error::argument(
+            "--shard",
+            format!(
+                "shard {}/{} of {starts} starts holds none",
+                shard.index, shard.count
+            ),
+        ));
+    }
+    let runs: Vec<Result<OptimisedDesign>> = (share.start + 1..=share.end)
         .into_par_iter()
         .map(|k| {
             let x0 = start_design(&file_start, &spec.reference.design, seed, k);
@@ -263,19 +274,21 @@ pub fn optimise_multistart(
         .iter()
         .enumerate()
         .map(|(i, d)| StartOutcome {
-            start: i + 1,
+            start: share.start + i + 1,
             status: d.result.status.as_str().to_string(),
             objective: d.result.objective,
             iterations: d.result.effort.iterations,
         })
         .collect();
     let (best, distinct_optima) = best_and_distinct(&outcomes);
+    let best_start = outcomes[best].start;
     let mut chosen = runs.into_iter().nth(best).expect("a run per start");
     chosen.multistart = Some(MultiStartSummary {
         starts,
         seed,
+        shard: (!shard.is_whole()).then_some(shard),
         distinct_optima,
-        best_start: best + 1,
+        best_start,
         outcomes,
     });
     Ok(chosen)

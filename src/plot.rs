@@ -108,3 +108,64 @@ pub fn sweep_svg(title: &str, curves: &[(String, Vec<CaseReport>)]) -> Result<Ve
     }
     Ok(svg.into_bytes())
 }
+
+/// The front: the second response against the first, one marker per point.
+/// `points`: (first, second, converged).
+pub fn pareto_svg(
+    title: &str,
+    first_name: &str,
+    second_name: &str,
+    points: &[(f64, f64, bool)],
+) -> Result<Vec<u8>> {
+    register_font()?;
+    let err = |e: String| plot_error(e);
+    let range = |v: &mut dyn Iterator<Item = f64>| {
+        let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+            (l.min(x), h.max(x))
+        });
+        let pad = 0.06 * (hi - lo).max(1e-12 * hi.abs().max(1.0));
+        (lo - pad)..(hi + pad)
+    };
+    let xs = range(&mut points.iter().map(|p| p.0));
+    let ys = range(&mut points.iter().map(|p| p.1));
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (760, 560)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| err(e.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, ("sans-serif", 18))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(80)
+            .build_cartesian_2d(xs, ys)
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc(first_name)
+            .y_desc(second_name)
+            .label_style(("sans-serif", 13))
+            .light_line_style(WHITE)
+            .bold_line_style(RGBColor(225, 225, 225))
+            .draw()
+            .map_err(|e| err(e.to_string()))?;
+        let colour = COLOURS[1];
+        chart
+            .draw_series(LineSeries::new(
+                points.iter().map(|p| (p.0, p.1)),
+                colour.stroke_width(2),
+            ))
+            .map_err(|e| err(e.to_string()))?;
+        chart
+            .draw_series(points.iter().map(|&(x, y, ok)| {
+                let style = if ok {
+                    colour.filled()
+                } else {
+                    COLOURS[3].filled()
+                };
+                Circle::new((x, y), 4, style)
+            }))
+            .map_err(|e| err(e.to_string()))?;
+        root.present().map_err(|e| err(e.to_string()))?;
+    }
+    Ok(svg.into_bytes())
+}

@@ -256,3 +256,84 @@ pub fn sweep_designs_csv(curves: &[(String, Vec<CaseReport>)]) -> Result<Vec<u8>
     }
     Ok(out)
 }
+
+/// Merge the CSVs of a sweep's shards into the whole sweep's CSV: the same header, each
+/// design's rows (the `design` column) in the order the designs first appear, each in
+/// ascending payload ratio; a row that two shards both hold is refused.
+pub fn merge_sweep_csvs(files: &[std::path::PathBuf]) -> Result<Vec<u8>> {
+    let mut header: Option<String> = None;
+    // design → rows (ratio, line), in first-seen order.
+    let mut groups: Vec<(String, Vec<(f64, String)>)> = Vec::new();
+    for path in files {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
+            path: path.clone(),
+            cause,
+        })?;
+        let mut lines = text.lines();
+        let h = lines.next().unwrap_or_default().to_string();
+        if !h.starts_with("payload_ratio,") || !h.ends_with(",design") {
+            return Err(Error::Invalid {
+                file: Some(file),
+                field: "header".into(),
+                reason: "is not the header of a `linkopt sweep` table".into(),
+            });
+        }
+        if header.get_or_insert_with(|| h.clone()) != &h {
+            return Err(Error::Invalid {
+                file: Some(file),
+                field: "header".into(),
+                reason: "differs from the first shard's".into(),
+            });
+        }
+        for line in lines {
+            let mut reader = csv::ReaderBuilder::new()
+                .has_headers(false)
+                .from_reader(line.as_bytes());
+            let record = reader
+                .records()
+                .next()
+                .and_then(|r| r.ok())
+                .ok_or_else(|| Error::Parse {
+                    file: file.clone(),
+                    message: format!("unreadable row `{line}`"),
+                })?;
+            let ratio: f64 =
+                record
+                    .get(0)
+                    .and_then(|v| v.parse().ok())
+                    .ok_or_else(|| Error::Parse {
+                        file: file.clone(),
+                        message: format!("no payload ratio in `{line}`"),
+                    })?;
+            let design = record.get(record.len() - 1).unwrap_or_default().to_string();
+            let group = match groups.iter().position(|(d, _)| *d == design) {
+                Some(i) => &mut groups[i].1,
+                None => {
+                    groups.push((design, Vec::new()));
+                    &mut groups.last_mut().expect("just pushed").1
+                }
+            };
+            if group.iter().any(|(r, _)| *r == ratio) {
+                return Err(Error::Invalid {
+                    file: Some(file.clone()),
+                    field: "payload_ratio".into(),
+                    reason: format!("{ratio} appears in two shards"),
+                });
+            }
+            group.push((ratio, line.to_string()));
+        }
+    }
+    let mut out = header
+        .ok_or_else(|| Error::argument("merge", "needs at least one shard"))?
+        .into_bytes();
+    out.push(b'\n');
+    for (_, mut rows) in groups {
+        rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (_, line) in rows {
+            out.extend_from_slice(line.as_bytes());
+            out.push(b'\n');
+        }
+    }
+    Ok(out)
+}

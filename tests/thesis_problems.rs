@@ -150,6 +150,10 @@ fn committed_results_are_what_the_code_produces() {
             continue;
         }
         let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+        // Pareto fronts are checked in tests/shards.rs.
+        if dir.join("pareto.json").exists() {
+            continue;
+        }
         let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
         let saved: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(saved["status"], "converged", "{name}");

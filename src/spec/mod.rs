@@ -35,6 +35,25 @@ mod link;
 mod optimise;
 pub use optimise::{ConfigurationKind, MassKind, ObjectiveKind, OptimiseSpec};
 
+/// `[pareto]`: the front between two responses, traced by the ε-constraint method on the
+/// `[optimise]` section's mass budget, bounds and case.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParetoSpec {
+    pub first: ParetoGoal,
+    pub second: ParetoGoal,
+    /// Points on the front, end points included (default 11).
+    pub points: Option<usize>,
+}
+
+/// `{ maximise = "beam_f1_hz" }` or `{ minimise = "tip_deflection_m" }`.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParetoGoal {
+    pub maximise: Option<String>,
+    pub minimise: Option<String>,
+}
+
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemFile {
@@ -45,6 +64,7 @@ pub struct ProblemFile {
     pub payload: Option<PayloadSpec>,
     pub analysis: Option<AnalysisSpec>,
     pub optimise: Option<OptimiseSpec>,
+    pub pareto: Option<ParetoSpec>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -203,6 +223,8 @@ pub struct Problem {
     pub tip_force_n: f64,
     /// The optimisation block, if any (validated when the design problem is built).
     pub optimise: Option<OptimiseSpec>,
+    /// The Pareto study, if any (validated when the front is traced).
+    pub pareto: Option<ParetoSpec>,
     /// What the file says that linkopt accepts but does not act on (shown to the user).
     pub warnings: Vec<String>,
 }
@@ -431,6 +453,7 @@ impl ProblemFile {
             modes,
             tip_force_n,
             optimise: self.optimise,
+            pareto: self.pareto,
             warnings,
         })
     }

@@ -13,6 +13,7 @@ pub mod cases;
 pub mod formulation;
 pub mod multistart;
 pub mod nlp;
+pub mod pareto;
 pub mod response;
 
 pub use cases::{AnalysisCase, CaseAnalysis, Needs};

@@ -9,7 +9,7 @@
 //! number); distinct optima are counted among converged runs whose objectives differ by
 //! more than [`DISTINCT_TOLERANCE`] relative.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// Relative difference of objectives that makes two optima distinct.
 pub const DISTINCT_TOLERANCE: f64 = 1e-6;
@@ -35,7 +35,7 @@ pub fn start_design(file_start: &[f64], reference: &[f64], seed: u64, k: usize) 
 }
 
 /// One start's outcome, as `summary.json` lists it.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct StartOutcome {
     /// 1-based.
     pub start: usize,
@@ -46,10 +46,13 @@ pub struct StartOutcome {
 }
 
 /// The multi-start part of `summary.json`.
-#[derive(Clone, Debug, Serialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct MultiStartSummary {
     pub starts: usize,
     pub seed: u64,
+    /// The share of the starts this run computed (sharded runs only).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub shard: Option<crate::shard::Shard>,
     /// Objective values among converged starts that differ by more than the tolerance.
     pub distinct_optima: usize,
     /// The start (1-based) whose optimum is reported.
@@ -57,7 +60,8 @@ pub struct MultiStartSummary {
     pub outcomes: Vec<StartOutcome>,
 }
 
-/// The index of the best outcome and the number of distinct converged optima.
+/// The index (into `outcomes`) of the best outcome and the number of distinct converged
+/// optima.
 pub fn best_and_distinct(outcomes: &[StartOutcome]) -> (usize, usize) {
     let converged: Vec<&StartOutcome> = outcomes
         .iter()
@@ -75,7 +79,7 @@ pub fn best_and_distinct(outcomes: &[StartOutcome]) -> (usize, usize) {
                 .total_cmp(&b.objective)
                 .then(a.start.cmp(&b.start))
         })
-        .map(|o| o.start - 1)
+        .and_then(|best| outcomes.iter().position(|o| o.start == best.start))
         .unwrap_or(0);
     let mut values: Vec<f64> = converged.iter().map(|o| o.objective).collect();
     values.sort_by(f64::total_cmp);
@@ -90,4 +94,99 @@ pub fn best_and_distinct(outcomes: &[StartOutcome]) -> (usize, usize) {
         }
     }
     (best, distinct)
+}
+
+/// Merge the result sets of a multi-start run's shards (directories): the result set of
+/// the shard that holds the best start, its `summary.json` rewritten with every start's
+/// outcome, exactly as the whole run writes it.
+pub fn merge_multistart(
+    dirs: &[std::path::PathBuf],
+) -> crate::Result<Vec<(&'static str, Vec<u8>)>> {
+    use crate::error::Error;
+    let mut summaries = Vec::new();
+    for dir in dirs {
+        let path = dir.join("summary.json");
+        let text = std::fs::read_to_string(&path).map_err(|cause| Error::Io {
+            path: path.clone(),
+            cause,
+        })?;
+        let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Parse {
+            file: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let ms: MultiStartSummary = value
+            .get("multistart")
+            .cloned()
+            .ok_or_else(|| Error::Invalid {
+                file: Some(path.display().to_string()),
+                field: "multistart".into(),
+                reason: "missing: not the result of a multi-start run".into(),
+            })
+            .and_then(|v| {
+                serde_json::from_value(v).map_err(|e| Error::Parse {
+                    file: path.display().to_string(),
+                    message: e.to_string(),
+                })
+            })?;
+        summaries.push((dir.clone(), value, ms));
+    }
+    let shards: Vec<crate::shard::Shard> = summaries
+        .iter()
+        .map(|(_, _, m)| m.shard.unwrap_or(crate::shard::Shard::WHOLE))
+        .collect();
+    crate::study::pareto::check_shards(&shards)?;
+    let (starts, seed) = (summaries[0].2.starts, summaries[0].2.seed);
+    if summaries.iter().any(|(_, v, m)| {
+        m.starts != starts || m.seed != seed || v.get("problem") != summaries[0].1.get("problem")
+    }) {
+        return Err(Error::argument(
+            "merge",
+            "the directories are shards of different multi-start runs",
+        ));
+    }
+    let mut outcomes: Vec<StartOutcome> = summaries
+        .iter()
+        .flat_map(|(_, _, m)| m.outcomes.iter().cloned())
+        .collect();
+    outcomes.sort_by_key(|o| o.start);
+    if outcomes.iter().map(|o| o.start).collect::<Vec<_>>() != (1..=starts).collect::<Vec<_>>() {
+        return Err(Error::argument(
+            "merge",
+            format!("the shards do not hold each of the {starts} starts once"),
+        ));
+    }
+    let (best, distinct) = best_and_distinct(&outcomes);
+    let best_start = outcomes[best].start;
+    let (dir, mut summary, _) = summaries
+        .into_iter()
+        .find(|(_, _, m)| m.outcomes.iter().any(|o| o.start == best_start))
+        .expect("a shard holds the best start");
+    let merged = MultiStartSummary {
+        starts,
+        seed,
+        shard: None,
+        distinct_optima: distinct,
+        best_start,
+        outcomes,
+    };
+    let object = summary.as_object_mut().expect("summary.json is an object");
+    object.insert("distinct_optima".into(), distinct.into());
+    object.insert("best_start".into(), best_start.into());
+    object.insert(
+        "multistart".into(),
+        serde_json::to_value(&merged).expect("serialisable"),
+    );
+    let mut files = Vec::new();
+    for name in crate::export::RESULT_FILES {
+        let bytes = if name == "summary.json" {
+            crate::io::to_json(&summary).into_bytes()
+        } else {
+            std::fs::read(dir.join(name)).map_err(|cause| Error::Io {
+                path: dir.join(name),
+                cause,
+            })?
+        };
+        files.push((name, bytes));
+    }
+    Ok(files)
 }

@@ -1,0 +1,441 @@
+//! Pareto fronts between two responses by the ε-constraint method.
+//!
+//! The end points are the two single-objective optima: A optimises the first response,
+//! B the second. The second response's values there, s_A and s_B, span the front; the N − 2
+//! interior points optimise the first response subject to the second being no worse than
+//! ε_i, for ε_i equally spaced between s_A and s_B. Each interior run starts from the
+//! blend of the two end designs at its ε's fraction of the way from A to B, so every point
+//! depends only on the end points: the points run in parallel, and any subset of them
+//! (a shard) gives the same rows as the whole front.
+
+use super::formulation::{Constraint, Formulation, Objective, OverCases, Relation, Sense};
+use super::response::Response;
+use crate::error::{Error, Result};
+use crate::optim::SqpSettings;
+use crate::optimise::{optimise_spec, response_value, OptimisedDesign};
+use crate::spec::{ParetoGoal, Problem};
+use rayon::prelude::*;
+
+/// A response with the direction it is optimised in.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Goal {
+    pub response: Response,
+    pub sense: Sense,
+}
+
+impl Goal {
+    fn of(g: &ParetoGoal, field: &str) -> Result<Goal> {
+        match (&g.maximise, &g.minimise) {
+            (Some(r), None) => Ok(Goal {
+                response: Response::parse(r, &format!("{field}.maximise"))?,
+                sense: Sense::Maximise,
+            }),
+            (None, Some(r)) => Ok(Goal {
+                response: Response::parse(r, &format!("{field}.minimise"))?,
+                sense: Sense::Minimise,
+            }),
+            _ => Err(Error::invalid(
+                field,
+                "give exactly one of `maximise` and `minimise`",
+            )),
+        }
+    }
+}
+
+/// A traced front's set-up.
+#[derive(Clone, Debug)]
+pub struct ParetoStudy {
+    pub first: Goal,
+    pub second: Goal,
+    pub points: usize,
+    /// The `[optimise]` formulation whose mass budget, bounds and case the front keeps.
+    pub base: Formulation,
+    pub start_m: Vec<f64>,
+    pub settings: SqpSettings,
+}
+
+/// One point of the front.
+#[derive(Clone, Debug)]
+pub struct ParetoPoint {
+    /// 1-based, from the first response's optimum to the second's.
+    pub point: usize,
+    /// The bound on the second response (`None` at the end points).
+    pub epsilon: Option<f64>,
+    pub design: OptimisedDesign,
+    pub first_value: f64,
+    pub second_value: f64,
+}
+
+impl ParetoStudy {
+    /// The study of the problem's `[pareto]` section.
+    pub fn of(problem: &Problem) -> Result<ParetoStudy> {
+        let in_file = |e: Error| e.in_file(&problem.file);
+        let spec = problem.pareto.as_ref().ok_or_else(|| {
+            in_file(Error::invalid(
+                "pareto",
+                "missing: the file has no [pareto] section",
+            ))
+        })?;
+        let first = Goal::of(&spec.first, "pareto.first").map_err(in_file)?;
+        let second = Goal::of(&spec.second, "pareto.second").map_err(in_file)?;
+        if first.response == second.response {
+            return Err(in_file(Error::invalid(
+                "pareto.second",
+                "must differ from the first response",
+            )));
+        }
+        let points = spec.points.unwrap_or(11);
+        if !(2..=1000).contains(&points) {
+            return Err(in_file(Error::invalid(
+                "pareto.points",
+                format!("must lie in 2 … 1000, got {points}"),
+            )));
+        }
+        let (base, start_m) = problem.design_problem()?;
+        if base.cases.len() != 1 {
+            return Err(in_file(Error::invalid(
+                "optimise.payload_ratios",
+                "a Pareto front is traced for one payload case",
+            )));
+        }
+        let settings = problem
+            .optimise
+            .as_ref()
+            .and_then(|o| o.solver)
+            .unwrap_or_default();
+        let study = ParetoStudy {
+            first,
+            second,
+            points,
+            base,
+            start_m,
+            settings,
+        };
+        // Both end formulations must be valid before anything runs.
+        study.formulation(first, None).validate().map_err(in_file)?;
+        study
+            .formulation(second, None)
+            .validate()
+            .map_err(in_file)?;
+        Ok(study)
+    }
+
+    /// The base formulation optimising `goal`, with the ε-constraint on the second
+    /// response where given.
+    fn formulation(&self, goal: Goal, epsilon: Option<f64>) -> Formulation {
+        let mut f = self.base.clone();
+        f.objective = Objective {
+            response: goal.response,
+            sense: goal.sense,
+            over: OverCases::WorstCase,
+            relative: false,
+        };
+        f.track_mode = false;
+        if let Some(e) = epsilon {
+            f.constraints.push(Constraint {
+                response: self.second.response,
+                relation: match self.second.sense {
+                    Sense::Minimise => Relation::AtMost,
+                    Sense::Maximise => Relation::AtLeast,
+                },
+                bound: e,
+                relative: false,
+                cases: vec![],
+                field: "pareto.second".into(),
+            });
+        }
+        f
+    }
+
+    /// The two end points (the first response's optimum, then the second's).
+    pub fn end_points(&self, problem: &Problem) -> Result<(ParetoPoint, ParetoPoint)> {
+        let mut ends = [self.first, self.second]
+            .par_iter()
+            .map(|&goal| {
+                optimise_spec(
+                    problem,
+                    self.formulation(goal, None),
+                    &self.start_m,
+                    self.settings,
+                    &mut |_| {},
+                )
+            })
+            .collect::<Vec<_>>()
+            .into_iter();
+        let a = ends.next().expect("two ends")?;
+        let b = ends.next().expect("two ends")?;
+        Ok((self.point(1, None, a), self.point(self.points, None, b)))
+    }
+
+    fn point(&self, point: usize, epsilon: Option<f64>, design: OptimisedDesign) -> ParetoPoint {
+        ParetoPoint {
+            point,
+            epsilon,
+            first_value: response_value(&self.first.response, &design.report),
+            second_value: response_value(&self.second.response, &design.report),
+            design,
+        }
+    }
+
+    /// The points `which` (1-based) of the front, in parallel, given its end points;
+    /// `on_done` is called as each finishes.
+    pub fn trace(
+        &self,
+        problem: &Problem,
+        ends: &(ParetoPoint, ParetoPoint),
+        which: &[usize],
+        on_done: &(dyn Fn() + Sync),
+    ) -> Result<Vec<ParetoPoint>> {
+        let (a, b) = ends;
+        let (s_a, s_b) = (a.second_value, b.second_value);
+        let last = self.points;
+        let results: Vec<Result<ParetoPoint>> = which
+            .par_iter()
+            .map(|&i| {
+                let r = if i == 1 {
+                    Ok(a.clone())
+                } else if i == last {
+                    Ok(b.clone())
+                } else {
+                    let t = (i - 1) as f64 / (last - 1) as f64;
+                    let epsilon = s_a + t * (s_b - s_a);
+                    let start: Vec<f64> = a
+                        .design
+                        .design_m
+                        .iter()
+                        .zip(&b.design.design_m)
+                        .map(|(x, y)| (1.0 - t) * x + t * y)
+                        .collect();
+                    optimise_spec(
+                        problem,
+                        self.formulation(self.first, Some(epsilon)),
+                        &start,
+                        self.settings,
+                        &mut |_| {},
+                    )
+                    .map(|d| self.point(i, Some(epsilon), d))
+                };
+                on_done();
+                r
+            })
+            .collect();
+        results.into_iter().collect()
+    }
+}
+
+/// `pareto.csv`: one row per point: point, status, iterations, both responses (named as
+/// in outputs), the ε bound, and the design per element.
+pub fn pareto_csv(study: &ParetoStudy, points: &[ParetoPoint]) -> Result<Vec<u8>> {
+    use crate::io::csv_error;
+    let n = study.base.n_elements();
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = vec![
+        "point".to_string(),
+        "status".to_string(),
+        "iterations".to_string(),
+        study.first.response.name(),
+        study.second.response.name(),
+        "epsilon".to_string(),
+    ];
+    header.extend((1..=n).map(|e| format!("design_m_{e}")));
+    w.write_record(&header).map_err(csv_error)?;
+    for p in points {
+        let mut row = vec![
+            p.point.to_string(),
+            p.design.result.status.as_str().to_string(),
+            p.design.result.effort.iterations.to_string(),
+            format!("{:.12e}", p.first_value),
+            format!("{:.12e}", p.second_value),
+            p.epsilon.map(|e| format!("{e:.12e}")).unwrap_or_default(),
+        ];
+        row.extend(p.design.design_m.iter().map(|x| format!("{x:.12e}")));
+        w.write_record(&row).map_err(csv_error)?;
+    }
+    w.into_inner().map_err(csv_error)
+}
+
+/// `pareto.json`: what the front is of (no clock, so that it is reproducible); a shard
+/// records which share it holds.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize, PartialEq)]
+pub struct ParetoInfo {
+    pub problem: String,
+    pub title: String,
+    pub first: String,
+    pub first_sense: String,
+    pub second: String,
+    pub second_sense: String,
+    pub points: usize,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub shard: Option<crate::shard::Shard>,
+}
+
+/// The names of a Pareto result set, in the order written.
+pub const PARETO_FILES: [&str; 3] = ["pareto.csv", "pareto.svg", "pareto.json"];
+
+fn sense_name(s: Sense) -> String {
+    match s {
+        Sense::Maximise => "maximise".into(),
+        Sense::Minimise => "minimise".into(),
+    }
+}
+
+/// The three files of a front (or of a shard's share of it).
+pub fn pareto_files(
+    problem: &Problem,
+    study: &ParetoStudy,
+    points: &[ParetoPoint],
+    shard: crate::shard::Shard,
+) -> Result<Vec<(&'static str, Vec<u8>)>> {
+    let info = ParetoInfo {
+        problem: problem.file.clone(),
+        title: if problem.title.is_empty() {
+            problem.file.clone()
+        } else {
+            problem.title.clone()
+        },
+        first: study.first.response.name(),
+        first_sense: sense_name(study.first.sense),
+        second: study.second.response.name(),
+        second_sense: sense_name(study.second.sense),
+        points: study.points,
+        shard: (!shard.is_whole()).then_some(shard),
+    };
+    files_of(&info, pareto_csv(study, points)?)
+}
+
+fn files_of(info: &ParetoInfo, csv: Vec<u8>) -> Result<Vec<(&'static str, Vec<u8>)>> {
+    let rows = read_rows(&csv, "pareto.csv")?;
+    let marks: Vec<(f64, f64, bool)> = rows.iter().map(|r| (r.1, r.2, r.3)).collect();
+    let svg = crate::plot::pareto_svg(&info.title, &info.first, &info.second, &marks)?;
+    Ok(vec![
+        (PARETO_FILES[0], csv),
+        (PARETO_FILES[1], svg),
+        (PARETO_FILES[2], crate::io::to_json(info).into_bytes()),
+    ])
+}
+
+/// (point, first, second, converged) of every row of a `pareto.csv`.
+fn read_rows(csv: &[u8], file: &str) -> Result<Vec<(usize, f64, f64, bool)>> {
+    let parse = |m: String| Error::Parse {
+        file: file.to_string(),
+        message: m,
+    };
+    let mut reader = csv::Reader::from_reader(csv);
+    let mut out = Vec::new();
+    for record in reader.records() {
+        let r = record.map_err(|e| parse(e.to_string()))?;
+        let field = |i: usize| {
+            r.get(i)
+                .ok_or_else(|| parse(format!("row {:?} is short", r)))
+        };
+        let point: usize = field(0)?.parse().map_err(|_| parse("bad point".into()))?;
+        let first: f64 = field(3)?
+            .parse()
+            .map_err(|_| parse("bad first value".into()))?;
+        let second: f64 = field(4)?
+            .parse()
+            .map_err(|_| parse("bad second value".into()))?;
+        out.push((point, first, second, field(1)? == "converged"));
+    }
+    Ok(out)
+}
+
+/// Merge the result sets of a front's shards (directories) into the whole front's files:
+/// every point once, in order, from shards of the same study.
+pub fn merge_pareto(dirs: &[std::path::PathBuf]) -> Result<Vec<(&'static str, Vec<u8>)>> {
+    let mut info: Option<ParetoInfo> = None;
+    let mut header: Option<String> = None;
+    let mut rows: Vec<(usize, String)> = Vec::new();
+    let mut shards = Vec::new();
+    for dir in dirs {
+        let read = |name: &str| -> Result<Vec<u8>> {
+            std::fs::read(dir.join(name)).map_err(|cause| Error::Io {
+                path: dir.join(name),
+                cause,
+            })
+        };
+        let json = read("pareto.json")?;
+        let file = dir.join("pareto.json").display().to_string();
+        let mut this: ParetoInfo = serde_json::from_slice(&json).map_err(|e| Error::Parse {
+            file: file.clone(),
+            message: e.to_string(),
+        })?;
+        shards.push(this.shard.take().unwrap_or(crate::shard::Shard::WHOLE));
+        match &info {
+            None => info = Some(this),
+            Some(i) if *i == this => {}
+            Some(_) => {
+                return Err(Error::Invalid {
+                    file: Some(file),
+                    field: "problem".into(),
+                    reason: "is a shard of another front than the first directory's".into(),
+                })
+            }
+        }
+        let csv = String::from_utf8(read("pareto.csv")?).map_err(|e| Error::Parse {
+            file: dir.join("pareto.csv").display().to_string(),
+            message: e.to_string(),
+        })?;
+        let mut lines = csv.lines();
+        let h = lines.next().unwrap_or_default().to_string();
+        if header.get_or_insert_with(|| h.clone()) != &h {
+            return Err(Error::Invalid {
+                file: Some(dir.join("pareto.csv").display().to_string()),
+                field: "header".into(),
+                reason: "differs from the first shard's".into(),
+            });
+        }
+        for line in lines {
+            let point: usize = line
+                .split(',')
+                .next()
+                .and_then(|p| p.parse().ok())
+                .ok_or_else(|| Error::Parse {
+                    file: dir.join("pareto.csv").display().to_string(),
+                    message: format!("no point number in `{line}`"),
+                })?;
+            rows.push((point, line.to_string()));
+        }
+    }
+    let info = info.ok_or_else(|| Error::argument("merge", "needs at least one shard"))?;
+    check_shards(&shards)?;
+    rows.sort_by_key(|r| r.0);
+    let numbers: Vec<usize> = rows.iter().map(|r| r.0).collect();
+    if numbers != (1..=info.points).collect::<Vec<_>>() {
+        return Err(Error::argument(
+            "merge",
+            format!(
+                "the shards hold points {numbers:?}, not each of 1 … {} once",
+                info.points
+            ),
+        ));
+    }
+    let mut csv = header.unwrap_or_default();
+    csv.push('\n');
+    for (_, line) in rows {
+        csv.push_str(&line);
+        csv.push('\n');
+    }
+    files_of(&info, csv.into_bytes())
+}
+
+/// Shards K = 1 … N of one N, each once.
+pub fn check_shards(shards: &[crate::shard::Shard]) -> Result<()> {
+    let count = shards.first().map_or(1, |s| s.count);
+    let mut indices: Vec<usize> = shards.iter().map(|s| s.index).collect();
+    indices.sort_unstable();
+    if shards.iter().any(|s| s.count != count) || indices != (1..=count).collect::<Vec<_>>() {
+        return Err(Error::argument(
+            "merge",
+            format!(
+                "needs shards 1 … N of one split, each once; got {}",
+                shards
+                    .iter()
+                    .map(|s| format!("{}/{}", s.index, s.count))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    Ok(())
+}

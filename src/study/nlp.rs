@@ -401,7 +401,10 @@ impl StudyProblem {
             .sum()
     }
 
-    /// Run every case's analyses at ratios v (cached).
+    /// Run every case's analyses at ratios v (cached). Sequentially: measured on the
+    /// five-case payload-range problem, analysing the cases in parallel (rayon) made the
+    /// run 28 % slower at n = 20 (one analysis takes about 40 µs, less than the threads
+    /// cost), 20 % faster at n = 200 and 23 % slower at n = 1000, where the QP dominates.
     fn analyse(&mut self, v: &[f64]) -> Result<()> {
         if self.analysed_at.as_deref() == Some(v) {
             return Ok(());

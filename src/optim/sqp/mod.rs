@@ -17,20 +17,22 @@
 //! point so that every function enters the QP with unit-size gradients; the problem's
 //! variables are expected to be of unit size (the link design problems use area ratios).
 
-use super::correction::second_order_correction;
+mod finish;
+mod kkt;
+mod line_search;
+mod point;
+
 use super::hessian::{Curvature, HessianKind};
-use super::merit::{max_violation, violation, Merit, Scaling};
+use super::merit::{max_violation, violation, Scaling};
 use super::qp::{QpData, QpSolution, QpSubproblem};
 pub use super::settings::SqpSettings;
 use super::{
     ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
-    Values,
 };
 use crate::error::{Error, Result};
-use argmin::core::{CostFunction, Executor, State, TerminationReason, TerminationStatus};
-use argmin::solver::linesearch::condition::ArmijoCondition;
-use argmin::solver::linesearch::BacktrackingLineSearch;
-use std::cell::{Cell, RefCell};
+use finish::finish;
+use kkt::{measure_kkt, stalled_status};
+use point::Point;
 use std::time::Instant;
 
 /// The SQP solver.
@@ -47,23 +49,6 @@ impl Optimizer for Sqp {
     fn minimise(&self, problem: &mut dyn NlpProblem, x0: &[f64]) -> Result<OptimisationResult> {
         self.run(problem, x0, &mut |_| {})
     }
-}
-
-/// A point with its scaled values and gradients.
-/// How a step was accepted: directly (the full step or its second-order correction), or
-/// by argmin's backtracking line search.
-enum LineSearchOutcome<'a, R> {
-    Direct(Merit<'a>),
-    Searched(R),
-}
-
-struct Point {
-    x: Vec<f64>,
-    values: Values,
-    f: f64,
-    c: Vec<f64>,
-    g: Vec<f64>,
-    jac: Vec<Vec<f64>>,
 }
 
 impl Sqp {
@@ -130,37 +115,10 @@ impl Sqp {
                 .map(|row| 1.0 / inf_norm(row).max(1e-8))
                 .collect(),
         };
-        let make_point = |x: Vec<f64>, values: Values, grads: super::Gradients| -> Point {
-            let f = scaling.objective * values.objective;
-            let c = values
-                .constraints
-                .iter()
-                .zip(&scaling.constraints)
-                .map(|(v, s)| v * s)
-                .collect();
-            let g = grads
-                .objective
-                .iter()
-                .map(|v| v * scaling.objective)
-                .collect();
-            let jac = grads
-                .jacobian
-                .iter()
-                .zip(&scaling.constraints)
-                .map(|(row, s)| row.iter().map(|v| v * s).collect())
-                .collect();
-            Point {
-                x,
-                values,
-                f,
-                c,
-                g,
-                jac,
-            }
-        };
+        let make_point = |x, values, grads| Point::new(x, values, grads, &scaling);
         let mut point = make_point(x, values0, grads0);
         if !point.f.is_finite() || point.c.iter().any(|v| !v.is_finite()) {
-            return Ok(self.finish(
+            return Ok(finish(
                 Status::EvaluationFailed,
                 &point,
                 None,
@@ -305,88 +263,27 @@ impl Sqp {
                 stop!(stalled_status(&sol, &kkt, s));
             }
             let phi0 = point.f + mu * v0;
-            let merit = Merit {
-                problem: RefCell::new(&mut *problem),
-                kinds: &kinds,
-                scaling: &scaling,
-                lower: &lower,
-                upper: &upper,
-                mu,
-                evaluations: Cell::new(0),
-                eval_time: Cell::new(0.0),
-                last: RefCell::new(None),
-            };
-            // The full step first; where the merit function rejects it, the step with its
-            // second-order correction (see `correction`), before any backtracking.
-            let full: Vec<f64> = point.x.iter().zip(d).map(|(x, di)| x + di).collect();
-            let sufficient = |phi: f64| phi <= phi0 + s.armijo * slope;
-            let mut direct: Option<(Vec<f64>, Values)> = None;
-            let phi_full = merit.cost(&full).map_err(argmin_error)?;
-            if sufficient(phi_full) {
-                direct = merit.last.borrow_mut().take();
-            } else if s.second_order_correction {
-                let at_full = merit.last.borrow().clone();
-                if let Some((x_full, v_full)) = at_full {
-                    let c_full: Vec<f64> = v_full
-                        .constraints
-                        .iter()
-                        .zip(&scaling.constraints)
-                        .map(|(v, sc)| v * sc)
-                        .collect();
-                    if let Some(dc) = second_order_correction(
-                        &point.jac, &kinds, &lambda, &c_full, &x_full, &lower, &upper,
-                    ) {
-                        let x_soc: Vec<f64> = x_full.iter().zip(&dc).map(|(x, c)| x + c).collect();
-                        let phi_soc = merit.cost(&x_soc).map_err(argmin_error)?;
-                        if sufficient(phi_soc) {
-                            direct = merit.last.borrow_mut().take();
-                        }
-                    }
-                }
-            }
-            let slope_vector: Vec<f64> = d.iter().map(|v| v * slope / d_norm2).collect();
-            let mut search =
-                BacktrackingLineSearch::new(ArmijoCondition::new(s.armijo).map_err(argmin_error)?)
-                    .rho(0.5)
-                    .map_err(argmin_error)?;
-            use argmin::solver::linesearch::LineSearch;
-            search.search_direction(d.clone());
-            search.initial_step_length(1.0).map_err(argmin_error)?;
-            let x_start = point.x.clone();
-            let outcome = if let Some(found) = direct {
-                *merit.last.borrow_mut() = Some(found);
-                Ok(LineSearchOutcome::Direct(merit))
-            } else {
-                Executor::new(merit, search)
-                    .configure(|state| {
-                        state
-                            .param(x_start)
-                            .gradient(slope_vector)
-                            .cost(phi0)
-                            .max_iters(s.max_backtracks)
-                    })
-                    .run()
-                    .map(LineSearchOutcome::Searched)
-            };
-            let (merit, accepted) = match outcome {
-                Ok(LineSearchOutcome::Direct(merit)) => (Some(merit), true),
-                Ok(LineSearchOutcome::Searched(res)) => {
-                    let accepted = matches!(
-                        res.state().get_termination_status(),
-                        TerminationStatus::Terminated(TerminationReason::SolverConverged)
-                    );
-                    let merit = res.problem.problem.expect("problem returned by argmin");
-                    (Some(merit), accepted)
-                }
-                Err(_) => (None, false),
-            };
-            let Some(merit) = merit else {
+            let searched = line_search::search(
+                &mut *problem,
+                &line_search::Search {
+                    point: &point,
+                    d,
+                    slope,
+                    phi0,
+                    mu,
+                    lambda: &lambda,
+                    kinds: &kinds,
+                    scaling: &scaling,
+                    lower: &lower,
+                    upper: &upper,
+                    settings: s,
+                },
+                &mut effort,
+            )?;
+            let Some((accepted, last)) = searched else {
                 status = Status::LineSearchFailed;
                 break;
             };
-            effort.evaluations += merit.evaluations.get();
-            effort.evaluation_time_s += merit.eval_time.get();
-            let last = merit.last.into_inner();
             let it_alpha;
             // A step too small to change x measurably is no progress either: at the
             // precision of the function values the merit function is flat here.
@@ -464,7 +361,7 @@ impl Sqp {
             last_qp = Some(sol);
             effort.iterations = iteration + 1;
         }
-        Ok(self.finish(
+        Ok(finish(
             status,
             &point,
             last_qp.as_ref(),
@@ -475,125 +372,6 @@ impl Sqp {
             effort,
             start,
         ))
-    }
-
-    #[allow(clippy::too_many_arguments)]
-    fn finish(
-        &self,
-        status: Status,
-        point: &Point,
-        qp: Option<&QpSolution>,
-        scaling: &Scaling,
-        kinds: &[ConstraintKind],
-        kkt: Kkt,
-        history: Vec<Iteration>,
-        mut effort: Effort,
-        start: Instant,
-    ) -> OptimisationResult {
-        effort.wall_time_s = start.elapsed().as_secs_f64();
-        let n = point.x.len();
-        let unscale = |v: f64| v / scaling.objective;
-        let mut multipliers = vec![0.0; kinds.len()];
-        let (mut zl, mut zu) = (vec![0.0; n], vec![0.0; n]);
-        if let Some(q) = qp {
-            let (mut ie, mut ii) = (0, 0);
-            for (i, k) in kinds.iter().enumerate() {
-                let scaled = match k {
-                    ConstraintKind::Equality => {
-                        ie += 1;
-                        q.eq_multipliers[ie - 1]
-                    }
-                    ConstraintKind::Inequality => {
-                        ii += 1;
-                        q.in_multipliers[ii - 1].max(0.0)
-                    }
-                };
-                multipliers[i] = unscale(scaled * scaling.constraints[i]);
-            }
-            zl = q
-                .lower_multipliers
-                .iter()
-                .map(|v| unscale(v.max(0.0)))
-                .collect();
-            zu = q
-                .upper_multipliers
-                .iter()
-                .map(|v| unscale(v.max(0.0)))
-                .collect();
-        }
-        OptimisationResult {
-            status,
-            x: point.x.clone(),
-            objective: point.values.objective,
-            constraints: point.values.constraints.clone(),
-            multipliers,
-            bound_multipliers_lower: zl,
-            bound_multipliers_upper: zu,
-            kkt,
-            max_violation: max_violation(kinds, &point.values.constraints),
-            history,
-            effort,
-        }
-    }
-}
-
-/// The outcome when no step makes progress: infeasible if the QP could not satisfy its
-/// linearised constraints, converged if the point meets the acceptable tolerances (the
-/// merit function is flat at the precision of the function values), else a failed line
-/// search.
-fn stalled_status(sol: &QpSolution, kkt: &Kkt, s: &SqpSettings) -> Status {
-    if sol.elastic_violation > s.feasibility_tolerance {
-        Status::Infeasible
-    } else if acceptable(kkt, s) {
-        Status::Converged
-    } else {
-        Status::LineSearchFailed
-    }
-}
-
-/// Whether the KKT measures meet the acceptable tolerances.
-fn acceptable(kkt: &Kkt, s: &SqpSettings) -> bool {
-    kkt.stationarity <= s.acceptable_tolerance
-        && kkt.complementarity <= s.acceptable_tolerance
-        && kkt.feasibility <= s.feasibility_tolerance
-}
-
-/// KKT measures at `point` with the QP's multipliers.
-fn measure_kkt(
-    point: &Point,
-    lambda: &[f64],
-    sol: &QpSolution,
-    kinds: &[ConstraintKind],
-    lower: &[f64],
-    upper: &[f64],
-) -> Kkt {
-    let n = point.x.len();
-    let mut r = point.g.clone();
-    for (row, l) in point.jac.iter().zip(lambda) {
-        for (ri, ji) in r.iter_mut().zip(row) {
-            *ri += l * ji;
-        }
-    }
-    let mut complementarity: f64 = 0.0;
-    for i in 0..n {
-        let (zl, zu) = (
-            sol.lower_multipliers[i].max(0.0),
-            sol.upper_multipliers[i].max(0.0),
-        );
-        r[i] += zu - zl;
-        complementarity = complementarity
-            .max(zl * (point.x[i] - lower[i]).abs())
-            .max(zu * (upper[i] - point.x[i]).abs());
-    }
-    for ((k, c), l) in kinds.iter().zip(&point.c).zip(lambda) {
-        if *k == ConstraintKind::Inequality {
-            complementarity = complementarity.max((l * c).abs());
-        }
-    }
-    Kkt {
-        stationarity: r.iter().fold(0.0, |m, v| m.max(v.abs())),
-        feasibility: max_violation(kinds, &point.c),
-        complementarity,
     }
 }
 
@@ -609,11 +387,4 @@ fn step_ratio(x: &[f64], x_new: &[f64], d: &[f64]) -> f64 {
     }
     let diff: Vec<f64> = x_new.iter().zip(x).map(|(a, b)| a - b).collect();
     dot(&diff, d) / dd
-}
-
-fn argmin_error(e: argmin::core::Error) -> Error {
-    Error::Numerical {
-        routine: "line search",
-        reason: e.to_string(),
-    }
 }

@@ -1,0 +1,153 @@
+//! The step along the QP direction: the full step, its second-order correction, or
+//! argmin's backtracking line search with the Armijo condition on the ℓ1 merit function.
+
+use super::point::Point;
+use super::SqpSettings;
+use crate::error::{Error, Result};
+use crate::optim::correction::second_order_correction;
+use crate::optim::merit::{Merit, Scaling};
+use crate::optim::{ConstraintKind, Effort, NlpProblem, Values};
+use argmin::core::{CostFunction, Executor, State, TerminationReason, TerminationStatus};
+use argmin::solver::linesearch::condition::ArmijoCondition;
+use argmin::solver::linesearch::BacktrackingLineSearch;
+use std::cell::{Cell, RefCell};
+
+/// What the search needs of the iteration.
+pub(super) struct Search<'a> {
+    pub point: &'a Point,
+    /// The QP step.
+    pub d: &'a [f64],
+    /// The merit function's slope along d (negative).
+    pub slope: f64,
+    /// The merit function at the point.
+    pub phi0: f64,
+    /// The penalty parameter.
+    pub mu: f64,
+    /// The QP's multipliers in the constraint order (for the correction's active set).
+    pub lambda: &'a [f64],
+    pub kinds: &'a [ConstraintKind],
+    pub scaling: &'a Scaling,
+    pub lower: &'a [f64],
+    pub upper: &'a [f64],
+    pub settings: &'a SqpSettings,
+}
+
+/// How a step was accepted: directly (the full step or its second-order correction), or
+/// by argmin's backtracking line search.
+enum LineSearchOutcome<'a, R> {
+    Direct(Merit<'a>),
+    Searched(R),
+}
+
+/// Search along the step: `None` where the line search itself failed, else whether a
+/// point was accepted and the last point evaluated (the accepted one when accepted).
+/// Evaluations and their time are added to `effort`.
+pub(super) fn search(
+    problem: &mut dyn NlpProblem,
+    input: &Search,
+    effort: &mut Effort,
+) -> Result<Option<(bool, Option<(Vec<f64>, Values)>)>> {
+    let Search {
+        point,
+        d,
+        slope,
+        phi0,
+        mu,
+        lambda,
+        kinds,
+        scaling,
+        lower,
+        upper,
+        settings: s,
+    } = *input;
+    let d_norm2: f64 = d.iter().map(|v| v * v).sum();
+    let merit = Merit {
+        problem: RefCell::new(problem),
+        kinds,
+        scaling,
+        lower,
+        upper,
+        mu,
+        evaluations: Cell::new(0),
+        eval_time: Cell::new(0.0),
+        last: RefCell::new(None),
+    };
+    // The full step first; where the merit function rejects it, the step with its
+    // second-order correction (see `correction`), before any backtracking.
+    let full: Vec<f64> = point.x.iter().zip(d).map(|(x, di)| x + di).collect();
+    let sufficient = |phi: f64| phi <= phi0 + s.armijo * slope;
+    let mut direct: Option<(Vec<f64>, Values)> = None;
+    let phi_full = merit.cost(&full).map_err(argmin_error)?;
+    if sufficient(phi_full) {
+        direct = merit.last.borrow_mut().take();
+    } else if s.second_order_correction {
+        let at_full = merit.last.borrow().clone();
+        if let Some((x_full, v_full)) = at_full {
+            let c_full: Vec<f64> = v_full
+                .constraints
+                .iter()
+                .zip(&scaling.constraints)
+                .map(|(v, sc)| v * sc)
+                .collect();
+            if let Some(dc) =
+                second_order_correction(&point.jac, kinds, lambda, &c_full, &x_full, lower, upper)
+            {
+                let x_soc: Vec<f64> = x_full.iter().zip(&dc).map(|(x, c)| x + c).collect();
+                let phi_soc = merit.cost(&x_soc).map_err(argmin_error)?;
+                if sufficient(phi_soc) {
+                    direct = merit.last.borrow_mut().take();
+                }
+            }
+        }
+    }
+    let slope_vector: Vec<f64> = d.iter().map(|v| v * slope / d_norm2).collect();
+    let mut search =
+        BacktrackingLineSearch::new(ArmijoCondition::new(s.armijo).map_err(argmin_error)?)
+            .rho(0.5)
+            .map_err(argmin_error)?;
+    use argmin::solver::linesearch::LineSearch;
+    search.search_direction(d.to_vec());
+    search.initial_step_length(1.0).map_err(argmin_error)?;
+    let x_start = point.x.clone();
+    let outcome = if let Some(found) = direct {
+        *merit.last.borrow_mut() = Some(found);
+        Ok(LineSearchOutcome::Direct(merit))
+    } else {
+        Executor::new(merit, search)
+            .configure(|state| {
+                state
+                    .param(x_start)
+                    .gradient(slope_vector)
+                    .cost(phi0)
+                    .max_iters(s.max_backtracks)
+            })
+            .run()
+            .map(LineSearchOutcome::Searched)
+    };
+    let (merit, accepted) = match outcome {
+        Ok(LineSearchOutcome::Direct(merit)) => (Some(merit), true),
+        Ok(LineSearchOutcome::Searched(res)) => {
+            let accepted = matches!(
+                res.state().get_termination_status(),
+                TerminationStatus::Terminated(TerminationReason::SolverConverged)
+            );
+            let merit = res.problem.problem.expect("problem returned by argmin");
+            (Some(merit), accepted)
+        }
+        Err(_) => (None, false),
+    };
+    let Some(merit) = merit else {
+        return Ok(None);
+    };
+    effort.evaluations += merit.evaluations.get();
+    effort.evaluation_time_s += merit.eval_time.get();
+    let last = merit.last.into_inner();
+    Ok(Some((accepted, last)))
+}
+
+fn argmin_error(e: argmin::core::Error) -> Error {
+    Error::Numerical {
+        routine: "line search",
+        reason: e.to_string(),
+    }
+}

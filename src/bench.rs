@@ -3,7 +3,7 @@
 //! in the same run (one evaluation of the problem's analyses at the start design).
 
 use crate::error::Result;
-use crate::optim::{NlpProblem, OptimisationResult, Sqp};
+use crate::optim::{NlpProblem, OptimisationResult, Optimizer, Sqp};
 use crate::spec::Problem;
 use crate::study::StudyProblem;
 use serde::Serialize;
@@ -21,7 +21,8 @@ pub fn solve(problem: &Problem) -> Result<OptimisationResult> {
     let mut nlp = StudyProblem::new(spec)?;
     let ratios = nlp.ratios_of(&start);
     let x0 = nlp.start_point(&ratios)?;
-    Sqp::new(settings).run(&mut nlp, &x0, &mut |_| {})
+    let optimizer: &dyn Optimizer = &Sqp::new(settings);
+    optimizer.minimise(&mut nlp, &x0, &mut |_| {})
 }
 
 /// Median wall time (s) of one evaluation of values and gradients at the start design.

@@ -3,7 +3,7 @@
 
 use crate::error::Result;
 use crate::fem::Link;
-use crate::optim::{Iteration, OptimisationResult, Sqp, SqpSettings};
+use crate::optim::{Iteration, OptimisationResult, Optimizer, Sqp, SqpSettings};
 use crate::report::{analyse_link, CaseReport};
 use crate::spec::Problem;
 use crate::study::{Formulation, MassRule, OverCases, Response, Sense, StudyProblem};
@@ -176,7 +176,8 @@ pub fn optimise_spec(
     let mut nlp = StudyProblem::new(spec.clone()).map_err(|e| e.in_file(&problem.file))?;
     let start_ratios = nlp.ratios_of(start_m);
     let x0 = nlp.start_point(&start_ratios)?;
-    let result = Sqp::new(settings).run(&mut nlp, &x0, observe)?;
+    let optimizer: &dyn Optimizer = &Sqp::new(settings);
+    let result = optimizer.minimise(&mut nlp, &x0, observe)?;
     let n = nlp.n_elements();
     let design_m = nlp.design_of(&result.x[..n])?;
     let mode_switches = nlp.mode_switches;

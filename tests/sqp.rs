@@ -88,7 +88,7 @@ fn hock_schittkowski_71() {
             },
         };
         let r = Sqp::new(settings)
-            .minimise(&mut p, &[1.0, 5.0, 5.0, 1.0])
+            .minimise(&mut p, &[1.0, 5.0, 5.0, 1.0], &mut |_| {})
             .unwrap();
         assert_eq!(
             r.status,
@@ -133,7 +133,9 @@ fn quadratic_with_linear_equality() {
                 })
             },
         };
-        let r = Sqp::new(settings).minimise(&mut p, &[0.0; 6]).unwrap();
+        let r = Sqp::new(settings)
+            .minimise(&mut p, &[0.0; 6], &mut |_| {})
+            .unwrap();
         assert_eq!(r.status, Status::Converged);
         // x_i = (1 − λ)/a_i with Σ x_i = 1.
         let s: f64 = diag.iter().map(|a| 1.0 / a).sum();
@@ -171,7 +173,9 @@ fn active_bounds_and_an_inactive_constraint() {
                 })
             },
         };
-        let r = Sqp::new(settings).minimise(&mut p, &[0.5; 3]).unwrap();
+        let r = Sqp::new(settings)
+            .minimise(&mut p, &[0.5; 3], &mut |_| {})
+            .unwrap();
         assert_eq!(r.status, Status::Converged);
         for x in &r.x {
             assert!((x - 1.0).abs() < 1e-9);
@@ -205,7 +209,9 @@ fn incompatible_constraints_are_reported_as_infeasible() {
             })
         },
     };
-    let r = Sqp::default().minimise(&mut p, &[0.0]).unwrap();
+    let r = Sqp::default()
+        .minimise(&mut p, &[0.0], &mut |_| {})
+        .unwrap();
     assert_eq!(r.status, Status::Infeasible, "{:?}", r.status);
     assert!(r.max_violation > 0.1);
 }
@@ -234,7 +240,9 @@ fn failed_evaluations_make_the_line_search_back_off() {
             })
         },
     };
-    let r = Sqp::default().minimise(&mut p, &[-8.0]).unwrap();
+    let r = Sqp::default()
+        .minimise(&mut p, &[-8.0], &mut |_| {})
+        .unwrap();
     assert_eq!(r.status, Status::Converged);
     assert!((r.x[0] - 1.0).abs() < 1e-7);
 }
@@ -252,4 +260,73 @@ fn settings_are_validated() {
         ..SqpSettings::default()
     };
     assert!(bad.validate().is_err());
+}
+
+/// A problem that records the points it is asked to accept and to differentiate.
+struct Recording<P> {
+    inner: P,
+    accepted: Vec<Vec<f64>>,
+    differentiated: Vec<Vec<f64>>,
+}
+
+impl<P: NlpProblem> NlpProblem for Recording<P> {
+    fn dimension(&self) -> usize {
+        self.inner.dimension()
+    }
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        self.inner.bounds()
+    }
+    fn constraint_kinds(&self) -> Vec<ConstraintKind> {
+        self.inner.constraint_kinds()
+    }
+    fn values(&mut self, x: &[f64]) -> Result<Values> {
+        self.inner.values(x)
+    }
+    fn gradients(&mut self, x: &[f64]) -> Result<Gradients> {
+        self.differentiated.push(x.to_vec());
+        self.inner.gradients(x)
+    }
+    fn accept(&mut self, x: &[f64]) -> Result<()> {
+        self.accepted.push(x.to_vec());
+        Ok(())
+    }
+}
+
+#[test]
+fn every_iterate_is_accepted_before_its_gradients_are_asked_for() {
+    // min (x0 − 1)² + (x1 − 2)² subject to x0 + x1 ≤ 2: x* = (0.5, 1.5).
+    let inner = Closure {
+        n: 2,
+        lower: vec![-10.0; 2],
+        upper: vec![10.0; 2],
+        kinds: vec![ConstraintKind::Inequality],
+        values: |x: &[f64]| {
+            Ok(Values {
+                objective: (x[0] - 1.0).powi(2) + (x[1] - 2.0).powi(2),
+                constraints: vec![x[0] + x[1] - 2.0],
+            })
+        },
+        gradients: |x: &[f64]| {
+            Ok(Gradients {
+                objective: vec![2.0 * (x[0] - 1.0), 2.0 * (x[1] - 2.0)],
+                jacobian: vec![vec![1.0, 1.0]],
+            })
+        },
+    };
+    let mut p = Recording {
+        inner,
+        accepted: vec![],
+        differentiated: vec![],
+    };
+    let mut observed = 0;
+    let r = Sqp::default()
+        .minimise(&mut p, &[3.0, -4.0], &mut |_| observed += 1)
+        .unwrap();
+    assert_eq!(r.status, Status::Converged);
+    assert!((r.x[0] - 0.5).abs() < 1e-7 && (r.x[1] - 1.5).abs() < 1e-7);
+    // The start and every accepted iterate, each once, and gradients only there.
+    assert_eq!(p.accepted.len(), r.effort.iterations + 1);
+    assert_eq!(p.accepted, p.differentiated);
+    assert_eq!(p.accepted.last().unwrap(), &r.x);
+    assert_eq!(observed, r.history.len());
 }

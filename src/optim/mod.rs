@@ -178,8 +178,15 @@ pub struct OptimisationResult {
     pub effort: Effort,
 }
 
-/// A solver that can be swapped in benchmarks.
+/// An optimiser of [`NlpProblem`]s: what `optimise`, `bench` and the studies call, so that
+/// solvers can be swapped and compared. `observe` sees every iteration; an implementation
+/// calls [`NlpProblem::accept`] at the start point and at every accepted iterate.
 pub trait Optimizer {
     fn name(&self) -> &str;
-    fn minimise(&self, problem: &mut dyn NlpProblem, x0: &[f64]) -> Result<OptimisationResult>;
+    fn minimise(
+        &self,
+        problem: &mut dyn NlpProblem,
+        x0: &[f64],
+        observe: &mut dyn FnMut(&Iteration),
+    ) -> Result<OptimisationResult>;
 }

@@ -12,6 +12,9 @@ use argmin::solver::linesearch::condition::ArmijoCondition;
 use argmin::solver::linesearch::BacktrackingLineSearch;
 use std::cell::{Cell, RefCell};
 
+/// A point the search evaluated, with its values.
+pub(super) type Trial = (Vec<f64>, Values);
+
 /// What the search needs of the iteration.
 pub(super) struct Search<'a> {
     pub point: &'a Point,
@@ -46,7 +49,7 @@ pub(super) fn search(
     problem: &mut dyn NlpProblem,
     input: &Search,
     effort: &mut Effort,
-) -> Result<Option<(bool, Option<(Vec<f64>, Values)>)>> {
+) -> Result<Option<(bool, Option<Trial>)>> {
     let Search {
         point,
         d,

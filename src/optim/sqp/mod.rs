@@ -21,19 +21,28 @@ mod finish;
 mod kkt;
 mod line_search;
 mod point;
+mod step;
 
 use super::hessian::{Curvature, HessianKind};
-use super::merit::{max_violation, violation, Scaling};
-use super::qp::{QpData, QpSolution, QpSubproblem};
+use super::merit::{max_violation, Scaling};
+use super::qp::{QpSolution, QpSubproblem};
 pub use super::settings::SqpSettings;
 use super::{
     ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
+    Values,
 };
 use crate::error::{Error, Result};
 use finish::finish;
 use kkt::{measure_kkt, stalled_status};
 use point::Point;
 use std::time::Instant;
+
+/// Why a run ends at an iterate: with its history row written (the usual case), or
+/// without (the line search itself failed).
+enum Stop {
+    Recorded(Status),
+    Unrecorded(Status),
+}
 
 /// The SQP solver.
 #[derive(Clone, Debug, Default)]
@@ -46,8 +55,13 @@ impl Optimizer for Sqp {
         "sqp-clarabel"
     }
 
-    fn minimise(&self, problem: &mut dyn NlpProblem, x0: &[f64]) -> Result<OptimisationResult> {
-        self.run(problem, x0, &mut |_| {})
+    fn minimise(
+        &self,
+        problem: &mut dyn NlpProblem,
+        x0: &[f64],
+        observe: &mut dyn FnMut(&Iteration),
+    ) -> Result<OptimisationResult> {
+        self.run(problem, x0, observe)
     }
 }
 
@@ -149,64 +163,24 @@ impl Sqp {
 
         for iteration in 0..s.max_iterations {
             effort.iterations = iteration;
-            let limit = |i: usize| move_limit * point.x[i].abs().max(1e-3 * (upper[i] - lower[i]));
-            let step_lower: Vec<f64> = (0..n)
-                .map(|i| {
-                    let l = lower[i] - point.x[i];
-                    if curved[i] {
-                        l.max(-limit(i))
-                    } else {
-                        l
-                    }
-                })
-                .collect();
-            let step_upper: Vec<f64> = (0..n)
-                .map(|i| {
-                    let u = upper[i] - point.x[i];
-                    if curved[i] {
-                        u.min(limit(i))
-                    } else {
-                        u
-                    }
-                })
-                .collect();
-            let rows = |idx: &[usize]| -> (Vec<f64>, Vec<Vec<f64>>) {
-                (
-                    idx.iter().map(|&i| point.c[i]).collect(),
-                    idx.iter().map(|&i| point.jac[i].clone()).collect(),
-                )
-            };
-            let (ce, je) = rows(&eq);
-            let (ci, ji) = rows(&ineq);
-            let t = Instant::now();
-            let data = QpData {
-                curvature: &curvature,
-                gradient: &point.g,
-                eq_values: &ce,
-                eq_jacobian: &je,
-                in_values: &ci,
-                in_jacobian: &ji,
-                step_lower: &step_lower,
-                step_upper: &step_upper,
-                elastic_penalty: s.elastic_penalty,
-            };
-            let sol = qp.solve(&data)?;
-            effort.qp_time_s += t.elapsed().as_secs_f64();
-            effort.qp_solves += 1;
+            let (step_lower, step_upper) =
+                step::step_box(&point.x, &lower, &upper, &curved, move_limit);
+            let sol = step::solve_qp(
+                &mut qp,
+                &curvature,
+                &point,
+                (&eq, &ineq),
+                (&step_lower, &step_upper),
+                s.elastic_penalty,
+                &mut effort,
+            )?;
             let qp_ok = matches!(
                 sol.status,
                 clarabel::solver::SolverStatus::Solved
                     | clarabel::solver::SolverStatus::AlmostSolved
             );
 
-            // Multipliers in the constraint order.
-            let mut lambda = vec![0.0; kinds.len()];
-            for (k, &i) in eq.iter().enumerate() {
-                lambda[i] = sol.eq_multipliers[k];
-            }
-            for (k, &i) in ineq.iter().enumerate() {
-                lambda[i] = sol.in_multipliers[k].max(0.0);
-            }
+            let lambda = step::multipliers(kinds.len(), &eq, &ineq, &sol);
             kkt = measure_kkt(&point, &lambda, &sol, &kinds, &lower, &upper);
             let record = |step: f64, evaluations: usize, mu: f64| Iteration {
                 iteration,
@@ -219,94 +193,88 @@ impl Sqp {
                 penalty: mu,
                 evaluations,
             };
-            // End the run at this iterate with `$status`, recording its last row.
-            macro_rules! stop {
-                ($status:expr) => {{
-                    status = $status;
+            // The step to the next iterate, or the status the run ends with here.
+            let next: std::result::Result<(Vec<f64>, Values, f64), Stop> = 'step: {
+                if !qp_ok {
+                    break 'step Err(Stop::Recorded(Status::QpFailed));
+                }
+                if kkt.stationarity <= s.tolerance
+                    && kkt.complementarity <= s.tolerance
+                    && kkt.feasibility <= s.feasibility_tolerance
+                {
+                    break 'step Err(Stop::Recorded(Status::Converged));
+                }
+                // Penalty parameter: never decreased, so the merit stays the same function
+                // between iterations once it is large enough.
+                let lambda_max = lambda.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+                mu = mu.max(1.1 * lambda_max + 1e-3);
+                let d = &sol.step;
+                let (slope, v0) = step::merit_slope(&point, d, &kinds, mu);
+                if slope >= 0.0 || dot(d, d) == 0.0 {
+                    // No descent: at this accuracy the point is as good as the QP can tell.
+                    break 'step Err(Stop::Recorded(stalled_status(&sol, &kkt, s)));
+                }
+                let searched = line_search::search(
+                    &mut *problem,
+                    &line_search::Search {
+                        point: &point,
+                        d,
+                        slope,
+                        phi0: point.f + mu * v0,
+                        mu,
+                        lambda: &lambda,
+                        kinds: &kinds,
+                        scaling: &scaling,
+                        lower: &lower,
+                        upper: &upper,
+                        settings: s,
+                    },
+                    &mut effort,
+                )?;
+                let Some((accepted, last)) = searched else {
+                    break 'step Err(Stop::Unrecorded(Status::LineSearchFailed));
+                };
+                // A step too small to change x measurably is no progress either: at the
+                // precision of the function values the merit function is flat here.
+                let negligible = |x: &[f64]| {
+                    x.iter()
+                        .zip(&point.x)
+                        .all(|(a, b)| (a - b).abs() <= 1e-13 * (1.0 + b.abs()))
+                };
+                match (accepted, last) {
+                    (true, Some((x, v))) if !negligible(&x) => {
+                        let alpha = step_ratio(&point.x, &x, d);
+                        Ok((x, v, alpha))
+                    }
+                    _ => Err(Stop::Recorded(stalled_status(&sol, &kkt, s))),
+                }
+            };
+            let (new_x, new_values, it_alpha) = match next {
+                Ok(step) => step,
+                Err(Stop::Recorded(st)) => {
+                    // End the run at this iterate, recording its last row.
+                    status = st;
                     let it = record(0.0, effort.evaluations, mu);
                     observe(&it);
                     history.push(it);
                     last_qp = Some(sol);
                     break;
-                }};
-            }
-            if !qp_ok {
-                stop!(Status::QpFailed);
-            }
-            if kkt.stationarity <= s.tolerance
-                && kkt.complementarity <= s.tolerance
-                && kkt.feasibility <= s.feasibility_tolerance
-            {
-                stop!(Status::Converged);
-            }
-
-            // Penalty parameter: never decreased, so the merit stays the same function
-            // between iterations once it is large enough.
-            let lambda_max = lambda.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-            mu = mu.max(1.1 * lambda_max + 1e-3);
-            let d = &sol.step;
-            let v0 = violation(&kinds, &point.c);
-            // The violation the step removes, from the linearised constraints at d (the QP's
-            // elastic slacks carry interior-point noise of its tolerance, which would
-            // otherwise decide the sign of a tiny slope).
-            let linearised: Vec<f64> = point
-                .c
-                .iter()
-                .zip(&point.jac)
-                .map(|(c, row)| c + dot(row, d))
-                .collect();
-            let v_lin = violation(&kinds, &linearised);
-            let slope = dot(&point.g, d) - mu * (v0 - v_lin).max(0.0);
-            let d_norm2 = dot(d, d);
-            if slope >= 0.0 || d_norm2 == 0.0 {
-                // No descent: at this accuracy the point is as good as the QP can tell.
-                stop!(stalled_status(&sol, &kkt, s));
-            }
-            let phi0 = point.f + mu * v0;
-            let searched = line_search::search(
-                &mut *problem,
-                &line_search::Search {
-                    point: &point,
-                    d,
-                    slope,
-                    phi0,
-                    mu,
-                    lambda: &lambda,
-                    kinds: &kinds,
-                    scaling: &scaling,
-                    lower: &lower,
-                    upper: &upper,
-                    settings: s,
-                },
-                &mut effort,
-            )?;
-            let Some((accepted, last)) = searched else {
-                status = Status::LineSearchFailed;
-                break;
-            };
-            let it_alpha;
-            // A step too small to change x measurably is no progress either: at the
-            // precision of the function values the merit function is flat here.
-            let negligible = |x: &[f64]| {
-                x.iter()
-                    .zip(&point.x)
-                    .all(|(a, b)| (a - b).abs() <= 1e-13 * (1.0 + b.abs()))
-            };
-            let (new_x, new_values) = match (accepted, last) {
-                (true, Some((x, v))) if !negligible(&x) => {
-                    it_alpha = step_ratio(&point.x, &x, d);
-                    (x, v)
                 }
-                _ => stop!(stalled_status(&sol, &kkt, s)),
+                Err(Stop::Unrecorded(st)) => {
+                    status = st;
+                    break;
+                }
             };
+            let d = &sol.step;
             // Adapt the move limit like a trust-region radius.
-            let hit_limit = (0..n).any(|i| {
-                curved[i]
-                    && ((d[i] - step_lower[i]).abs() <= 1e-12 * (1.0 + d[i].abs())
-                        && step_lower[i] > lower[i] - point.x[i]
-                        || (d[i] - step_upper[i]).abs() <= 1e-12 * (1.0 + d[i].abs())
-                            && step_upper[i] < upper[i] - point.x[i])
-            });
+            let hit_limit = step::hit_move_limit(
+                d,
+                &point.x,
+                (&step_lower, &step_upper),
+                &lower,
+                &upper,
+                &curved,
+            );
             if it_alpha < 0.999 {
                 move_limit = (0.5 * move_limit).max(1e-4);
             } else if hit_limit {
@@ -332,29 +300,7 @@ impl Sqp {
             };
             let new_point = make_point(new_x, new_values, grads);
             // Damped BFGS on the change of the Lagrangian gradient (same multipliers).
-            let lag = |p: &Point| -> Vec<f64> {
-                let mut g = p.g.clone();
-                for (row, l) in p.jac.iter().zip(&lambda) {
-                    for (gi, ri) in g.iter_mut().zip(row) {
-                        *gi += l * ri;
-                    }
-                }
-                g
-            };
-            let (g_new, g_old) = (lag(&new_point), lag(&point));
-            // Secant pair on the curved variables only.
-            let step: Vec<f64> = (0..n)
-                .map(|i| {
-                    if curved[i] {
-                        new_point.x[i] - point.x[i]
-                    } else {
-                        0.0
-                    }
-                })
-                .collect();
-            let y: Vec<f64> = (0..n)
-                .map(|i| if curved[i] { g_new[i] - g_old[i] } else { 0.0 })
-                .collect();
+            let (step, y) = step::secant_pair(&point, &new_point, &lambda, &curved);
             curvature.update(&step, &y, first_update);
             first_update = false;
             point = new_point;

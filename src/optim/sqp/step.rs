@@ -1,0 +1,176 @@
+//! The pieces of one SQP iteration: the move-limited step box, the QP solve, the
+//! multipliers, the merit function's slope along the step and the secant pair of the
+//! curvature update.
+
+use super::point::Point;
+use crate::error::Result;
+use crate::optim::hessian::Curvature;
+use crate::optim::merit::violation;
+use crate::optim::qp::{QpData, QpSolution, QpSubproblem};
+use crate::optim::{ConstraintKind, Effort};
+use std::time::Instant;
+
+/// Bounds on the step d: the variable bounds, and for curved variables the move limit
+/// (a fraction of the variable's magnitude, at least 1e-3 of its range).
+pub(super) fn step_box(
+    x: &[f64],
+    lower: &[f64],
+    upper: &[f64],
+    curved: &[bool],
+    move_limit: f64,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = x.len();
+    let limit = |i: usize| move_limit * x[i].abs().max(1e-3 * (upper[i] - lower[i]));
+    let step_lower = (0..n)
+        .map(|i| {
+            let l = lower[i] - x[i];
+            if curved[i] {
+                l.max(-limit(i))
+            } else {
+                l
+            }
+        })
+        .collect();
+    let step_upper = (0..n)
+        .map(|i| {
+            let u = upper[i] - x[i];
+            if curved[i] {
+                u.min(limit(i))
+            } else {
+                u
+            }
+        })
+        .collect();
+    (step_lower, step_upper)
+}
+
+/// Whether the step stopped at the move limit (not at a variable bound) anywhere.
+pub(super) fn hit_move_limit(
+    d: &[f64],
+    x: &[f64],
+    (step_lower, step_upper): (&[f64], &[f64]),
+    lower: &[f64],
+    upper: &[f64],
+    curved: &[bool],
+) -> bool {
+    (0..d.len()).any(|i| {
+        curved[i]
+            && ((d[i] - step_lower[i]).abs() <= 1e-12 * (1.0 + d[i].abs())
+                && step_lower[i] > lower[i] - x[i]
+                || (d[i] - step_upper[i]).abs() <= 1e-12 * (1.0 + d[i].abs())
+                    && step_upper[i] < upper[i] - x[i])
+    })
+}
+
+/// The QP at `point` with curvature `curvature`, over the step box; its time and count
+/// go to `effort`.
+pub(super) fn solve_qp(
+    qp: &mut QpSubproblem,
+    curvature: &Curvature,
+    point: &Point,
+    (eq, ineq): (&[usize], &[usize]),
+    (step_lower, step_upper): (&[f64], &[f64]),
+    elastic_penalty: f64,
+    effort: &mut Effort,
+) -> Result<QpSolution> {
+    let rows = |idx: &[usize]| -> (Vec<f64>, Vec<Vec<f64>>) {
+        (
+            idx.iter().map(|&i| point.c[i]).collect(),
+            idx.iter().map(|&i| point.jac[i].clone()).collect(),
+        )
+    };
+    let (ce, je) = rows(eq);
+    let (ci, ji) = rows(ineq);
+    let t = Instant::now();
+    let data = QpData {
+        curvature,
+        gradient: &point.g,
+        eq_values: &ce,
+        eq_jacobian: &je,
+        in_values: &ci,
+        in_jacobian: &ji,
+        step_lower,
+        step_upper,
+        elastic_penalty,
+    };
+    let sol = qp.solve(&data)?;
+    effort.qp_time_s += t.elapsed().as_secs_f64();
+    effort.qp_solves += 1;
+    Ok(sol)
+}
+
+/// The QP's multipliers in the constraint order (inequalities' clipped at 0).
+pub(super) fn multipliers(
+    n_constraints: usize,
+    eq: &[usize],
+    ineq: &[usize],
+    sol: &QpSolution,
+) -> Vec<f64> {
+    let mut lambda = vec![0.0; n_constraints];
+    for (k, &i) in eq.iter().enumerate() {
+        lambda[i] = sol.eq_multipliers[k];
+    }
+    for (k, &i) in ineq.iter().enumerate() {
+        lambda[i] = sol.in_multipliers[k].max(0.0);
+    }
+    lambda
+}
+
+/// The ℓ1 merit function's slope along d, D = ∇fᵀd − μ(v(x) − v_lin(d)), and the
+/// violation v(x). The violation the step removes is taken from the linearised
+/// constraints at d: the QP's elastic slacks carry interior-point noise of its tolerance,
+/// which would otherwise decide the sign of a tiny slope.
+pub(super) fn merit_slope(
+    point: &Point,
+    d: &[f64],
+    kinds: &[ConstraintKind],
+    mu: f64,
+) -> (f64, f64) {
+    let v0 = violation(kinds, &point.c);
+    let linearised: Vec<f64> = point
+        .c
+        .iter()
+        .zip(&point.jac)
+        .map(|(c, row)| c + dot(row, d))
+        .collect();
+    let v_lin = violation(kinds, &linearised);
+    (dot(&point.g, d) - mu * (v0 - v_lin).max(0.0), v0)
+}
+
+/// The secant pair (s, y) of the curvature update on the curved variables: the step and
+/// the change of the Lagrangian gradient with the same multipliers.
+pub(super) fn secant_pair(
+    point: &Point,
+    new_point: &Point,
+    lambda: &[f64],
+    curved: &[bool],
+) -> (Vec<f64>, Vec<f64>) {
+    let lag = |p: &Point| -> Vec<f64> {
+        let mut g = p.g.clone();
+        for (row, l) in p.jac.iter().zip(lambda) {
+            for (gi, ri) in g.iter_mut().zip(row) {
+                *gi += l * ri;
+            }
+        }
+        g
+    };
+    let (g_new, g_old) = (lag(new_point), lag(point));
+    let n = point.x.len();
+    let step = (0..n)
+        .map(|i| {
+            if curved[i] {
+                new_point.x[i] - point.x[i]
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let y = (0..n)
+        .map(|i| if curved[i] { g_new[i] - g_old[i] } else { 0.0 })
+        .collect();
+    (step, y)
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}

@@ -186,7 +186,7 @@ fn committed_results_are_what_the_code_produces() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 16);
+    assert_eq!(checked, 18);
 }
 
 #[test]

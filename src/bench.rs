@@ -12,17 +12,38 @@ use std::time::Instant;
 /// The optimiser alone on a problem: build the design problem, pick the start point, run
 /// the SQP (what `wall_time_s` in `summary.json` times, plus the set-up).
 pub fn solve(problem: &Problem) -> Result<OptimisationResult> {
-    let (spec, start) = problem.design_problem()?;
     let settings = problem
         .optimise
         .as_ref()
         .and_then(|o| o.solver)
         .unwrap_or_default();
+    solve_with(problem, &Sqp::new(settings))
+}
+
+/// As [`solve`] with another optimiser on the same problem object and start point.
+pub fn solve_with(problem: &Problem, optimizer: &dyn Optimizer) -> Result<OptimisationResult> {
+    let (spec, start) = problem.design_problem()?;
     let mut nlp = StudyProblem::new(spec)?;
     let ratios = nlp.ratios_of(&start);
     let x0 = nlp.start_point(&ratios)?;
-    let optimizer: &dyn Optimizer = &Sqp::new(settings);
     optimizer.minimise(&mut nlp, &x0, &mut |_| {})
+}
+
+/// Largest problem (variables) the comparison with SLSQP runs on: its least-squares
+/// subproblem is dense, O(n³) per iteration.
+pub const SLSQP_MAX_ELEMENTS: usize = 200;
+
+/// The reference run of the `slsqp` crate on the same problem, timed like linkopt's SQP.
+#[derive(Clone, Debug, Serialize)]
+pub struct ReferenceRun {
+    pub solver: String,
+    pub status: String,
+    pub median_time_s: f64,
+    pub iterations: usize,
+    pub evaluations: usize,
+    /// The objective as the program states it (scaled, lower is better).
+    pub objective: f64,
+    pub max_violation: f64,
 }
 
 /// Median wall time (s) of one evaluation of values and gradients at the start design.
@@ -73,6 +94,16 @@ pub struct BenchRow {
     /// median_time_s / baseline_evaluation_s.
     pub time_in_evaluations: f64,
     pub qp_time_share: f64,
+    /// linkopt's program objective (scaled, lower is better).
+    pub objective: f64,
+    pub max_violation: f64,
+    /// SLSQP on the same problem object in the same run (up to [`SLSQP_MAX_ELEMENTS`]).
+    pub slsqp: Option<ReferenceRun>,
+    /// median_time_s / slsqp.median_time_s.
+    pub time_ratio_to_slsqp: Option<f64>,
+    /// (objective − slsqp objective) / |slsqp objective|: negative where linkopt's SQP
+    /// found the better point.
+    pub objective_gap_to_slsqp: Option<f64>,
 }
 
 /// Benchmark `problem` (named `name` in the report) at its own element count or at
@@ -104,6 +135,29 @@ pub fn bench_problem(
     let r = last.expect("at least one run");
     let median_time_s = median(&mut times);
     let baseline = evaluation_baseline(&problem, 5)?;
+    let slsqp = if problem.link.n_elements() <= SLSQP_MAX_ELEMENTS {
+        let optimizer = crate::optim::adapters::Slsqp::default();
+        let mut times = Vec::with_capacity(repeats);
+        let mut last = None;
+        for _ in 0..repeats {
+            let t = Instant::now();
+            let run = solve_with(&problem, &optimizer)?;
+            times.push(t.elapsed().as_secs_f64());
+            last = Some(run);
+        }
+        let run = last.expect("at least one run");
+        Some(ReferenceRun {
+            solver: optimizer.name().to_string(),
+            status: run.status.as_str().to_string(),
+            median_time_s: median(&mut times),
+            iterations: run.effort.iterations,
+            evaluations: run.effort.evaluations,
+            objective: run.objective,
+            max_violation: run.max_violation,
+        })
+    } else {
+        None
+    };
     Ok(BenchRow {
         problem: name.to_string(),
         n_elements: problem.link.n_elements(),
@@ -115,6 +169,13 @@ pub fn bench_problem(
         baseline_evaluation_s: baseline,
         time_in_evaluations: median_time_s / baseline,
         qp_time_share: r.effort.qp_time_s / r.effort.wall_time_s,
+        objective: r.objective,
+        max_violation: r.max_violation,
+        time_ratio_to_slsqp: slsqp.as_ref().map(|s| median_time_s / s.median_time_s),
+        objective_gap_to_slsqp: slsqp
+            .as_ref()
+            .map(|s| (r.objective - s.objective) / s.objective.abs().max(1e-300)),
+        slsqp,
     })
 }
 

@@ -585,19 +585,45 @@ fn bench(
     }
     let mut rows = Vec::new();
     println!(
-        "{:<42} {:>5} {:>9} {:>12} {:>5} {:>6} {:>12} {:>8}",
-        "problem", "n", "status", "median (ms)", "iter", "evals", "1 eval (ms)", "ratio"
+        "{:<42} {:>5} {:>9} {:>12} {:>5} {:>6} {:>12} {:>8}   {:>9} {:>12} {:>5} {:>8} {:>9}",
+        "problem",
+        "n",
+        "status",
+        "median (ms)",
+        "iter",
+        "evals",
+        "1 eval (ms)",
+        "ratio",
+        "slsqp",
+        "median (ms)",
+        "iter",
+        "vs slsqp",
+        "obj. gap"
     );
+    let short = |status: &str| -> String {
+        if status == "converged" {
+            "ok".to_string()
+        } else {
+            status.to_string()
+        }
+    };
     let print = |r: &linkopt::bench::BenchRow| {
+        let reference = match &r.slsqp {
+            Some(s) => format!(
+                "{:>9} {:>12.3} {:>5} {:>8.2} {:>9.1e}",
+                short(&s.status),
+                s.median_time_s * 1e3,
+                s.iterations,
+                r.time_ratio_to_slsqp.unwrap_or(f64::NAN),
+                r.objective_gap_to_slsqp.unwrap_or(f64::NAN)
+            ),
+            None => format!("{:>9}", "-"),
+        };
         println!(
-            "{:<42} {:>5} {:>9} {:>12.3} {:>5} {:>6} {:>12.4} {:>8.1}",
+            "{:<42} {:>5} {:>9} {:>12.3} {:>5} {:>6} {:>12.4} {:>8.1}   {reference}",
             r.problem,
             r.n_elements,
-            if r.status == "converged" {
-                "ok"
-            } else {
-                r.status.as_str()
-            },
+            short(&r.status),
             r.median_time_s * 1e3,
             r.iterations,
             r.evaluations,

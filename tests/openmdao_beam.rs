@@ -23,7 +23,10 @@ fn closed_form(n: usize, width: f64, volume: f64, lower: f64) -> (Vec<f64>, f64)
     let mut at_bound = vec![false; n];
     loop {
         let shape: Vec<f64> = a.iter().map(|ae| (ae / l).powf(0.25)).collect();
-        let fixed: f64 = (0..n).filter(|&e| at_bound[e]).map(|_| width * l * lower).sum();
+        let fixed: f64 = (0..n)
+            .filter(|&e| at_bound[e])
+            .map(|_| width * l * lower)
+            .sum();
         let free: f64 = (0..n)
             .filter(|&e| !at_bound[e])
             .map(|e| width * l * shape[e])

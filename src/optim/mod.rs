@@ -11,6 +11,7 @@
 //! that a line search pays only for values. An evaluation may fail (an `Err`); the solver
 //! then treats the point as unacceptable and backtracks instead of aborting.
 
+pub mod adapters;
 mod correction;
 pub mod hessian;
 mod merit;

@@ -110,7 +110,9 @@ pub(super) fn search(
             .map_err(argmin_error)?;
     use argmin::solver::linesearch::LineSearch;
     search.search_direction(d.to_vec());
-    search.initial_step_length(1.0).map_err(argmin_error)?;
+    // The full step was evaluated (and rejected) above: backtracking starts at its first
+    // reduction instead of evaluating it again.
+    search.initial_step_length(0.5).map_err(argmin_error)?;
     let x_start = point.x.clone();
     let outcome = if let Some(found) = direct {
         *merit.last.borrow_mut() = Some(found);

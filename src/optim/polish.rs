@@ -21,7 +21,7 @@ use nalgebra::{DMatrix, DVector};
 
 /// The polished solution, or `None` when the active-set solve is not consistent.
 pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
-    if sol.elastic_violation > 1e-5 {
+    if sol.elastic_violation > 1e-3 {
         return None;
     }
     let n = data.gradient.len();

@@ -119,14 +119,15 @@ impl QpSubproblem {
     /// serve when polishing fails. Near convergence the QP's optimal value is tiny (of the
     /// order of the squared step), so the tight absolute gap tolerance is far below it.
     fn settings(tight: bool) -> DefaultSettings<f64> {
-        let (gap_abs, rel) = if tight { (1e-14, 1e-9) } else { (1e-7, 1e-5) };
+        let (gap_abs, rel) = if tight { (1e-14, 1e-9) } else { (1e-5, 1e-3) };
         DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
             .tol_gap_abs(gap_abs)
             .tol_gap_rel(rel)
             .tol_feas(rel)
-            .tol_ktratio(if tight { 1e-8 } else { 1e-4 })
+            .tol_ktratio(if tight { 1e-8 } else { 1e-2 })
+            .max_step_fraction(if tight { 0.99 } else { 0.999 })
             .max_iter(100)
             // Iterative refinement of the KKT solves buys accuracy the polish supplies
             // anyway; without it a loose solve is about a quarter faster (measured on the

@@ -5,7 +5,7 @@ use super::point::Point;
 use super::SqpSettings;
 use crate::error::{Error, Result};
 use crate::optim::correction::second_order_correction;
-use crate::optim::merit::{Merit, Scaling};
+use crate::optim::merit::{violation, Merit, Scaling};
 use crate::optim::{ConstraintKind, Effort, NlpProblem, Values};
 use argmin::core::{CostFunction, Executor, State, TerminationReason, TerminationStatus};
 use argmin::solver::linesearch::condition::ArmijoCondition;
@@ -92,9 +92,20 @@ pub(super) fn search(
                 .zip(&scaling.constraints)
                 .map(|(v, sc)| v * sc)
                 .collect();
-            if let Some(dc) =
+            // Only the Maratos signature calls for it: the full step worsened the
+            // violation. Where the objective alone rejects the step (a poor curvature
+            // model) a correction costs an evaluation and gains nothing: max f1 at 500
+            // elements took 273 evaluations with it tried on every rejected step, 193 with
+            // this test and 122 without any correction, while min-mass-f1-40hz needs it
+            // (300 iterations unconverged without, 172 with this test; 239 when it is
+            // also confined to nearly feasible points).
+            let worsened = violation(kinds, &c_full) > violation(kinds, &point.c);
+            let correction = if worsened {
                 second_order_correction(&point.jac, kinds, lambda, &c_full, &x_full, lower, upper)
-            {
+            } else {
+                None
+            };
+            if let Some(dc) = correction {
                 let x_soc: Vec<f64> = x_full.iter().zip(&dc).map(|(x, c)| x + c).collect();
                 let phi_soc = merit.cost(&x_soc).map_err(argmin_error)?;
                 if sufficient(phi_soc) {

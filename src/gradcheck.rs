@@ -72,16 +72,10 @@ pub fn validate_options(link: &Link, step: f64, spread: f64) -> Result<()> {
 
 /// A design within ±`spread` of the problem's, from a fixed pseudo-random sequence.
 pub fn perturbed_design(link: &Link, spread: f64, seed: u64) -> Vec<f64> {
-    let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+    let mut rng = crate::rng::XorShift::new(seed);
     link.design
         .iter()
-        .map(|&x| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
-            x * (1.0 + spread * (2.0 * u - 1.0))
-        })
+        .map(|&x| x * (1.0 + spread * (2.0 * rng.unit() - 1.0)))
         .collect()
 }
 

@@ -19,18 +19,10 @@ pub fn start_design(file_start: &[f64], reference: &[f64], seed: u64, k: usize) 
     if k == 1 {
         return file_start.to_vec();
     }
-    let mut s = (seed ^ (k as u64).wrapping_mul(0xD1B5_4A32_D192_ED03))
-        .wrapping_mul(0x9E37_79B9_7F4A_7C15)
-        | 1;
+    let mut rng = crate::rng::XorShift::new(seed ^ (k as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
     reference
         .iter()
-        .map(|&x| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            let u = (s >> 11) as f64 / (1u64 << 53) as f64;
-            x * (0.4 + 1.4 * u)
-        })
+        .map(|&x| x * (0.4 + 1.4 * rng.unit()))
         .collect()
 }
 

@@ -35,7 +35,7 @@ pub struct OptimiseSpec {
     /// Short form: mode number (1-based): the frequency to maximise, or the lower mode of
     /// the bandwidth f_{k+1} − f_k.
     pub mode: Option<usize>,
-    /// Short form: µ = payload mass / M (M: the mass of the [link] as given).
+    /// Short form: µ = payload mass / M (M: the mass of the `[link]` as given).
     pub payload_ratio: Option<f64>,
     /// General form: the response to maximise or to minimise.
     pub maximise: Option<String>,

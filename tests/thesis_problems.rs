@@ -202,10 +202,12 @@ fn mode_tracking_by_shape() {
     let rel =
         (tracked.report.beam_frequencies_hz[0] / plain.report.beam_frequencies_hz[0] - 1.0).abs();
     assert!(rel < 1e-9, "{rel}");
-    // Maximising the sorted third frequency passes through mode crossings, which the
-    // summary reports.
+    // Maximising the sorted third frequency changes the third mode's shape a great deal
+    // (a three-element neck forms), but a beam's k-th mode keeps its k − 1 nodes
+    // (Sturm-Liouville), so sorted modes never exchange identity: no switch is reported,
+    // although consecutive shapes may differ by MAC < 0.8 after a long step.
     let (_, f3) = run("thesis-3.7.5-max-f3");
-    assert!(f3.mode_switches > 0);
+    assert_eq!(f3.mode_switches, 0);
     assert_eq!(f3.goal_mode, Some(3));
 }
 

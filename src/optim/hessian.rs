@@ -68,6 +68,25 @@ impl Curvature {
         }
     }
 
+    /// D B D for the diagonal D = diag(`d`): the model in variables x of a model learnt in
+    /// variables y with dy/dx = d.
+    pub fn scaled(&self, d: &[f64]) -> Curvature {
+        match self {
+            Curvature::Dense(b) => {
+                let mut m = b.clone();
+                for i in 0..m.nrows() {
+                    for j in 0..m.ncols() {
+                        m[(i, j)] *= d[i] * d[j];
+                    }
+                }
+                Curvature::Dense(m)
+            }
+            Curvature::Diagonal(v) => {
+                Curvature::Diagonal(v.iter().zip(d).map(|(b, di)| b * di * di).collect())
+            }
+        }
+    }
+
     pub fn is_dense(&self) -> bool {
         matches!(self, Curvature::Dense(_))
     }

@@ -69,6 +69,11 @@ pub trait NlpProblem {
     fn linear_variables(&self) -> Vec<bool> {
         vec![false; self.dimension()]
     }
+    /// Positive variables whose curvature is better learnt in their square root (area
+    /// ratios, whose square roots are diameter ratios); by default none.
+    fn sqrt_variables(&self) -> Vec<bool> {
+        vec![false; self.dimension()]
+    }
 }
 
 /// How an optimisation run ended.

@@ -119,7 +119,7 @@ impl QpSubproblem {
     /// serve when polishing fails. Near convergence the QP's optimal value is tiny (of the
     /// order of the squared step), so the tight absolute gap tolerance is far below it.
     fn settings(tight: bool) -> DefaultSettings<f64> {
-        let (gap_abs, rel) = if tight { (1e-14, 1e-9) } else { (1e-5, 1e-3) };
+        let (gap_abs, rel) = if tight { (1e-15, 1e-11) } else { (1e-5, 1e-3) };
         DefaultSettingsBuilder::default()
             .verbose(false)
             .presolve_enable(false)
@@ -221,20 +221,22 @@ impl QpSubproblem {
                 "does not match the QP's structure",
             ));
         }
+        // A consistent polish is a certificate of optimality for the convex QP (primal
+        // feasible, stationary on its active set, multipliers of the right sign), whatever
+        // the interior-point status that suggested the active set.
+        let certified = |p: QpSolution, route| QpSolution {
+            status: clarabel::solver::SolverStatus::Solved,
+            route,
+            ..p
+        };
         let loose = self.solve_ipm(data, false)?;
         if let Some(p) = super::polish::polish(data, &loose) {
-            return Ok(QpSolution {
-                route: "polished",
-                ..p
-            });
+            return Ok(certified(p, "polished"));
         }
         let mut tight = self.solve_ipm(data, true)?;
         tight.iterations += loose.iterations;
         Ok(match super::polish::polish(data, &tight) {
-            Some(p) => QpSolution {
-                route: "tight+polished",
-                ..p
-            },
+            Some(p) => certified(p, "tight+polished"),
             None => QpSolution {
                 route: "tight",
                 ..tight

@@ -34,6 +34,9 @@ pub struct SqpSettings {
     /// Try the step with a second-order correction before backtracking where the merit
     /// function rejects the full step (see `optim::correction`).
     pub second_order_correction: bool,
+    /// Learn the curvature in the square roots of the variables the problem names (the
+    /// area ratios: diameter-like variables), see `NlpProblem::sqrt_variables`.
+    pub sqrt_curvature: bool,
 }
 
 impl Default for SqpSettings {
@@ -50,6 +53,7 @@ impl Default for SqpSettings {
             elastic_penalty: 1e2,
             move_limit: 0.5,
             second_order_correction: true,
+            sqrt_curvature: true,
         }
     }
 }

@@ -89,7 +89,8 @@ pub struct StudyProblem {
     /// Shape (nodal coordinates) of the objective's mode on the first case at the last
     /// accepted design.
     goal_shape: Option<Vec<f64>>,
-    /// Times the objective's mode changed identity between accepted designs (MAC < 0.8).
+    /// Times the objective's mode changed identity between accepted designs (its previous
+    /// shape matching another mode better, MAC < 0.8 with its own).
     pub mode_switches: usize,
     /// The uniform (reference) link's value of every response the formulation uses, per
     /// case: (response, case, value).
@@ -551,9 +552,18 @@ impl StudyProblem {
             k
         };
         let (system, modes) = self.analyses[0].modal(c);
-        let shape = modes.elastic_shapes()[j].clone();
+        let shapes = modes.elastic_shapes();
+        let shape = shapes[j].clone();
         if let Some(previous) = &self.goal_shape {
-            if mac(system, previous, &shape) < 0.8 {
+            // The mode changed identity when the previous goal shape now matches another
+            // mode better than the goal's, and matches the goal's poorly (MAC < 0.8): a long
+            // step may change the goal mode's shape without any crossing.
+            let own = mac(system, previous, &shape);
+            let other = (0..shapes.len())
+                .filter(|&i| i != j)
+                .map(|i| mac(system, previous, &shapes[i]))
+                .fold(0.0, f64::max);
+            if own < 0.8 && other > own {
                 self.mode_switches += 1;
             }
         }
@@ -593,6 +603,14 @@ impl NlpProblem for StudyProblem {
     fn linear_variables(&self) -> Vec<bool> {
         let mut v = vec![false; self.n_elements()];
         v.resize(self.dimension(), true);
+        v
+    }
+
+    /// The area ratios: frequencies and deflections are closer to quadratic in the
+    /// diameter-like √v than in v.
+    fn sqrt_variables(&self) -> Vec<bool> {
+        let mut v = vec![true; self.n_elements()];
+        v.resize(self.dimension(), false);
         v
     }
 

@@ -151,6 +151,28 @@ impl Sqp {
             HessianKind::Diagonal => false,
         };
         let curved: Vec<bool> = problem.linear_variables().iter().map(|l| !l).collect();
+        // The curvature is learnt in y = √x for the problem's square-root variables (and
+        // y = x for the others) and used in x as D B_y D, D = dy/dx = 1/(2√x).
+        let sqrt_vars = problem.sqrt_variables();
+        let use_sqrt = s.sqrt_curvature && sqrt_vars.iter().any(|&b| b);
+        let dy_dx = |x: &[f64]| -> Vec<f64> {
+            x.iter()
+                .zip(&sqrt_vars)
+                .map(|(&v, &sq)| {
+                    if use_sqrt && sq {
+                        0.5 / v.max(1e-300).sqrt()
+                    } else {
+                        1.0
+                    }
+                })
+                .collect()
+        };
+        let to_y = |x: &[f64]| -> Vec<f64> {
+            x.iter()
+                .zip(&sqrt_vars)
+                .map(|(&v, &sq)| if use_sqrt && sq { v.max(0.0).sqrt() } else { v })
+                .collect()
+        };
         let mut curvature = Curvature::identity_on(&curved, dense);
         let mut first_update = true;
         let mut move_limit = s.move_limit;
@@ -167,7 +189,11 @@ impl Sqp {
                 step::step_box(&point.x, &lower, &upper, &curved, move_limit);
             let sol = step::solve_qp(
                 &mut qp,
-                &curvature,
+                &if use_sqrt {
+                    curvature.scaled(&dy_dx(&point.x))
+                } else {
+                    curvature.clone()
+                },
                 &point,
                 (&eq, &ineq),
                 (&step_lower, &step_upper),
@@ -300,7 +326,11 @@ impl Sqp {
             };
             let new_point = make_point(new_x, new_values, grads);
             // Damped BFGS on the change of the Lagrangian gradient (same multipliers).
-            let (step, y) = step::secant_pair(&point, &new_point, &lambda, &curved);
+            let (step, y) = if use_sqrt {
+                step::secant_pair_in(&point, &new_point, &lambda, &curved, &to_y, &dy_dx)
+            } else {
+                step::secant_pair(&point, &new_point, &lambda, &curved)
+            };
             curvature.update(&step, &y, first_update);
             first_update = false;
             point = new_point;

@@ -171,6 +171,38 @@ pub(super) fn secant_pair(
     (step, y)
 }
 
+/// The secant pair in variables y(x) with dy/dx = `dy_dx(x)` (diagonal): s = y(x₊) − y(x)
+/// and the change of the Lagrangian gradient with respect to y, ∇_y L = ∇_x L / (dy/dx).
+pub(super) fn secant_pair_in(
+    point: &Point,
+    new_point: &Point,
+    lambda: &[f64],
+    curved: &[bool],
+    to_y: &dyn Fn(&[f64]) -> Vec<f64>,
+    dy_dx: &dyn Fn(&[f64]) -> Vec<f64>,
+) -> (Vec<f64>, Vec<f64>) {
+    let lag = |p: &Point| -> Vec<f64> {
+        let mut g = p.g.clone();
+        for (row, l) in p.jac.iter().zip(lambda) {
+            for (gi, ri) in g.iter_mut().zip(row) {
+                *gi += l * ri;
+            }
+        }
+        let d = dy_dx(&p.x);
+        g.iter().zip(&d).map(|(a, b)| a / b).collect()
+    };
+    let (g_new, g_old) = (lag(new_point), lag(point));
+    let (y_new, y_old) = (to_y(&new_point.x), to_y(&point.x));
+    let n = point.x.len();
+    let step = (0..n)
+        .map(|i| if curved[i] { y_new[i] - y_old[i] } else { 0.0 })
+        .collect();
+    let y = (0..n)
+        .map(|i| if curved[i] { g_new[i] - g_old[i] } else { 0.0 })
+        .collect();
+    (step, y)
+}
+
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

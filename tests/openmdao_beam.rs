@@ -72,3 +72,25 @@ fn the_optimiser_finds_the_closed_form_optimum() {
         assert!((d.report.mass_kg - 0.01).abs() <= 1e-14);
     }
 }
+
+#[test]
+fn the_optimality_criteria_update_reaches_the_same_optimum() {
+    use linkopt::optim::adapters::OptimalityCriteria;
+    use linkopt::optim::Optimizer;
+    let p = Problem::from_path(Path::new("problems/openmdao-beam-50.toml")).unwrap();
+    let oc = OptimalityCriteria::default();
+    let r = linkopt::bench::solve_with(&p, &oc).unwrap();
+    assert_eq!(oc.name(), "optimality-criteria");
+    assert_eq!(r.status, Status::Converged);
+    // The program's objective is the compliance over the uniform link's (40 000).
+    let (_, c) = closed_form(50, 0.1, 0.01, 0.01);
+    assert!(
+        (r.objective * 4e4 - c).abs() <= 1e-8 * c,
+        "{} vs {c}",
+        r.objective * 4e4
+    );
+    assert!(r.max_violation <= 1e-12);
+    // It refuses a problem outside its reach (the bound form of a frequency objective).
+    let f1 = Problem::from_path(Path::new("problems/thesis-prob2-max-beam-f1.toml")).unwrap();
+    assert!(linkopt::bench::solve_with(&f1, &oc).is_err());
+}

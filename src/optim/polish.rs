@@ -15,6 +15,7 @@
 //! consistent: free variables inside their bounds, inactive constraints satisfied and all
 //! multipliers of the right sign; otherwise the interior-point solution is kept.
 
+use super::dot;
 use super::hessian::Curvature;
 use super::qp::{QpData, QpSolution};
 use nalgebra::{DMatrix, DVector};
@@ -268,8 +269,4 @@ fn solve_small(k: DMatrix<f64>, rhs: DVector<f64>) -> Option<DVector<f64>> {
         return Some(rhs);
     }
     k.lu().solve(&rhs)
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

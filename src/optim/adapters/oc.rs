@@ -10,10 +10,11 @@
 //! limit m a fraction of x_e). It is the classic update for minimum compliance, whose
 //! optimum gives every element off its bounds the same compliance per volume.
 
+use super::{result_without_multipliers, start};
 use crate::error::{Error, Result};
 use crate::optim::merit::max_violation;
 use crate::optim::{
-    ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
+    dot, ConstraintKind, Effort, Iteration, NlpProblem, OptimisationResult, Optimizer, Status,
 };
 use std::time::Instant;
 
@@ -51,9 +52,9 @@ impl Optimizer for OptimalityCriteria {
         x0: &[f64],
         observe: &mut dyn FnMut(&Iteration),
     ) -> Result<OptimisationResult> {
-        let start = Instant::now();
-        let kinds = problem.constraint_kinds();
-        let n = problem.dimension();
+        let started = Instant::now();
+        let (kinds, bounds, mut x) = start(&*problem, x0)?;
+        let n = x.len();
         if kinds.len() != 1 || problem.linear_variables().iter().any(|&l| l) {
             return Err(Error::invalid(
                 "optimizer",
@@ -61,9 +62,7 @@ impl Optimizer for OptimalityCriteria {
                  auxiliary variables (a compliance or deflection objective at a mass budget)",
             ));
         }
-        let (lower, upper) = problem.bounds();
         let mut effort = Effort::default();
-        let mut x: Vec<f64> = (0..n).map(|i| x0[i].clamp(lower[i], upper[i])).collect();
         let mut values = problem.values(&x)?;
         effort.evaluations += 1;
         // The constraint aᵀx − b (linear): its gradient and offset from the start.
@@ -90,7 +89,8 @@ impl Optimizer for OptimalityCriteria {
                         let ratio = (-g[e]).max(0.0) / (lambda * a[e]);
                         let step = x[e] * ratio.powf(self.damping);
                         let m = self.move_limit * x[e];
-                        step.clamp(x[e] - m, x[e] + m).clamp(lower[e], upper[e])
+                        step.clamp(x[e] - m, x[e] + m)
+                            .clamp(bounds[e].0, bounds[e].1)
                     })
                     .collect()
             };
@@ -143,27 +143,9 @@ impl Optimizer for OptimalityCriteria {
                 break;
             }
         }
-        effort.wall_time_s = start.elapsed().as_secs_f64();
-        Ok(OptimisationResult {
-            status,
-            objective: values.objective,
-            max_violation: max_violation(&kinds, &values.constraints),
-            constraints: values.constraints.clone(),
-            multipliers: vec![f64::NAN],
-            bound_multipliers_lower: vec![],
-            bound_multipliers_upper: vec![],
-            kkt: Kkt {
-                stationarity: f64::NAN,
-                feasibility: max_violation(&kinds, &values.constraints),
-                complementarity: f64::NAN,
-            },
-            x,
-            history,
-            effort,
-        })
+        effort.wall_time_s = started.elapsed().as_secs_f64();
+        Ok(result_without_multipliers(
+            status, x, values, &kinds, history, effort,
+        ))
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -9,12 +9,9 @@
 //! mode tracking by shape sees more points than under linkopt's SQP. SLSQP reports no
 //! multipliers, so the KKT error of its result is not measured (NaN).
 
-use crate::error::{Error, Result};
-use crate::optim::merit::max_violation;
-use crate::optim::{
-    ConstraintKind, Effort, Gradients, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer,
-    Status, Values,
-};
+use super::{final_row, inequality_rows, result_without_multipliers, start, Evaluations};
+use crate::error::Result;
+use crate::optim::{Iteration, NlpProblem, OptimisationResult, Optimizer, Status};
 use std::cell::RefCell;
 use std::time::Instant;
 
@@ -39,69 +36,27 @@ impl Default for Slsqp {
     }
 }
 
-/// The problem with the evaluation at the last point kept.
-struct Cached<'a> {
-    problem: &'a mut dyn NlpProblem,
-    values: Option<(Vec<f64>, Values)>,
-    gradients: Option<(Vec<f64>, Gradients)>,
-    effort: Effort,
-    failed: bool,
-}
-
-impl Cached<'_> {
-    fn values(&mut self, x: &[f64]) -> Option<&Values> {
-        if self.values.as_ref().is_none_or(|(at, _)| at != x) {
-            let t = Instant::now();
-            let v = self.problem.values(x);
-            self.effort.evaluation_time_s += t.elapsed().as_secs_f64();
-            self.effort.evaluations += 1;
-            match v {
-                Ok(v) => self.values = Some((x.to_vec(), v)),
-                Err(_) => {
-                    self.failed = true;
-                    return None;
-                }
-            }
+/// Constraint `i` (of the problem's) with sign `sign`, and its gradient.
+fn constraint(
+    e: &mut Evaluations,
+    x: &[f64],
+    grad: Option<&mut [f64]>,
+    i: usize,
+    sign: f64,
+) -> f64 {
+    let Some(v) = e.values(x).map(|v| v.constraints[i]) else {
+        return f64::NAN;
+    };
+    if let Some(g) = grad {
+        match e.gradients(x) {
+            Some(j) => g
+                .iter_mut()
+                .zip(&j.jacobian[i])
+                .for_each(|(a, b)| *a = sign * b),
+            None => return f64::NAN,
         }
-        self.values.as_ref().map(|(_, v)| v)
     }
-
-    fn gradients(&mut self, x: &[f64]) -> Option<&Gradients> {
-        if self.gradients.as_ref().is_none_or(|(at, _)| at != x) {
-            let t = Instant::now();
-            let g = self
-                .problem
-                .accept(x)
-                .and_then(|_| self.problem.gradients(x));
-            self.effort.evaluation_time_s += t.elapsed().as_secs_f64();
-            self.effort.gradient_evaluations += 1;
-            match g {
-                Ok(g) => self.gradients = Some((x.to_vec(), g)),
-                Err(_) => {
-                    self.failed = true;
-                    return None;
-                }
-            }
-        }
-        self.gradients.as_ref().map(|(_, g)| g)
-    }
-
-    /// Constraint `i` (of the problem's) with sign `sign`, and its gradient.
-    fn constraint(&mut self, x: &[f64], grad: Option<&mut [f64]>, i: usize, sign: f64) -> f64 {
-        let Some(v) = self.values(x).map(|v| v.constraints[i]) else {
-            return f64::NAN;
-        };
-        if let Some(g) = grad {
-            match self.gradients(x) {
-                Some(j) => g
-                    .iter_mut()
-                    .zip(&j.jacobian[i])
-                    .for_each(|(a, b)| *a = sign * b),
-                None => return f64::NAN,
-            }
-        }
-        sign * v
-    }
+    sign * v
 }
 
 impl Optimizer for Slsqp {
@@ -115,32 +70,9 @@ impl Optimizer for Slsqp {
         x0: &[f64],
         observe: &mut dyn FnMut(&Iteration),
     ) -> Result<OptimisationResult> {
-        let start = Instant::now();
-        let kinds = problem.constraint_kinds();
-        let (lower, upper) = problem.bounds();
-        if x0.len() != problem.dimension() {
-            return Err(Error::invalid(
-                "x0",
-                format!(
-                    "has {} entries for {} variables",
-                    x0.len(),
-                    problem.dimension()
-                ),
-            ));
-        }
-        let bounds: Vec<(f64, f64)> = lower.iter().cloned().zip(upper.iter().cloned()).collect();
-        let x: Vec<f64> = x0
-            .iter()
-            .zip(&bounds)
-            .map(|(v, (l, u))| v.clamp(*l, *u))
-            .collect();
-        let cache = RefCell::new(Cached {
-            problem,
-            values: None,
-            gradients: None,
-            effort: Effort::default(),
-            failed: false,
-        });
+        let started = Instant::now();
+        let (kinds, bounds, x) = start(&*problem, x0)?;
+        let cache = RefCell::new(Evaluations::new(problem));
         let objective = |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
             let mut c = cache.borrow_mut();
             let Some(f) = c.values(x).map(|v| v.objective) else {
@@ -154,20 +86,13 @@ impl Optimizer for Slsqp {
             }
             f
         };
-        // Inequalities as they are; each equality as a pair.
-        let mut rows: Vec<(usize, f64)> = Vec::new();
-        for (i, k) in kinds.iter().enumerate() {
-            rows.push((i, 1.0));
-            if *k == ConstraintKind::Equality {
-                rows.push((i, -1.0));
-            }
-        }
+        let rows = inequality_rows(&kinds);
         let constraints: Vec<Box<Callback>> = rows
             .iter()
             .map(|&(i, sign)| {
                 let cache = &cache;
                 Box::new(move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| {
-                    cache.borrow_mut().constraint(x, g, i, sign)
+                    constraint(&mut cache.borrow_mut(), x, g, i, sign)
                 }) as Box<Callback>
             })
             .collect();
@@ -198,44 +123,19 @@ impl Optimizer for Slsqp {
         } else {
             status
         };
-        let values = cache
-            .values(&x_opt)
-            .cloned()
-            .ok_or_else(|| Error::Numerical {
-                routine: "slsqp",
-                reason: "the final point could not be evaluated".into(),
-            })?;
+        let values = cache.final_values(&x_opt, "slsqp")?;
         let mut effort = cache.effort;
         effort.iterations = effort.gradient_evaluations;
-        effort.wall_time_s = start.elapsed().as_secs_f64();
-        let it = Iteration {
-            iteration: effort.iterations,
-            objective: values.objective,
-            max_violation: max_violation(&kinds, &values.constraints),
-            kkt_error: f64::NAN,
-            step_length: 0.0,
-            qp_status: "slsqp".into(),
-            qp_iterations: 0,
-            penalty: 0.0,
-            evaluations: effort.evaluations,
-        };
+        effort.wall_time_s = started.elapsed().as_secs_f64();
+        let it = final_row(self.name(), &values, &kinds, &effort);
         observe(&it);
-        Ok(OptimisationResult {
+        Ok(result_without_multipliers(
             status,
-            x: x_opt,
-            objective: values.objective,
-            max_violation: it.max_violation,
-            constraints: values.constraints.clone(),
-            multipliers: vec![f64::NAN; kinds.len()],
-            bound_multipliers_lower: vec![],
-            bound_multipliers_upper: vec![],
-            kkt: Kkt {
-                stationarity: f64::NAN,
-                feasibility: it.max_violation,
-                complementarity: f64::NAN,
-            },
-            history: vec![it],
+            x_opt,
+            values,
+            &kinds,
+            vec![it],
             effort,
-        })
+        ))
     }
 }

@@ -28,7 +28,7 @@ use super::merit::{max_violation, Scaling};
 use super::qp::{QpSolution, QpSubproblem};
 pub use super::settings::SqpSettings;
 use super::{
-    ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
+    dot, ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
     Values,
 };
 use crate::error::{Error, Result};
@@ -349,10 +349,6 @@ impl Sqp {
             start,
         ))
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// The step length α with x_new ≈ x + α d.

@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::optim::hessian::Curvature;
 use crate::optim::merit::violation;
 use crate::optim::qp::{QpData, QpSolution, QpSubproblem};
-use crate::optim::{ConstraintKind, Effort};
+use crate::optim::{dot, ConstraintKind, Effort};
 use std::time::Instant;
 
 /// Bounds on the step d: the variable bounds, and for curved variables the move limit
@@ -201,8 +201,4 @@ pub(super) fn secant_pair_in(
         .map(|i| if curved[i] { g_new[i] - g_old[i] } else { 0.0 })
         .collect();
     (step, y)
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

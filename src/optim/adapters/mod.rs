@@ -87,11 +87,11 @@ impl<'a> Evaluations<'a> {
     }
 }
 
+/// What every adapter starts from: the constraint kinds, the bounds as pairs, and x0.
+type Start = (Vec<ConstraintKind>, Vec<(f64, f64)>, Vec<f64>);
+
 /// The constraint kinds, the bounds as pairs and `x0` clamped into them.
-fn start(
-    problem: &dyn NlpProblem,
-    x0: &[f64],
-) -> Result<(Vec<ConstraintKind>, Vec<(f64, f64)>, Vec<f64>)> {
+fn start(problem: &dyn NlpProblem, x0: &[f64]) -> Result<Start> {
     let kinds = problem.constraint_kinds();
     let (lower, upper) = problem.bounds();
     if x0.len() != problem.dimension() {

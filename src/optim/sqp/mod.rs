@@ -152,7 +152,8 @@ impl Sqp {
         };
         let curved: Vec<bool> = problem.linear_variables().iter().map(|l| !l).collect();
         // The curvature is learnt in y = √x for the problem's square-root variables (and
-        // y = x for the others) and used in x as D B_y D, D = dy/dx = 1/(2√x).
+        // y = x, D = 1 for the others and when the setting is off) and used in x as
+        // D B_y D, D = dy/dx = 1/(2√x).
         let sqrt_vars = problem.sqrt_variables();
         let use_sqrt = s.sqrt_curvature && sqrt_vars.iter().any(|&b| b);
         let dy_dx = |x: &[f64]| -> Vec<f64> {
@@ -189,11 +190,7 @@ impl Sqp {
                 step::step_box(&point.x, &lower, &upper, &curved, move_limit);
             let sol = step::solve_qp(
                 &mut qp,
-                &if use_sqrt {
-                    curvature.scaled(&dy_dx(&point.x))
-                } else {
-                    curvature.clone()
-                },
+                &curvature.scaled(&dy_dx(&point.x)),
                 &point,
                 (&eq, &ineq),
                 (&step_lower, &step_upper),
@@ -326,11 +323,7 @@ impl Sqp {
             };
             let new_point = make_point(new_x, new_values, grads);
             // Damped BFGS on the change of the Lagrangian gradient (same multipliers).
-            let (step, y) = if use_sqrt {
-                step::secant_pair_in(&point, &new_point, &lambda, &curved, &to_y, &dy_dx)
-            } else {
-                step::secant_pair(&point, &new_point, &lambda, &curved)
-            };
+            let (step, y) = step::secant_pair(&point, &new_point, &lambda, &curved, &to_y, &dy_dx);
             curvature.update(&step, &y, first_update);
             first_update = false;
             point = new_point;

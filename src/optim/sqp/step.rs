@@ -137,43 +137,10 @@ pub(super) fn merit_slope(
     (dot(&point.g, d) - mu * (v0 - v_lin).max(0.0), v0)
 }
 
-/// The secant pair (s, y) of the curvature update on the curved variables: the step and
-/// the change of the Lagrangian gradient with the same multipliers.
+/// The secant pair (s, y) of the curvature update on the curved variables, in variables
+/// y(x) with dy/dx = `dy_dx(x)` (diagonal): s = y(x₊) − y(x) and the change of the
+/// Lagrangian gradient (same multipliers) with respect to y, ∇_y L = ∇_x L / (dy/dx).
 pub(super) fn secant_pair(
-    point: &Point,
-    new_point: &Point,
-    lambda: &[f64],
-    curved: &[bool],
-) -> (Vec<f64>, Vec<f64>) {
-    let lag = |p: &Point| -> Vec<f64> {
-        let mut g = p.g.clone();
-        for (row, l) in p.jac.iter().zip(lambda) {
-            for (gi, ri) in g.iter_mut().zip(row) {
-                *gi += l * ri;
-            }
-        }
-        g
-    };
-    let (g_new, g_old) = (lag(new_point), lag(point));
-    let n = point.x.len();
-    let step = (0..n)
-        .map(|i| {
-            if curved[i] {
-                new_point.x[i] - point.x[i]
-            } else {
-                0.0
-            }
-        })
-        .collect();
-    let y = (0..n)
-        .map(|i| if curved[i] { g_new[i] - g_old[i] } else { 0.0 })
-        .collect();
-    (step, y)
-}
-
-/// The secant pair in variables y(x) with dy/dx = `dy_dx(x)` (diagonal): s = y(x₊) − y(x)
-/// and the change of the Lagrangian gradient with respect to y, ∇_y L = ∇_x L / (dy/dx).
-pub(super) fn secant_pair_in(
     point: &Point,
     new_point: &Point,
     lambda: &[f64],

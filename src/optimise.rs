@@ -47,41 +47,9 @@ pub fn start_outside_bounds(spec: &Formulation, start_m: &[f64]) -> Vec<usize> {
         .collect()
 }
 
-/// The value of a response in a case report (which must hold the modes it needs).
+/// The value of a response in a case report (NaN for a mode the report does not hold).
 pub fn response_value(response: &Response, r: &CaseReport) -> f64 {
-    let freqs = |c: crate::study::Configuration| -> &[f64] {
-        match c {
-            crate::study::Configuration::Beam => &r.beam_frequencies_hz,
-            crate::study::Configuration::System => {
-                r.system_frequencies_hz.as_deref().unwrap_or(&[])
-            }
-        }
-    };
-    let at = |f: &[f64], k: usize| f.get(k - 1).copied().unwrap_or(f64::NAN);
-    match *response {
-        Response::Mass => r.mass_kg,
-        Response::Frequency {
-            configuration,
-            mode,
-        } => at(freqs(configuration), mode),
-        Response::Bandwidth {
-            configuration,
-            lower_mode,
-        } => {
-            let f = freqs(configuration);
-            at(f, lower_mode + 1) - at(f, lower_mode)
-        }
-        Response::FrequencyRatio {
-            configuration,
-            upper,
-            lower,
-        } => {
-            let f = freqs(configuration);
-            at(f, upper) / at(f, lower)
-        }
-        Response::TipDeflection => r.tip_deflection_m,
-        Response::Compliance => r.tip_force_n * r.tip_deflection_m,
-    }
+    response.value(r)
 }
 
 /// Name of the objective as `summary.json` reports it: the first files' names for one

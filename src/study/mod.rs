@@ -19,4 +19,4 @@ pub mod response;
 pub use cases::{AnalysisCase, CaseAnalysis, Needs};
 pub use formulation::{Constraint, Formulation, MassRule, Objective, OverCases, Relation, Sense};
 pub use nlp::StudyProblem;
-pub use response::{Configuration, Response};
+pub use response::{Analysed, Configuration, Response};

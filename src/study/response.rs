@@ -20,6 +20,51 @@ use super::cases::CaseAnalysis;
 use crate::error::{Error, Result};
 use crate::sensitivity::{frequency_gradient, tip_deflection_gradient};
 
+/// What a response's value is read from: the analyses of a case, during an optimisation
+/// ([`CaseAnalysis`]) or in a report ([`crate::report::CaseReport`]).
+pub trait Analysed {
+    fn link_mass_kg(&self) -> f64;
+    /// Elastic frequencies (Hz) of a configuration, ascending (empty where not analysed).
+    fn frequencies_hz(&self, c: Configuration) -> Vec<f64>;
+    /// Static tip deflection under the tip force, m.
+    fn tip_deflection_m(&self) -> f64;
+    /// Compliance fᵀu of the tip force, J.
+    fn compliance_j(&self) -> f64;
+}
+
+impl Analysed for CaseAnalysis {
+    fn link_mass_kg(&self) -> f64 {
+        self.link_mass_kg
+    }
+    fn frequencies_hz(&self, c: Configuration) -> Vec<f64> {
+        CaseAnalysis::frequencies_hz(self, c)
+    }
+    fn tip_deflection_m(&self) -> f64 {
+        self.statics().tip_deflection_m
+    }
+    fn compliance_j(&self) -> f64 {
+        self.statics().compliance_j
+    }
+}
+
+impl Analysed for crate::report::CaseReport {
+    fn link_mass_kg(&self) -> f64 {
+        self.mass_kg
+    }
+    fn frequencies_hz(&self, c: Configuration) -> Vec<f64> {
+        match c {
+            Configuration::Beam => self.beam_frequencies_hz.clone(),
+            Configuration::System => self.system_frequencies_hz.clone().unwrap_or_default(),
+        }
+    }
+    fn tip_deflection_m(&self) -> f64 {
+        self.tip_deflection_m
+    }
+    fn compliance_j(&self) -> f64 {
+        self.tip_force_n * self.tip_deflection_m
+    }
+}
+
 /// Which configuration a frequency belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Configuration {
@@ -194,20 +239,22 @@ impl Response {
         self.configuration().is_some()
     }
 
-    /// The response's value on an analysed case (`mass_kg`: the link's).
-    pub fn value(&self, a: &CaseAnalysis) -> f64 {
+    /// The response's value on an analysed case (`mass_kg`: the link's); NaN for a mode
+    /// the analysis does not hold.
+    pub fn value(&self, a: &dyn Analysed) -> f64 {
+        let at = |f: &[f64], k: usize| f.get(k - 1).copied().unwrap_or(f64::NAN);
         match *self {
-            Response::Mass => a.link_mass_kg,
+            Response::Mass => a.link_mass_kg(),
             Response::Frequency {
                 configuration,
                 mode,
-            } => a.frequencies_hz(configuration)[mode - 1],
+            } => at(&a.frequencies_hz(configuration), mode),
             Response::Bandwidth {
                 configuration,
                 lower_mode,
             } => {
                 let f = a.frequencies_hz(configuration);
-                f[lower_mode] - f[lower_mode - 1]
+                at(&f, lower_mode + 1) - at(&f, lower_mode)
             }
             Response::FrequencyRatio {
                 configuration,
@@ -215,10 +262,10 @@ impl Response {
                 lower,
             } => {
                 let f = a.frequencies_hz(configuration);
-                f[upper - 1] / f[lower - 1]
+                at(&f, upper) / at(&f, lower)
             }
-            Response::TipDeflection => a.statics().tip_deflection_m,
-            Response::Compliance => a.statics().compliance_j,
+            Response::TipDeflection => a.tip_deflection_m(),
+            Response::Compliance => a.compliance_j(),
         }
     }
 

@@ -197,11 +197,7 @@ pub const RESULT_FILES: [&str; 5] = [
 /// Write the five result files into `dir` as one unit ([`crate::result_set`]): a reader
 /// sees the previous complete set or the new one, never a mixture.
 pub fn write_results(dir: &Path, design: &OptimisedDesign, problem: &Problem) -> Result<()> {
-    let title = if problem.title.is_empty() {
-        problem.file.clone()
-    } else {
-        problem.title.clone()
-    };
+    let title = problem.display_title();
     // Everything is generated before the first byte is written.
     let files = [
         (RESULT_FILES[0], profile_csv(design)?),

@@ -199,6 +199,14 @@ fn progress(enabled: bool, template: &str) -> ProgressBar {
     bar
 }
 
+/// The `--shard K/N` argument, the whole study without one.
+fn shard_of(arg: Option<String>) -> Result<linkopt::shard::Shard> {
+    Ok(match arg {
+        Some(s) => linkopt::shard::Shard::parse(&s)?,
+        None => linkopt::shard::Shard::WHOLE,
+    })
+}
+
 fn target(path: &Path, option: &str, inputs: &[&Path]) -> Result<OutputTarget> {
     Ok(output_target(path, option, inputs)?)
 }
@@ -260,10 +268,7 @@ fn run() -> Result<Exit> {
             out,
             shard,
         } => {
-            let shard = shard
-                .map(|s| linkopt::shard::Shard::parse(&s))
-                .transpose()?
-                .unwrap_or(linkopt::shard::Shard::WHOLE);
+            let shard = shard_of(shard)?;
             let mut inputs: Vec<&Path> = vec![&file];
             inputs.extend(design.iter().map(PathBuf::as_path));
             let out = match out {
@@ -329,11 +334,7 @@ fn run() -> Result<Exit> {
             let csv = linkopt::sweep::sweep_designs_csv(rows)?;
             write_output(&out, &csv)?;
             if let Some(t) = &plot {
-                let title = if problem.title.is_empty() {
-                    file.display().to_string()
-                } else {
-                    problem.title.clone()
-                };
+                let title = problem.display_title();
                 // Legends name a design by its result directory (or file stem).
                 let short = |label: &str| -> String {
                     let p = Path::new(label);
@@ -431,15 +432,10 @@ fn optimise(
     if starts == 0 {
         bail!("argument --starts: must be at least 1, got 0");
     }
-    let shard = match shard {
-        Some(s) => {
-            if starts == 1 {
-                bail!("argument --shard: shares the starts of a multi-start run; give --starts N");
-            }
-            linkopt::shard::Shard::parse(&s)?
-        }
-        None => linkopt::shard::Shard::WHOLE,
-    };
+    if shard.is_some() && starts == 1 {
+        bail!("argument --shard: shares the starts of a multi-start run; give --starts N");
+    }
+    let shard = shard_of(shard)?;
     if out.as_os_str() == "-" {
         bail!("argument --out -: a result set is a directory of five files, not a stream");
     }
@@ -652,10 +648,7 @@ fn bench(
 
 fn pareto(file: &Path, out: &Path, shard: Option<String>, quiet: bool) -> Result<Exit> {
     use linkopt::study::pareto::{pareto_files, ParetoStudy, PARETO_FILES};
-    let shard = shard
-        .map(|s| linkopt::shard::Shard::parse(&s))
-        .transpose()?
-        .unwrap_or(linkopt::shard::Shard::WHOLE);
+    let shard = shard_of(shard)?;
     if linkopt::io::same_file(out, file) {
         bail!("argument --out {}: is the input file", out.display());
     }

@@ -94,11 +94,7 @@ pub fn format_table(problem: &Problem, reports: &[CaseReport]) -> String {
     use std::fmt::Write;
     let mut out = String::new();
     let first = &reports[0];
-    let title = if problem.title.is_empty() {
-        problem.file.clone()
-    } else {
-        problem.title.clone()
-    };
+    let title = problem.display_title();
     let _ = writeln!(out, "{title}");
     let _ = writeln!(
         out,

@@ -51,6 +51,27 @@ impl Shard {
     }
 }
 
+/// Shards K = 1 … N of one N, each once.
+pub fn check_shards(shards: &[Shard]) -> Result<()> {
+    let count = shards.first().map_or(1, |s| s.count);
+    let mut indices: Vec<usize> = shards.iter().map(|s| s.index).collect();
+    indices.sort_unstable();
+    if shards.iter().any(|s| s.count != count) || indices != (1..=count).collect::<Vec<_>>() {
+        return Err(Error::argument(
+            "merge",
+            format!(
+                "needs shards 1 … N of one split, each once; got {}",
+                shards
+                    .iter()
+                    .map(|s| format!("{}/{}", s.index, s.count))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        ));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

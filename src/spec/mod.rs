@@ -230,6 +230,15 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// The title for plots and tables: the file's `title`, or the file name without one.
+    pub fn display_title(&self) -> String {
+        if self.title.is_empty() {
+            self.file.clone()
+        } else {
+            self.title.clone()
+        }
+    }
+
     /// Read and validate a problem file.
     pub fn from_path(path: &Path) -> Result<Problem> {
         let file = path.display().to_string();

@@ -205,16 +205,8 @@ impl Problem {
         if let Some(settings) = &o.solver {
             settings.validate()?;
         }
+        // Formulation::validate says where tracking applies.
         let track_mode = o.track_mode.unwrap_or(false);
-        if track_mode
-            && !(matches!(objective.response, Response::Frequency { .. })
-                && objective.sense == Sense::Maximise)
-        {
-            return Err(invalid(
-                "optimise.track_mode",
-                "mode tracking applies to max-frequency objectives only",
-            ));
-        }
         let formulation = Formulation {
             reference: link.clone(),
             hub: self.hub,

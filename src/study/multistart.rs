@@ -126,7 +126,7 @@ pub fn merge_multistart(
         .iter()
         .map(|(_, _, m)| m.shard.unwrap_or(crate::shard::Shard::WHOLE))
         .collect();
-    crate::study::pareto::check_shards(&shards)?;
+    crate::shard::check_shards(&shards)?;
     let (starts, seed) = (summaries[0].2.starts, summaries[0].2.seed);
     if summaries.iter().any(|(_, v, m)| {
         m.starts != starts || m.seed != seed || v.get("problem") != summaries[0].1.get("problem")

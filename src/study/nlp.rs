@@ -92,9 +92,6 @@ pub struct StudyProblem {
     /// Times the objective's mode changed identity between accepted designs (its previous
     /// shape matching another mode better, MAC < 0.8 with its own).
     pub mode_switches: usize,
-    /// The uniform (reference) link's value of every response the formulation uses, per
-    /// case: (response, case, value).
-    uniform_values: Vec<(Response, usize, f64)>,
 }
 
 impl StudyProblem {
@@ -147,7 +144,6 @@ impl StudyProblem {
             constraint_rows: vec![],
             goal_shape: None,
             mode_switches: 0,
-            uniform_values: vec![],
         };
         problem.analyse(&vec![1.0; n])?;
         problem.lay_out()?;
@@ -225,10 +221,6 @@ impl StudyProblem {
                     ),
                 ));
             }
-        }
-        for &j in &terms {
-            self.uniform_values
-                .push((o.response, j, self.value(&o.response, j)));
         }
         self.layout = if !o.bound_form(terms.len()) {
             let sign = if o.sense == Sense::Maximise {
@@ -340,7 +332,6 @@ impl StudyProblem {
         for c in &f.constraints {
             for j in f.cases_of(&c.response, &c.cases) {
                 let uniform = self.value(&c.response, j);
-                self.uniform_values.push((c.response, j, uniform));
                 let bound = if c.relative {
                     c.bound * uniform
                 } else {
@@ -361,14 +352,6 @@ impl StudyProblem {
             }
         }
         Ok(())
-    }
-
-    /// The uniform link's value of `response` on `case`, where the formulation uses it.
-    pub fn uniform_value(&self, response: &Response, case: usize) -> Option<f64> {
-        self.uniform_values
-            .iter()
-            .find(|(r, j, _)| r == response && *j == case)
-            .map(|(_, _, v)| *v)
     }
 
     /// Diameters (design values) of area ratios v.

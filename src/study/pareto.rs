@@ -288,11 +288,7 @@ pub fn pareto_files(
 ) -> Result<Vec<(&'static str, Vec<u8>)>> {
     let info = ParetoInfo {
         problem: problem.file.clone(),
-        title: if problem.title.is_empty() {
-            problem.file.clone()
-        } else {
-            problem.title.clone()
-        },
+        title: problem.display_title(),
         first: study.first.response.name(),
         first_sense: sense_name(study.first.sense),
         second: study.second.response.name(),
@@ -398,7 +394,7 @@ pub fn merge_pareto(dirs: &[std::path::PathBuf]) -> Result<Vec<(&'static str, Ve
         }
     }
     let info = info.ok_or_else(|| Error::argument("merge", "needs at least one shard"))?;
-    check_shards(&shards)?;
+    crate::shard::check_shards(&shards)?;
     rows.sort_by_key(|r| r.0);
     let numbers: Vec<usize> = rows.iter().map(|r| r.0).collect();
     if numbers != (1..=info.points).collect::<Vec<_>>() {
@@ -417,25 +413,4 @@ pub fn merge_pareto(dirs: &[std::path::PathBuf]) -> Result<Vec<(&'static str, Ve
         csv.push('\n');
     }
     files_of(&info, csv.into_bytes())
-}
-
-/// Shards K = 1 … N of one N, each once.
-pub fn check_shards(shards: &[crate::shard::Shard]) -> Result<()> {
-    let count = shards.first().map_or(1, |s| s.count);
-    let mut indices: Vec<usize> = shards.iter().map(|s| s.index).collect();
-    indices.sort_unstable();
-    if shards.iter().any(|s| s.count != count) || indices != (1..=count).collect::<Vec<_>>() {
-        return Err(Error::argument(
-            "merge",
-            format!(
-                "needs shards 1 … N of one split, each once; got {}",
-                shards
-                    .iter()
-                    .map(|s| format!("{}/{}", s.index, s.count))
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        ));
-    }
-    Ok(())
 }

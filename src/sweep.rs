@@ -203,58 +203,58 @@ pub fn link_with_profile(link: &Link, path: &Path) -> Result<Link> {
 
 /// CSV of a sweep: one row per payload ratio.
 pub fn sweep_csv(reports: &[CaseReport]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record(&sweep_header(reports)).map_err(csv_error)?;
+    for r in reports {
+        w.write_record(&sweep_row(r)).map_err(csv_error)?;
+    }
+    w.into_inner().map_err(csv_error)
+}
+
+/// The columns of a sweep table: µ, payload mass, beam (and system) frequencies, tip
+/// deflection.
+fn sweep_header(reports: &[CaseReport]) -> Vec<String> {
     let modes = reports.first().map_or(0, |r| r.beam_frequencies_hz.len());
     let system = reports
         .first()
         .is_some_and(|r| r.system_frequencies_hz.is_some());
-    let mut w = csv::Writer::from_writer(Vec::new());
     let mut header = vec!["payload_ratio".to_string(), "payload_mass_kg".to_string()];
     header.extend((1..=modes).map(|k| format!("beam_f{k}_hz")));
     if system {
         header.extend((1..=modes).map(|k| format!("system_f{k}_hz")));
     }
     header.push("tip_deflection_m".into());
-    w.write_record(&header).map_err(csv_error)?;
-    for r in reports {
-        let mut row = vec![
-            format!("{:.9}", r.payload_ratio),
-            format!("{:.12e}", r.payload_mass_kg),
-        ];
-        row.extend(r.beam_frequencies_hz.iter().map(|f| format!("{f:.12e}")));
-        if let Some(s) = &r.system_frequencies_hz {
-            row.extend(s.iter().map(|f| format!("{f:.12e}")));
-        }
-        row.push(format!("{:.12e}", r.tip_deflection_m));
-        w.write_record(&row).map_err(csv_error)?;
+    header
+}
+
+fn sweep_row(r: &CaseReport) -> Vec<String> {
+    let mut row = vec![
+        format!("{:.9}", r.payload_ratio),
+        format!("{:.12e}", r.payload_mass_kg),
+    ];
+    row.extend(r.beam_frequencies_hz.iter().map(|f| format!("{f:.12e}")));
+    if let Some(s) = &r.system_frequencies_hz {
+        row.extend(s.iter().map(|f| format!("{f:.12e}")));
     }
-    w.into_inner().map_err(csv_error)
+    row.push(format!("{:.12e}", r.tip_deflection_m));
+    row
 }
 
 /// CSV of a sweep of several links: the columns of [`sweep_csv`] and a last column
 /// `design` naming the link of each row (`uniform` for the file's, else the profile).
 pub fn sweep_designs_csv(curves: &[(String, Vec<CaseReport>)]) -> Result<Vec<u8>> {
-    let mut out: Vec<u8> = Vec::new();
-    for (i, (label, reports)) in curves.iter().enumerate() {
-        let csv = sweep_csv(reports)?;
-        let text = String::from_utf8(csv).map_err(csv_error)?;
-        for (j, line) in text.lines().enumerate() {
-            if j == 0 {
-                if i == 0 {
-                    out.extend_from_slice(format!("{line},design\n").as_bytes());
-                }
-                continue;
-            }
-            let mut w = csv::WriterBuilder::new()
-                .has_headers(false)
-                .terminator(csv::Terminator::Any(b'\n'))
-                .from_writer(Vec::new());
-            w.write_record([label.as_str()]).map_err(csv_error)?;
-            let quoted =
-                String::from_utf8(w.into_inner().map_err(csv_error)?).map_err(csv_error)?;
-            out.extend_from_slice(format!("{line},{}", quoted).as_bytes());
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let mut header = sweep_header(curves.first().map_or(&[], |(_, r)| r.as_slice()));
+    header.push("design".into());
+    w.write_record(&header).map_err(csv_error)?;
+    for (label, reports) in curves {
+        for r in reports {
+            let mut row = sweep_row(r);
+            row.push(label.clone());
+            w.write_record(&row).map_err(csv_error)?;
         }
     }
-    Ok(out)
+    w.into_inner().map_err(csv_error)
 }
 
 /// Merge the CSVs of a sweep's shards into the whole sweep's CSV: the same header, each

@@ -204,9 +204,9 @@ pub fn link_with_profile(link: &Link, path: &Path) -> Result<Link> {
 /// CSV of a sweep: one row per payload ratio.
 pub fn sweep_csv(reports: &[CaseReport]) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record(&sweep_header(reports)).map_err(csv_error)?;
+    w.write_record(sweep_header(reports)).map_err(csv_error)?;
     for r in reports {
-        w.write_record(&sweep_row(r)).map_err(csv_error)?;
+        w.write_record(sweep_row(r)).map_err(csv_error)?;
     }
     w.into_inner().map_err(csv_error)
 }

@@ -436,20 +436,7 @@ fn optimise(
         bail!("argument --shard: shares the starts of a multi-start run; give --starts N");
     }
     let shard = shard_of(shard)?;
-    if out.as_os_str() == "-" {
-        bail!("argument --out -: a result set is a directory of five files, not a stream");
-    }
-    if let Ok(meta) = std::fs::metadata(out) {
-        if !meta.is_dir() {
-            bail!(
-                "argument --out {}: is not a directory: a result set is a directory of files",
-                out.display()
-            );
-        }
-    }
-    if linkopt::io::same_file(out, file) {
-        bail!("argument --out {}: is the input file", out.display());
-    }
+    linkopt::result_set::check_target(out, file)?;
     let problem = load(file, elements)?;
     let bar = progress(
         !quiet,
@@ -649,9 +636,7 @@ fn bench(
 fn pareto(file: &Path, out: &Path, shard: Option<String>, quiet: bool) -> Result<Exit> {
     use linkopt::study::pareto::{pareto_files, ParetoStudy, PARETO_FILES};
     let shard = shard_of(shard)?;
-    if linkopt::io::same_file(out, file) {
-        bail!("argument --out {}: is the input file", out.display());
-    }
+    linkopt::result_set::check_target(out, file)?;
     let problem = load(file, None)?;
     let study = ParetoStudy::of(&problem)?;
     let which: Vec<usize> = shard.range(study.points).map(|i| i + 1).collect();

@@ -99,6 +99,20 @@ pub fn complete_status(dir: &Path, names: &[&str]) -> Option<String> {
     Some(status)
 }
 
+/// Check, before a run, that `dir` can take a result set: not `-`, not an existing
+/// non-directory, not the input file.
+pub fn check_target(dir: &Path, input: &Path) -> Result<()> {
+    let refuse = |reason: &str| Error::argument(format!("--out {}", dir.display()), reason);
+    if dir.as_os_str() == "-" {
+        return Err(refuse("a result set is a directory of files, not a stream"));
+    }
+    resolve(dir)?;
+    if crate::io::same_file(dir, input) {
+        return Err(refuse("is the input file"));
+    }
+    Ok(())
+}
+
 /// `dir` with a symbolic link resolved; an existing non-directory is refused.
 fn resolve(dir: &Path) -> Result<PathBuf> {
     let refuse = |reason: &str| Error::argument(format!("--out {}", dir.display()), reason);

@@ -134,6 +134,13 @@ enum Command {
         /// Write the rows as JSON to this path (`-`: standard output).
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Compare these optimisers (sqp, slsqp, cobyla, auglag, oc) and write bench.csv,
+        /// bench.md and bench.svg into --out.
+        #[arg(long, value_delimiter = ',')]
+        solvers: Vec<String>,
+        /// Directory of the solver comparison (default solvers: all five).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Compare every analytic sensitivity with central differences at a perturbed design.
     CheckGradients {
@@ -377,7 +384,15 @@ fn run() -> Result<Exit> {
             repeat,
             scaling,
             json,
-        } => bench(files, repeat, scaling, json),
+            solvers,
+            out,
+        } => match out {
+            Some(out) => bench_solvers(files, repeat, scaling, &solvers, &out),
+            None if !solvers.is_empty() => {
+                bail!("argument --solvers: needs --out DIR, where the comparison is written")
+            }
+            None => bench(files, repeat, scaling, json),
+        },
         Command::Pareto {
             file,
             out,
@@ -527,6 +542,106 @@ fn list(elements: &[usize]) -> String {
     }
 }
 
+/// The problems `bench` runs: the files given (each read and checked before anything is
+/// timed), or the shipped ones.
+fn bench_problems(files: &[PathBuf]) -> Result<Vec<(String, Problem)>> {
+    if files.is_empty() {
+        return Ok(linkopt::bench::shipped_optimisation_problems()?);
+    }
+    files
+        .iter()
+        .map(|f| {
+            let p = load(f, None)?;
+            p.design_problem()
+                .map_err(|e| explain(e, "setting up the optimisation of", f))?;
+            let name = f
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            Ok((name, p))
+        })
+        .collect()
+}
+
+/// `bench --out DIR`: the solver comparison.
+fn bench_solvers(
+    files: Vec<PathBuf>,
+    repeat: usize,
+    scaling: Vec<usize>,
+    solvers: &[String],
+    out: &Path,
+) -> Result<Exit> {
+    use linkopt::bench::compare::{self, SolverChoice};
+    if repeat == 0 {
+        bail!("argument --repeat: must be at least 1, got 0");
+    }
+    let solvers: Vec<SolverChoice> = if solvers.is_empty() {
+        SolverChoice::ALL.to_vec()
+    } else {
+        solvers
+            .iter()
+            .map(|s| SolverChoice::parse(s.trim()))
+            .collect::<linkopt::Result<_>>()?
+    };
+    // Before anything is timed: the directory can take the files, and is no input.
+    for f in files.iter().map(PathBuf::as_path).chain([Path::new("")]) {
+        linkopt::result_set::check_target(out, f)?;
+    }
+    let mut problems = bench_problems(&files)?;
+    if !scaling.is_empty() {
+        for (name, p) in linkopt::bench::scaling_problems()? {
+            for &n in &scaling {
+                let mut p = p.clone();
+                p.remesh(n)?;
+                problems.push((format!("{name}@{n}"), p));
+            }
+        }
+    }
+    println!(
+        "{:<44} {:>5} {:<8} {:<20} {:>9} {:>5} {:>6} {:>11}",
+        "problem", "n", "solver", "status", "KKT", "iter", "evals", "median (ms)"
+    );
+    let mut rows = Vec::new();
+    for (name, p) in &problems {
+        let reps = if p.link.n_elements() <= 100 {
+            repeat
+        } else {
+            1
+        };
+        let r = compare::compare_solvers(name, p, &solvers, reps, &mut |r| {
+            println!(
+                "{:<44} {:>5} {:<8} {:<20} {:>9.1e} {:>5} {:>6} {:>11.3}",
+                r.problem,
+                r.n_elements,
+                r.solver,
+                r.status,
+                r.kkt_error,
+                r.iterations,
+                r.evaluations,
+                r.wall_time_s * 1e3
+            );
+        })?;
+        for row in r
+            .iter()
+            .filter(|r| r.gap.is_finite() && r.gap > compare::SOLVED_GAP)
+        {
+            println!(
+                "  {} on {}: {:.2e} above the best",
+                row.solver, row.problem, row.gap
+            );
+        }
+        rows.extend(r);
+    }
+    let files = [
+        ("bench.csv", compare::csv(&rows)?),
+        ("bench.md", compare::markdown(&rows).into_bytes()),
+        ("bench.svg", compare::profile_svg(&rows)?),
+    ];
+    linkopt::result_set::write_result_set(out, &files)?;
+    println!("wrote {}", out.display());
+    Ok(Exit::Success)
+}
+
 fn bench(
     files: Vec<PathBuf>,
     repeat: usize,
@@ -539,23 +654,7 @@ fn bench(
     let inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
     let json = json.map(|p| target(&p, "--json", &inputs)).transpose()?;
     // Every problem is read and checked before the first run is timed.
-    let problems: Vec<(String, Problem)> = if files.is_empty() {
-        linkopt::bench::shipped_optimisation_problems()?
-    } else {
-        files
-            .iter()
-            .map(|f| {
-                let p = load(f, None)?;
-                p.design_problem()
-                    .map_err(|e| explain(e, "setting up the optimisation of", f))?;
-                let name = f
-                    .file_stem()
-                    .map(|s| s.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                Ok((name, p))
-            })
-            .collect::<Result<_>>()?
-    };
+    let problems = bench_problems(&files)?;
     let scaling_problems = if scaling.is_empty() {
         Vec::new()
     } else {

@@ -154,6 +154,10 @@ fn committed_results_are_what_the_code_produces() {
         if dir.join("pareto.json").exists() {
             continue;
         }
+        // The solver comparison (`bench --out`) is timing, not a result to reproduce.
+        if dir.join("bench.csv").exists() {
+            continue;
+        }
         let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
         let saved: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(saved["status"], "converged", "{name}");
@@ -186,7 +190,7 @@ fn committed_results_are_what_the_code_produces() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 18);
+    assert_eq!(checked, 19);
 }
 
 #[test]

@@ -14,6 +14,7 @@
 pub mod adapters;
 mod correction;
 pub mod hessian;
+pub mod kkt_measure;
 mod merit;
 pub mod polish;
 pub mod qp;

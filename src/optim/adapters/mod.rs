@@ -3,10 +3,12 @@
 //! evaluation of the problem, the start point, equalities as inequality pairs, and a
 //! result without multipliers (these optimisers report none, so no KKT error is measured).
 
+pub mod auglag;
 pub mod cobyla;
 pub mod oc;
 pub mod slsqp;
 
+pub use self::auglag::AugmentedLagrangian;
 pub use self::cobyla::Cobyla;
 pub use self::oc::OptimalityCriteria;
 pub use self::slsqp::Slsqp;

@@ -205,3 +205,5 @@ pub fn scaling_problems() -> Result<Vec<(String, Problem)>> {
     })
     .collect()
 }
+
+pub mod compare;

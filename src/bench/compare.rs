@@ -1,0 +1,414 @@
+//! `linkopt bench --out DIR`: several optimisers on the same problem objects, one row per
+//! solver and problem, written as `bench.csv`, `bench.md` and `bench.svg` (a Dolan–Moré
+//! performance profile).
+//!
+//! Every row is judged by the same rules whatever the solver reports of itself: the KKT
+//! error is measured afresh at the final point ([`crate::optim::kkt_measure`]), the gap
+//! is taken to the best feasible objective any solver reached on that problem in the run,
+//! and a problem counts as solved by a solver when its point is feasible and within
+//! [`SOLVED_GAP`] of that best.
+
+use super::{median, solve_with};
+use crate::error::{Error, Result};
+use crate::optim::adapters::{AugmentedLagrangian, Cobyla, OptimalityCriteria, Slsqp};
+use crate::optim::{kkt_measure, Optimizer, Sqp};
+use crate::plot::{Panel, Series};
+use crate::spec::Problem;
+use crate::study::StudyProblem;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::time::Instant;
+
+/// Relative gap to the best objective under which a feasible result counts as solved.
+pub const SOLVED_GAP: f64 = 1e-6;
+/// Largest violation (scaled) of a feasible result.
+pub const FEASIBLE: f64 = 1e-6;
+/// Largest problem (variables) the dense or derivative-free comparison solvers are run on.
+pub const SMALL_SOLVER_MAX_ELEMENTS: usize = 200;
+
+/// The optimisers `bench --solvers` knows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SolverChoice {
+    /// linkopt's SQP with the problem file's settings.
+    Sqp,
+    Slsqp,
+    Cobyla,
+    /// Augmented Lagrangian on argmin's L-BFGS.
+    AugLag,
+    /// Optimality criteria (one linear resource constraint only).
+    Oc,
+}
+
+impl SolverChoice {
+    pub const ALL: [SolverChoice; 5] = [
+        SolverChoice::Sqp,
+        SolverChoice::Slsqp,
+        SolverChoice::Cobyla,
+        SolverChoice::AugLag,
+        SolverChoice::Oc,
+    ];
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            SolverChoice::Sqp => "sqp",
+            SolverChoice::Slsqp => "slsqp",
+            SolverChoice::Cobyla => "cobyla",
+            SolverChoice::AugLag => "auglag",
+            SolverChoice::Oc => "oc",
+        }
+    }
+
+    /// The choice named `name` (as on the command line).
+    pub fn parse(name: &str) -> Result<SolverChoice> {
+        Self::ALL
+            .into_iter()
+            .find(|s| s.name() == name)
+            .ok_or_else(|| {
+                let known: Vec<&str> = Self::ALL.iter().map(|s| s.name()).collect();
+                Error::argument(
+                    "--solvers",
+                    format!("unknown solver '{name}' (known: {})", known.join(", ")),
+                )
+            })
+    }
+
+    /// Whether the solver is run on a problem of `n` elements.
+    fn runs_at(&self, n: usize) -> bool {
+        match self {
+            SolverChoice::Sqp | SolverChoice::Oc => true,
+            _ => n <= SMALL_SOLVER_MAX_ELEMENTS,
+        }
+    }
+
+    fn optimizer(&self, problem: &Problem) -> Box<dyn Optimizer> {
+        match self {
+            SolverChoice::Sqp => Box::new(Sqp::new(
+                problem
+                    .optimise
+                    .as_ref()
+                    .and_then(|o| o.solver)
+                    .unwrap_or_default(),
+            )),
+            SolverChoice::Slsqp => Box::new(Slsqp::default()),
+            SolverChoice::Cobyla => Box::new(Cobyla::default()),
+            SolverChoice::AugLag => Box::new(AugmentedLagrangian::default()),
+            SolverChoice::Oc => Box::new(OptimalityCriteria::default()),
+        }
+    }
+}
+
+/// One row of `bench.csv`: one solver on one problem.
+#[derive(Clone, Debug, Serialize)]
+pub struct SolverRow {
+    pub solver: String,
+    /// The problem file's stem (with `@N` when remeshed to N elements).
+    pub problem: String,
+    pub n_elements: usize,
+    /// The solver's status, `skipped` where it is not run at this size, or
+    /// `not-applicable` where it does not take this kind of problem.
+    pub status: String,
+    /// The program's objective (scaled, lower is better; the same scaling for every solver).
+    pub objective: f64,
+    /// The best feasible objective of any solver on this problem in the run.
+    pub best_known: f64,
+    /// (objective − best_known) / |best_known|.
+    pub gap: f64,
+    /// KKT error measured at the final point with freshly estimated multipliers.
+    pub kkt_error: f64,
+    pub max_violation: f64,
+    pub iterations: usize,
+    pub evaluations: usize,
+    pub gradient_evaluations: usize,
+    /// Median wall time over the repeats, s.
+    pub wall_time_s: f64,
+    pub repeats: usize,
+    /// Feasible and within [`SOLVED_GAP`] of the best.
+    pub solved: bool,
+}
+
+impl SolverRow {
+    fn not_run(solver: SolverChoice, problem: &str, n: usize, status: &str) -> SolverRow {
+        SolverRow {
+            solver: solver.name().into(),
+            problem: problem.into(),
+            n_elements: n,
+            status: status.into(),
+            objective: f64::NAN,
+            best_known: f64::NAN,
+            gap: f64::NAN,
+            kkt_error: f64::NAN,
+            max_violation: f64::NAN,
+            iterations: 0,
+            evaluations: 0,
+            gradient_evaluations: 0,
+            wall_time_s: f64::NAN,
+            repeats: 0,
+            solved: false,
+        }
+    }
+}
+
+/// Run every solver of `solvers` on `problem` `repeats` times; `progress` is told each
+/// row as it is finished.
+pub fn compare_solvers(
+    name: &str,
+    problem: &Problem,
+    solvers: &[SolverChoice],
+    repeats: usize,
+    progress: &mut dyn FnMut(&SolverRow),
+) -> Result<Vec<SolverRow>> {
+    if repeats == 0 {
+        return Err(Error::argument("--repeat", "must be at least 1, got 0"));
+    }
+    let n = problem.link.n_elements();
+    let mut rows = Vec::with_capacity(solvers.len());
+    for &solver in solvers {
+        if !solver.runs_at(n) {
+            let row = SolverRow::not_run(solver, name, n, "skipped");
+            progress(&row);
+            rows.push(row);
+            continue;
+        }
+        let optimizer = solver.optimizer(problem);
+        let mut times = Vec::with_capacity(repeats);
+        let mut last = None;
+        let mut refused = None;
+        for _ in 0..repeats {
+            let t = Instant::now();
+            match solve_with(problem, optimizer.as_ref()) {
+                Ok(r) => {
+                    times.push(t.elapsed().as_secs_f64());
+                    last = Some(r);
+                }
+                // An optimiser that refuses the problem's form (OC with a nonlinear
+                // constraint) is a row, not the end of the benchmark.
+                Err(Error::Invalid { .. }) if solver == SolverChoice::Oc => {
+                    refused = Some(());
+                    break;
+                }
+                Err(e) => return Err(e),
+            }
+        }
+        let Some(r) = last.filter(|_| refused.is_none()) else {
+            let row = SolverRow::not_run(solver, name, n, "not-applicable");
+            progress(&row);
+            rows.push(row);
+            continue;
+        };
+        let kkt_error = measured_kkt_error(problem, &r.x);
+        let row = SolverRow {
+            solver: solver.name().into(),
+            problem: name.into(),
+            n_elements: n,
+            status: r.status.as_str().into(),
+            objective: r.objective,
+            best_known: f64::NAN,
+            gap: f64::NAN,
+            kkt_error,
+            max_violation: r.max_violation,
+            iterations: r.effort.iterations,
+            evaluations: r.effort.evaluations,
+            gradient_evaluations: r.effort.gradient_evaluations,
+            wall_time_s: median(&mut times),
+            repeats,
+            solved: false,
+        };
+        progress(&row);
+        rows.push(row);
+    }
+    let best = rows
+        .iter()
+        .filter(|r| r.max_violation <= FEASIBLE && r.objective.is_finite())
+        .map(|r| r.objective)
+        .fold(f64::INFINITY, f64::min);
+    for r in &mut rows {
+        if best.is_finite() && r.objective.is_finite() {
+            r.best_known = best;
+            r.gap = (r.objective - best) / best.abs().max(1e-300);
+            r.solved = r.max_violation <= FEASIBLE && r.gap <= SOLVED_GAP;
+        }
+    }
+    Ok(rows)
+}
+
+/// The KKT error at `x` on a fresh copy of the problem (NaN where it cannot be measured).
+fn measured_kkt_error(problem: &Problem, x: &[f64]) -> f64 {
+    let measure = || -> Result<f64> {
+        let (spec, _) = problem.design_problem()?;
+        let mut nlp = StudyProblem::new(spec)?;
+        crate::optim::NlpProblem::accept(&mut nlp, x)?;
+        Ok(kkt_measure::measure(&mut nlp, x)?.error())
+    };
+    measure().unwrap_or(f64::NAN)
+}
+
+/// `bench.csv`.
+pub fn csv(rows: &[SolverRow]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).map_err(|e| Error::Numerical {
+            routine: "bench.csv",
+            reason: e.to_string(),
+        })?;
+    }
+    w.into_inner().map_err(|e| Error::Numerical {
+        routine: "bench.csv",
+        reason: e.to_string(),
+    })
+}
+
+/// A number for the Markdown table: `–` for NaN.
+fn cell(v: f64, digits: usize) -> String {
+    if v.is_nan() {
+        "–".into()
+    } else {
+        format!("{v:.digits$e}")
+    }
+}
+
+/// `bench.md`: one table row per solver and problem, and per solver the share of problems
+/// solved and the median time ratio to the fastest solver that solved each problem.
+pub fn markdown(rows: &[SolverRow]) -> String {
+    let mut s = String::new();
+    s.push_str("| problem | n | solver | status | gap | KKT error | max violation | iterations | evaluations | gradients | time (ms) |\n");
+    s.push_str("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {} | {}{} | {} | {} | {} | {} | {} | {} | {} |",
+            r.problem,
+            r.n_elements,
+            r.solver,
+            r.status,
+            if r.solved { "" } else { " ✗" },
+            cell(r.gap, 1),
+            cell(r.kkt_error, 1),
+            cell(r.max_violation, 1),
+            r.iterations,
+            r.evaluations,
+            r.gradient_evaluations,
+            if r.wall_time_s.is_nan() {
+                "–".into()
+            } else {
+                format!("{:.3}", r.wall_time_s * 1e3)
+            }
+        );
+    }
+    s.push_str(
+        "\n✗: not solved (infeasible, or more than 1e-6 above the best objective of the run).\n\n",
+    );
+    s.push_str("| solver | solved | median time / fastest |\n|---|---:|---:|\n");
+    let ratios = time_ratios(rows);
+    for solver in solvers_in(rows) {
+        let total = problems_in(rows).len();
+        let mut own: Vec<f64> = ratios
+            .iter()
+            .filter(|(s, _, _)| *s == solver)
+            .filter_map(|(_, _, r)| r.filter(|r| r.is_finite()))
+            .collect();
+        let solved = own.len();
+        let _ = writeln!(
+            s,
+            "| {solver} | {solved}/{total} | {} |",
+            if own.is_empty() {
+                "–".into()
+            } else {
+                format!("{:.2}", median(&mut own))
+            }
+        );
+    }
+    s
+}
+
+fn solvers_in(rows: &[SolverRow]) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for r in rows {
+        if !v.contains(&r.solver) {
+            v.push(r.solver.clone());
+        }
+    }
+    v
+}
+
+/// (problem, n) pairs in order of appearance.
+fn problems_in(rows: &[SolverRow]) -> Vec<(String, usize)> {
+    let mut v: Vec<(String, usize)> = Vec::new();
+    for r in rows {
+        let key = (r.problem.clone(), r.n_elements);
+        if !v.contains(&key) {
+            v.push(key);
+        }
+    }
+    v
+}
+
+/// (solver, problem index, t / fastest solved time) with None where not solved.
+fn time_ratios(rows: &[SolverRow]) -> Vec<(String, usize, Option<f64>)> {
+    let problems = problems_in(rows);
+    let mut out = Vec::new();
+    for (k, (p, n)) in problems.iter().enumerate() {
+        let these: Vec<&SolverRow> = rows
+            .iter()
+            .filter(|r| &r.problem == p && r.n_elements == *n)
+            .collect();
+        let fastest = these
+            .iter()
+            .filter(|r| r.solved)
+            .map(|r| r.wall_time_s)
+            .fold(f64::INFINITY, f64::min);
+        for r in these {
+            out.push((
+                r.solver.clone(),
+                k,
+                r.solved.then(|| r.wall_time_s / fastest),
+            ));
+        }
+    }
+    out
+}
+
+/// The performance profile ρ_s(τ) = share of problems solver s solved within τ × the
+/// fastest solved time, as steps over log₂ τ, one curve per solver.
+pub fn performance_profile(rows: &[SolverRow]) -> Vec<Series> {
+    let total = problems_in(rows).len().max(1) as f64;
+    let ratios = time_ratios(rows);
+    let tau_max = ratios
+        .iter()
+        .filter_map(|(_, _, r)| *r)
+        .fold(2.0f64, f64::max)
+        * 1.5;
+    solvers_in(rows)
+        .into_iter()
+        .map(|solver| {
+            let mut own: Vec<f64> = ratios
+                .iter()
+                .filter(|(s, _, _)| *s == solver)
+                .filter_map(|(_, _, r)| *r)
+                .collect();
+            own.sort_by(f64::total_cmp);
+            let mut points = vec![(0.0, 0.0)];
+            for (i, r) in own.iter().enumerate() {
+                let x = r.log2();
+                points.push((x, i as f64 / total));
+                points.push((x, (i + 1) as f64 / total));
+            }
+            points.push((tau_max.log2(), own.len() as f64 / total));
+            Series {
+                label: solver,
+                points,
+            }
+        })
+        .collect()
+}
+
+/// `bench.svg`.
+pub fn profile_svg(rows: &[SolverRow]) -> Result<Vec<u8>> {
+    crate::plot::panels_svg(
+        "Performance profile (wall time)",
+        &[Panel {
+            x_desc: "log₂ τ (time within τ × the fastest that solved the problem)".into(),
+            y_desc: "share of problems solved".into(),
+            series: performance_profile(rows),
+        }],
+    )
+}

@@ -17,6 +17,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod dynamics;
 pub mod error;
 pub mod export;
 pub mod fem;
@@ -31,6 +32,7 @@ mod rng;
 pub mod sensitivity;
 pub mod shard;
 pub mod shipped;
+pub mod simulate;
 pub mod spec;
 pub mod study;
 pub mod sweep;

@@ -98,6 +98,22 @@ enum Command {
         #[arg(long)]
         shard: Option<String>,
     },
+    /// Simulate the link on its hub under the file's [simulation] (hub torque and/or
+    /// feedback), every payload case: response.csv, summary.json, response.svg.
+    Simulate {
+        /// Problem file (TOML) with [hub] and [simulation].
+        file: PathBuf,
+        /// Simulate this profile.csv (from `optimise`) instead of the file's link; the
+        /// file's link is simulated too and overlaid in the plot.
+        #[arg(long)]
+        design: Option<PathBuf>,
+        /// Output directory.
+        #[arg(long)]
+        out: PathBuf,
+        /// No progress display.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// Trace the Pareto front of the file's [pareto] section by the ε-constraint method.
     Pareto {
         /// Problem file (TOML) with [optimise] (mass budget, bounds, case) and [pareto].
@@ -399,6 +415,12 @@ fn run() -> Result<Exit> {
             shard,
             quiet,
         } => pareto(&file, &out, shard, quiet),
+        Command::Simulate {
+            file,
+            design,
+            out,
+            quiet,
+        } => simulate(&file, design.as_deref(), &out, quiet),
         Command::Merge { pieces, out } => merge(&pieces, &out),
         Command::CheckGradients {
             file,
@@ -729,6 +751,81 @@ fn bench(
     if let Some(t) = json {
         write_output(&t, linkopt::io::to_json(&rows).as_bytes())?;
     }
+    Ok(Exit::Success)
+}
+
+fn simulate(file: &Path, design: Option<&Path>, out: &Path, quiet: bool) -> Result<Exit> {
+    use linkopt::simulate::{output_stride, response_csv, response_svg, run_link, summary_json};
+    linkopt::result_set::check_target(out, file)?;
+    if let Some(d) = design {
+        linkopt::result_set::check_target(out, d)?;
+    }
+    let problem = load(file, None)?;
+    if problem.simulation.is_none() {
+        bail!(
+            "{}: field `simulation`: missing: add a [simulation] section (duration_s and a \
+             [simulation.torque] or [simulation.controller]) to simulate",
+            file.display()
+        );
+    }
+    let designed = design
+        .map(|d| linkopt::sweep::link_with_profile(&problem.link, d))
+        .transpose()?;
+    let bar = progress(
+        !quiet,
+        "{spinner} simulating: {percent}% of the time steps ({elapsed})",
+    );
+    let runs = 1 + usize::from(designed.is_some());
+    let tick = |k: usize, done: usize, total: usize| {
+        bar.set_length((runs * total) as u64);
+        bar.set_position((k * total + done) as u64);
+    };
+    let uniform = run_link(&problem, &problem.link, "uniform", &mut |d, t| {
+        tick(0, d, t)
+    })
+    .map_err(|e| explain(e, "simulating", file))?;
+    let run = match (&designed, design) {
+        (Some(link), Some(path)) => {
+            let label = format!("design {}", path.display());
+            Some(
+                run_link(&problem, link, &label, &mut |d, t| tick(1, d, t))
+                    .map_err(|e| explain(e, "simulating", file))?,
+            )
+        }
+        _ => None,
+    };
+    bar.finish_and_clear();
+    let design_name = design.map(|d| d.display().to_string());
+    let (main, reference) = match &run {
+        Some(r) => (r, Some(&uniform)),
+        None => (&uniform, None),
+    };
+    let plotted: Vec<&linkopt::simulate::LinkRun> = reference.into_iter().chain([main]).collect();
+    let files = [
+        ("response.csv", response_csv(main, output_stride(&problem))),
+        (
+            "summary.json",
+            summary_json(&problem, design_name.as_deref(), main, reference).into_bytes(),
+        ),
+        (
+            "response.svg",
+            response_svg(&problem.display_title(), &plotted)?,
+        ),
+    ];
+    linkopt::result_set::write_result_set(out, &files)?;
+    let s = &main.cases[0].summary;
+    println!(
+        "{}: hub angle {:.4}° at the end of the torque, {:.4}° at {} s; max tip deflection \
+         {:.4} mm at {:.4} s; residual {:.4} mm; wrote {}",
+        file.display(),
+        s.hub_angle_end_of_torque_deg,
+        s.hub_angle_final_deg,
+        main.cases[0].history.time_s.last().copied().unwrap_or(0.0),
+        s.max_tip_deflection_m * 1e3,
+        s.max_tip_deflection_time_s,
+        s.residual_amplitude_m * 1e3,
+        out.display()
+    );
     Ok(Exit::Success)
 }
 

@@ -154,8 +154,9 @@ fn committed_results_are_what_the_code_produces() {
         if dir.join("pareto.json").exists() {
             continue;
         }
-        // The solver comparison (`bench --out`) is timing, not a result to reproduce.
-        if dir.join("bench.csv").exists() {
+        // The solver comparison (`bench --out`) is timing, not a result to reproduce;
+        // simulations are checked in tests/dynamics.rs.
+        if dir.join("bench.csv").exists() || name == "simulate" {
             continue;
         }
         let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
@@ -190,7 +191,7 @@ fn committed_results_are_what_the_code_produces() {
         );
         checked += 1;
     }
-    assert_eq!(checked, 19);
+    assert_eq!(checked, 20);
 }
 
 #[test]

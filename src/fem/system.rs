@@ -493,6 +493,22 @@ impl System {
         }
     }
 
+    /// y = K q in nodal coordinates.
+    pub fn stiffness_mul(&self, x: &[f64], y: &mut [f64]) {
+        csc_mul(&self.k_pattern, &self.k_values, x, y);
+    }
+
+    /// The stored entries (row, column, value) of K, both triangles: what a sparse
+    /// factorisation of a combination of K and M is built from.
+    pub fn stiffness_entries(&self) -> Vec<(usize, usize, f64)> {
+        entries(&self.k_pattern, &self.k_values)
+    }
+
+    /// The stored entries (row, column, value) of M, both triangles.
+    pub fn mass_entries(&self) -> Vec<(usize, usize, f64)> {
+        entries(&self.m_pattern, &self.m_values)
+    }
+
     /// qᵀ K q as a sum of element strain energies and spring energies (each term ≥ 0).
     pub fn stiffness_energy2(&self, q: &[f64]) -> f64 {
         let elements: f64 = self
@@ -585,6 +601,16 @@ fn csc_mul(p: &CscPattern, values: &[f64], x: &[f64], y: &mut [f64]) {
             y[p.row_idx[k]] += values[k] * xc;
         }
     }
+}
+
+fn entries(p: &CscPattern, values: &[f64]) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::with_capacity(values.len());
+    for c in 0..p.n {
+        for k in p.col_ptr[c]..p.col_ptr[c + 1] {
+            out.push((p.row_idx[k], c, values[k]));
+        }
+    }
+    out
 }
 
 fn dense(p: &CscPattern, values: &[f64]) -> Vec<Vec<f64>> {

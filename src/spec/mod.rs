@@ -33,7 +33,9 @@ use std::path::Path;
 
 mod link;
 mod optimise;
+mod simulation;
 pub use optimise::{ConfigurationKind, MassKind, ObjectiveKind, OptimiseSpec};
+pub use simulation::{SimulationSettings, SimulationSpec, MAX_STEPS};
 
 /// `[pareto]`: the front between two responses, traced by the ε-constraint method on the
 /// `[optimise]` section's mass budget, bounds and case.
@@ -65,6 +67,7 @@ pub struct ProblemFile {
     pub analysis: Option<AnalysisSpec>,
     pub optimise: Option<OptimiseSpec>,
     pub pareto: Option<ParetoSpec>,
+    pub simulation: Option<SimulationSpec>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -225,6 +228,8 @@ pub struct Problem {
     pub optimise: Option<OptimiseSpec>,
     /// The Pareto study, if any (validated when the front is traced).
     pub pareto: Option<ParetoSpec>,
+    /// The hub-torque simulation, if any (validated with the file).
+    pub simulation: Option<SimulationSettings>,
     /// What the file says that linkopt accepts but does not act on (shown to the user).
     pub warnings: Vec<String>,
 }
@@ -255,10 +260,13 @@ impl Problem {
             file: file.to_string(),
             message: e.to_string().trim_end().to_string(),
         })?;
-        raw.validate().map_err(|e| e.in_file(file)).map(|mut p| {
-            p.file = file.to_string();
-            p
-        })
+        let base = Path::new(file).parent();
+        raw.validate(base)
+            .map_err(|e| e.in_file(file))
+            .map(|mut p| {
+                p.file = file.to_string();
+                p
+            })
     }
 
     /// Replace the mesh of the link by `n` equal elements (design sampled at midpoints);
@@ -305,7 +313,7 @@ pub(crate) fn finite(field: &str, v: f64) -> Result<f64> {
 }
 
 impl ProblemFile {
-    fn validate(self) -> Result<Problem> {
+    fn validate(self, base: Option<&Path>) -> Result<Problem> {
         let modes = self.analysis.as_ref().and_then(|a| a.modes).unwrap_or(4);
         let link = link::link_of(&self.link, modes)?;
         let n = link.n_elements();
@@ -452,6 +460,18 @@ impl ProblemFile {
                 .and_then(|a| a.tip_force_n)
                 .unwrap_or(1.0),
         )?;
+        let simulation = match &self.simulation {
+            None => None,
+            Some(s) => {
+                if hub.is_none() {
+                    return Err(invalid(
+                        "simulation",
+                        "a simulation drives the hub with a torque: add a [hub] section",
+                    ));
+                }
+                Some(s.validate(base)?)
+            }
+        };
         Ok(Problem {
             file: String::new(),
             title: self.title.unwrap_or_default(),
@@ -463,6 +483,7 @@ impl ProblemFile {
             tip_force_n,
             optimise: self.optimise,
             pareto: self.pareto,
+            simulation,
             warnings,
         })
     }

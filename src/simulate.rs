@@ -1,0 +1,223 @@
+//! `linkopt simulate`: the file's `[simulation]` for every payload case of a link, and the
+//! files it writes: `response.csv`, `summary.json` and `response.svg`.
+
+use crate::dynamics::{simulate, summary, History, ResponseSummary};
+use crate::error::Result;
+use crate::fem::{Link, Model, Support, System};
+use crate::plot::{Panel, Series};
+use crate::spec::Problem;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// One payload case simulated.
+#[derive(Clone, Debug)]
+pub struct CaseRun {
+    pub payload_ratio: f64,
+    pub history: History,
+    pub summary: ResponseSummary,
+}
+
+/// Every payload case of one link.
+#[derive(Clone, Debug)]
+pub struct LinkRun {
+    /// "uniform" for the file's link, the profile's file name for a design.
+    pub label: String,
+    pub link_mass_kg: f64,
+    pub cases: Vec<CaseRun>,
+}
+
+/// Simulate `link` (the file's or a design on the same mesh) in every payload case of
+/// `problem`. `progress(done, total)` counts time steps over all cases.
+pub fn run_link(
+    problem: &Problem,
+    link: &Link,
+    label: &str,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<LinkRun> {
+    let hub = problem.hub.ok_or_else(|| {
+        crate::Error::invalid(
+            "hub",
+            "a simulation drives the hub with a torque: add a [hub] section",
+        )
+    })?;
+    let mut cases = Vec::with_capacity(problem.payloads.len());
+    let mut done = 0;
+    let mut total = 0;
+    for k in 0..problem.payloads.len() {
+        total += problem.simulation_for(k, link)?.steps();
+    }
+    for (k, case) in problem.payloads.iter().enumerate() {
+        let sim = problem.simulation_for(k, link)?;
+        let model = Model::new(
+            link.clone(),
+            Support::Hub {
+                hub,
+                joint: problem.joint,
+            },
+            case.payload,
+        )?;
+        let system = System::new(&model)?;
+        let history = simulate(&system, &sim, &mut |step, _| progress(done + step, total))?;
+        done += sim.steps();
+        let summary = summary::summarise(&history, &sim);
+        cases.push(CaseRun {
+            payload_ratio: case.ratio,
+            history,
+            summary,
+        });
+    }
+    Ok(LinkRun {
+        label: label.to_string(),
+        link_mass_kg: link.mass_kg(),
+        cases,
+    })
+}
+
+/// Steps between rows of `response.csv`.
+pub fn output_stride(problem: &Problem) -> usize {
+    problem.simulation.as_ref().map_or(1, |s| {
+        ((s.output_interval_s / s.simulation.time_step_s).round() as usize).max(1)
+    })
+}
+
+/// `response.csv`: every `stride`-th step (and the last) of every case, with a
+/// `payload_ratio` column first when there are several cases.
+pub fn response_csv(run: &LinkRun, stride: usize) -> Vec<u8> {
+    let several = run.cases.len() > 1;
+    let mut s = String::new();
+    if several {
+        s.push_str("payload_ratio,");
+    }
+    s.push_str("time_s,hub_angle_deg,hub_rate_deg_s,tip_deflection_m,torque_nm\n");
+    for case in &run.cases {
+        let h = &case.history;
+        let last = h.time_s.len() - 1;
+        for k in (0..=last).filter(|k| k % stride == 0 || *k == last) {
+            if several {
+                let _ = write!(s, "{},", case.payload_ratio);
+            }
+            let _ = writeln!(
+                s,
+                "{},{:e},{:e},{:e},{:e}",
+                h.time_s[k],
+                h.hub_angle_rad[k].to_degrees(),
+                h.hub_rate_rad_s[k].to_degrees(),
+                h.tip_deflection_m[k],
+                h.torque_nm[k]
+            );
+        }
+    }
+    s.into_bytes()
+}
+
+#[derive(Serialize)]
+struct CaseSummary<'a> {
+    payload_ratio: f64,
+    #[serde(flatten)]
+    summary: &'a ResponseSummary,
+}
+
+#[derive(Serialize)]
+struct LinkSummary<'a> {
+    link_mass_kg: f64,
+    payload_ratio: f64,
+    #[serde(flatten)]
+    first: &'a ResponseSummary,
+    cases: Vec<CaseSummary<'a>>,
+}
+
+fn link_summary(run: &LinkRun) -> LinkSummary<'_> {
+    LinkSummary {
+        link_mass_kg: run.link_mass_kg,
+        payload_ratio: run.cases[0].payload_ratio,
+        first: &run.cases[0].summary,
+        cases: run
+            .cases
+            .iter()
+            .map(|c| CaseSummary {
+                payload_ratio: c.payload_ratio,
+                summary: &c.summary,
+            })
+            .collect(),
+    }
+}
+
+#[derive(Serialize)]
+struct SummaryFile<'a> {
+    problem: &'a str,
+    title: String,
+    /// The profile simulated instead of the file's link, if any.
+    design: Option<&'a str>,
+    n_elements: usize,
+    #[serde(flatten)]
+    run: LinkSummary<'a>,
+    /// The file's own link under the same torque, when a design was simulated.
+    uniform: Option<LinkSummary<'a>>,
+}
+
+/// `summary.json`: the first case's figures at the top level, every case under `cases`,
+/// and the file's link under `uniform` when `run` is a design.
+pub fn summary_json(
+    problem: &Problem,
+    design: Option<&str>,
+    run: &LinkRun,
+    uniform: Option<&LinkRun>,
+) -> String {
+    crate::io::to_json(&SummaryFile {
+        problem: &problem.file,
+        title: problem.display_title(),
+        design,
+        n_elements: problem.link.n_elements(),
+        run: link_summary(run),
+        uniform: uniform.map(link_summary),
+    })
+}
+
+/// `response.svg`: hub angle and tip deflection against time, every link and case
+/// overlaid (the thesis' Fig. 3.34, 3.35).
+pub fn response_svg(title: &str, runs: &[&LinkRun]) -> Result<Vec<u8>> {
+    let several = runs.iter().any(|r| r.cases.len() > 1);
+    let mut angle = Vec::new();
+    let mut tip = Vec::new();
+    for run in runs {
+        for case in &run.cases {
+            let label = if several {
+                format!("{}, µ = {}", run.label, case.payload_ratio)
+            } else {
+                run.label.clone()
+            };
+            let h = &case.history;
+            // About 2000 points a curve are plenty for the eye.
+            let stride = (h.time_s.len() / 2000).max(1);
+            let pick = |values: &[f64], scale: f64| -> Vec<(f64, f64)> {
+                (0..h.time_s.len())
+                    .step_by(stride)
+                    .map(|k| (h.time_s[k], values[k] * scale))
+                    .collect()
+            };
+            angle.push(Series {
+                label: label.clone(),
+                points: pick(&h.hub_angle_rad, 180.0 / std::f64::consts::PI),
+            });
+            tip.push(Series {
+                label,
+                points: pick(&h.tip_deflection_m, 1e3),
+            });
+        }
+    }
+    crate::plot::panels_svg(
+        title,
+        &[
+            Panel {
+                x_desc: "time (s)".into(),
+                y_desc: "hub angle (°)".into(),
+                series: angle,
+            },
+            Panel {
+                x_desc: "time (s)".into(),
+                y_desc: "tip deflection in the hub frame (mm)".into(),
+                series: tip,
+            },
+        ],
+    )
+}

@@ -1,0 +1,214 @@
+//! Hub-torque simulation: the thesis' section 3.7.6.2 run, Newmark against the exact modal
+//! solution, convergence order, energy balance, and feedback against open loop.
+
+use linkopt::dynamics::{modal_solution, simulate, summary, Simulation, TorqueInput};
+use linkopt::fem::{Model, Support, System};
+use linkopt::spec::Problem;
+use std::path::Path;
+
+fn problem(name: &str) -> Problem {
+    Problem::from_path(Path::new(&format!("problems/{name}.toml"))).unwrap()
+}
+
+fn hub_system(p: &Problem, case: usize) -> System {
+    let model = Model::new(
+        p.link.clone(),
+        Support::Hub {
+            hub: p.hub.unwrap(),
+            joint: p.joint,
+        },
+        p.payloads[case].payload,
+    )
+    .unwrap();
+    System::new(&model).unwrap()
+}
+
+#[test]
+fn thesis_3_7_6_2_hub_turns_about_11_2_degrees() {
+    let p = problem("thesis-3.7.6.2-sine-torque");
+    let sim = p.simulation_for(0, &p.link).unwrap();
+    let system = hub_system(&p, 0);
+    let h = simulate(&system, &sim, &mut |_, _| {}).unwrap();
+    let s = summary::summarise(&h, &sim);
+    // Rigid body: θ(T) = A T² / (2π J) with J = J_h + ρA((a + L)³ − a³)/3.
+    let link_mass = p.link.mass_kg();
+    let (a, l) = (0.010, 1.5);
+    let j = 1.5 + link_mass / l * ((a + l).powi(3) - a.powi(3)) / 3.0;
+    let rigid = (10.0 * 0.25 / (2.0 * std::f64::consts::PI * j)).to_degrees();
+    println!(
+        "hub angle at 0.5 s {} deg, final {} deg, rigid {rigid}",
+        s.hub_angle_end_of_torque_deg, s.hub_angle_final_deg
+    );
+    assert!((rigid - 11.12).abs() < 0.01, "rigid estimate {rigid}");
+    assert!((s.hub_angle_end_of_torque_deg - 11.2).abs() < 0.1, "{s:?}");
+    assert!(s.energy_balance_error < 1e-9, "{s:?}");
+}
+
+/// Largest |tip deflection| difference between Newmark at `dt` and the exact solution.
+fn newmark_error(p: &Problem, torque: &TorqueInput, dt: f64, duration: f64) -> (f64, f64) {
+    let mut sim = p.simulation_for(0, &p.link).unwrap();
+    sim.time_step_s = dt;
+    sim.duration_s = duration;
+    sim.torque = Some(torque.clone());
+    let system = hub_system(p, 0);
+    let h = simulate(&system, &sim, &mut |_, _| {}).unwrap();
+    let (hub, tip) = modal_solution::exact_response(&system, torque, &h.time_s).unwrap();
+    let tip_error = h
+        .tip_deflection_m
+        .iter()
+        .zip(&tip)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    let hub_error = h
+        .hub_angle_rad
+        .iter()
+        .zip(&hub)
+        .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
+    (tip_error, hub_error)
+}
+
+#[test]
+fn newmark_agrees_with_the_exact_modal_solution_and_converges_at_order_two() {
+    let p = problem("thesis-3.7.6.2-sine-torque");
+    let sine = TorqueInput::Sine {
+        amplitude_nm: 10.0,
+        duration_s: 0.5,
+    };
+    let (tip, hub) = newmark_error(&p, &sine, 1e-4, 2.0);
+    println!("dt 1e-4: tip {tip:e} m, hub {hub:e} rad");
+    assert!(tip < 1e-6, "tip deflection off by {tip} m (> 1e-3 mm)");
+    assert!(hub < 1e-6, "hub angle off by {hub} rad");
+    // Order 2: halving the step quarters the error (the lowest modes dominate it).
+    let errors: Vec<f64> = [4e-4, 2e-4, 1e-4]
+        .iter()
+        .map(|&dt| newmark_error(&p, &sine, dt, 1.0).0)
+        .collect();
+    for w in errors.windows(2) {
+        let order = (w[0] / w[1]).log2();
+        println!("order {order}");
+        assert!((order - 2.0).abs() < 0.15, "{errors:?}");
+    }
+}
+
+#[test]
+fn piecewise_linear_torques_match_their_exact_solution() {
+    let p = problem("thesis-3.7.6.2-sine-torque");
+    for torque in [
+        TorqueInput::Triangular {
+            amplitude_nm: 12.7,
+            duration_s: 0.5,
+        },
+        TorqueInput::Trapezoidal {
+            amplitude_nm: 8.5,
+            duration_s: 0.5,
+            rise_fraction: 0.25,
+        },
+        TorqueInput::Table {
+            points: vec![(0.0, 0.0), (0.1, 5.0), (0.3, -5.0), (0.4, 0.0)],
+        },
+    ] {
+        let (tip, hub) = newmark_error(&p, &torque, 1e-4, 1.0);
+        assert!(tip < 1e-6 && hub < 1e-6, "{torque:?}: {tip} {hub}");
+    }
+}
+
+#[test]
+fn work_equals_kinetic_plus_strain_energy_at_every_step() {
+    let p = problem("thesis-3.7.6.2-sine-torque");
+    let mut sim = p.simulation_for(0, &p.link).unwrap();
+    sim.duration_s = 1.0;
+    let system = hub_system(&p, 0);
+    let h = simulate(&system, &sim, &mut |_, _| {}).unwrap();
+    let peak = h.work_j.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(peak > 0.1, "work {peak} J");
+    for k in 0..h.time_s.len() {
+        let balance = h.work_j[k] - h.kinetic_j[k] - h.strain_j[k];
+        assert!(balance.abs() <= 1e-10 * peak, "step {k}: {balance} J");
+    }
+    // HHT-α dissipates: the energy left after the torque is less than the work done.
+    sim.integrator = linkopt::dynamics::Integrator::Hht { alpha: -0.3 };
+    sim.time_step_s = 1e-3;
+    let h = simulate(&system, &sim, &mut |_, _| {}).unwrap();
+    let last = h.time_s.len() - 1;
+    assert!(h.kinetic_j[last] + h.strain_j[last] < h.work_j[last]);
+}
+
+fn residual(p: &Problem, sim: &Simulation, link: &linkopt::fem::Link) -> f64 {
+    let mut q = p.clone();
+    q.link = link.clone();
+    let system = hub_system(&q, 0);
+    let h = simulate(&system, sim, &mut |_, _| {}).unwrap();
+    summary::summarise(&h, sim).residual_amplitude_m
+}
+
+#[test]
+fn feedback_and_an_optimised_link_suppress_residual_vibration() {
+    let p = problem("thesis-3.7.6.2-sine-torque");
+    let open = p.simulation_for(0, &p.link).unwrap();
+    let mut pd = open.clone();
+    pd.torque = None;
+    pd.residual_from_s = 0.5;
+    pd.controller = Some(linkopt::dynamics::Controller {
+        target_rad: 11.2f64.to_radians(),
+        kp: 15.239,
+        kv: 11.148,
+        kf: 0.0,
+    });
+    let uniform_open = residual(&p, &open, &p.link);
+    let uniform_pd = residual(&p, &pd, &p.link);
+    // Prob-II of the same link: maximum beam f1 at the same mass.
+    let r = linkopt::bench::solve(&p).unwrap();
+    let (spec, _) = p.design_problem().unwrap();
+    let nlp = linkopt::study::StudyProblem::new(spec).unwrap();
+    let optimised = p.link.with_design(nlp.design_of(&r.x).unwrap()).unwrap();
+    let optimised_open = residual(&p, &open, &optimised);
+    let optimised_pd = residual(&p, &pd, &optimised);
+    println!(
+        "residual amplitude (mm): uniform sine {:.4}, uniform PD {:.4}, optimised sine {:.4}, optimised PD {:.4}",
+        uniform_open * 1e3,
+        uniform_pd * 1e3,
+        optimised_open * 1e3,
+        optimised_pd * 1e3
+    );
+    assert!(uniform_pd < uniform_open);
+    assert!(optimised_open < uniform_open);
+    assert!(optimised_pd < uniform_pd);
+}
+
+#[test]
+fn committed_simulations_are_what_the_code_produces() {
+    let mut checked = 0;
+    for entry in std::fs::read_dir("results/simulate").unwrap() {
+        let dir = entry.unwrap().path();
+        let name = dir.file_name().unwrap().to_string_lossy().into_owned();
+        let saved: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        let p = problem(&name);
+        let link = match saved["design"].as_str() {
+            Some(d) => linkopt::sweep::link_with_profile(&p.link, Path::new(d)).unwrap(),
+            None => p.link.clone(),
+        };
+        let run = linkopt::simulate::run_link(&p, &link, "x", &mut |_, _| {}).unwrap();
+        let cases = saved["cases"].as_array().unwrap();
+        assert_eq!(cases.len(), run.cases.len(), "{name}");
+        for (c, saved) in run.cases.iter().zip(cases) {
+            for (key, now) in [
+                (
+                    "hub_angle_end_of_torque_deg",
+                    c.summary.hub_angle_end_of_torque_deg,
+                ),
+                ("hub_angle_final_deg", c.summary.hub_angle_final_deg),
+                ("max_tip_deflection_m", c.summary.max_tip_deflection_m),
+                ("residual_amplitude_m", c.summary.residual_amplitude_m),
+            ] {
+                let then = saved[key].as_f64().unwrap();
+                assert!(
+                    (now - then).abs() <= 1e-9 * then.abs(),
+                    "{name} {key}: {now} vs {then}"
+                );
+            }
+        }
+        checked += 1;
+    }
+    assert!(checked >= 1);
+}

@@ -755,16 +755,19 @@ fn bench(
 }
 
 fn simulate(file: &Path, design: Option<&Path>, out: &Path, quiet: bool) -> Result<Exit> {
-    use linkopt::simulate::{output_stride, response_csv, response_svg, run_link, summary_json};
+    use linkopt::simulate::{
+        frf_csv, frf_svg, output_stride, response_csv, response_svg, run_link, summary_json,
+        LinkRun,
+    };
     linkopt::result_set::check_target(out, file)?;
     if let Some(d) = design {
         linkopt::result_set::check_target(out, d)?;
     }
     let problem = load(file, None)?;
-    if problem.simulation.is_none() {
+    if problem.simulation.is_none() && problem.frequency_response.is_none() {
         bail!(
             "{}: field `simulation`: missing: add a [simulation] section (duration_s and a \
-             [simulation.torque] or [simulation.controller]) to simulate",
+             [simulation.torque] or [simulation.controller]) or a [frequency_response] section",
             file.display()
         );
     }
@@ -800,32 +803,55 @@ fn simulate(file: &Path, design: Option<&Path>, out: &Path, quiet: bool) -> Resu
         Some(r) => (r, Some(&uniform)),
         None => (&uniform, None),
     };
-    let plotted: Vec<&linkopt::simulate::LinkRun> = reference.into_iter().chain([main]).collect();
-    let files = [
-        ("response.csv", response_csv(main, output_stride(&problem))),
-        (
-            "summary.json",
-            summary_json(&problem, design_name.as_deref(), main, reference).into_bytes(),
-        ),
-        (
-            "response.svg",
-            response_svg(&problem.display_title(), &plotted)?,
-        ),
-    ];
+    let plotted: Vec<&LinkRun> = reference.into_iter().chain([main]).collect();
+    let title = problem.display_title();
+    let mut files = Vec::new();
+    if problem.simulation.is_some() {
+        files.push(("response.csv", response_csv(main, output_stride(&problem))));
+        files.push(("response.svg", response_svg(&title, &plotted)?));
+    }
+    if problem.frequency_response.is_some() {
+        files.push(("frf.csv", frf_csv(main)));
+        files.push(("frf.svg", frf_svg(&title, &plotted)?));
+    }
+    files.push((
+        "summary.json",
+        summary_json(&problem, design_name.as_deref(), main, reference).into_bytes(),
+    ));
     linkopt::result_set::write_result_set(out, &files)?;
-    let s = &main.cases[0].summary;
-    println!(
-        "{}: hub angle {:.4}° at the end of the torque, {:.4}° at {} s; max tip deflection \
-         {:.4} mm at {:.4} s; residual {:.4} mm; wrote {}",
-        file.display(),
-        s.hub_angle_end_of_torque_deg,
-        s.hub_angle_final_deg,
-        main.cases[0].history.time_s.last().copied().unwrap_or(0.0),
-        s.max_tip_deflection_m * 1e3,
-        s.max_tip_deflection_time_s,
-        s.residual_amplitude_m * 1e3,
-        out.display()
-    );
+    let first = &main.cases[0];
+    if let (Some(s), Some(h)) = (&first.summary, &first.history) {
+        println!(
+            "{}: hub angle {:.4}° at the end of the torque, {:.4}° at {} s; max tip \
+             deflection {:.4} mm at {:.4} s; residual {:.4} mm",
+            file.display(),
+            s.hub_angle_end_of_torque_deg,
+            s.hub_angle_final_deg,
+            h.time_s.last().copied().unwrap_or(0.0),
+            s.max_tip_deflection_m * 1e3,
+            s.max_tip_deflection_time_s,
+            s.residual_amplitude_m * 1e3,
+        );
+    }
+    if let Some(f) = &first.frf {
+        let peaks: Vec<String> = f
+            .peaks
+            .iter()
+            .take(4)
+            .map(|p| format!("{:.4} Hz", p.frequency_hz))
+            .collect();
+        println!(
+            "{}: resonance peaks of the tip deflection at {}",
+            file.display(),
+            if peaks.is_empty() {
+                "none in the band".to_string()
+            } else {
+                peaks.join(", ")
+            }
+        );
+    }
+    let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
+    println!("wrote {} ({})", out.display(), names.join(", "));
     Ok(Exit::Success)
 }
 

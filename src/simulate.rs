@@ -1,6 +1,8 @@
-//! `linkopt simulate`: the file's `[simulation]` for every payload case of a link, and the
-//! files it writes: `response.csv`, `summary.json` and `response.svg`.
+//! `linkopt simulate`: the file's `[simulation]` and `[frequency_response]` for every
+//! payload case of a link, and the files it writes: `response.csv`, `response.svg`,
+//! `frf.csv`, `frf.svg` (each pair when its section is there) and `summary.json`.
 
+use crate::dynamics::frf::{frequency_response, FrequencyResponse, Peak};
 use crate::dynamics::{simulate, summary, History, ResponseSummary};
 use crate::error::Result;
 use crate::fem::{Link, Model, Support, System};
@@ -13,8 +15,11 @@ use std::fmt::Write as _;
 #[derive(Clone, Debug)]
 pub struct CaseRun {
     pub payload_ratio: f64,
-    pub history: History,
-    pub summary: ResponseSummary,
+    /// The time history and its summary, with a `[simulation]`.
+    pub history: Option<History>,
+    pub summary: Option<ResponseSummary>,
+    /// The harmonic response, with a `[frequency_response]`.
+    pub frf: Option<FrequencyResponse>,
 }
 
 /// Every payload case of one link.
@@ -43,11 +48,12 @@ pub fn run_link(
     let mut cases = Vec::with_capacity(problem.payloads.len());
     let mut done = 0;
     let mut total = 0;
-    for k in 0..problem.payloads.len() {
-        total += problem.simulation_for(k, link)?.steps();
+    if problem.simulation.is_some() {
+        for k in 0..problem.payloads.len() {
+            total += problem.simulation_for(k, link)?.steps();
+        }
     }
     for (k, case) in problem.payloads.iter().enumerate() {
-        let sim = problem.simulation_for(k, link)?;
         let model = Model::new(
             link.clone(),
             Support::Hub {
@@ -57,13 +63,26 @@ pub fn run_link(
             case.payload,
         )?;
         let system = System::new(&model)?;
-        let history = simulate(&system, &sim, &mut |step, _| progress(done + step, total))?;
-        done += sim.steps();
-        let summary = summary::summarise(&history, &sim);
+        let (history, summary) = match &problem.simulation {
+            Some(_) => {
+                let sim = problem.simulation_for(k, link)?;
+                let h = simulate(&system, &sim, &mut |step, _| progress(done + step, total))?;
+                done += sim.steps();
+                let s = summary::summarise(&h, &sim);
+                (Some(h), Some(s))
+            }
+            None => (None, None),
+        };
+        let frf = problem
+            .frequency_response
+            .as_ref()
+            .map(|f| frequency_response(&system, f.damping, &f.frequencies_hz))
+            .transpose()?;
         cases.push(CaseRun {
             payload_ratio: case.ratio,
             history,
             summary,
+            frf,
         });
     }
     Ok(LinkRun {
@@ -90,7 +109,7 @@ pub fn response_csv(run: &LinkRun, stride: usize) -> Vec<u8> {
     }
     s.push_str("time_s,hub_angle_deg,hub_rate_deg_s,tip_deflection_m,torque_nm\n");
     for case in &run.cases {
-        let h = &case.history;
+        let Some(h) = &case.history else { continue };
         let last = h.time_s.len() - 1;
         for k in (0..=last).filter(|k| k % stride == 0 || *k == last) {
             if several {
@@ -114,31 +133,32 @@ pub fn response_csv(run: &LinkRun, stride: usize) -> Vec<u8> {
 struct CaseSummary<'a> {
     payload_ratio: f64,
     #[serde(flatten)]
-    summary: &'a ResponseSummary,
+    summary: Option<&'a ResponseSummary>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    resonance_peaks: Option<&'a [Peak]>,
 }
 
 #[derive(Serialize)]
 struct LinkSummary<'a> {
     link_mass_kg: f64,
-    payload_ratio: f64,
     #[serde(flatten)]
-    first: &'a ResponseSummary,
+    first: CaseSummary<'a>,
     cases: Vec<CaseSummary<'a>>,
+}
+
+fn case_summary(c: &CaseRun) -> CaseSummary<'_> {
+    CaseSummary {
+        payload_ratio: c.payload_ratio,
+        summary: c.summary.as_ref(),
+        resonance_peaks: c.frf.as_ref().map(|f| f.peaks.as_slice()),
+    }
 }
 
 fn link_summary(run: &LinkRun) -> LinkSummary<'_> {
     LinkSummary {
         link_mass_kg: run.link_mass_kg,
-        payload_ratio: run.cases[0].payload_ratio,
-        first: &run.cases[0].summary,
-        cases: run
-            .cases
-            .iter()
-            .map(|c| CaseSummary {
-                payload_ratio: c.payload_ratio,
-                summary: &c.summary,
-            })
-            .collect(),
+        first: case_summary(&run.cases[0]),
+        cases: run.cases.iter().map(case_summary).collect(),
     }
 }
 
@@ -186,7 +206,7 @@ pub fn response_svg(title: &str, runs: &[&LinkRun]) -> Result<Vec<u8>> {
             } else {
                 run.label.clone()
             };
-            let h = &case.history;
+            let Some(h) = &case.history else { continue };
             // About 2000 points a curve are plenty for the eye.
             let stride = (h.time_s.len() / 2000).max(1);
             let pick = |values: &[f64], scale: f64| -> Vec<(f64, f64)> {
@@ -217,6 +237,77 @@ pub fn response_svg(title: &str, runs: &[&LinkRun]) -> Result<Vec<u8>> {
                 x_desc: "time (s)".into(),
                 y_desc: "tip deflection in the hub frame (mm)".into(),
                 series: tip,
+            },
+        ],
+    )
+}
+
+/// `frf.csv`: one row per frequency of every case, `payload_ratio` first when there are
+/// several cases.
+pub fn frf_csv(run: &LinkRun) -> Vec<u8> {
+    let several = run.cases.len() > 1;
+    let mut s = String::new();
+    if several {
+        s.push_str("payload_ratio,");
+    }
+    s.push_str("frequency_hz,tip_amplitude_m_per_nm,tip_phase_deg,hub_amplitude_rad_per_nm\n");
+    for case in &run.cases {
+        let Some(f) = &case.frf else { continue };
+        for k in 0..f.frequency_hz.len() {
+            if several {
+                let _ = write!(s, "{},", case.payload_ratio);
+            }
+            let _ = writeln!(
+                s,
+                "{},{:e},{:e},{:e}",
+                f.frequency_hz[k], f.tip_amplitude[k], f.tip_phase_deg[k], f.hub_amplitude[k]
+            );
+        }
+    }
+    s.into_bytes()
+}
+
+/// `frf.svg`: log₁₀ of the tip and hub amplitudes per unit torque against frequency.
+pub fn frf_svg(title: &str, runs: &[&LinkRun]) -> Result<Vec<u8>> {
+    let several = runs.iter().any(|r| r.cases.len() > 1);
+    let (mut tip, mut hub) = (Vec::new(), Vec::new());
+    for run in runs {
+        for case in &run.cases {
+            let Some(f) = &case.frf else { continue };
+            let label = if several {
+                format!("{}, µ = {}", run.label, case.payload_ratio)
+            } else {
+                run.label.clone()
+            };
+            let curve = |v: &[f64]| -> Vec<(f64, f64)> {
+                f.frequency_hz
+                    .iter()
+                    .zip(v)
+                    .map(|(x, y)| (*x, y.log10()))
+                    .collect()
+            };
+            tip.push(Series {
+                label: label.clone(),
+                points: curve(&f.tip_amplitude),
+            });
+            hub.push(Series {
+                label,
+                points: curve(&f.hub_amplitude),
+            });
+        }
+    }
+    crate::plot::panels_svg(
+        title,
+        &[
+            Panel {
+                x_desc: "frequency (Hz)".into(),
+                y_desc: "log₁₀ tip deflection per torque (m/N·m)".into(),
+                series: tip,
+            },
+            Panel {
+                x_desc: "frequency (Hz)".into(),
+                y_desc: "log₁₀ hub angle per torque (rad/N·m)".into(),
+                series: hub,
             },
         ],
     )

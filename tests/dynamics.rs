@@ -1,6 +1,7 @@
 //! Hub-torque simulation: the thesis' section 3.7.6.2 run, Newmark against the exact modal
 //! solution, convergence order, energy balance, and feedback against open loop.
 
+use linkopt::dynamics::frf::Damping;
 use linkopt::dynamics::{modal_solution, simulate, summary, Simulation, TorqueInput};
 use linkopt::fem::{Model, Support, System};
 use linkopt::spec::Problem;
@@ -183,7 +184,7 @@ fn committed_simulations_are_what_the_code_produces() {
         let saved: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
                 .unwrap();
-        let p = problem(&name);
+        let p = Problem::from_path(Path::new(saved["problem"].as_str().unwrap())).unwrap();
         let link = match saved["design"].as_str() {
             Some(d) => linkopt::sweep::link_with_profile(&p.link, Path::new(d)).unwrap(),
             None => p.link.clone(),
@@ -192,14 +193,12 @@ fn committed_simulations_are_what_the_code_produces() {
         let cases = saved["cases"].as_array().unwrap();
         assert_eq!(cases.len(), run.cases.len(), "{name}");
         for (c, saved) in run.cases.iter().zip(cases) {
+            let c = c.summary.as_ref().unwrap();
             for (key, now) in [
-                (
-                    "hub_angle_end_of_torque_deg",
-                    c.summary.hub_angle_end_of_torque_deg,
-                ),
-                ("hub_angle_final_deg", c.summary.hub_angle_final_deg),
-                ("max_tip_deflection_m", c.summary.max_tip_deflection_m),
-                ("residual_amplitude_m", c.summary.residual_amplitude_m),
+                ("hub_angle_end_of_torque_deg", c.hub_angle_end_of_torque_deg),
+                ("hub_angle_final_deg", c.hub_angle_final_deg),
+                ("max_tip_deflection_m", c.max_tip_deflection_m),
+                ("residual_amplitude_m", c.residual_amplitude_m),
             ] {
                 let then = saved[key].as_f64().unwrap();
                 assert!(
@@ -211,4 +210,70 @@ fn committed_simulations_are_what_the_code_produces() {
         checked += 1;
     }
     assert!(checked >= 1);
+}
+
+/// Peaks of the tip amplitude against the natural frequencies below 1000 Hz, relative.
+fn peak_offsets(p: &Problem, case: usize, damping: Damping, points: usize) -> Vec<f64> {
+    let system = hub_system(p, case);
+    let grid = linkopt::dynamics::frf::grid(1.0, 1000.0, points);
+    let frf = linkopt::dynamics::frf::frequency_response(&system, damping, &grid).unwrap();
+    let modes = linkopt::analysis::modal::solve_modes(
+        &system,
+        4,
+        &linkopt::analysis::modal::ModalSettings::default(),
+    )
+    .unwrap();
+    let in_band: Vec<f64> = modes
+        .elastic_frequencies_hz()
+        .into_iter()
+        .filter(|f| *f < 1000.0)
+        .collect();
+    // Every natural frequency in the band has its peak (the tip moves in each mode).
+    assert!(
+        frf.peaks.len() >= in_band.len(),
+        "{:?} vs {in_band:?}",
+        frf.peaks
+    );
+    frf.peaks
+        .iter()
+        .zip(&in_band)
+        .map(|(peak, f)| {
+            assert!((peak.nearest_natural_frequency_hz - f).abs() < 1e-9 * f);
+            (peak.frequency_hz - f) / f
+        })
+        .collect()
+}
+
+#[test]
+fn frequency_response_peaks_are_the_system_frequencies() {
+    let p = problem("thesis-3.6-sine-torque");
+    for case in 0..p.payloads.len() {
+        // With ζ = 1 % (the file's) every peak lies inside its half-power band (±ζ f):
+        // damping and the neighbouring modes move it off the natural frequency (by O(ζ²)
+        // for an isolated mode: a tenth of the damping brings the lower peaks a hundred
+        // times closer; a nearby zero of the tip response slows that for the highest).
+        let heavy = peak_offsets(
+            &p,
+            case,
+            p.frequency_response.clone().unwrap().damping,
+            4000,
+        );
+        let light = peak_offsets(&p, case, Damping::Modal { ratio: 1e-3 }, 40_000);
+        println!("case {case}: peak offsets at ζ = 1 %: {heavy:?}; at 0.1 %: {light:?}");
+        for (h, l) in heavy.iter().zip(&light) {
+            assert!(h.abs() < 0.01, "{h:e}");
+            assert!(l.abs() < 1e-3 && l.abs() < h.abs() / 10.0, "{h:e} {l:e}");
+        }
+    }
+    // µ = 0: the first peak is the thesis' system frequency (36.2514 Hz exact).
+    let system = hub_system(&p, 0);
+    let grid = linkopt::dynamics::frf::grid(1.0, 100.0, 1000);
+    let frf =
+        linkopt::dynamics::frf::frequency_response(&system, Damping::Modal { ratio: 1e-3 }, &grid)
+            .unwrap();
+    assert!(
+        (frf.peaks[0].frequency_hz - 36.2514).abs() < 0.001,
+        "{:?}",
+        frf.peaks[0]
+    );
 }

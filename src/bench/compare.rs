@@ -23,8 +23,12 @@ use std::time::Instant;
 pub const SOLVED_GAP: f64 = 1e-6;
 /// Largest violation (scaled) of a feasible result.
 pub const FEASIBLE: f64 = 1e-6;
-/// Largest problem (variables) the dense or derivative-free comparison solvers are run on.
+/// Largest problem (variables) the dense comparison solvers (SLSQP, the augmented
+/// Lagrangian) are run on.
 pub const SMALL_SOLVER_MAX_ELEMENTS: usize = 200;
+/// Largest problem COBYLA is run on: its simplex linear algebra costs O(n³) per
+/// iteration, and at 200 variables one run was still going after 5 minutes.
+pub const COBYLA_MAX_ELEMENTS: usize = 100;
 
 /// The optimisers `bench --solvers` knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -76,6 +80,7 @@ impl SolverChoice {
     fn runs_at(&self, n: usize) -> bool {
         match self {
             SolverChoice::Sqp | SolverChoice::Oc => true,
+            SolverChoice::Cobyla => n <= COBYLA_MAX_ELEMENTS,
             _ => n <= SMALL_SOLVER_MAX_ELEMENTS,
         }
     }

@@ -15,6 +15,7 @@
 //! the figures the thesis compares shapes by.
 
 pub mod control;
+pub mod frf;
 pub mod integrator;
 pub mod modal_solution;
 pub mod summary;

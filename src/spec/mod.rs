@@ -35,7 +35,9 @@ mod link;
 mod optimise;
 mod simulation;
 pub use optimise::{ConfigurationKind, MassKind, ObjectiveKind, OptimiseSpec};
-pub use simulation::{SimulationSettings, SimulationSpec, MAX_STEPS};
+pub use simulation::{
+    FrequencyResponseSettings, FrequencyResponseSpec, SimulationSettings, SimulationSpec, MAX_STEPS,
+};
 
 /// `[pareto]`: the front between two responses, traced by the ε-constraint method on the
 /// `[optimise]` section's mass budget, bounds and case.
@@ -68,6 +70,7 @@ pub struct ProblemFile {
     pub optimise: Option<OptimiseSpec>,
     pub pareto: Option<ParetoSpec>,
     pub simulation: Option<SimulationSpec>,
+    pub frequency_response: Option<FrequencyResponseSpec>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -230,6 +233,8 @@ pub struct Problem {
     pub pareto: Option<ParetoSpec>,
     /// The hub-torque simulation, if any (validated with the file).
     pub simulation: Option<SimulationSettings>,
+    /// The harmonic-torque response, if any (validated with the file).
+    pub frequency_response: Option<FrequencyResponseSettings>,
     /// What the file says that linkopt accepts but does not act on (shown to the user).
     pub warnings: Vec<String>,
 }
@@ -472,6 +477,18 @@ impl ProblemFile {
                 Some(s.validate(base)?)
             }
         };
+        let frequency_response = match &self.frequency_response {
+            None => None,
+            Some(f) => {
+                if hub.is_none() {
+                    return Err(invalid(
+                        "frequency_response",
+                        "the response to a hub torque needs a [hub] section",
+                    ));
+                }
+                Some(f.validate()?)
+            }
+        };
         Ok(Problem {
             file: String::new(),
             title: self.title.unwrap_or_default(),
@@ -484,6 +501,7 @@ impl ProblemFile {
             optimise: self.optimise,
             pareto: self.pareto,
             simulation,
+            frequency_response,
             warnings,
         })
     }

@@ -456,3 +456,89 @@ impl Problem {
         Ok(sim)
     }
 }
+
+/// `[frequency_response]`: the steady response to a harmonic hub torque over a band.
+///
+/// ```toml
+/// [frequency_response]
+/// from_hz = 0.5
+/// to_hz = 200.0
+/// points = 2000            # default 2000
+/// damping_ratio = 0.01     # modal; or rayleigh_alpha / rayleigh_beta (default ζ = 0.01)
+/// ```
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrequencyResponseSpec {
+    pub from_hz: f64,
+    pub to_hz: f64,
+    pub points: Option<usize>,
+    pub damping_ratio: Option<f64>,
+    pub rayleigh_alpha: Option<f64>,
+    pub rayleigh_beta: Option<f64>,
+}
+
+/// A validated `[frequency_response]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrequencyResponseSettings {
+    pub frequencies_hz: Vec<f64>,
+    pub damping: crate::dynamics::frf::Damping,
+}
+
+/// Most points of a frequency grid.
+pub const MAX_FREQUENCY_POINTS: usize = 1_000_000;
+
+impl FrequencyResponseSpec {
+    pub fn validate(&self) -> Result<FrequencyResponseSettings> {
+        use crate::dynamics::frf::{grid, Damping};
+        let from = positive("frequency_response.from_hz", self.from_hz)?;
+        let to = positive("frequency_response.to_hz", self.to_hz)?;
+        if to <= from {
+            return Err(invalid(
+                "frequency_response.to_hz",
+                format!("{to} Hz must be above from_hz ({from} Hz)"),
+            ));
+        }
+        let points = self.points.unwrap_or(2000);
+        if !(3..=MAX_FREQUENCY_POINTS).contains(&points) {
+            return Err(invalid(
+                "frequency_response.points",
+                format!("must be from 3 to {MAX_FREQUENCY_POINTS}, got {points}"),
+            ));
+        }
+        let damping = match (self.damping_ratio, self.rayleigh_alpha, self.rayleigh_beta) {
+            (Some(z), None, None) => {
+                let z = positive("frequency_response.damping_ratio", z)?;
+                if z >= 1.0 {
+                    return Err(invalid(
+                        "frequency_response.damping_ratio",
+                        format!("must be below 1 (critical damping), got {z}"),
+                    ));
+                }
+                Damping::Modal { ratio: z }
+            }
+            (None, None, None) => Damping::Modal { ratio: 0.01 },
+            (None, a, b) => {
+                let alpha = non_negative("frequency_response.rayleigh_alpha", a.unwrap_or(0.0))?;
+                let beta = non_negative("frequency_response.rayleigh_beta", b.unwrap_or(0.0))?;
+                if alpha == 0.0 && beta == 0.0 {
+                    return Err(invalid(
+                        "frequency_response.rayleigh_alpha",
+                        "an undamped response is infinite at resonance: give a positive \
+                         rayleigh_alpha or rayleigh_beta, or a damping_ratio",
+                    ));
+                }
+                Damping::Rayleigh { alpha, beta }
+            }
+            (Some(_), _, _) => {
+                return Err(invalid(
+                    "frequency_response.damping_ratio",
+                    "give damping_ratio or Rayleigh coefficients, not both",
+                ))
+            }
+        };
+        Ok(FrequencyResponseSettings {
+            frequencies_hz: grid(from, to, points),
+            damping,
+        })
+    }
+}

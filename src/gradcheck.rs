@@ -4,7 +4,7 @@
 use crate::analysis::ModalSettings;
 use crate::error::{Error, Result};
 use crate::fem::Link;
-use crate::sensitivity::{check_gradient, relative_gap};
+use crate::sensitivity::{check_gradient, check_gradient_extrapolated, relative_gap};
 use crate::spec::Problem;
 use crate::study::{AnalysisCase, CaseAnalysis, Configuration, Needs, Response};
 
@@ -17,10 +17,18 @@ pub struct QuantityCheck {
     /// Note, e.g. that a mode is too close to its neighbour for a simple-eigenvalue
     /// gradient.
     pub note: Option<String>,
+    /// The largest relative error this check may show and pass.
+    pub tolerance: f64,
 }
 
 /// The largest relative error a check may show and pass.
 pub const TOLERANCE: f64 = 1e-6;
+
+/// The same for the responses of a simulation: central differences through thousands of
+/// time steps carry rounding of about 1e-11 of the value, which at a workable step leaves
+/// an error floor of a few 1e-6 (measured on `thesis-3.6-sine-torque`, 20 000 steps;
+/// tests/dynamics.rs checks shorter runs against extrapolated differences to 1e-6).
+pub const DYNAMIC_TOLERANCE: f64 = 1e-5;
 
 /// The verdict over all checks: the worst relative error of the checks that count (those
 /// without a note) and whether they all pass. Any NaN or infinite error fails, and is the
@@ -34,7 +42,11 @@ pub fn verdict(checks: &[QuantityCheck]) -> (f64, bool) {
         }
         worst = worst.max(e);
     }
-    (worst, worst <= TOLERANCE)
+    let passed = checks
+        .iter()
+        .filter(|c| c.note.is_none())
+        .all(|c| c.relative_error <= c.tolerance);
+    (worst, passed)
 }
 
 /// Check the command-line options of a gradient check against the link: a positive,
@@ -81,7 +93,8 @@ pub fn perturbed_design(link: &Link, spread: f64, seed: u64) -> Vec<f64> {
 
 /// Check every response of [`crate::study::response`] at `design` on the first payload
 /// case: mass, tip deflection, compliance, the problem's beam and system frequencies, the
-/// bandwidths between adjacent ones and the ratios f_k / f_1.
+/// bandwidths between adjacent ones and the ratios f_k / f_1, and with a `[simulation]` the
+/// dynamic responses.
 pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec<QuantityCheck>> {
     let link = problem.link.with_design(design.to_vec())?;
     let case = problem
@@ -96,23 +109,73 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
             payload: Default::default(),
         });
     let count = problem.modes;
+    let dynamic = problem.simulation.is_some() && problem.hub.is_some();
     let needs = Needs {
         beam_modes: count,
         system_modes: if problem.hub.is_some() { count } else { 0 },
         statics: true,
+        dynamics: dynamic,
+    };
+    let simulation = match &problem.simulation {
+        Some(s) if dynamic => Some((
+            problem.simulation_for(0, &problem.link)?,
+            s.aggregation_exponent,
+        )),
+        _ => None,
     };
     let settings = ModalSettings::default();
-    let analysed = |x: &[f64]| -> Result<CaseAnalysis> {
+    let analysed_for = |x: &[f64], needs: Needs| -> Result<CaseAnalysis> {
         let mut a =
             CaseAnalysis::new(&link, problem.hub, problem.joint, case, problem.tip_force_n)?;
+        if let Some((sim, exponent)) = &simulation {
+            a = a.with_simulation(sim.clone(), *exponent);
+        }
         a.analyse(x, needs, &settings)?;
         Ok(a)
+    };
+    // Differences of the static and modal responses need no simulation; those of the
+    // dynamic ones need its values only (not the derivatives of every step).
+    let analysed = |x: &[f64]| {
+        analysed_for(
+            x,
+            Needs {
+                dynamics: false,
+                ..needs
+            },
+        )
+    };
+    let dynamic_value = |x: &[f64], residual: bool| -> Result<f64> {
+        let (sim, exponent) = simulation.as_ref().expect("a simulation");
+        let hub = problem.hub.expect("a hub");
+        let model = crate::fem::Model::new(
+            link.with_design(x.to_vec())?,
+            crate::fem::Support::Hub {
+                hub,
+                joint: problem.joint,
+            },
+            case.payload,
+        )?;
+        let d = crate::dynamics::gradient::dynamic_responses(
+            &crate::fem::System::new(&model)?,
+            sim,
+            *exponent,
+            false,
+        )?;
+        Ok(if residual {
+            d.residual.value
+        } else {
+            d.tip_deflection.value
+        })
     };
     let mut responses = vec![
         Response::Mass,
         Response::TipDeflection,
         Response::Compliance,
     ];
+    if dynamic {
+        responses.push(Response::DynamicTipDeflection);
+        responses.push(Response::ResidualVibration);
+    }
     let mut configurations = vec![Configuration::Beam];
     if problem.hub.is_some() {
         configurations.push(Configuration::System);
@@ -138,11 +201,23 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
             });
         }
     }
-    let at = analysed(design)?;
+    let at = analysed_for(design, needs)?;
     let mut out = Vec::new();
     for r in responses {
         let g = r.gradient(&at)?;
-        let c = check_gradient(|x| Ok(r.value(&analysed(x)?)), design, &g, step)?;
+        // A simulation's rounding over thousands of steps is far above that of one
+        // analysis: its differences need a larger step, extrapolated (measured: central
+        // differences of the dynamic responses settle at a step of 1e-4, to about 1e-7).
+        let step = if r.is_dynamic() { step.max(1e-4) } else { step };
+        let c = match r {
+            Response::DynamicTipDeflection => {
+                check_gradient_extrapolated(|x| dynamic_value(x, false), design, &g, step)?
+            }
+            Response::ResidualVibration => {
+                check_gradient_extrapolated(|x| dynamic_value(x, true), design, &g, step)?
+            }
+            r => check_gradient(|x| Ok(r.value(&analysed(x)?)), design, &g, step)?,
+        };
         // Simple-eigenvalue gradients need the modes involved to stand apart.
         let gap = r.configuration().map(|conf| {
             let (_, modes) = at.modal(conf);
@@ -168,6 +243,11 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
         out.push(QuantityCheck {
             quantity,
             relative_error: c.relative_error,
+            tolerance: if r.is_dynamic() {
+                DYNAMIC_TOLERANCE
+            } else {
+                TOLERANCE
+            },
             note: gap.filter(|&g| g < 1e-4).map(|g| {
                 format!(
                     "relative eigenvalue gap {g:.1e}: a simple-eigenvalue gradient is unreliable"

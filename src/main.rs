@@ -436,8 +436,16 @@ fn run() -> Result<Exit> {
                 .map_err(|e| explain(e, "checking the gradients of", &file))?;
             println!("{:<28} {:>14}", "quantity", "relative error");
             for c in &checks {
+                let tolerance = if c.tolerance != linkopt::gradcheck::TOLERANCE {
+                    format!(
+                        "  (passes up to {:.0e}: a simulation's rounding)",
+                        c.tolerance
+                    )
+                } else {
+                    String::new()
+                };
                 println!(
-                    "{:<28} {:>14.2e}{}",
+                    "{:<28} {:>14.2e}{}{tolerance}",
                     c.quantity,
                     c.relative_error,
                     c.note

@@ -271,6 +271,15 @@ pub struct CaseSummary {
     pub beam_frequencies_hz: Vec<f64>,
     pub system_frequencies_hz: Option<Vec<f64>>,
     pub tip_deflection_m: f64,
+    /// With a `[simulation]` (see [`CaseReport`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dynamic_tip_deflection_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_dynamic_tip_deflection_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub residual_vibration_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_residual_vibration_m: Option<f64>,
 }
 
 impl From<&CaseReport> for CaseSummary {
@@ -281,6 +290,10 @@ impl From<&CaseReport> for CaseSummary {
             beam_frequencies_hz: r.beam_frequencies_hz.clone(),
             system_frequencies_hz: r.system_frequencies_hz.clone(),
             tip_deflection_m: r.tip_deflection_m,
+            dynamic_tip_deflection_m: r.dynamic_tip_deflection_m,
+            max_dynamic_tip_deflection_m: r.max_dynamic_tip_deflection_m,
+            residual_vibration_m: r.residual_vibration_m,
+            max_residual_vibration_m: r.max_residual_vibration_m,
         }
     }
 }

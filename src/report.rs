@@ -27,6 +27,17 @@ pub struct CaseReport {
     pub tip_deflection_m: f64,
     pub tip_slope_rad: f64,
     pub tip_force_n: f64,
+    /// With a `[simulation]`: the p-norm over time steps of the tip deflection in the hub
+    /// frame (the response `dynamic_tip_deflection_m`), and its exact maximum.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub dynamic_tip_deflection_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_dynamic_tip_deflection_m: Option<f64>,
+    /// The same from `residual_from_s` on (the response `residual_vibration_m`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub residual_vibration_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_residual_vibration_m: Option<f64>,
 }
 
 /// Analyse `link` with `payload` on the problem's supports.
@@ -40,6 +51,7 @@ pub fn analyse_link(
     let clamped = System::new(&Model::new(link.clone(), Support::Clamped, payload)?)?;
     let beam = solve_modes(&clamped, problem.modes, &settings)?;
     let stat = solve_static(&clamped, &tip_force(&clamped, problem.tip_force_n))?;
+    let mut dynamics = None;
     let (system_frequencies_hz, rigid_body_modes) = match problem.hub {
         Some(hub) => {
             let support = Support::Hub {
@@ -48,6 +60,15 @@ pub fn analyse_link(
             };
             let sys = System::new(&Model::new(link.clone(), support, payload)?)?;
             let modes = solve_modes(&sys, problem.modes, &settings)?;
+            if let Some(s) = &problem.simulation {
+                let sim = problem.simulation_with_payload(link, payload.mass_kg)?;
+                dynamics = Some(crate::dynamics::gradient::dynamic_responses(
+                    &sys,
+                    &sim,
+                    s.aggregation_exponent,
+                    false,
+                )?);
+            }
             (Some(modes.elastic_frequencies_hz()), modes.rigid_body_modes)
         }
         None => (None, 0),
@@ -63,6 +84,10 @@ pub fn analyse_link(
         tip_deflection_m: stat.tip_deflection_m,
         tip_slope_rad: stat.tip_slope_rad,
         tip_force_n: problem.tip_force_n,
+        dynamic_tip_deflection_m: dynamics.as_ref().map(|d| d.tip_deflection.value),
+        max_dynamic_tip_deflection_m: dynamics.as_ref().map(|d| d.tip_deflection.maximum),
+        residual_vibration_m: dynamics.as_ref().map(|d| d.residual.value),
+        max_residual_vibration_m: dynamics.as_ref().map(|d| d.residual.maximum),
     })
 }
 

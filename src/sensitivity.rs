@@ -129,10 +129,32 @@ pub fn relative_gap(modes: &Modes, k: usize) -> f64 {
 /// Worst normwise relative error ‖g − g_fd‖ / ‖g‖ of an analytic gradient against central
 /// differences with relative step `step`.
 pub fn check_gradient(
+    f: impl FnMut(&[f64]) -> Result<f64>,
+    x: &[f64],
+    analytic: &[f64],
+    step: f64,
+) -> Result<GradientCheck> {
+    check_gradient_with(f, x, analytic, step, false)
+}
+
+/// As [`check_gradient`], with the central differences at h and h/2 extrapolated
+/// (Richardson, (4 D(h/2) − D(h))/3) to cancel their h² error: for responses whose rounding
+/// needs a large step, such as those of a simulation.
+pub fn check_gradient_extrapolated(
+    f: impl FnMut(&[f64]) -> Result<f64>,
+    x: &[f64],
+    analytic: &[f64],
+    step: f64,
+) -> Result<GradientCheck> {
+    check_gradient_with(f, x, analytic, step, true)
+}
+
+fn check_gradient_with(
     mut f: impl FnMut(&[f64]) -> Result<f64>,
     x: &[f64],
     analytic: &[f64],
     step: f64,
+    extrapolate: bool,
 ) -> Result<GradientCheck> {
     if !(step.is_finite() && step > 0.0) {
         return Err(Error::invalid(
@@ -144,12 +166,20 @@ pub fn check_gradient(
     let mut xp = x.to_vec();
     for i in 0..x.len() {
         let h = step * x[i].abs().max(1e-12);
-        xp[i] = x[i] + h;
-        let fp = f(&xp)?;
-        xp[i] = x[i] - h;
-        let fm = f(&xp)?;
-        xp[i] = x[i];
-        fd[i] = (fp - fm) / (2.0 * h);
+        let mut central = |h: f64| -> Result<f64> {
+            xp[i] = x[i] + h;
+            let fp = f(&xp)?;
+            xp[i] = x[i] - h;
+            let fm = f(&xp)?;
+            xp[i] = x[i];
+            Ok((fp - fm) / (2.0 * h))
+        };
+        fd[i] = if extrapolate {
+            let (d1, d2) = (central(h)?, central(0.5 * h)?);
+            (4.0 * d2 - d1) / 3.0
+        } else {
+            central(h)?
+        };
     }
     let norm = |v: &[f64]| v.iter().map(|a| a * a).sum::<f64>().sqrt();
     let diff: Vec<f64> = analytic.iter().zip(&fd).map(|(a, b)| a - b).collect();

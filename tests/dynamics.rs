@@ -277,3 +277,87 @@ fn frequency_response_peaks_are_the_system_frequencies() {
         frf.peaks[0]
     );
 }
+
+#[test]
+fn dynamic_gradients_match_central_differences() {
+    use linkopt::dynamics::gradient::dynamic_gradients;
+    let p = problem("thesis-3.6-sine-torque");
+    let mut sim = p.simulation_for(0, &p.link).unwrap();
+    sim.duration_s = 0.6;
+    sim.time_step_s = 2e-4;
+    // A non-uniform design, Rayleigh damping and a PD law exercise every term.
+    let design: Vec<f64> = (0..p.link.n_elements())
+        .map(|e| 0.010 * (1.3 - 0.5 * e as f64 / p.link.n_elements() as f64))
+        .collect();
+    let link = p.link.with_design(design.clone()).unwrap();
+    for (label, damped, controlled) in [("undamped", false, false), ("Rayleigh + PD", true, true)] {
+        let mut sim = sim.clone();
+        if damped {
+            sim.rayleigh_alpha = 0.5;
+            sim.rayleigh_beta = 2e-5;
+        }
+        if controlled {
+            sim.controller = Some(linkopt::dynamics::Controller {
+                target_rad: 0.05,
+                kp: 0.4,
+                kv: 0.1,
+                kf: 0.0,
+            });
+        }
+        let system_of = |link: &linkopt::fem::Link| {
+            let mut q = p.clone();
+            q.link = link.clone();
+            hub_system(&q, 0)
+        };
+        let g = dynamic_gradients(&system_of(&link), &sim, 40.0).unwrap();
+        assert!(g.tip_deflection.value >= g.tip_deflection.maximum);
+        let mut worst: f64 = 0.0;
+        for e in [0, 7, 19] {
+            let value = |step: f64| {
+                let mut d = design.clone();
+                d[e] += step;
+                let g = dynamic_gradients(&system_of(&link.with_design(d).unwrap()), &sim, 40.0)
+                    .unwrap();
+                (g.tip_deflection.value, g.residual.value)
+            };
+            // Central differences at h and h/2, extrapolated (Richardson) to cancel the h²
+            // term: the p-norm's high derivatives make it large, and a smaller step drowns
+            // in the rounding of the simulation.
+            let h = 1e-4 * design[e];
+            let central = |h: f64| {
+                let (p, m) = (value(h), value(-h));
+                ((p.0 - m.0) / (2.0 * h), (p.1 - m.1) / (2.0 * h))
+            };
+            let (c1, c2) = (central(h), central(0.5 * h));
+            let fd = ((4.0 * c2.0 - c1.0) / 3.0, (4.0 * c2.1 - c1.1) / 3.0);
+            for (fd, analytic, scale) in [
+                (
+                    fd.0,
+                    g.tip_deflection.gradient[e],
+                    &g.tip_deflection.gradient,
+                ),
+                (fd.1, g.residual.gradient[e], &g.residual.gradient),
+            ] {
+                let norm = scale.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                worst = worst.max((fd - analytic).abs() / norm);
+            }
+        }
+        println!("{label}: worst relative gradient error {worst:e}");
+        assert!(worst < 1e-6, "{label}: {worst:e}");
+    }
+}
+
+#[test]
+fn prob_iv_optimum_beats_the_thesis_dynamic_deflection() {
+    // The committed result (reproduced by tests/thesis_problems.rs).
+    let text = std::fs::read_to_string("results/thesis-prob4-min-dynamic-deflection/summary.json").unwrap();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(s["status"], "converged");
+    let ours = s["cases"][0]["max_dynamic_tip_deflection_m"].as_f64().unwrap();
+    let uniform = s["uniform"]["cases"][0]["max_dynamic_tip_deflection_m"].as_f64().unwrap();
+    // Thesis Table 3.6: 0.649 mm for Prob-IV, 2.248 mm for the uniform beam.
+    assert!(ours < 0.649e-3, "{ours}");
+    assert!((uniform - 2.248e-3).abs() < 0.01 * 2.248e-3, "{uniform}");
+    // The p-norm bounds the maximum from above.
+    assert!(s["objective"].as_f64().unwrap() >= ours);
+}

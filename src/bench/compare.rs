@@ -27,8 +27,9 @@ pub const FEASIBLE: f64 = 1e-6;
 /// Lagrangian) are run on.
 pub const SMALL_SOLVER_MAX_ELEMENTS: usize = 200;
 /// Largest problem COBYLA is run on: its simplex linear algebra costs O(n³) per
-/// iteration, and at 200 variables one run was still going after 5 minutes.
-pub const COBYLA_MAX_ELEMENTS: usize = 100;
+/// iteration; at 200 variables one run was still going after 5 minutes, at 100 one takes
+/// over 30 s and ends at its evaluation limit.
+pub const COBYLA_MAX_ELEMENTS: usize = 50;
 
 /// The optimisers `bench --solvers` knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

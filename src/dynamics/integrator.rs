@@ -93,13 +93,13 @@ impl Factor {
 
 /// The linear operators of the simulated system: K' = K + Kp e_h e_hᵀ, C = αM + βK +
 /// Kv e_h e_hᵀ.
-struct Operators<'a> {
-    system: &'a System,
+pub(crate) struct Operators<'a> {
+    pub(crate) system: &'a System,
     hub: usize,
     kp: f64,
     kv: f64,
-    alpha: f64,
-    beta: f64,
+    pub(crate) alpha: f64,
+    pub(crate) beta: f64,
     scratch: Vec<f64>,
 }
 
@@ -145,6 +145,127 @@ fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
+/// One step of the scheme on a factorised step matrix, for any state: the simulation's
+/// and, in [`super::gradient`], its design derivatives (the same recurrence under another
+/// load).
+pub(crate) struct Stepper<'a> {
+    pub(crate) ops: Operators<'a>,
+    step_matrix: Factor,
+    mass: Factor,
+    pub(crate) hub: usize,
+    pub(crate) dt: f64,
+    /// HHT α, Newmark γ and β.
+    pub(crate) alpha: f64,
+    gamma: f64,
+    beta: f64,
+    damped: bool,
+    rhs: Vec<f64>,
+    tmp: Vec<f64>,
+    tmp2: Vec<f64>,
+}
+
+impl<'a> Stepper<'a> {
+    pub(crate) fn new(system: &'a System, sim: &Simulation) -> Result<Stepper<'a>> {
+        let hub = system.hub_dof().ok_or_else(|| {
+            Error::invalid(
+                "hub",
+                "a simulation drives the hub with a torque: add a [hub] section",
+            )
+        })?;
+        let n = system.n_dofs();
+        let dt = sim.time_step_s;
+        let (alpha, gamma, beta) = sim.integrator.parameters();
+        let (kp, kv) = sim.controller.as_ref().map_or((0.0, 0.0), |c| (c.kp, c.kv));
+        let a0 = 1.0 / (beta * dt * dt);
+        let a1 = gamma / (beta * dt);
+        let k_entries = system.stiffness_entries();
+        let m_entries = system.mass_entries();
+        let mut effective = Vec::with_capacity(k_entries.len() + m_entries.len() + 1);
+        let c_scale = (1.0 + alpha) * a1;
+        for &(r, c, v) in &m_entries {
+            effective.push((r, c, (a0 + c_scale * sim.rayleigh_alpha) * v));
+        }
+        for &(r, c, v) in &k_entries {
+            effective.push((r, c, (1.0 + alpha + c_scale * sim.rayleigh_beta) * v));
+        }
+        effective.push((hub, hub, (1.0 + alpha) * kp + c_scale * kv));
+        Ok(Stepper {
+            ops: Operators {
+                system,
+                hub,
+                kp,
+                kv,
+                alpha: sim.rayleigh_alpha,
+                beta: sim.rayleigh_beta,
+                scratch: vec![0.0; n],
+            },
+            step_matrix: Factor::new(n, &effective, "the step matrix")?,
+            mass: Factor::new(n, &m_entries, "the mass matrix")?,
+            hub,
+            dt,
+            alpha,
+            gamma,
+            beta,
+            damped: kv != 0.0 || sim.rayleigh_alpha != 0.0 || sim.rayleigh_beta != 0.0,
+            rhs: vec![0.0; n],
+            tmp: vec![0.0; n],
+            tmp2: vec![0.0; n],
+        })
+    }
+
+    /// M⁻¹ x in place: the acceleration at rest under the load x.
+    pub(crate) fn solve_mass(&self, x: &mut [f64]) {
+        self.mass.solve_in_place(x);
+    }
+
+    /// Advance (u, v, a) by one step under `load` = (1+α) F₁ − α F₀ (for a derivative:
+    /// the pseudo-load), and return Δ = u₁ − u₀.
+    pub(crate) fn advance(
+        &mut self,
+        u: &mut [f64],
+        v: &mut [f64],
+        acc: &mut [f64],
+        load: &[f64],
+    ) -> Vec<f64> {
+        let n = u.len();
+        let (ha, gamma, beta, dt) = (self.alpha, self.gamma, self.beta, self.dt);
+        let a0 = 1.0 / (beta * dt * dt);
+        let a2 = 1.0 / (beta * dt);
+        let a3 = 1.0 / (2.0 * beta) - 1.0;
+        // rhs = load − K' u₀ + M(a₂ v₀ + a₃ a₀) − C[(1+α)(c_v v₀ + c_a a₀) − α v₀]
+        let mut rhs = std::mem::take(&mut self.rhs);
+        self.ops.k(u, &mut rhs);
+        for (r, l) in rhs.iter_mut().zip(load) {
+            *r = l - *r;
+        }
+        for i in 0..n {
+            self.tmp[i] = a2 * v[i] + a3 * acc[i];
+        }
+        self.ops.m(&self.tmp, &mut self.tmp2);
+        rhs.iter_mut().zip(&self.tmp2).for_each(|(r, m)| *r += m);
+        if self.damped {
+            let (cv, ca) = (1.0 - gamma / beta, dt * (1.0 - gamma / (2.0 * beta)));
+            for i in 0..n {
+                self.tmp[i] = (1.0 + ha) * (cv * v[i] + ca * acc[i]) - ha * v[i];
+            }
+            let tmp = std::mem::take(&mut self.tmp);
+            self.ops.c(&tmp, &mut self.tmp2);
+            self.tmp = tmp;
+            rhs.iter_mut().zip(&self.tmp2).for_each(|(r, c)| *r -= c);
+        }
+        self.step_matrix.solve_in_place(&mut rhs);
+        for i in 0..n {
+            let a_new = a0 * rhs[i] - a2 * v[i] - a3 * acc[i];
+            v[i] += dt * ((1.0 - gamma) * acc[i] + gamma * a_new);
+            acc[i] = a_new;
+            u[i] += rhs[i];
+        }
+        let delta = rhs.clone();
+        self.rhs = rhs;
+        delta
+    }
+}
+
 /// Integrate `sim` on `system` (a link on a hub) from rest. `progress(step, steps)` is
 /// called now and then.
 pub fn simulate(
@@ -152,49 +273,16 @@ pub fn simulate(
     sim: &Simulation,
     progress: &mut dyn FnMut(usize, usize),
 ) -> Result<History> {
-    let hub = system.hub_dof().ok_or_else(|| {
-        Error::invalid(
-            "hub",
-            "a simulation drives the hub with a torque: add a [hub] section",
-        )
-    })?;
+    let mut stepper = Stepper::new(system, sim)?;
+    let hub = stepper.hub;
     let n = system.n_dofs();
     let dt = sim.time_step_s;
     let steps = sim.steps();
-    let (ha, gamma, beta) = sim.integrator.parameters();
+    let ha = stepper.alpha;
     let (kp, kv, kf, target) = match &sim.controller {
         Some(c) => (c.kp, c.kv, c.kf, c.target_rad),
         None => (0.0, 0.0, 0.0, 0.0),
     };
-    let a0 = 1.0 / (beta * dt * dt);
-    let a1 = gamma / (beta * dt);
-    let a2 = 1.0 / (beta * dt);
-    let a3 = 1.0 / (2.0 * beta) - 1.0;
-
-    let k_entries = system.stiffness_entries();
-    let m_entries = system.mass_entries();
-    let mut effective: Vec<(usize, usize, f64)> =
-        Vec::with_capacity(k_entries.len() + m_entries.len() + 1);
-    let c_scale = (1.0 + ha) * a1;
-    for &(r, c, v) in &m_entries {
-        effective.push((r, c, (a0 + c_scale * sim.rayleigh_alpha) * v));
-    }
-    for &(r, c, v) in &k_entries {
-        effective.push((r, c, (1.0 + ha + c_scale * sim.rayleigh_beta) * v));
-    }
-    effective.push((hub, hub, (1.0 + ha) * kp + c_scale * kv));
-    let step_matrix = Factor::new(n, &effective, "the step matrix")?;
-    let mass = Factor::new(n, &m_entries, "the mass matrix")?;
-    let mut ops = Operators {
-        system,
-        hub,
-        kp,
-        kv,
-        alpha: sim.rayleigh_alpha,
-        beta: sim.rayleigh_beta,
-        scratch: vec![0.0; n],
-    };
-
     let tip = system.tip_dofs().0;
     let open = |t: f64| sim.torque.as_ref().map_or(0.0, |tq| tq.value(t));
     // The generalised load at the hub: open-loop torque, the PD set point and the
@@ -205,13 +293,13 @@ pub fn simulate(
     let mut acc = vec![0.0; n];
     let mut f_now = load(0.0, 0.0);
     acc[hub] = f_now;
-    mass.solve_in_place(&mut acc);
+    stepper.solve_mass(&mut acc);
     // ∫ θ̇ y dt (trapezoidal), for the energy-based law.
     let mut integral = 0.0;
 
     let mut h = History::default();
-    let record = |h: &mut History, t: f64, u: &[f64], v: &[f64], f: f64, ops: &mut Operators| {
-        let mut y = vec![0.0; u.len()];
+    let mut y = vec![0.0; n];
+    let mut record = |h: &mut History, t: f64, u: &[f64], v: &[f64], f: f64, ops: &Operators| {
         ops.m(v, &mut y);
         let kinetic = 0.5 * dot(v, &y);
         ops.k_structure(u, &mut y);
@@ -227,53 +315,27 @@ pub fn simulate(
         h.kinetic_j.push(kinetic);
         h.strain_j.push(strain);
     };
-    record(&mut h, 0.0, &u, &v, f_now, &mut ops);
+    record(&mut h, 0.0, &u, &v, f_now, &stepper.ops);
     h.work_j.push(0.0);
     h.dissipated_j.push(0.0);
 
-    let (mut rhs, mut tmp, mut tmp2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let mut load_vector = vec![0.0; n];
+    let mut c_v = vec![0.0; n];
     let report_every = (steps / 100).max(1);
     for k in 1..=steps {
         let t = k as f64 * dt;
         let ebr = kf * u[tip] * (integral + dt * v[hub] * u[tip]);
         let f_next = load(t, ebr);
-        // rhs = (1+α) F₁ − α F₀ − K' u₀ + M(a₂ v₀ + a₃ a₀) − C[(1+α)(c_v v₀ + c_a a₀) − α v₀]
-        ops.k(&u, &mut rhs);
-        rhs.iter_mut().for_each(|r| *r = -*r);
-        for i in 0..n {
-            tmp[i] = a2 * v[i] + a3 * acc[i];
-        }
-        ops.m(&tmp, &mut tmp2);
-        rhs.iter_mut().zip(&tmp2).for_each(|(r, m)| *r += m);
-        if kv != 0.0 || sim.rayleigh_alpha != 0.0 || sim.rayleigh_beta != 0.0 {
-            let (cv, ca) = (1.0 - gamma / beta, dt * (1.0 - gamma / (2.0 * beta)));
-            for i in 0..n {
-                tmp[i] = (1.0 + ha) * (cv * v[i] + ca * acc[i]) - ha * v[i];
-            }
-            ops.c(&tmp, &mut tmp2);
-            rhs.iter_mut().zip(&tmp2).for_each(|(r, c)| *r -= c);
-        }
-        rhs[hub] += (1.0 + ha) * f_next - ha * f_now;
-        step_matrix.solve_in_place(&mut rhs);
-        let delta = &rhs;
-        let mut v_new = vec![0.0; n];
-        for i in 0..n {
-            let a_new = a0 * delta[i] - a2 * v[i] - a3 * acc[i];
-            v_new[i] = v[i] + dt * ((1.0 - gamma) * acc[i] + gamma * a_new);
-            acc[i] = a_new;
-        }
+        load_vector[hub] = (1.0 + ha) * f_next - ha * f_now;
+        let v_old = v.clone();
+        let (y_prev, rate_prev) = (u[tip], v[hub]);
+        let delta = stepper.advance(&mut u, &mut v, &mut acc, &load_vector);
         // Energy bookkeeping over the step (trapezoidal in the increments).
-        let v_mean: Vec<f64> = v.iter().zip(&v_new).map(|(a, b)| 0.5 * (a + b)).collect();
-        ops.c_rayleigh(&v_mean, &mut tmp);
-        let dissipated = dot(delta, &tmp);
-        for i in 0..n {
-            u[i] += delta[i];
-        }
-        let y_prev = h.tip_deflection_m[k - 1];
-        let rate_prev = v[hub];
-        v = v_new;
+        let v_mean: Vec<f64> = v_old.iter().zip(&v).map(|(a, b)| 0.5 * (a + b)).collect();
+        stepper.ops.c_rayleigh(&v_mean, &mut c_v);
+        let dissipated = dot(&delta, &c_v);
         integral += 0.5 * dt * (rate_prev * y_prev + v[hub] * u[tip]);
-        record(&mut h, t, &u, &v, f_next, &mut ops);
+        record(&mut h, t, &u, &v, f_next, &stepper.ops);
         let torque_mean = 0.5 * (h.torque_nm[k - 1] + h.torque_nm[k]);
         let work = h.work_j[k - 1] + delta[hub] * torque_mean;
         h.work_j.push(work);

@@ -16,6 +16,7 @@
 
 pub mod control;
 pub mod frf;
+pub mod gradient;
 pub mod integrator;
 pub mod modal_solution;
 pub mod summary;

@@ -207,6 +207,18 @@ impl Problem {
         }
         // Formulation::validate says where tracking applies.
         let track_mode = o.track_mode.unwrap_or(false);
+        // The gains of a controller, where the file asks for the rigid-system ones, are
+        // those of the reference link: the law does not change with the design.
+        let dynamics = match &self.simulation {
+            Some(s) if self.hub.is_some() => Some((
+                cases
+                    .iter()
+                    .map(|c| self.simulation_with_payload(link, c.payload.mass_kg))
+                    .collect::<Result<Vec<_>>>()?,
+                s.aggregation_exponent,
+            )),
+            _ => None,
+        };
         let formulation = Formulation {
             reference: link.clone(),
             hub: self.hub,
@@ -220,6 +232,7 @@ impl Problem {
             lower_m,
             upper_m,
             track_mode,
+            dynamics,
         };
         formulation.validate()?;
         Ok((formulation, start))

@@ -50,6 +50,9 @@ pub struct SimulationSpec {
     pub residual_from_s: Option<f64>,
     pub settling_tolerance_m: Option<f64>,
     pub output_interval_s: Option<f64>,
+    /// q of the p-norm that smooths the maximum over time steps in the dynamic responses
+    /// `dynamic_tip_deflection_m` and `residual_vibration_m` (default 100).
+    pub aggregation_exponent: Option<f64>,
     pub torque: Option<TorqueSpec>,
     pub controller: Option<ControllerSpec>,
 }
@@ -120,6 +123,8 @@ pub struct SimulationSettings {
     pub output_interval_s: f64,
     /// Gains from the equivalent rigid system at this closed-loop frequency (rad/s).
     pub closed_loop_rad_s: Option<f64>,
+    /// q of the p-norm over time steps in the dynamic responses.
+    pub aggregation_exponent: f64,
 }
 
 fn non_negative(field: &str, v: f64) -> Result<f64> {
@@ -408,7 +413,20 @@ impl SimulationSpec {
             }
             None => (duration / 2000.0).max(dt),
         };
+        let aggregation_exponent = match self.aggregation_exponent {
+            None => 100.0,
+            Some(q) => {
+                if !(finite("simulation.aggregation_exponent", q)? >= 2.0 && q <= 1e4) {
+                    return Err(invalid(
+                        "simulation.aggregation_exponent",
+                        format!("must be from 2 to 10000, got {q}"),
+                    ));
+                }
+                q
+            }
+        };
         Ok(SimulationSettings {
+            aggregation_exponent,
             simulation: Simulation {
                 duration_s: duration,
                 time_step_s: dt,
@@ -436,6 +454,11 @@ impl Problem {
     /// The simulation of payload case `case` (an index into `payloads`) on `link`, with
     /// rigid-system controller gains resolved for that case.
     pub fn simulation_for(&self, case: usize, link: &Link) -> Result<Simulation> {
+        self.simulation_with_payload(link, self.payloads[case].payload.mass_kg)
+    }
+
+    /// The simulation of `link` carrying a tip mass of `tip_mass_kg`.
+    pub fn simulation_with_payload(&self, link: &Link, tip_mass_kg: f64) -> Result<Simulation> {
         let settings = self.simulation.as_ref().ok_or_else(|| {
             invalid(
                 "simulation",
@@ -450,7 +473,7 @@ impl Problem {
         })?;
         let mut sim = settings.simulation.clone();
         if let (Some(c), Some(w)) = (sim.controller.as_mut(), settings.closed_loop_rad_s) {
-            let j = Controller::equivalent_inertia(link, &hub, self.payloads[case].payload.mass_kg);
+            let j = Controller::equivalent_inertia(link, &hub, tip_mass_kg);
             (c.kp, c.kv) = Controller::rigid_gains(j, w);
         }
         Ok(sim)

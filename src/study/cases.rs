@@ -4,7 +4,9 @@
 use crate::analysis::{
     solve_modes_from, solve_static, tip_force, ModalSettings, Modes, StaticResponse,
 };
-use crate::error::Result;
+use crate::dynamics::gradient::{dynamic_gradients, DynamicGradients};
+use crate::dynamics::Simulation;
+use crate::error::{Error, Result};
 use crate::fem::{Hub, Joint, Link, Model, Payload, Support, System};
 
 use super::response::Configuration;
@@ -25,6 +27,8 @@ pub struct Needs {
     /// Elastic modes on the hub (0: none).
     pub system_modes: usize,
     pub statics: bool,
+    /// The simulation and its design derivatives.
+    pub dynamics: bool,
 }
 
 impl Needs {
@@ -34,6 +38,7 @@ impl Needs {
             beam_modes: self.beam_modes.max(other.beam_modes),
             system_modes: self.system_modes.max(other.system_modes),
             statics: self.statics || other.statics,
+            dynamics: self.dynamics || other.dynamics,
         }
     }
 
@@ -55,6 +60,9 @@ pub struct CaseAnalysis {
     beam: Option<Modes>,
     system: Option<Modes>,
     statics: Option<StaticResponse>,
+    /// The case's simulation and the p-norm exponent, for dynamic responses.
+    simulation: Option<(Simulation, f64)>,
+    dynamics: Option<DynamicGradients>,
 }
 
 impl CaseAnalysis {
@@ -83,7 +91,16 @@ impl CaseAnalysis {
             beam: None,
             system: None,
             statics: None,
+            simulation: None,
+            dynamics: None,
         })
+    }
+
+    /// The case with a simulation (on its hub) for the dynamic responses, the maximum over
+    /// time steps smoothed by the p-norm of `exponent`.
+    pub fn with_simulation(mut self, simulation: Simulation, exponent: f64) -> Self {
+        self.simulation = Some((simulation, exponent));
+        self
     }
 
     /// Analyse the case at `design` (m per element) for `needs`, warm-starting the modal
@@ -120,7 +137,25 @@ impl CaseAnalysis {
                 Some(solve_modes_from(sys, count, modal, start.as_deref())?)
             }
         };
+        self.dynamics = if needs.dynamics {
+            let (Some(sys), Some((sim, exponent))) = (self.on_hub.as_mut(), &self.simulation)
+            else {
+                return Err(Error::invalid(
+                    "simulation",
+                    "a dynamic response needs a [hub] and a [simulation] section",
+                ));
+            };
+            sys.set_design(design)?;
+            Some(dynamic_gradients(sys, sim, *exponent)?)
+        } else {
+            None
+        };
         Ok(())
+    }
+
+    /// The simulated responses and their gradients from the last [`Self::analyse`].
+    pub fn dynamics(&self) -> &DynamicGradients {
+        self.dynamics.as_ref().expect("dynamics analysed")
     }
 
     /// Elastic frequencies (Hz) of a configuration analysed by the last [`Self::analyse`].

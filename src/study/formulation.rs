@@ -90,6 +90,9 @@ pub struct Formulation {
     pub upper_m: Vec<f64>,
     /// Follow the objective's mode by its shape (single-case frequency objectives).
     pub track_mode: bool,
+    /// The simulation of every case (same order as `cases`) and the p-norm exponent, for
+    /// dynamic responses; `None` without a `[simulation]`.
+    pub dynamics: Option<(Vec<crate::dynamics::Simulation>, f64)>,
 }
 
 impl Objective {
@@ -154,6 +157,9 @@ impl Formulation {
             }
             if r.is_static() {
                 needs.statics = true;
+            }
+            if r.is_dynamic() {
+                needs.dynamics = true;
             }
             if let Some(c) = r.configuration() {
                 let m = needs.modes(c);
@@ -288,6 +294,25 @@ impl Formulation {
                 return Err(Error::invalid(
                     "optimise.weights",
                     "must be non-negative numbers, not all zero",
+                ));
+            }
+        }
+        let dynamic_field = std::iter::once((&self.objective.response, "optimise.objective"))
+            .chain(
+                self.constraints
+                    .iter()
+                    .map(|c| (&c.response, c.field.as_str())),
+            )
+            .find(|(r, _)| r.is_dynamic());
+        if let Some((r, field)) = dynamic_field {
+            if self.hub.is_none() || self.dynamics.is_none() {
+                return Err(Error::invalid(
+                    field,
+                    format!(
+                        "`{}` is a response of the motion on the hub: it needs a [hub] and a \
+                         [simulation] section",
+                        r.name()
+                    ),
                 ));
             }
         }

@@ -117,14 +117,19 @@ impl StudyProblem {
         let analyses = formulation
             .cases
             .iter()
-            .map(|&case| {
-                CaseAnalysis::new(
+            .enumerate()
+            .map(|(k, &case)| {
+                let analysis = CaseAnalysis::new(
                     link,
                     formulation.hub,
                     formulation.joint,
                     case,
                     formulation.tip_force_n,
-                )
+                )?;
+                Ok(match &formulation.dynamics {
+                    Some((sims, exponent)) => analysis.with_simulation(sims[k].clone(), *exponent),
+                    None => analysis,
+                })
             })
             .collect::<Result<Vec<_>>>()?;
         let mut problem = StudyProblem {

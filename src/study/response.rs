@@ -9,10 +9,13 @@
 //! | `beam_f{j}_over_f{k}` | frequency ratio f_j / f_k |
 //! | `tip_deflection_m` | static tip deflection of the cantilever under the tip force |
 //! | `compliance_j` | compliance fᵀu of the same load (= force × tip deflection) |
+//! | `dynamic_tip_deflection_m` | p-norm over the time steps of the `[simulation]` of the tip deflection in the hub frame (a smooth upper bound of its maximum) |
+//! | `residual_vibration_m` | the same from `residual_from_s` to the end |
 //!
 //! Gradients: frequencies by the simple-eigenvalue formula (see [`crate::sensitivity`]),
 //! ∂(f_j − f_k) and ∂(f_j/f_k) = (∂f_j − (f_j/f_k) ∂f_k)/f_k by the chain rule, the static
-//! responses by the adjoint of the tip load. Responses that only depend on the link
+//! responses by the adjoint of the tip load, the dynamic ones by direct differentiation of
+//! the time-stepping scheme ([`crate::dynamics::gradient`]). Responses that only depend on the link
 //! (mass, and the static ones while loads do not depend on the payload) are evaluated on
 //! the first case only.
 
@@ -30,6 +33,9 @@ pub trait Analysed {
     fn tip_deflection_m(&self) -> f64;
     /// Compliance fᵀu of the tip force, J.
     fn compliance_j(&self) -> f64;
+    /// The p-norm of the simulated tip deflection over the run (`residual`: from the
+    /// residual window on), m; NaN where not simulated.
+    fn dynamic_response_m(&self, residual: bool) -> f64;
 }
 
 impl Analysed for CaseAnalysis {
@@ -44,6 +50,14 @@ impl Analysed for CaseAnalysis {
     }
     fn compliance_j(&self) -> f64 {
         self.statics().compliance_j
+    }
+    fn dynamic_response_m(&self, residual: bool) -> f64 {
+        let d = self.dynamics();
+        if residual {
+            d.residual.value
+        } else {
+            d.tip_deflection.value
+        }
     }
 }
 
@@ -62,6 +76,14 @@ impl Analysed for crate::report::CaseReport {
     }
     fn compliance_j(&self) -> f64 {
         self.tip_force_n * self.tip_deflection_m
+    }
+    fn dynamic_response_m(&self, residual: bool) -> f64 {
+        if residual {
+            self.residual_vibration_m
+        } else {
+            self.dynamic_tip_deflection_m
+        }
+        .unwrap_or(f64::NAN)
     }
 }
 
@@ -104,6 +126,10 @@ pub enum Response {
     },
     TipDeflection,
     Compliance,
+    /// p-norm of the simulated tip deflection over the run.
+    DynamicTipDeflection,
+    /// The same over the residual window.
+    ResidualVibration,
 }
 
 impl Response {
@@ -130,6 +156,8 @@ impl Response {
             } => format!("{}_f{upper}_over_f{lower}", configuration.prefix()),
             Response::TipDeflection => "tip_deflection_m".into(),
             Response::Compliance => "compliance_j".into(),
+            Response::DynamicTipDeflection => "dynamic_tip_deflection_m".into(),
+            Response::ResidualVibration => "residual_vibration_m".into(),
         }
     }
 
@@ -140,7 +168,8 @@ impl Response {
                 field,
                 format!(
                     "unknown response `{name}`; responses are mass_kg, beam_f1_hz (or system_…), \
-                     beam_f2_minus_f1_hz, beam_f2_over_f1, tip_deflection_m, compliance_j"
+                     beam_f2_minus_f1_hz, beam_f2_over_f1, tip_deflection_m, compliance_j, \
+                     dynamic_tip_deflection_m, residual_vibration_m"
                 ),
             )
         };
@@ -148,6 +177,8 @@ impl Response {
             "mass_kg" => return Ok(Response::Mass),
             "tip_deflection_m" => return Ok(Response::TipDeflection),
             "compliance_j" => return Ok(Response::Compliance),
+            "dynamic_tip_deflection_m" => return Ok(Response::DynamicTipDeflection),
+            "residual_vibration_m" => return Ok(Response::ResidualVibration),
             _ => {}
         }
         let (configuration, rest) = if let Some(r) = name.strip_prefix("beam_") {
@@ -233,10 +264,18 @@ impl Response {
         matches!(self, Response::TipDeflection | Response::Compliance)
     }
 
-    /// Whether the value changes with the payload case (frequencies do; the mass and the
-    /// static responses to a tip force do not).
+    /// Whether the response needs the simulation of the case.
+    pub fn is_dynamic(&self) -> bool {
+        matches!(
+            self,
+            Response::DynamicTipDeflection | Response::ResidualVibration
+        )
+    }
+
+    /// Whether the value changes with the payload case (frequencies and motions do; the
+    /// mass and the static responses to a tip force do not).
     pub fn depends_on_case(&self) -> bool {
-        self.configuration().is_some()
+        self.configuration().is_some() || self.is_dynamic()
     }
 
     /// The response's value on an analysed case (`mass_kg`: the link's); NaN for a mode
@@ -266,6 +305,8 @@ impl Response {
             }
             Response::TipDeflection => a.tip_deflection_m(),
             Response::Compliance => a.compliance_j(),
+            Response::DynamicTipDeflection => a.dynamic_response_m(false),
+            Response::ResidualVibration => a.dynamic_response_m(true),
         }
     }
 
@@ -309,6 +350,8 @@ impl Response {
             Response::Compliance => {
                 crate::sensitivity::compliance_gradient(&a.clamped, a.statics())
             }
+            Response::DynamicTipDeflection => a.dynamics().tip_deflection.gradient.clone(),
+            Response::ResidualVibration => a.dynamics().residual.gradient.clone(),
         })
     }
 }
@@ -323,6 +366,8 @@ mod tests {
             Response::Mass,
             Response::TipDeflection,
             Response::Compliance,
+            Response::DynamicTipDeflection,
+            Response::ResidualVibration,
             Response::Frequency {
                 configuration: Configuration::System,
                 mode: 3,

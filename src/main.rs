@@ -578,19 +578,28 @@ fn bench_problems(files: &[PathBuf]) -> Result<Vec<(String, Problem)>> {
     if files.is_empty() {
         return Ok(linkopt::bench::shipped_optimisation_problems()?);
     }
-    files
-        .iter()
-        .map(|f| {
-            let p = load(f, None)?;
-            p.design_problem()
-                .map_err(|e| explain(e, "setting up the optimisation of", f))?;
-            let name = f
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            Ok((name, p))
-        })
-        .collect()
+    let mut problems = Vec::with_capacity(files.len());
+    for f in files {
+        let p = load(f, None)?;
+        if p.optimise.is_none() {
+            eprintln!(
+                "note: {}: no [optimise] section, not benchmarked",
+                f.display()
+            );
+            continue;
+        }
+        p.design_problem()
+            .map_err(|e| explain(e, "setting up the optimisation of", f))?;
+        let name = f
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        problems.push((name, p));
+    }
+    if problems.is_empty() {
+        bail!("none of the files has an [optimise] section: nothing to benchmark");
+    }
+    Ok(problems)
 }
 
 /// `bench --out DIR`: the solver comparison.

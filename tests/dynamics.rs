@@ -350,11 +350,16 @@ fn dynamic_gradients_match_central_differences() {
 #[test]
 fn prob_iv_optimum_beats_the_thesis_dynamic_deflection() {
     // The committed result (reproduced by tests/thesis_problems.rs).
-    let text = std::fs::read_to_string("results/thesis-prob4-min-dynamic-deflection/summary.json").unwrap();
+    let text = std::fs::read_to_string("results/thesis-prob4-min-dynamic-deflection/summary.json")
+        .unwrap();
     let s: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(s["status"], "converged");
-    let ours = s["cases"][0]["max_dynamic_tip_deflection_m"].as_f64().unwrap();
-    let uniform = s["uniform"]["cases"][0]["max_dynamic_tip_deflection_m"].as_f64().unwrap();
+    let ours = s["cases"][0]["max_dynamic_tip_deflection_m"]
+        .as_f64()
+        .unwrap();
+    let uniform = s["uniform"]["cases"][0]["max_dynamic_tip_deflection_m"]
+        .as_f64()
+        .unwrap();
     // Thesis Table 3.6: 0.649 mm for Prob-IV, 2.248 mm for the uniform beam.
     assert!(ours < 0.649e-3, "{ours}");
     assert!((uniform - 2.248e-3).abs() < 0.01 * 2.248e-3, "{uniform}");

@@ -163,6 +163,15 @@ fn feedback_and_an_optimised_link_suppress_residual_vibration() {
     let optimised = p.link.with_design(nlp.design_of(&r.x).unwrap()).unwrap();
     let optimised_open = residual(&p, &open, &optimised);
     let optimised_pd = residual(&p, &pd, &optimised);
+    // The energy-based law of eq. 3.36 (the thesis' controlled torque) with a gain the
+    // thesis does not state: its term is cubic in small quantities, so K_f is large.
+    for kf in [1e8, 1e9] {
+        let mut ebr = pd.clone();
+        ebr.controller.as_mut().unwrap().kf = kf;
+        let (u, o) = (residual(&p, &ebr, &p.link), residual(&p, &ebr, &optimised));
+        println!("K_f = {kf:e}: uniform {:.4} mm, optimised {:.4} mm", u * 1e3, o * 1e3);
+        assert!(u < 0.6 * uniform_pd, "the energy-based term suppresses more than PD alone");
+    }
     println!(
         "residual amplitude (mm): uniform sine {:.4}, uniform PD {:.4}, optimised sine {:.4}, optimised PD {:.4}",
         uniform_open * 1e3,

@@ -34,6 +34,7 @@ fn sine_run(duration_s: f64) -> Simulation {
         integrator: Integrator::default(),
         rayleigh_alpha: 0.0,
         rayleigh_beta: 0.0,
+        modal_damping_ratio: 0.0,
         torque: Some(TorqueInput::Sine {
             amplitude_nm: 0.5,
             duration_s: 0.2,

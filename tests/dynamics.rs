@@ -169,8 +169,15 @@ fn feedback_and_an_optimised_link_suppress_residual_vibration() {
         let mut ebr = pd.clone();
         ebr.controller.as_mut().unwrap().kf = kf;
         let (u, o) = (residual(&p, &ebr, &p.link), residual(&p, &ebr, &optimised));
-        println!("K_f = {kf:e}: uniform {:.4} mm, optimised {:.4} mm", u * 1e3, o * 1e3);
-        assert!(u < 0.6 * uniform_pd, "the energy-based term suppresses more than PD alone");
+        println!(
+            "K_f = {kf:e}: uniform {:.4} mm, optimised {:.4} mm",
+            u * 1e3,
+            o * 1e3
+        );
+        assert!(
+            u < 0.6 * uniform_pd,
+            "the energy-based term suppresses more than PD alone"
+        );
     }
     println!(
         "residual amplitude (mm): uniform sine {:.4}, uniform PD {:.4}, optimised sine {:.4}, optimised PD {:.4}",
@@ -374,4 +381,34 @@ fn prob_iv_optimum_beats_the_thesis_dynamic_deflection() {
     assert!((uniform - 2.248e-3).abs() < 0.01 * 2.248e-3, "{uniform}");
     // The p-norm bounds the maximum from above.
     assert!(s["objective"].as_f64().unwrap() >= ours);
+}
+
+#[test]
+fn modal_damping_decays_the_free_vibration_at_its_ratio() {
+    let p = problem("thesis-3.6-sine-torque");
+    let mut sim = p.simulation_for(0, &p.link).unwrap();
+    sim.duration_s = 1.0;
+    let zeta = 0.02;
+    sim.modal_damping_ratio = zeta;
+    let system = hub_system(&p, 0);
+    let h = simulate(&system, &sim, &mut |_, _| {}).unwrap();
+    // Positive peaks of the free vibration once the higher modes (damped faster) are gone.
+    let y = &h.tip_deflection_m;
+    let peaks: Vec<f64> = (1..y.len() - 1)
+        .filter(|&k| h.time_s[k] > 0.4 && y[k] > y[k - 1] && y[k] >= y[k + 1] && y[k] > 0.0)
+        .map(|k| y[k])
+        .collect();
+    assert!(peaks.len() >= 5, "{peaks:?}");
+    let decrement = (peaks[0] / peaks[4]).ln() / 4.0;
+    let expected = 2.0 * std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt();
+    println!("log decrement {decrement} against {expected}");
+    assert!((decrement - expected).abs() < 0.02 * expected);
+    // The dissipated energy closes the balance.
+    let peak = h.work_j.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for k in 0..h.time_s.len() {
+        let balance = h.work_j[k] - h.kinetic_j[k] - h.strain_j[k] - h.dissipated_j[k];
+        assert!(balance.abs() <= 1e-9 * peak, "step {k}: {balance}");
+    }
+    // Only the vibration is damped (the rigid rotation keeps its kinetic energy).
+    assert!(*h.dissipated_j.last().unwrap() > 0.0);
 }

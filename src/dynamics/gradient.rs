@@ -101,6 +101,13 @@ pub fn dynamic_responses(
             ));
         }
     }
+    if sim.modal_damping_ratio != 0.0 {
+        return Err(Error::invalid(
+            "simulation.damping_ratio",
+            "dynamic gradients take Rayleigh damping (whose derivative is element-local); \
+             modal damping depends on every mode",
+        ));
+    }
     if !(exponent >= 1.0 && exponent.is_finite()) {
         return Err(Error::invalid(
             "aggregation_exponent",

@@ -100,6 +100,8 @@ pub(crate) struct Operators<'a> {
     kv: f64,
     pub(crate) alpha: f64,
     pub(crate) beta: f64,
+    /// Modal damping as (M φ_k, 2ζω_k) pairs: C_ζ x = Σ_k 2ζω_k (Mφ_k)(Mφ_k)ᵀ x.
+    modal: Vec<(Vec<f64>, f64)>,
     scratch: Vec<f64>,
 }
 
@@ -118,9 +120,13 @@ impl Operators<'_> {
         self.system.mass_mul(x, y);
     }
 
-    /// Rayleigh part of C.
-    fn c_rayleigh(&mut self, x: &[f64], y: &mut [f64]) {
+    /// The structural damping (Rayleigh and modal), without the controller's rate term.
+    pub(crate) fn c_rayleigh(&mut self, x: &[f64], y: &mut [f64]) {
         y.iter_mut().for_each(|v| *v = 0.0);
+        for (mphi, d) in &self.modal {
+            let c = d * dot(mphi, x);
+            y.iter_mut().zip(mphi).for_each(|(a, b)| *a += c * b);
+        }
         if self.alpha != 0.0 {
             self.system.mass_mul(x, &mut self.scratch);
             y.iter_mut()
@@ -189,6 +195,16 @@ impl<'a> Stepper<'a> {
             effective.push((r, c, (1.0 + alpha + c_scale * sim.rayleigh_beta) * v));
         }
         effective.push((hub, hub, (1.0 + alpha) * kp + c_scale * kv));
+        let modal = modal_damping(system, sim.modal_damping_ratio)?;
+        for (mi, di) in &modal {
+            for (r, a) in mi.iter().enumerate() {
+                for (c, b) in mi.iter().enumerate() {
+                    effective.push((r, c, c_scale * di * a * b));
+                }
+            }
+        }
+        let damped =
+            kv != 0.0 || sim.rayleigh_alpha != 0.0 || sim.rayleigh_beta != 0.0 || !modal.is_empty();
         Ok(Stepper {
             ops: Operators {
                 system,
@@ -197,6 +213,7 @@ impl<'a> Stepper<'a> {
                 kv,
                 alpha: sim.rayleigh_alpha,
                 beta: sim.rayleigh_beta,
+                modal,
                 scratch: vec![0.0; n],
             },
             step_matrix: Factor::new(n, &effective, "the step matrix")?,
@@ -206,7 +223,7 @@ impl<'a> Stepper<'a> {
             alpha,
             gamma,
             beta,
-            damped: kv != 0.0 || sim.rayleigh_alpha != 0.0 || sim.rayleigh_beta != 0.0,
+            damped,
             rhs: vec![0.0; n],
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
@@ -264,6 +281,39 @@ impl<'a> Stepper<'a> {
         self.rhs = rhs;
         delta
     }
+}
+
+/// The (M φ_k, 2ζω_k) pairs of modal damping ratio ζ over every elastic mode (none for
+/// ζ = 0). The triplets of the step matrix then fill it: the dense term couples all DOFs.
+fn modal_damping(system: &System, ratio: f64) -> Result<Vec<(Vec<f64>, f64)>> {
+    if ratio == 0.0 {
+        return Ok(Vec::new());
+    }
+    use crate::analysis::modal::{max_mode_count, solve_modes, ModalSettings};
+    let elastic = system.n_dofs() - system.rigid_modes().len();
+    let modes = solve_modes(system, max_mode_count(elastic), &ModalSettings::default())?;
+    if modes.shapes.len() != system.n_dofs() {
+        return Err(Error::invalid(
+            "simulation.damping_ratio",
+            format!(
+                "modal damping needs all {} modes; the eigensolver gives {} at this size",
+                system.n_dofs(),
+                modes.shapes.len()
+            ),
+        ));
+    }
+    let mut out = Vec::with_capacity(elastic);
+    for (phi, &lambda) in modes
+        .shapes
+        .iter()
+        .zip(&modes.eigenvalues)
+        .skip(modes.rigid_body_modes)
+    {
+        let mut mphi = vec![0.0; phi.len()];
+        system.mass_mul(phi, &mut mphi);
+        out.push((mphi, 2.0 * ratio * lambda.max(0.0).sqrt()));
+    }
+    Ok(out)
 }
 
 /// Integrate `sim` on `system` (a link on a hub) from rest. `progress(step, steps)` is

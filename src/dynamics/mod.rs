@@ -5,7 +5,8 @@
 //! ```
 //!
 //! with θ_h the hub angle and the elastic DOFs measured in the rotating hub frame (see
-//! [`crate::fem::system`]), f the unit hub-torque load, C = αM + βK (Rayleigh damping).
+//! [`crate::fem::system`]), f the unit hub-torque load, C = αM + βK (Rayleigh damping)
+//! plus, optionally, a modal damping ratio on every elastic mode.
 //! The torque is open loop ([`torque::TorqueInput`]), a feedback law
 //! ([`control::Controller`]), or both added.
 //!
@@ -38,6 +39,9 @@ pub struct Simulation {
     /// Rayleigh damping C = α M + β K: (α in 1/s, β in s).
     pub rayleigh_alpha: f64,
     pub rayleigh_beta: f64,
+    /// Modal damping ratio ζ of every elastic mode (0: none), added to the Rayleigh
+    /// damping: C_ζ = M Φ diag(2ζω_k) Φᵀ M over all modes, a dense matrix.
+    pub modal_damping_ratio: f64,
     /// Open-loop torque, if any.
     pub torque: Option<TorqueInput>,
     /// Feedback law, if any (its torque adds to the open-loop one).
@@ -56,7 +60,10 @@ impl Simulation {
 
     /// Whether the model is undamped and open loop, so that [`modal_solution`] applies.
     pub fn is_undamped_open_loop(&self) -> bool {
-        self.rayleigh_alpha == 0.0 && self.rayleigh_beta == 0.0 && self.controller.is_none()
+        self.rayleigh_alpha == 0.0
+            && self.rayleigh_beta == 0.0
+            && self.modal_damping_ratio == 0.0
+            && self.controller.is_none()
     }
 }
 

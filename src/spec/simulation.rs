@@ -7,6 +7,7 @@
 //! integrator = "newmark"        # or "hht" (with hht_alpha); newmark_gamma / newmark_beta
 //! rayleigh_alpha = 0.0          # C = alpha M + beta K
 //! rayleigh_beta = 0.0
+//! damping_ratio = 0.0           # modal, every elastic mode (adds to Rayleigh)
 //! residual_from_s = 0.5         # default: the end of the torque
 //! settling_tolerance_m = 1e-4   # default: 5 % of the largest tip deflection
 //! output_interval_s = 1e-3      # rows of response.csv; default: about 2000 rows
@@ -47,6 +48,8 @@ pub struct SimulationSpec {
     pub hht_alpha: Option<f64>,
     pub rayleigh_alpha: Option<f64>,
     pub rayleigh_beta: Option<f64>,
+    /// Modal damping ratio of every elastic mode.
+    pub damping_ratio: Option<f64>,
     pub residual_from_s: Option<f64>,
     pub settling_tolerance_m: Option<f64>,
     pub output_interval_s: Option<f64>,
@@ -439,6 +442,19 @@ impl SimulationSpec {
                     "simulation.rayleigh_beta",
                     self.rayleigh_beta.unwrap_or(0.0),
                 )?,
+                modal_damping_ratio: {
+                    let z = non_negative(
+                        "simulation.damping_ratio",
+                        self.damping_ratio.unwrap_or(0.0),
+                    )?;
+                    if z >= 1.0 {
+                        return Err(invalid(
+                            "simulation.damping_ratio",
+                            format!("must be below 1 (critical damping), got {z}"),
+                        ));
+                    }
+                    z
+                },
                 torque,
                 controller,
                 residual_from_s,

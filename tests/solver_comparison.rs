@@ -201,3 +201,21 @@ fn bench_refuses_unknown_solvers_and_solvers_without_out() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--out"));
 }
+
+#[test]
+#[cfg(not(feature = "nlopt"))]
+fn nlopt_solvers_say_which_feature_they_need() {
+    let out = linkopt()
+        .args([
+            "bench",
+            "--solvers",
+            "nlopt-mma",
+            "--out",
+            "/tmp/never-written-nlopt",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--features nlopt"), "{err}");
+}

@@ -42,6 +42,10 @@ pub enum SolverChoice {
     AugLag,
     /// Optimality criteria (one linear resource constraint only).
     Oc,
+    /// NLopt's SLSQP, MMA and CCSAQ (built with the `nlopt` feature).
+    NloptSlsqp,
+    NloptMma,
+    NloptCcsaq,
 }
 
 impl SolverChoice {
@@ -53,6 +57,13 @@ impl SolverChoice {
         SolverChoice::Oc,
     ];
 
+    /// The solvers that need the `nlopt` feature.
+    pub const NLOPT: [SolverChoice; 3] = [
+        SolverChoice::NloptSlsqp,
+        SolverChoice::NloptMma,
+        SolverChoice::NloptCcsaq,
+    ];
+
     pub fn name(&self) -> &'static str {
         match self {
             SolverChoice::Sqp => "sqp",
@@ -60,16 +71,35 @@ impl SolverChoice {
             SolverChoice::Cobyla => "cobyla",
             SolverChoice::AugLag => "auglag",
             SolverChoice::Oc => "oc",
+            SolverChoice::NloptSlsqp => "nlopt-slsqp",
+            SolverChoice::NloptMma => "nlopt-mma",
+            SolverChoice::NloptCcsaq => "nlopt-ccsaq",
         }
     }
 
     /// The choice named `name` (as on the command line).
     pub fn parse(name: &str) -> Result<SolverChoice> {
+        if let Some(s) = Self::NLOPT.into_iter().find(|s| s.name() == name) {
+            if cfg!(feature = "nlopt") {
+                return Ok(s);
+            }
+            return Err(Error::argument(
+                "--solvers",
+                format!(
+                    "'{name}' needs the nlopt feature: cargo build --release --features nlopt \
+                     (cmake builds the NLopt library)"
+                ),
+            ));
+        }
         Self::ALL
             .into_iter()
             .find(|s| s.name() == name)
             .ok_or_else(|| {
-                let known: Vec<&str> = Self::ALL.iter().map(|s| s.name()).collect();
+                let known: Vec<&str> = Self::ALL
+                    .iter()
+                    .chain(&Self::NLOPT)
+                    .map(|s| s.name())
+                    .collect();
                 Error::argument(
                     "--solvers",
                     format!("unknown solver '{name}' (known: {})", known.join(", ")),
@@ -82,6 +112,8 @@ impl SolverChoice {
         match self {
             SolverChoice::Sqp | SolverChoice::Oc => true,
             SolverChoice::Cobyla => n <= COBYLA_MAX_ELEMENTS,
+            // MMA and CCSAQ are O(n) per iteration; NLopt's SLSQP is dense like the crate's.
+            SolverChoice::NloptMma | SolverChoice::NloptCcsaq => true,
             _ => n <= SMALL_SOLVER_MAX_ELEMENTS,
         }
     }
@@ -99,8 +131,26 @@ impl SolverChoice {
             SolverChoice::Cobyla => Box::new(Cobyla::default()),
             SolverChoice::AugLag => Box::new(AugmentedLagrangian::default()),
             SolverChoice::Oc => Box::new(OptimalityCriteria::default()),
+            #[cfg(feature = "nlopt")]
+            SolverChoice::NloptSlsqp => nlopt_solver(NloptMethod::Slsqp),
+            #[cfg(feature = "nlopt")]
+            SolverChoice::NloptMma => nlopt_solver(NloptMethod::Mma),
+            #[cfg(feature = "nlopt")]
+            SolverChoice::NloptCcsaq => nlopt_solver(NloptMethod::Ccsaq),
+            #[cfg(not(feature = "nlopt"))]
+            SolverChoice::NloptSlsqp | SolverChoice::NloptMma | SolverChoice::NloptCcsaq => {
+                unreachable!("refused by SolverChoice::parse without the nlopt feature")
+            }
         }
     }
+}
+
+#[cfg(feature = "nlopt")]
+use crate::optim::adapters::nlopt::{NloptMethod, NloptSolver};
+
+#[cfg(feature = "nlopt")]
+fn nlopt_solver(method: NloptMethod) -> Box<dyn Optimizer> {
+    Box::new(NloptSolver::new(method))
 }
 
 /// One row of `bench.csv`: one solver on one problem.

@@ -36,12 +36,24 @@ impl Material {
     }
 }
 
+/// The beam theory of a link's elements.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum BeamTheory {
+    /// Slender: no shear deformation, no rotary inertia (thesis eq. 4.1, 4.2).
+    #[default]
+    EulerBernoulli,
+    /// Shear deformation and rotary inertia, with shear coefficient κ (the material's
+    /// shear modulus must be given).
+    Timoshenko { shear_coefficient: f64 },
+}
+
 /// A link split into beam elements, each with its own value of the section's design
 /// variable. Node 0 is the root (at the hub or the clamp), node n the tip.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Link {
     pub material: Material,
     pub section: Section,
+    pub theory: BeamTheory,
     /// Element lengths h_e in m, root to tip; their sum is the link length.
     pub element_lengths_m: Vec<f64>,
     /// Design variable of each element in m (diameter, outer diameter or height).
@@ -64,6 +76,7 @@ impl Link {
         let link = Link {
             material,
             section,
+            theory: BeamTheory::EulerBernoulli,
             element_lengths_m: vec![length_m / n as f64; n],
             design: vec![x; n],
         };
@@ -197,6 +210,7 @@ impl Link {
         let link = Link {
             material: self.material,
             section: self.section,
+            theory: self.theory,
             element_lengths_m: vec![h; n],
             design,
         };

@@ -8,9 +8,10 @@ pub mod model;
 pub mod pattern;
 pub mod section;
 pub mod system;
+pub mod timoshenko;
 
 pub use element::{BeamElement, ElementProperties, EulerBernoulli};
-pub use link::{Link, Material};
+pub use link::{BeamTheory, Link, Material};
 pub use model::{Hub, Joint, Model, Payload, Rotor, Support};
 pub use section::{Section, SectionProperties, Wall};
 pub use system::System;

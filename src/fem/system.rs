@@ -31,9 +31,10 @@
 //! kinematics of the chain.
 
 use super::element::{BeamElement, ElementProperties, EulerBernoulli};
-use super::link::Link;
+use super::link::{BeamTheory, Link};
 use super::model::{Model, Payload, Rotor, Support};
 use super::pattern::{CscPattern, NOT_STORED};
+use super::timoshenko::Timoshenko;
 use crate::error::{Error, Result};
 use nalgebra::Vector4;
 use std::sync::Arc;
@@ -313,7 +314,18 @@ impl System {
             first_node_dof,
             hub_radius_m: radius,
             tip_dofs: (tip_w, tip_t),
-            element: Arc::new(EulerBernoulli),
+            element: match link.theory {
+                BeamTheory::EulerBernoulli => Arc::new(EulerBernoulli),
+                BeamTheory::Timoshenko { shear_coefficient } => Arc::new(Timoshenko {
+                    shear_modulus_pa: link.material.shear_modulus_pa.ok_or_else(|| {
+                        Error::invalid(
+                            "link.material.shear_modulus_pa",
+                            "missing: the Timoshenko element needs the shear modulus",
+                        )
+                    })?,
+                    shear_coefficient,
+                }),
+            },
             props: Vec::new(),
             flexibilities: Vec::new(),
             link: link.clone(),

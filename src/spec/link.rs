@@ -117,9 +117,11 @@ pub(crate) fn link_of(l: &LinkSpec, modes: usize) -> Result<Link> {
             ));
         }
     }
+    let theory = theory_of(l, &material, &section, &design)?;
     let link = Link {
         material,
         section,
+        theory,
         element_lengths_m: element_lengths,
         design,
     };
@@ -303,5 +305,72 @@ pub(crate) fn rename(e: Error, f: impl Fn(&str) -> String) -> Error {
             reason,
         },
         other => other,
+    }
+}
+
+/// The beam theory of `[link] beam = "euler-bernoulli" | "timoshenko"`, with the shear
+/// coefficient given or Cowper's for the section (the rectangle's 5/6 of seed 002).
+fn theory_of(
+    l: &LinkSpec,
+    material: &crate::fem::Material,
+    section: &crate::fem::Section,
+    design: &[f64],
+) -> Result<crate::fem::BeamTheory> {
+    use crate::fem::timoshenko::shear;
+    use crate::fem::{BeamTheory, Section, Wall};
+    match l.beam.unwrap_or(super::BeamKind::EulerBernoulli) {
+        super::BeamKind::EulerBernoulli => {
+            if l.shear_coefficient.is_some() {
+                return Err(invalid(
+                    "link.shear_coefficient",
+                    "applies to beam = \"timoshenko\" only",
+                ));
+            }
+            Ok(BeamTheory::EulerBernoulli)
+        }
+        super::BeamKind::Timoshenko => {
+            let g = material.shear_modulus_pa.ok_or_else(|| {
+                invalid(
+                    "link.material.shear_modulus_pa",
+                    "missing: the Timoshenko element needs the shear modulus",
+                )
+            })?;
+            let g = finite("link.material.shear_modulus_pa", g)?;
+            let nu = material.youngs_modulus_pa / (2.0 * g) - 1.0;
+            if !(nu > -1.0 && nu <= 0.5) {
+                return Err(invalid(
+                    "link.material.shear_modulus_pa",
+                    format!(
+                        "{g} Pa with E = {} Pa gives Poisson's ratio {nu}, outside (-1, 0.5]",
+                        material.youngs_modulus_pa
+                    ),
+                ));
+            }
+            let kappa = match l.shear_coefficient {
+                Some(k) => {
+                    if !(finite("link.shear_coefficient", k)? > 0.0 && k <= 1.5) {
+                        return Err(invalid(
+                            "link.shear_coefficient",
+                            format!("must be in (0, 1.5], got {k}"),
+                        ));
+                    }
+                    k
+                }
+                None => match *section {
+                    Section::SolidCircular => shear::solid_circle(nu),
+                    Section::HollowCircular(Wall::ThicknessRatio(r)) => {
+                        shear::tube(nu, 1.0 - 2.0 * r)
+                    }
+                    // A fixed wall: the bore ratio of the link as given.
+                    Section::HollowCircular(Wall::Thickness(t)) => {
+                        shear::tube(nu, 1.0 - 2.0 * t / design[0])
+                    }
+                    Section::Rectangular { .. } => shear::rectangle(),
+                },
+            };
+            Ok(BeamTheory::Timoshenko {
+                shear_coefficient: kappa,
+            })
+        }
     }
 }

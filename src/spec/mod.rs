@@ -79,8 +79,19 @@ pub struct LinkSpec {
     pub length_m: f64,
     pub elements: Option<usize>,
     pub element_lengths_m: Option<Vec<f64>>,
+    /// "euler-bernoulli" (default) or "timoshenko".
+    pub beam: Option<BeamKind>,
+    /// κ of the Timoshenko element (default: Cowper's for the section, 5/6 for a rectangle).
+    pub shear_coefficient: Option<f64>,
     pub material: MaterialSpec,
     pub section: SectionSpec,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum BeamKind {
+    EulerBernoulli,
+    Timoshenko,
 }
 
 #[derive(Debug, Deserialize)]
@@ -323,10 +334,12 @@ impl ProblemFile {
         let link = link::link_of(&self.link, modes)?;
         let n = link.n_elements();
         let mut warnings = Vec::new();
-        if self.link.material.shear_modulus_pa.is_some() {
+        if self.link.material.shear_modulus_pa.is_some()
+            && self.link.beam != Some(BeamKind::Timoshenko)
+        {
             warnings.push(
-                "link.material.shear_modulus_pa is not used: no element of linkopt models \
-                 shear deformation yet (the Euler-Bernoulli element ignores it)"
+                "link.material.shear_modulus_pa is not used: the Euler-Bernoulli element \
+                 ignores shear deformation (beam = \"timoshenko\" uses it)"
                     .to_string(),
             );
         }

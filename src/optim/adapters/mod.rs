@@ -5,6 +5,8 @@
 
 pub mod auglag;
 pub mod cobyla;
+#[cfg(feature = "nlopt")]
+pub mod nlopt;
 pub mod oc;
 pub mod slsqp;
 

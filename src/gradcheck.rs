@@ -126,7 +126,11 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
     let settings = ModalSettings::default();
     let analysed_for = |x: &[f64], needs: Needs| -> Result<CaseAnalysis> {
         let mut a =
-            CaseAnalysis::new(&link, problem.hub, problem.joint, case, problem.tip_force_n)?;
+            CaseAnalysis::new(&link, problem.hub, problem.joint, case, problem.tip_force_n)?
+                .with_stress_parameters(
+                    problem.stress_ks_parameter,
+                    crate::analysis::stress::stress_scale(&problem.link, problem.tip_force_n),
+                );
         if let Some((sim, exponent)) = &simulation {
             a = a.with_simulation(sim.clone(), *exponent);
         }
@@ -172,6 +176,9 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
         Response::TipDeflection,
         Response::Compliance,
     ];
+    if problem.link.theory == crate::fem::BeamTheory::EulerBernoulli {
+        responses.push(Response::BendingStress);
+    }
     if dynamic {
         responses.push(Response::DynamicTipDeflection);
         responses.push(Response::ResidualVibration);

@@ -27,6 +27,12 @@ pub struct CaseReport {
     pub tip_deflection_m: f64,
     pub tip_slope_rad: f64,
     pub tip_force_n: f64,
+    /// The KS-smoothed largest bending stress under the tip force, Pa (the response
+    /// `bending_stress_pa`), and the exact largest; Euler-Bernoulli links only.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bending_stress_pa: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_bending_stress_pa: Option<f64>,
     /// With a `[simulation]`: the p-norm over time steps of the tip deflection in the hub
     /// frame (the response `dynamic_tip_deflection_m`), and its exact maximum.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -51,6 +57,13 @@ pub fn analyse_link(
     let clamped = System::new(&Model::new(link.clone(), Support::Clamped, payload)?)?;
     let beam = solve_modes(&clamped, problem.modes, &settings)?;
     let stat = solve_static(&clamped, &tip_force(&clamped, problem.tip_force_n))?;
+    let stress = crate::analysis::stress::bending_stress(
+        &clamped,
+        &stat,
+        problem.stress_ks_parameter,
+        crate::analysis::stress::stress_scale(&problem.link, problem.tip_force_n),
+    )
+    .ok();
     let mut dynamics = None;
     let (system_frequencies_hz, rigid_body_modes) = match problem.hub {
         Some(hub) => {
@@ -84,6 +97,8 @@ pub fn analyse_link(
         tip_deflection_m: stat.tip_deflection_m,
         tip_slope_rad: stat.tip_slope_rad,
         tip_force_n: problem.tip_force_n,
+        bending_stress_pa: stress.as_ref().map(|s| s.value),
+        max_bending_stress_pa: stress.as_ref().map(|s| s.maximum),
         dynamic_tip_deflection_m: dynamics.as_ref().map(|d| d.tip_deflection.value),
         max_dynamic_tip_deflection_m: dynamics.as_ref().map(|d| d.tip_deflection.maximum),
         residual_vibration_m: dynamics.as_ref().map(|d| d.residual.value),

@@ -3,6 +3,7 @@
 pub mod analytic;
 pub mod modal;
 pub mod statics;
+pub mod stress;
 
 pub use modal::{solve_modes, solve_modes_from, ModalSettings, Modes};
 pub use statics::{solve_static, tip_force, StaticResponse};

@@ -213,6 +213,8 @@ pub struct PayloadSpec {
 pub struct AnalysisSpec {
     pub modes: Option<usize>,
     pub tip_force_n: Option<f64>,
+    /// ρ of the KS function that smooths the largest bending stress (default 50).
+    pub stress_ks_parameter: Option<f64>,
 }
 
 /// One payload case: the tip mass and its ratio to the link's mass.
@@ -238,6 +240,8 @@ pub struct Problem {
     pub modes: usize,
     /// Static tip force for the tip-deflection analysis, N.
     pub tip_force_n: f64,
+    /// ρ of the KS function of `bending_stress_pa`.
+    pub stress_ks_parameter: f64,
     /// The optimisation block, if any (validated when the design problem is built).
     pub optimise: Option<OptimiseSpec>,
     /// The Pareto study, if any (validated when the front is traced).
@@ -478,6 +482,18 @@ impl ProblemFile {
                 .and_then(|a| a.tip_force_n)
                 .unwrap_or(1.0),
         )?;
+        let stress_ks_parameter = match self.analysis.as_ref().and_then(|a| a.stress_ks_parameter) {
+            None => crate::study::cases::DEFAULT_STRESS_KS,
+            Some(r) => {
+                if !(finite("analysis.stress_ks_parameter", r)? >= 1.0 && r <= 1e4) {
+                    return Err(invalid(
+                        "analysis.stress_ks_parameter",
+                        format!("must be from 1 to 10000, got {r}"),
+                    ));
+                }
+                r
+            }
+        };
         let simulation = match &self.simulation {
             None => None,
             Some(s) => {
@@ -511,6 +527,7 @@ impl ProblemFile {
             payloads,
             modes,
             tip_force_n,
+            stress_ks_parameter,
             optimise: self.optimise,
             pareto: self.pareto,
             simulation,

@@ -225,6 +225,7 @@ impl Problem {
             joint: self.joint,
             cases,
             tip_force_n: self.tip_force_n,
+            stress_ks_parameter: self.stress_ks_parameter,
             objective,
             constraints,
             mass_rule,

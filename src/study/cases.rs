@@ -11,6 +11,9 @@ use crate::fem::{Hub, Joint, Link, Model, Payload, Support, System};
 
 use super::response::Configuration;
 
+/// The KS parameter of the bending-stress response when the problem file gives none.
+pub const DEFAULT_STRESS_KS: f64 = 50.0;
+
 /// One analysis case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AnalysisCase {
@@ -62,6 +65,9 @@ pub struct CaseAnalysis {
     statics: Option<StaticResponse>,
     /// The case's simulation and the p-norm exponent, for dynamic responses.
     simulation: Option<(Simulation, f64)>,
+    /// KS parameter ρ and reference stress σ_ref of the bending-stress response.
+    stress_parameters: (f64, f64),
+    stress: Option<crate::analysis::stress::BendingStress>,
     dynamics: Option<DynamicGradients>,
 }
 
@@ -93,7 +99,28 @@ impl CaseAnalysis {
             statics: None,
             simulation: None,
             dynamics: None,
+            stress_parameters: (
+                DEFAULT_STRESS_KS,
+                crate::analysis::stress::stress_scale(link, tip_force_n),
+            ),
+            stress: None,
         })
+    }
+
+    /// The case with the bending-stress response's KS parameter and reference stress.
+    pub fn with_stress_parameters(mut self, rho: f64, sigma_ref: f64) -> Self {
+        self.stress_parameters = (rho, sigma_ref);
+        self
+    }
+
+    pub fn stress_parameters(&self) -> (f64, f64) {
+        self.stress_parameters
+    }
+
+    /// The bending stress of the last [`Self::analyse`] (None for links it is not derived
+    /// for, or without the static analysis).
+    pub fn stress(&self) -> Option<&crate::analysis::stress::BendingStress> {
+        self.stress.as_ref()
     }
 
     /// The case with a simulation (on its hub) for the dynamic responses, the maximum over
@@ -116,6 +143,13 @@ impl CaseAnalysis {
             )?)
         } else {
             None
+        };
+        self.stress = match &self.statics {
+            Some(s) => {
+                let (rho, sigma_ref) = self.stress_parameters;
+                crate::analysis::stress::bending_stress(&self.clamped, s, rho, sigma_ref).ok()
+            }
+            None => None,
         };
         let warm = |m: &Option<Modes>| m.as_ref().map(|m| m.subspace.clone());
         self.beam = if needs.beam_modes > 0 {

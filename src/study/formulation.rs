@@ -80,6 +80,8 @@ pub struct Formulation {
     pub cases: Vec<AnalysisCase>,
     /// Static tip force, N.
     pub tip_force_n: f64,
+    /// ρ of the KS function of the bending-stress response.
+    pub stress_ks_parameter: f64,
     pub objective: Objective,
     pub constraints: Vec<Constraint>,
     pub mass_rule: MassRule,

@@ -125,7 +125,14 @@ impl StudyProblem {
                     formulation.joint,
                     case,
                     formulation.tip_force_n,
-                )?;
+                )?
+                .with_stress_parameters(
+                    formulation.stress_ks_parameter,
+                    crate::analysis::stress::stress_scale(
+                        &formulation.reference,
+                        formulation.tip_force_n,
+                    ),
+                );
                 Ok(match &formulation.dynamics {
                     Some((sims, exponent)) => analysis.with_simulation(sims[k].clone(), *exponent),
                     None => analysis,

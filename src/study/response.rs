@@ -9,6 +9,7 @@
 //! | `beam_f{j}_over_f{k}` | frequency ratio f_j / f_k |
 //! | `tip_deflection_m` | static tip deflection of the cantilever under the tip force |
 //! | `compliance_j` | compliance fᵀu of the same load (= force × tip deflection) |
+//! | `bending_stress_pa` | KS-smoothed largest outer-fibre bending stress of the cantilever under the tip force (`analysis.stress_ks_parameter`) |
 //! | `dynamic_tip_deflection_m` | p-norm over the time steps of the `[simulation]` of the tip deflection in the hub frame (a smooth upper bound of its maximum) |
 //! | `residual_vibration_m` | the same from `residual_from_s` to the end |
 //!
@@ -33,6 +34,8 @@ pub trait Analysed {
     fn tip_deflection_m(&self) -> f64;
     /// Compliance fᵀu of the tip force, J.
     fn compliance_j(&self) -> f64;
+    /// KS-smoothed largest bending stress under the tip force, Pa (NaN where not analysed).
+    fn bending_stress_pa(&self) -> f64;
     /// The p-norm of the simulated tip deflection over the run (`residual`: from the
     /// residual window on), m; NaN where not simulated.
     fn dynamic_response_m(&self, residual: bool) -> f64;
@@ -50,6 +53,9 @@ impl Analysed for CaseAnalysis {
     }
     fn compliance_j(&self) -> f64 {
         self.statics().compliance_j
+    }
+    fn bending_stress_pa(&self) -> f64 {
+        self.stress().map_or(f64::NAN, |s| s.value)
     }
     fn dynamic_response_m(&self, residual: bool) -> f64 {
         let d = self.dynamics();
@@ -76,6 +82,9 @@ impl Analysed for crate::report::CaseReport {
     }
     fn compliance_j(&self) -> f64 {
         self.tip_force_n * self.tip_deflection_m
+    }
+    fn bending_stress_pa(&self) -> f64 {
+        self.bending_stress_pa.unwrap_or(f64::NAN)
     }
     fn dynamic_response_m(&self, residual: bool) -> f64 {
         if residual {
@@ -126,6 +135,8 @@ pub enum Response {
     },
     TipDeflection,
     Compliance,
+    /// KS-smoothed largest bending stress under the tip force.
+    BendingStress,
     /// p-norm of the simulated tip deflection over the run.
     DynamicTipDeflection,
     /// The same over the residual window.
@@ -156,6 +167,7 @@ impl Response {
             } => format!("{}_f{upper}_over_f{lower}", configuration.prefix()),
             Response::TipDeflection => "tip_deflection_m".into(),
             Response::Compliance => "compliance_j".into(),
+            Response::BendingStress => "bending_stress_pa".into(),
             Response::DynamicTipDeflection => "dynamic_tip_deflection_m".into(),
             Response::ResidualVibration => "residual_vibration_m".into(),
         }
@@ -169,7 +181,7 @@ impl Response {
                 format!(
                     "unknown response `{name}`; responses are mass_kg, beam_f1_hz (or system_…), \
                      beam_f2_minus_f1_hz, beam_f2_over_f1, tip_deflection_m, compliance_j, \
-                     dynamic_tip_deflection_m, residual_vibration_m"
+                     bending_stress_pa, dynamic_tip_deflection_m, residual_vibration_m"
                 ),
             )
         };
@@ -177,6 +189,7 @@ impl Response {
             "mass_kg" => return Ok(Response::Mass),
             "tip_deflection_m" => return Ok(Response::TipDeflection),
             "compliance_j" => return Ok(Response::Compliance),
+            "bending_stress_pa" => return Ok(Response::BendingStress),
             "dynamic_tip_deflection_m" => return Ok(Response::DynamicTipDeflection),
             "residual_vibration_m" => return Ok(Response::ResidualVibration),
             _ => {}
@@ -261,7 +274,10 @@ impl Response {
 
     /// Whether the response needs the static analysis.
     pub fn is_static(&self) -> bool {
-        matches!(self, Response::TipDeflection | Response::Compliance)
+        matches!(
+            self,
+            Response::TipDeflection | Response::Compliance | Response::BendingStress
+        )
     }
 
     /// Whether the response needs the simulation of the case.
@@ -305,6 +321,7 @@ impl Response {
             }
             Response::TipDeflection => a.tip_deflection_m(),
             Response::Compliance => a.compliance_j(),
+            Response::BendingStress => a.bending_stress_pa(),
             Response::DynamicTipDeflection => a.dynamic_response_m(false),
             Response::ResidualVibration => a.dynamic_response_m(true),
         }
@@ -350,6 +367,15 @@ impl Response {
             Response::Compliance => {
                 crate::sensitivity::compliance_gradient(&a.clamped, a.statics())
             }
+            Response::BendingStress => {
+                let (rho, sigma_ref) = a.stress_parameters();
+                crate::analysis::stress::bending_stress_gradient(
+                    &a.clamped,
+                    a.statics(),
+                    rho,
+                    sigma_ref,
+                )?
+            }
             Response::DynamicTipDeflection => a.dynamics().tip_deflection.gradient.clone(),
             Response::ResidualVibration => a.dynamics().residual.gradient.clone(),
         })
@@ -366,6 +392,7 @@ mod tests {
             Response::Mass,
             Response::TipDeflection,
             Response::Compliance,
+            Response::BendingStress,
             Response::DynamicTipDeflection,
             Response::ResidualVibration,
             Response::Frequency {

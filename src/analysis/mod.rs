@@ -1,6 +1,7 @@
 //! Analyses of an assembled system: natural modes, static response, closed forms.
 
 pub mod analytic;
+pub mod buckling;
 pub mod modal;
 pub mod statics;
 pub mod stress;

@@ -1,0 +1,87 @@
+//! Linear buckling of a vertical cantilever: Euler's load, Greenhill's self-weight limit,
+//! and the load factor's gradient against central differences.
+
+use linkopt::analysis::buckling::{critical_load_factor, load_factor_gradient};
+use linkopt::fem::{Link, Material, Model, Payload, Section, Support, System};
+
+fn cantilever(link: Link) -> System {
+    System::new(&Model::new(link, Support::Clamped, Payload::default()).unwrap()).unwrap()
+}
+
+fn link(n: usize) -> Link {
+    Link::uniform(
+        0.75,
+        Material::thesis_aluminium(),
+        Section::SolidCircular,
+        n,
+        0.01,
+    )
+    .unwrap()
+}
+
+fn ei(l: &Link) -> f64 {
+    let p = l.element_properties(0);
+    p.youngs_modulus_pa * p.section.inertia_m4
+}
+
+#[test]
+fn tip_load_buckles_at_eulers_load() {
+    let l = link(20);
+    let b = critical_load_factor(&cantilever(l.clone()), 1.0, 0.0).unwrap();
+    let euler = std::f64::consts::PI.powi(2) * ei(&l) / (4.0 * 0.75f64.powi(2));
+    let rel = (b.load_factor - euler) / euler;
+    println!("Euler: {} N against {euler} N ({rel:e})", b.load_factor);
+    assert!(rel.abs() < 1e-6, "{rel:e}");
+}
+
+#[test]
+fn self_weight_buckles_at_greenhills_limit() {
+    // (qL)_cr = 7.837 EI/L² (Greenhill 1881); q = ρAg. The axial force is taken at each
+    // element's middle, so the limit is approached at second order in the element size.
+    let mut errors = Vec::new();
+    let mut values = Vec::new();
+    for n in [10, 20, 40, 80] {
+        let l = link(n);
+        let g = 9.81;
+        let b = critical_load_factor(&cantilever(l.clone()), 0.0, g).unwrap();
+        let q = l.mass_kg() / 0.75 * g;
+        let coefficient = b.load_factor * q * 0.75f64.powi(3) / ei(&l);
+        println!("n = {n}: (qL)_cr L²/EI = {coefficient}");
+        errors.push((coefficient - 7.83734).abs());
+        values.push(coefficient);
+    }
+    assert!(errors[3] < 1e-3, "{errors:?}");
+    for w in errors.windows(2) {
+        assert!((w[0] / w[1] - 4.0).abs() < 0.1, "order 2: {errors:?}");
+    }
+    // Extrapolated to h → 0 (Richardson, order 2) it is Greenhill's constant.
+    let limit = values[3] + (values[3] - values[2]) / 3.0;
+    println!("extrapolated: {limit}");
+    assert!((limit - 7.83734).abs() < 2e-5, "{limit}");
+}
+
+#[test]
+fn load_factor_gradient_matches_central_differences() {
+    let base = link(12);
+    let design: Vec<f64> = (0..12).map(|e| 0.012 - 0.0005 * e as f64).collect();
+    let (tip, g) = (30.0, 9.81);
+    let at = |d: &[f64]| {
+        critical_load_factor(&cantilever(base.with_design(d.to_vec()).unwrap()), tip, g).unwrap()
+    };
+    let b = at(&design);
+    let s = cantilever(base.with_design(design.clone()).unwrap());
+    let grad = load_factor_gradient(&s, &b, g);
+    let norm = grad.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for e in 0..12 {
+        let h = 1e-6 * design[e];
+        let (mut p, mut m) = (design.clone(), design.clone());
+        p[e] += h;
+        m[e] -= h;
+        let fd = (at(&p).load_factor - at(&m).load_factor) / (2.0 * h);
+        assert!(
+            (fd - grad[e]).abs() < 1e-6 * norm,
+            "element {e}: {fd} vs {}",
+            grad[e]
+        );
+    }
+}

@@ -115,6 +115,7 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
         system_modes: if problem.hub.is_some() { count } else { 0 },
         statics: true,
         dynamics: dynamic,
+        buckling: problem.buckling_loads.is_some(),
     };
     let simulation = match &problem.simulation {
         Some(s) if dynamic => Some((
@@ -133,6 +134,9 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
                 );
         if let Some((sim, exponent)) = &simulation {
             a = a.with_simulation(sim.clone(), *exponent);
+        }
+        if let Some((tip, g)) = problem.buckling_loads {
+            a = a.with_buckling_loads(tip, g);
         }
         a.analyse(x, needs, &settings)?;
         Ok(a)
@@ -178,6 +182,9 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
     ];
     if problem.link.theory == crate::fem::BeamTheory::EulerBernoulli {
         responses.push(Response::BendingStress);
+    }
+    if problem.buckling_loads.is_some() {
+        responses.push(Response::BucklingLoadFactor);
     }
     if dynamic {
         responses.push(Response::DynamicTipDeflection);

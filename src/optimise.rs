@@ -280,6 +280,9 @@ pub struct CaseSummary {
     pub residual_vibration_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_residual_vibration_m: Option<f64>,
+    /// With buckling loads in `[analysis]`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub buckling_load_factor: Option<f64>,
 }
 
 impl From<&CaseReport> for CaseSummary {
@@ -294,6 +297,7 @@ impl From<&CaseReport> for CaseSummary {
             max_dynamic_tip_deflection_m: r.max_dynamic_tip_deflection_m,
             residual_vibration_m: r.residual_vibration_m,
             max_residual_vibration_m: r.max_residual_vibration_m,
+            buckling_load_factor: r.buckling_load_factor,
         }
     }
 }

@@ -33,6 +33,9 @@ pub struct CaseReport {
     pub bending_stress_pa: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub max_bending_stress_pa: Option<f64>,
+    /// Critical load factor of linear buckling under the file's buckling loads.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub buckling_load_factor: Option<f64>,
     /// With a `[simulation]`: the p-norm over time steps of the tip deflection in the hub
     /// frame (the response `dynamic_tip_deflection_m`), and its exact maximum.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -99,6 +102,17 @@ pub fn analyse_link(
         tip_force_n: problem.tip_force_n,
         bending_stress_pa: stress.as_ref().map(|s| s.value),
         max_bending_stress_pa: stress.as_ref().map(|s| s.maximum),
+        buckling_load_factor: match problem.buckling_loads {
+            Some((tip, g)) => Some(
+                crate::analysis::buckling::critical_load_factor(
+                    &clamped,
+                    tip + payload.mass_kg * g,
+                    g,
+                )?
+                .load_factor,
+            ),
+            None => None,
+        },
         dynamic_tip_deflection_m: dynamics.as_ref().map(|d| d.tip_deflection.value),
         max_dynamic_tip_deflection_m: dynamics.as_ref().map(|d| d.tip_deflection.maximum),
         residual_vibration_m: dynamics.as_ref().map(|d| d.residual.value),

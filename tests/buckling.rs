@@ -85,3 +85,19 @@ fn load_factor_gradient_matches_central_differences() {
         );
     }
 }
+
+#[test]
+fn buckling_limited_design_meets_its_factor_and_check_gradients_passes() {
+    let text = std::fs::read_to_string("results/min-mass-buckling-limit/summary.json").unwrap();
+    let s: serde_json::Value = serde_json::from_str(&text).unwrap();
+    assert_eq!(s["status"], "converged");
+    let factor = s["cases"][0]["buckling_load_factor"].as_f64().unwrap();
+    assert!((factor - 2.0).abs() < 1e-6, "{factor}");
+    assert!(s["objective"].as_f64().unwrap() < s["uniform_objective"].as_f64().unwrap());
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_linkopt"))
+        .args(["check-gradients", "problems/min-mass-buckling-limit.toml"])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success() && text.contains("buckling_load_factor"), "{text}");
+}

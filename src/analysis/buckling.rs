@@ -135,10 +135,26 @@ pub fn critical_load_factor(
     }
     // φ = L⁻ᵀ y.
     let y: DVector<f64> = eig.eigenvectors.column(imax).into_owned();
-    let phi = l_inv.transpose() * y;
+    let phi: Vec<f64> = (l_inv.transpose() * y).iter().copied().collect();
+    // λ as the Rayleigh quotient φᵀKφ / φᵀK_Gφ summed element by element: its error is of
+    // the order of the square of the mode's, far below that of 1/μ from the dense solve
+    // (which differences at a step of 1e-6 showed as noise of 1e-11 relative).
+    let geometric: f64 = (0..axial.len())
+        .map(|e| axial[e] * local_form(system, e, &phi))
+        .sum();
+    let load_factor = system.stiffness_energy2(&phi) / geometric;
+    if !(load_factor.is_finite() && load_factor > 0.0) {
+        return Err(Error::Numerical {
+            routine: "buckling",
+            reason: format!(
+                "the Rayleigh quotient of the buckling mode is {load_factor} (1/μ = {})",
+                1.0 / mu
+            ),
+        });
+    }
     Ok(Buckling {
-        load_factor: 1.0 / mu,
-        mode: phi.iter().copied().collect(),
+        load_factor,
+        mode: phi,
         axial_forces_n: axial,
     })
 }

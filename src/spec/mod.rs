@@ -215,6 +215,10 @@ pub struct AnalysisSpec {
     pub tip_force_n: Option<f64>,
     /// ρ of the KS function that smooths the largest bending stress (default 50).
     pub stress_ks_parameter: Option<f64>,
+    /// Compressive tip load of the buckling analysis, N (the payload's weight is added).
+    pub buckling_tip_load_n: Option<f64>,
+    /// Gravity along the link towards the root for the buckling analysis, m/s².
+    pub gravity_m_s2: Option<f64>,
 }
 
 /// One payload case: the tip mass and its ratio to the link's mass.
@@ -242,6 +246,8 @@ pub struct Problem {
     pub tip_force_n: f64,
     /// ρ of the KS function of `bending_stress_pa`.
     pub stress_ks_parameter: f64,
+    /// Tip load (N) and gravity (m/s²) of the buckling analysis, when given.
+    pub buckling_loads: Option<(f64, f64)>,
     /// The optimisation block, if any (validated when the design problem is built).
     pub optimise: Option<OptimiseSpec>,
     /// The Pareto study, if any (validated when the front is traced).
@@ -494,6 +500,28 @@ impl ProblemFile {
                 r
             }
         };
+        let buckling_loads = {
+            let a = self.analysis.as_ref();
+            let (tip, g) = (
+                a.and_then(|a| a.buckling_tip_load_n),
+                a.and_then(|a| a.gravity_m_s2),
+            );
+            match (tip, g) {
+                (None, None) => None,
+                (tip, g) => {
+                    let tip = finite("analysis.buckling_tip_load_n", tip.unwrap_or(0.0))?;
+                    let g = finite("analysis.gravity_m_s2", g.unwrap_or(0.0))?;
+                    if tip < 0.0 || g < 0.0 || (tip == 0.0 && g == 0.0) {
+                        return Err(invalid(
+                            "analysis.buckling_tip_load_n",
+                            "the buckling loads must be compressive: a non-negative tip load \
+                             and gravity, not both zero",
+                        ));
+                    }
+                    Some((tip, g))
+                }
+            }
+        };
         let simulation = match &self.simulation {
             None => None,
             Some(s) => {
@@ -528,6 +556,7 @@ impl ProblemFile {
             modes,
             tip_force_n,
             stress_ks_parameter,
+            buckling_loads,
             optimise: self.optimise,
             pareto: self.pareto,
             simulation,

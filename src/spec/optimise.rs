@@ -226,6 +226,7 @@ impl Problem {
             cases,
             tip_force_n: self.tip_force_n,
             stress_ks_parameter: self.stress_ks_parameter,
+            buckling_loads: self.buckling_loads,
             objective,
             constraints,
             mass_rule,

@@ -32,6 +32,8 @@ pub struct Needs {
     pub statics: bool,
     /// The simulation and its design derivatives.
     pub dynamics: bool,
+    /// The buckling analysis.
+    pub buckling: bool,
 }
 
 impl Needs {
@@ -42,6 +44,7 @@ impl Needs {
             system_modes: self.system_modes.max(other.system_modes),
             statics: self.statics || other.statics,
             dynamics: self.dynamics || other.dynamics,
+            buckling: self.buckling || other.buckling,
         }
     }
 
@@ -68,6 +71,9 @@ pub struct CaseAnalysis {
     /// KS parameter ρ and reference stress σ_ref of the bending-stress response.
     stress_parameters: (f64, f64),
     stress: Option<crate::analysis::stress::BendingStress>,
+    /// Tip load (N, the payload's weight added) and gravity of the buckling analysis.
+    buckling_loads: (f64, f64),
+    buckling: Option<crate::analysis::buckling::Buckling>,
     dynamics: Option<DynamicGradients>,
 }
 
@@ -104,7 +110,28 @@ impl CaseAnalysis {
                 crate::analysis::stress::stress_scale(link, tip_force_n),
             ),
             stress: None,
+            buckling_loads: (0.0, 0.0),
+            buckling: None,
         })
+    }
+
+    /// The case with the loads of its buckling analysis: a tip load (N) and gravity (m/s²)
+    /// acting on the link and, through the tip, on the payload.
+    pub fn with_buckling_loads(mut self, tip_load_n: f64, gravity_m_s2: f64) -> Self {
+        self.buckling_loads = (
+            tip_load_n + self.case.payload.mass_kg * gravity_m_s2,
+            gravity_m_s2,
+        );
+        self
+    }
+
+    pub fn gravity_m_s2(&self) -> f64 {
+        self.buckling_loads.1
+    }
+
+    /// The buckling analysis of the last [`Self::analyse`], if it was needed.
+    pub fn buckling(&self) -> Option<&crate::analysis::buckling::Buckling> {
+        self.buckling.as_ref()
     }
 
     /// The case with the bending-stress response's KS parameter and reference stress.
@@ -150,6 +177,16 @@ impl CaseAnalysis {
                 crate::analysis::stress::bending_stress(&self.clamped, s, rho, sigma_ref).ok()
             }
             None => None,
+        };
+        self.buckling = if needs.buckling {
+            let (tip, g) = self.buckling_loads;
+            Some(crate::analysis::buckling::critical_load_factor(
+                &self.clamped,
+                tip,
+                g,
+            )?)
+        } else {
+            None
         };
         let warm = |m: &Option<Modes>| m.as_ref().map(|m| m.subspace.clone());
         self.beam = if needs.beam_modes > 0 {

@@ -82,6 +82,8 @@ pub struct Formulation {
     pub tip_force_n: f64,
     /// ρ of the KS function of the bending-stress response.
     pub stress_ks_parameter: f64,
+    /// Tip load (N) and gravity (m/s²) of the buckling response, if the file gives them.
+    pub buckling_loads: Option<(f64, f64)>,
     pub objective: Objective,
     pub constraints: Vec<Constraint>,
     pub mass_rule: MassRule,
@@ -162,6 +164,9 @@ impl Formulation {
             }
             if r.is_dynamic() {
                 needs.dynamics = true;
+            }
+            if r.is_buckling() {
+                needs.buckling = true;
             }
             if let Some(c) = r.configuration() {
                 let m = needs.modes(c);
@@ -315,6 +320,22 @@ impl Formulation {
                          [simulation] section",
                         r.name()
                     ),
+                ));
+            }
+        }
+        let buckling_field = std::iter::once((&self.objective.response, "optimise.objective"))
+            .chain(
+                self.constraints
+                    .iter()
+                    .map(|c| (&c.response, c.field.as_str())),
+            )
+            .find(|(r, _)| r.is_buckling());
+        if let Some((_, field)) = buckling_field {
+            if self.buckling_loads.is_none() {
+                return Err(Error::invalid(
+                    field,
+                    "`buckling_load_factor` needs its loads: give analysis.buckling_tip_load_n \
+                     and/or analysis.gravity_m_s2",
                 ));
             }
         }

@@ -133,6 +133,10 @@ impl StudyProblem {
                         formulation.tip_force_n,
                     ),
                 );
+                let analysis = match formulation.buckling_loads {
+                    Some((tip, g)) => analysis.with_buckling_loads(tip, g),
+                    None => analysis,
+                };
                 Ok(match &formulation.dynamics {
                     Some((sims, exponent)) => analysis.with_simulation(sims[k].clone(), *exponent),
                     None => analysis,

@@ -10,6 +10,7 @@
 //! | `tip_deflection_m` | static tip deflection of the cantilever under the tip force |
 //! | `compliance_j` | compliance fᵀu of the same load (= force × tip deflection) |
 //! | `bending_stress_pa` | KS-smoothed largest outer-fibre bending stress of the cantilever under the tip force (`analysis.stress_ks_parameter`) |
+//! | `buckling_load_factor` | critical load factor of the vertical cantilever under `analysis.buckling_tip_load_n`, the payload's weight and the self weight at `analysis.gravity_m_s2` |
 //! | `dynamic_tip_deflection_m` | p-norm over the time steps of the `[simulation]` of the tip deflection in the hub frame (a smooth upper bound of its maximum) |
 //! | `residual_vibration_m` | the same from `residual_from_s` to the end |
 //!
@@ -36,6 +37,8 @@ pub trait Analysed {
     fn compliance_j(&self) -> f64;
     /// KS-smoothed largest bending stress under the tip force, Pa (NaN where not analysed).
     fn bending_stress_pa(&self) -> f64;
+    /// Critical buckling load factor (NaN where not analysed).
+    fn buckling_load_factor(&self) -> f64;
     /// The p-norm of the simulated tip deflection over the run (`residual`: from the
     /// residual window on), m; NaN where not simulated.
     fn dynamic_response_m(&self, residual: bool) -> f64;
@@ -56,6 +59,9 @@ impl Analysed for CaseAnalysis {
     }
     fn bending_stress_pa(&self) -> f64 {
         self.stress().map_or(f64::NAN, |s| s.value)
+    }
+    fn buckling_load_factor(&self) -> f64 {
+        self.buckling().map_or(f64::NAN, |b| b.load_factor)
     }
     fn dynamic_response_m(&self, residual: bool) -> f64 {
         let d = self.dynamics();
@@ -85,6 +91,9 @@ impl Analysed for crate::report::CaseReport {
     }
     fn bending_stress_pa(&self) -> f64 {
         self.bending_stress_pa.unwrap_or(f64::NAN)
+    }
+    fn buckling_load_factor(&self) -> f64 {
+        self.buckling_load_factor.unwrap_or(f64::NAN)
     }
     fn dynamic_response_m(&self, residual: bool) -> f64 {
         if residual {
@@ -137,6 +146,8 @@ pub enum Response {
     Compliance,
     /// KS-smoothed largest bending stress under the tip force.
     BendingStress,
+    /// Critical load factor of linear buckling.
+    BucklingLoadFactor,
     /// p-norm of the simulated tip deflection over the run.
     DynamicTipDeflection,
     /// The same over the residual window.
@@ -168,6 +179,7 @@ impl Response {
             Response::TipDeflection => "tip_deflection_m".into(),
             Response::Compliance => "compliance_j".into(),
             Response::BendingStress => "bending_stress_pa".into(),
+            Response::BucklingLoadFactor => "buckling_load_factor".into(),
             Response::DynamicTipDeflection => "dynamic_tip_deflection_m".into(),
             Response::ResidualVibration => "residual_vibration_m".into(),
         }
@@ -181,7 +193,7 @@ impl Response {
                 format!(
                     "unknown response `{name}`; responses are mass_kg, beam_f1_hz (or system_…), \
                      beam_f2_minus_f1_hz, beam_f2_over_f1, tip_deflection_m, compliance_j, \
-                     bending_stress_pa, dynamic_tip_deflection_m, residual_vibration_m"
+                     bending_stress_pa, buckling_load_factor, dynamic_tip_deflection_m, residual_vibration_m"
                 ),
             )
         };
@@ -190,6 +202,7 @@ impl Response {
             "tip_deflection_m" => return Ok(Response::TipDeflection),
             "compliance_j" => return Ok(Response::Compliance),
             "bending_stress_pa" => return Ok(Response::BendingStress),
+            "buckling_load_factor" => return Ok(Response::BucklingLoadFactor),
             "dynamic_tip_deflection_m" => return Ok(Response::DynamicTipDeflection),
             "residual_vibration_m" => return Ok(Response::ResidualVibration),
             _ => {}
@@ -280,6 +293,11 @@ impl Response {
         )
     }
 
+    /// Whether the response needs the buckling analysis of the case.
+    pub fn is_buckling(&self) -> bool {
+        matches!(self, Response::BucklingLoadFactor)
+    }
+
     /// Whether the response needs the simulation of the case.
     pub fn is_dynamic(&self) -> bool {
         matches!(
@@ -291,7 +309,7 @@ impl Response {
     /// Whether the value changes with the payload case (frequencies and motions do; the
     /// mass and the static responses to a tip force do not).
     pub fn depends_on_case(&self) -> bool {
-        self.configuration().is_some() || self.is_dynamic()
+        self.configuration().is_some() || self.is_dynamic() || self.is_buckling()
     }
 
     /// The response's value on an analysed case (`mass_kg`: the link's); NaN for a mode
@@ -322,6 +340,7 @@ impl Response {
             Response::TipDeflection => a.tip_deflection_m(),
             Response::Compliance => a.compliance_j(),
             Response::BendingStress => a.bending_stress_pa(),
+            Response::BucklingLoadFactor => a.buckling_load_factor(),
             Response::DynamicTipDeflection => a.dynamic_response_m(false),
             Response::ResidualVibration => a.dynamic_response_m(true),
         }
@@ -376,6 +395,12 @@ impl Response {
                     sigma_ref,
                 )?
             }
+            Response::BucklingLoadFactor => {
+                let b = a.buckling().ok_or_else(|| {
+                    Error::invalid("buckling", "the case was not analysed for buckling")
+                })?;
+                crate::analysis::buckling::load_factor_gradient(&a.clamped, b, a.gravity_m_s2())
+            }
             Response::DynamicTipDeflection => a.dynamics().tip_deflection.gradient.clone(),
             Response::ResidualVibration => a.dynamics().residual.gradient.clone(),
         })
@@ -393,6 +418,7 @@ mod tests {
             Response::TipDeflection,
             Response::Compliance,
             Response::BendingStress,
+            Response::BucklingLoadFactor,
             Response::DynamicTipDeflection,
             Response::ResidualVibration,
             Response::Frequency {

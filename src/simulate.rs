@@ -2,7 +2,9 @@
 //! payload case of a link, and the files it writes: `response.csv`, `response.svg`,
 //! `frf.csv`, `frf.svg` (each pair when its section is there) and `summary.json`.
 
-use crate::dynamics::frf::{frequency_response, FrequencyResponse, Peak};
+use crate::dynamics::frf::{
+    frequency_response, hub_motion_response, Excitation, FrequencyResponse, Peak,
+};
 use crate::dynamics::{simulate, summary, History, ResponseSummary};
 use crate::error::Result;
 use crate::fem::{Link, Model, Support, System};
@@ -73,11 +75,17 @@ pub fn run_link(
             }
             None => (None, None),
         };
-        let frf = problem
-            .frequency_response
-            .as_ref()
-            .map(|f| frequency_response(&system, f.damping, &f.frequencies_hz))
-            .transpose()?;
+        let frf = match &problem.frequency_response {
+            None => None,
+            Some(f) => Some(match f.excitation {
+                Excitation::HubTorque => frequency_response(&system, f.damping, &f.frequencies_hz)?,
+                Excitation::HubMotion => {
+                    let clamped =
+                        System::new(&Model::new(link.clone(), Support::Clamped, case.payload)?)?;
+                    hub_motion_response(&system, &clamped, f.damping, &f.frequencies_hz)?
+                }
+            }),
+        };
         cases.push(CaseRun {
             payload_ratio: case.ratio,
             history,
@@ -250,18 +258,33 @@ pub fn frf_csv(run: &LinkRun) -> Vec<u8> {
     if several {
         s.push_str("payload_ratio,");
     }
-    s.push_str("frequency_hz,tip_amplitude_m_per_nm,tip_phase_deg,hub_amplitude_rad_per_nm\n");
+    let motion = run.cases.iter().any(|c| {
+        c.frf
+            .as_ref()
+            .is_some_and(|f| f.excitation == Excitation::HubMotion)
+    });
+    s.push_str(if motion {
+        "frequency_hz,tip_amplitude_m_per_rad,tip_phase_deg\n"
+    } else {
+        "frequency_hz,tip_amplitude_m_per_nm,tip_phase_deg,hub_amplitude_rad_per_nm\n"
+    });
     for case in &run.cases {
         let Some(f) = &case.frf else { continue };
         for k in 0..f.frequency_hz.len() {
             if several {
                 let _ = write!(s, "{},", case.payload_ratio);
             }
-            let _ = writeln!(
+            let _ = write!(
                 s,
-                "{},{:e},{:e},{:e}",
-                f.frequency_hz[k], f.tip_amplitude[k], f.tip_phase_deg[k], f.hub_amplitude[k]
+                "{},{:e},{:e}",
+                f.frequency_hz[k], f.tip_amplitude[k], f.tip_phase_deg[k]
             );
+            match f.hub_amplitude.get(k) {
+                Some(h) => {
+                    let _ = writeln!(s, ",{h:e}");
+                }
+                None => s.push('\n'),
+            }
         }
     }
     s.into_bytes()
@@ -290,25 +313,29 @@ pub fn frf_svg(title: &str, runs: &[&LinkRun]) -> Result<Vec<u8>> {
                 label: label.clone(),
                 points: curve(&f.tip_amplitude),
             });
-            hub.push(Series {
-                label,
-                points: curve(&f.hub_amplitude),
-            });
+            if !f.hub_amplitude.is_empty() {
+                hub.push(Series {
+                    label,
+                    points: curve(&f.hub_amplitude),
+                });
+            }
         }
     }
-    crate::plot::panels_svg(
-        title,
-        &[
-            Panel {
-                x_desc: "frequency (Hz)".into(),
-                y_desc: "log₁₀ tip deflection per torque (m/N·m)".into(),
-                series: tip,
-            },
-            Panel {
-                x_desc: "frequency (Hz)".into(),
-                y_desc: "log₁₀ hub angle per torque (rad/N·m)".into(),
-                series: hub,
-            },
-        ],
-    )
+    let mut panels = vec![Panel {
+        x_desc: "frequency (Hz)".into(),
+        y_desc: if hub.is_empty() {
+            "log₁₀ tip deflection per hub angle (m/rad)".into()
+        } else {
+            "log₁₀ tip deflection per torque (m/N·m)".into()
+        },
+        series: tip,
+    }];
+    if !hub.is_empty() {
+        panels.push(Panel {
+            x_desc: "frequency (Hz)".into(),
+            y_desc: "log₁₀ hub angle per torque (rad/N·m)".into(),
+            series: hub,
+        });
+    }
+    crate::plot::panels_svg(title, &panels)
 }

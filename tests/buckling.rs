@@ -99,5 +99,8 @@ fn buckling_limited_design_meets_its_factor_and_check_gradients_passes() {
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&out.stdout);
-    assert!(out.status.success() && text.contains("buckling_load_factor"), "{text}");
+    assert!(
+        out.status.success() && text.contains("buckling_load_factor"),
+        "{text}"
+    );
 }

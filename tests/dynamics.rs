@@ -412,3 +412,44 @@ fn modal_damping_decays_the_free_vibration_at_its_ratio() {
     // Only the vibration is damped (the rigid rotation keeps its kinetic energy).
     assert!(*h.dissipated_j.last().unwrap() > 0.0);
 }
+
+#[test]
+fn hub_motion_response_peaks_at_the_beam_frequencies() {
+    use linkopt::dynamics::frf::hub_motion_response;
+    let p = problem("thesis-3.6-sine-torque");
+    for case in 0..p.payloads.len() {
+        let on_hub = hub_system(&p, case);
+        let clamped = System::new(
+            &Model::new(p.link.clone(), Support::Clamped, p.payloads[case].payload).unwrap(),
+        )
+        .unwrap();
+        let grid = linkopt::dynamics::frf::grid(1.0, 500.0, 40_000);
+        let frf =
+            hub_motion_response(&on_hub, &clamped, Damping::Modal { ratio: 1e-3 }, &grid).unwrap();
+        let beam = linkopt::analysis::modal::solve_modes(
+            &clamped,
+            3,
+            &linkopt::analysis::modal::ModalSettings::default(),
+        )
+        .unwrap()
+        .elastic_frequencies_hz();
+        let in_band: Vec<f64> = beam.into_iter().filter(|f| *f < 500.0).collect();
+        assert!(frf.peaks.len() >= in_band.len(), "{:?}", frf.peaks);
+        for (peak, f) in frf.peaks.iter().zip(&in_band) {
+            let rel = (peak.frequency_hz - f) / f;
+            println!(
+                "case {case}: hub-motion peak {} Hz, beam frequency {f} Hz ({rel:e})",
+                peak.frequency_hz
+            );
+            assert!(rel.abs() < 1e-4, "{rel:e}");
+        }
+        // An inertial load: the response vanishes as ω² at low frequency.
+        let (a1, a2) = (frf.tip_amplitude[0], frf.tip_amplitude[4]);
+        let ratio = a2 / a1;
+        let expected = (grid[4] / grid[0]).powi(2);
+        assert!(
+            (ratio / expected - 1.0).abs() < 2e-3,
+            "{ratio} vs {expected}"
+        );
+    }
+}

@@ -7,9 +7,15 @@
 //!
 //! c_k = 2 ζ ω_k for a modal damping ratio ζ, or α + β ω_k² for Rayleigh damping
 //! C = αM + βK (exact: both keep the modes uncoupled). Amplitudes are per unit torque:
-//! the tip deflection in the hub frame (m/N·m) and the hub angle (rad/N·m). Resonance
+//! the tip deflection in the hub frame (m/N·m) and the hub angle (rad/N·m).
+//!
+//! The response to a prescribed harmonic hub motion θ = Θ e^{iωt} (seed 000's excitation)
+//! is the same sum over the modes of the link with its root held (the cantilever), under
+//! the inertial load ω² M_eh Θ of the hub's motion on the elastic DOFs; amplitudes are per
+//! radian of hub motion, and its peaks are the beam frequencies. Resonance
 //! peaks are the local maxima of the tip amplitude on the grid, each refined by Brent's
-//! method (argmin) between its neighbours.
+//! method (argmin) between its neighbours, that lie within [`RESONANCE_BAND`] of a natural
+//! frequency.
 
 use crate::analysis::modal::{max_mode_count, solve_modes, ModalSettings};
 use crate::error::{Error, Result};
@@ -27,18 +33,34 @@ pub enum Damping {
     Rayleigh { alpha: f64, beta: f64 },
 }
 
+/// What drives the link.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Excitation {
+    /// A harmonic hub torque; amplitudes per N·m.
+    HubTorque,
+    /// A prescribed harmonic hub angle; amplitudes per rad.
+    HubMotion,
+}
+
 /// The response on a frequency grid, and its peaks.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FrequencyResponse {
+    pub excitation: Excitation,
     pub frequency_hz: Vec<f64>,
-    /// |tip deflection| per unit torque, m/(N·m).
+    /// |tip deflection| per unit torque, m/(N·m) (per unit hub angle, m/rad, under hub
+    /// motion).
     pub tip_amplitude: Vec<f64>,
     /// Phase of the tip deflection against the torque, degrees.
     pub tip_phase_deg: Vec<f64>,
-    /// |hub angle| per unit torque, rad/(N·m).
+    /// |hub angle| per unit torque, rad/(N·m) (empty under hub motion, where it is given).
     pub hub_amplitude: Vec<f64>,
     pub peaks: Vec<Peak>,
 }
+
+/// How close (relative) a maximum of the response must lie to a natural frequency to be
+/// listed as a resonance peak.
+pub const RESONANCE_BAND: f64 = 0.05;
 
 /// A resonance peak of the tip amplitude.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -53,6 +75,8 @@ pub struct Peak {
 struct ModalSum {
     /// (ω_k², c_k, φ_k[tip] g_k, φ_k[hub] g_k).
     terms: Vec<(f64, f64, f64, f64)>,
+    /// The load grows as ω² (an inertial load of prescribed motion).
+    inertial: bool,
 }
 
 impl ModalSum {
@@ -68,6 +92,11 @@ impl ModalSum {
             tip.1 += t * im;
             hub.0 += h * re;
             hub.1 += h * im;
+        }
+        if self.inertial {
+            let w2 = omega * omega;
+            tip = (tip.0 * w2, tip.1 * w2);
+            hub = (hub.0 * w2, hub.1 * w2);
         }
         (tip, hub)
     }
@@ -101,6 +130,57 @@ pub fn frequency_response(
     let tip = system.tip_dofs().0;
     let elastic = system.n_dofs() - system.rigid_modes().len();
     let modes = solve_modes(system, max_mode_count(elastic), &ModalSettings::default())?;
+    let load: Vec<f64> = (0..system.n_dofs())
+        .map(|i| if i == hub { 1.0 } else { 0.0 })
+        .collect();
+    let sum = modal_sum(&modes, damping, &load, tip, Some(hub), false);
+    respond(sum, &modes, Excitation::HubTorque, frequencies_hz)
+}
+
+/// The response of the link to a prescribed hub motion: `on_hub` gives the coupling of the
+/// hub angle to the elastic DOFs, `clamped` (the same link, payload and mesh with its root
+/// held) the modes.
+pub fn hub_motion_response(
+    on_hub: &System,
+    clamped: &System,
+    damping: Damping,
+    frequencies_hz: &[f64],
+) -> Result<FrequencyResponse> {
+    let hub = on_hub.hub_dof().ok_or_else(|| {
+        Error::invalid("hub", "the response to a hub motion needs a [hub] section")
+    })?;
+    let first = on_hub.first_node_dof;
+    if on_hub.n_dofs() - first != clamped.n_dofs() {
+        return Err(Error::invalid(
+            "frequency_response.excitation",
+            "hub motion is prescribed for a link clamped to its hub (no joint)",
+        ));
+    }
+    let mut unit = vec![0.0; on_hub.n_dofs()];
+    unit[hub] = 1.0;
+    let mut column = vec![0.0; on_hub.n_dofs()];
+    on_hub.mass_mul(&unit, &mut column);
+    // M_eh on the elastic DOFs, which are the clamped system's in the same order; the load
+    // is −M_eh θ̈ = ω² M_eh Θ.
+    let load: Vec<f64> = column[first..].to_vec();
+    let modes = solve_modes(
+        clamped,
+        max_mode_count(clamped.n_dofs()),
+        &ModalSettings::default(),
+    )?;
+    let sum = modal_sum(&modes, damping, &load, clamped.tip_dofs().0, None, true);
+    respond(sum, &modes, Excitation::HubMotion, frequencies_hz)
+}
+
+/// The modal sum of `modes` under `load`, read at `tip` (and `hub`).
+fn modal_sum(
+    modes: &crate::analysis::Modes,
+    damping: Damping,
+    load: &[f64],
+    tip: usize,
+    hub: Option<usize>,
+    inertial: bool,
+) -> ModalSum {
     let terms = modes
         .shapes
         .iter()
@@ -113,13 +193,24 @@ pub fn frequency_response(
                 Damping::Modal { .. } => 0.0,
                 Damping::Rayleigh { alpha, beta } => alpha + beta * w2,
             };
-            let g = phi[hub];
-            (w2, c, phi[tip] * g, phi[hub] * g)
+            let g: f64 = phi.iter().zip(load).map(|(a, b)| a * b).sum();
+            (w2, c, phi[tip] * g, hub.map_or(0.0, |h| phi[h] * g))
         })
         .collect();
-    let sum = ModalSum { terms };
+    ModalSum { terms, inertial }
+}
+
+/// The response of `sum` on the grid and its peaks (against the elastic frequencies of
+/// `modes`).
+fn respond(
+    sum: ModalSum,
+    modes: &crate::analysis::Modes,
+    excitation: Excitation,
+    frequencies_hz: &[f64],
+) -> Result<FrequencyResponse> {
     let two_pi = 2.0 * std::f64::consts::PI;
     let mut out = FrequencyResponse {
+        excitation,
         frequency_hz: frequencies_hz.to_vec(),
         tip_amplitude: Vec::with_capacity(frequencies_hz.len()),
         tip_phase_deg: Vec::with_capacity(frequencies_hz.len()),
@@ -130,7 +221,9 @@ pub fn frequency_response(
         let ((tr, ti), (hr, hi)) = sum.at(two_pi * f);
         out.tip_amplitude.push(tr.hypot(ti));
         out.tip_phase_deg.push(ti.atan2(tr).to_degrees());
-        out.hub_amplitude.push(hr.hypot(hi));
+        if excitation == Excitation::HubTorque {
+            out.hub_amplitude.push(hr.hypot(hi));
+        }
     }
     let natural = modes.elastic_frequencies_hz();
     let a = &out.tip_amplitude;
@@ -149,6 +242,12 @@ pub fn frequency_response(
                 .copied()
                 .min_by(|x, y| (x - refined).abs().total_cmp(&(y - refined).abs()))
                 .unwrap_or(f64::NAN);
+            // A maximum far from every natural frequency is no resonance (under hub
+            // motion the ω² load lifts the response between modes into such humps).
+            let resonant = (refined - nearest).abs() <= RESONANCE_BAND * nearest;
+            if !resonant {
+                continue;
+            }
             out.peaks.push(Peak {
                 frequency_hz: refined,
                 tip_amplitude: sum.tip_amplitude(two_pi * refined),

@@ -504,6 +504,7 @@ impl Problem {
 /// to_hz = 200.0
 /// points = 2000            # default 2000
 /// damping_ratio = 0.01     # modal; or rayleigh_alpha / rayleigh_beta (default ζ = 0.01)
+/// excitation = "hub-torque" # or "hub-motion" (a prescribed hub angle; per radian)
 /// ```
 #[derive(Clone, Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -514,6 +515,7 @@ pub struct FrequencyResponseSpec {
     pub damping_ratio: Option<f64>,
     pub rayleigh_alpha: Option<f64>,
     pub rayleigh_beta: Option<f64>,
+    pub excitation: Option<crate::dynamics::frf::Excitation>,
 }
 
 /// A validated `[frequency_response]`.
@@ -521,6 +523,7 @@ pub struct FrequencyResponseSpec {
 pub struct FrequencyResponseSettings {
     pub frequencies_hz: Vec<f64>,
     pub damping: crate::dynamics::frf::Damping,
+    pub excitation: crate::dynamics::frf::Excitation,
 }
 
 /// Most points of a frequency grid.
@@ -578,6 +581,9 @@ impl FrequencyResponseSpec {
         Ok(FrequencyResponseSettings {
             frequencies_hz: grid(from, to, points),
             damping,
+            excitation: self
+                .excitation
+                .unwrap_or(crate::dynamics::frf::Excitation::HubTorque),
         })
     }
 }

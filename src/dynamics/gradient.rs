@@ -158,12 +158,14 @@ pub fn dynamic_responses(
     let mut load = vec![0.0; n];
     let mut pseudo = vec![0.0; n];
     let mut f_now = open(0.0);
+    let (mut u0, mut v0) = (vec![0.0; n], vec![0.0; n]);
     for k in 1..=steps {
         let t = k as f64 * sim.time_step_s;
         let f_next = open(t);
         load[hub] = (1.0 + ha) * f_next - ha * f_now;
         f_now = f_next;
-        let (u0, v0) = (u.clone(), v.clone());
+        u0.copy_from_slice(&u);
+        v0.copy_from_slice(&v);
         stepper.advance(&mut u, &mut v, &mut a, &load);
         y.push(u[tip]);
         for e in 0..elements {

@@ -236,14 +236,8 @@ impl<'a> Stepper<'a> {
     }
 
     /// Advance (u, v, a) by one step under `load` = (1+α) F₁ − α F₀ (for a derivative:
-    /// the pseudo-load), and return Δ = u₁ − u₀.
-    pub(crate) fn advance(
-        &mut self,
-        u: &mut [f64],
-        v: &mut [f64],
-        acc: &mut [f64],
-        load: &[f64],
-    ) -> Vec<f64> {
+    /// the pseudo-load); Δ = u₁ − u₀ is then [`Self::last_increment`].
+    pub(crate) fn advance(&mut self, u: &mut [f64], v: &mut [f64], acc: &mut [f64], load: &[f64]) {
         let n = u.len();
         let (ha, gamma, beta, dt) = (self.alpha, self.gamma, self.beta, self.dt);
         let a0 = 1.0 / (beta * dt * dt);
@@ -277,9 +271,12 @@ impl<'a> Stepper<'a> {
             acc[i] = a_new;
             u[i] += rhs[i];
         }
-        let delta = rhs.clone();
         self.rhs = rhs;
-        delta
+    }
+
+    /// Δ = u₁ − u₀ of the last [`Self::advance`].
+    pub(crate) fn last_increment(&self) -> &[f64] {
+        &self.rhs
     }
 }
 
@@ -371,17 +368,21 @@ pub fn simulate(
 
     let mut load_vector = vec![0.0; n];
     let mut c_v = vec![0.0; n];
+    let (mut v_old, mut v_mean, mut delta) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let report_every = (steps / 100).max(1);
     for k in 1..=steps {
         let t = k as f64 * dt;
         let ebr = kf * u[tip] * (integral + dt * v[hub] * u[tip]);
         let f_next = load(t, ebr);
         load_vector[hub] = (1.0 + ha) * f_next - ha * f_now;
-        let v_old = v.clone();
+        v_old.copy_from_slice(&v);
         let (y_prev, rate_prev) = (u[tip], v[hub]);
-        let delta = stepper.advance(&mut u, &mut v, &mut acc, &load_vector);
+        stepper.advance(&mut u, &mut v, &mut acc, &load_vector);
+        delta.copy_from_slice(stepper.last_increment());
         // Energy bookkeeping over the step (trapezoidal in the increments).
-        let v_mean: Vec<f64> = v_old.iter().zip(&v).map(|(a, b)| 0.5 * (a + b)).collect();
+        for i in 0..n {
+            v_mean[i] = 0.5 * (v_old[i] + v[i]);
+        }
         stepper.ops.c_rayleigh(&v_mean, &mut c_v);
         let dissipated = dot(&delta, &c_v);
         integral += 0.5 * dt * (rate_prev * y_prev + v[hub] * u[tip]);

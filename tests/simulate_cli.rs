@@ -15,6 +15,24 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// `linkopt simulate FILE ARGS… --out OUT`, which must succeed; its summary.json.
+fn simulate_ok(file: &Path, args: &[&std::ffi::OsStr], out: &Path) -> serde_json::Value {
+    let run = linkopt()
+        .arg("simulate")
+        .arg(file)
+        .args(args)
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap()
+}
+
 const BASE: &str = r#"
 [link]
 length_m = 0.75
@@ -55,18 +73,7 @@ duration_s = 0.2
 "#,
     );
     let out = dir.join("out");
-    let run = linkopt()
-        .arg("simulate")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let summary = simulate_ok(&file, &[], &out);
     let text = std::fs::read_to_string(out.join("response.csv")).unwrap();
     let mut lines = text.lines();
     assert_eq!(
@@ -75,8 +82,6 @@ duration_s = 0.2
     );
     // 501 rows per case at 1 ms over 0.5 s.
     assert_eq!(text.lines().count(), 1 + 2 * 501);
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     for key in [
         "hub_angle_end_of_torque_deg",
         "hub_angle_final_deg",
@@ -151,22 +156,8 @@ duration_s = 0.2
         .status
         .success());
     let out = dir.join("sim");
-    let run = linkopt()
-        .arg("simulate")
-        .arg(&file)
-        .arg("--design")
-        .arg(opt.join("profile.csv"))
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let profile = opt.join("profile.csv");
+    let summary = simulate_ok(&file, &["--design".as_ref(), profile.as_os_str()], &out);
     assert!(summary["design"].as_str().unwrap().ends_with("profile.csv"));
     let ours = summary["max_tip_deflection_m"].as_f64().unwrap();
     let uniform = summary["uniform"]["max_tip_deflection_m"].as_f64().unwrap();
@@ -250,20 +241,7 @@ fn a_torque_table_is_read_relative_to_the_problem_file() {
         "[simulation]\nduration_s = 0.3\n[simulation.torque]\nkind = \"table\"\nfile = \"torque.csv\"\n",
     );
     let out = dir.join("out");
-    let run = linkopt()
-        .arg("simulate")
-        .arg(&file)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
-    let summary: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = simulate_ok(&file, &[], &out);
     assert!((summary["max_torque_nm"].as_f64().unwrap() - 0.4).abs() < 1e-12);
     assert_eq!(summary["residual_from_s"].as_f64().unwrap(), 0.2);
     std::fs::write(dir.join("torque.csv"), "time_s,torque_nm\n0,0\n0.1,x\n").unwrap();

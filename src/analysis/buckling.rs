@@ -96,7 +96,8 @@ pub fn critical_load_factor(
             "no element is in compression: give a positive tip load or gravity",
         ));
     }
-    let k = DMatrix::from_fn(n_dofs, n_dofs, |r, c| system.dense_stiffness()[r][c]);
+    let dense = system.dense_stiffness();
+    let k = DMatrix::from_fn(n_dofs, n_dofs, |r, c| dense[r][c]);
     let mut kg = DMatrix::zeros(n_dofs, n_dofs);
     for (e, map) in system.stiffness_maps().iter().enumerate() {
         let g = unit_geometric(system.element_properties()[e].length_m) * axial[e];

@@ -57,14 +57,6 @@ impl Simulation {
     pub fn steps(&self) -> usize {
         (self.duration_s / self.time_step_s - 1e-9).ceil().max(1.0) as usize
     }
-
-    /// Whether the model is undamped and open loop, so that [`modal_solution`] applies.
-    pub fn is_undamped_open_loop(&self) -> bool {
-        self.rayleigh_alpha == 0.0
-            && self.rayleigh_beta == 0.0
-            && self.modal_damping_ratio == 0.0
-            && self.controller.is_none()
-    }
 }
 
 /// The time history of a simulation, one entry per time step (t = 0 first).

@@ -4,7 +4,7 @@
 use crate::analysis::{
     solve_modes_from, solve_static, tip_force, ModalSettings, Modes, StaticResponse,
 };
-use crate::dynamics::gradient::{dynamic_gradients, DynamicGradients};
+use crate::dynamics::gradient::{dynamic_gradients, dynamic_responses, DynamicGradients};
 use crate::dynamics::Simulation;
 use crate::error::{Error, Result};
 use crate::fem::{Hub, Joint, Link, Model, Payload, Support, System};
@@ -74,7 +74,11 @@ pub struct CaseAnalysis {
     /// Tip load (N, the payload's weight added) and gravity of the buckling analysis.
     buckling_loads: (f64, f64),
     buckling: Option<crate::analysis::buckling::Buckling>,
+    /// The dynamic responses' values at the last design (no gradients: most evaluations
+    /// are line-search points that need none).
     dynamics: Option<DynamicGradients>,
+    /// Their gradients, computed when first asked for at this design.
+    dynamic_gradients: std::cell::OnceCell<DynamicGradients>,
 }
 
 impl CaseAnalysis {
@@ -105,6 +109,7 @@ impl CaseAnalysis {
             statics: None,
             simulation: None,
             dynamics: None,
+            dynamic_gradients: std::cell::OnceCell::new(),
             stress_parameters: (
                 DEFAULT_STRESS_KS,
                 crate::analysis::stress::stress_scale(link, tip_force_n),
@@ -217,16 +222,33 @@ impl CaseAnalysis {
                 ));
             };
             sys.set_design(design)?;
-            Some(dynamic_gradients(sys, sim, *exponent)?)
+            Some(dynamic_responses(sys, sim, *exponent, false)?)
         } else {
             None
         };
+        self.dynamic_gradients = std::cell::OnceCell::new();
         Ok(())
     }
 
-    /// The simulated responses and their gradients from the last [`Self::analyse`].
+    /// The simulated responses (values only) from the last [`Self::analyse`].
     pub fn dynamics(&self) -> &DynamicGradients {
         self.dynamics.as_ref().expect("dynamics analysed")
+    }
+
+    /// The simulated responses with their gradients at the last analysed design: one
+    /// forward pass with a derivative per element, run on the first call and kept.
+    pub fn dynamic_gradients(&self) -> Result<&DynamicGradients> {
+        if let Some(g) = self.dynamic_gradients.get() {
+            return Ok(g);
+        }
+        let (Some(sys), Some((sim, exponent))) = (self.on_hub.as_ref(), &self.simulation) else {
+            return Err(Error::invalid(
+                "simulation",
+                "a dynamic response needs a [hub] and a [simulation] section",
+            ));
+        };
+        let g = dynamic_gradients(sys, sim, *exponent)?;
+        Ok(self.dynamic_gradients.get_or_init(|| g))
     }
 
     /// Elastic frequencies (Hz) of a configuration analysed by the last [`Self::analyse`].

@@ -401,8 +401,10 @@ impl Response {
                 })?;
                 crate::analysis::buckling::load_factor_gradient(&a.clamped, b, a.gravity_m_s2())
             }
-            Response::DynamicTipDeflection => a.dynamics().tip_deflection.gradient.clone(),
-            Response::ResidualVibration => a.dynamics().residual.gradient.clone(),
+            Response::DynamicTipDeflection => {
+                a.dynamic_gradients()?.tip_deflection.gradient.clone()
+            }
+            Response::ResidualVibration => a.dynamic_gradients()?.residual.gradient.clone(),
         })
     }
 }

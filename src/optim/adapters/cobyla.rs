@@ -4,7 +4,7 @@
 //! inequality pairs (the crate takes inequalities c ≤ 0 only). No gradients are asked
 //! for, so `accept` is called at the final point only.
 
-use super::{final_row, inequality_rows, result_without_multipliers, start, Evaluations};
+use super::{finish, inequality_rows, start, Evaluations};
 use crate::error::Result;
 use crate::optim::{Iteration, NlpProblem, OptimisationResult, Optimizer, Status};
 use std::cell::RefCell;
@@ -89,20 +89,19 @@ impl Optimizer for Cobyla {
             Err((cobyla::FailStatus::RoundoffLimited, x, _)) => (Status::LineSearchFailed, x),
             Err((_, x, _)) => (Status::EvaluationFailed, x),
         };
-        let values = cache.final_values(&x_opt, "cobyla")?;
+        // COBYLA asks for no gradients, so nothing accepted its end point yet.
+        cache.final_values(&x_opt, "cobyla")?;
         cache.problem.accept(&x_opt)?;
-        let mut effort = cache.effort;
-        effort.iterations = effort.evaluations;
-        effort.wall_time_s = started.elapsed().as_secs_f64();
-        let it = final_row(self.name(), &values, &kinds, &effort);
-        observe(&it);
-        Ok(result_without_multipliers(
+        finish(
+            cache,
+            self.name(),
+            "cobyla",
             status,
             x_opt,
-            values,
             &kinds,
-            vec![it],
-            effort,
-        ))
+            started,
+            |e| e.evaluations,
+            observe,
+        )
     }
 }

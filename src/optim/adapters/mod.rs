@@ -82,6 +82,53 @@ impl<'a> Evaluations<'a> {
         self.gradients.as_ref().map(|(_, g)| g)
     }
 
+    /// The objective at x, with its gradient written to `grad` where asked for: the
+    /// callback of gradient-based optimisers (NaN where an evaluation fails).
+    fn objective_callback(&mut self, x: &[f64], grad: Option<&mut [f64]>) -> f64 {
+        let Some(f) = self.values(x).map(|v| v.objective) else {
+            return f64::NAN;
+        };
+        if let Some(g) = grad {
+            match self.gradients(x) {
+                Some(gr) => g.copy_from_slice(&gr.objective),
+                None => return f64::NAN,
+            }
+        }
+        f
+    }
+
+    /// `sign` × constraint `i` at x, with its gradient written to `grad` where asked for.
+    fn constraint_callback(
+        &mut self,
+        x: &[f64],
+        grad: Option<&mut [f64]>,
+        i: usize,
+        sign: f64,
+    ) -> f64 {
+        let Some(v) = self.values(x).map(|v| v.constraints[i]) else {
+            return f64::NAN;
+        };
+        if let Some(g) = grad {
+            match self.gradients(x) {
+                Some(j) => g
+                    .iter_mut()
+                    .zip(&j.jacobian[i])
+                    .for_each(|(a, b)| *a = sign * b),
+                None => return f64::NAN,
+            }
+        }
+        sign * v
+    }
+
+    /// A converged status demoted to an evaluation failure if any evaluation failed.
+    fn checked(&self, status: Status) -> Status {
+        if self.failed && status == Status::Converged {
+            Status::EvaluationFailed
+        } else {
+            status
+        }
+    }
+
     /// The values at the final point `x` of a run by `routine`.
     fn final_values(&mut self, x: &[f64], routine: &'static str) -> Result<Values> {
         self.values(x).cloned().ok_or_else(|| Error::Numerical {
@@ -143,6 +190,36 @@ fn final_row(name: &str, values: &Values, kinds: &[ConstraintKind], effort: &Eff
         penalty: 0.0,
         evaluations: effort.evaluations,
     }
+}
+
+/// The end of a run that reports only its final point: the values at `x`, the effort with
+/// `iterations` taken from it, one history row (shown to `observe`), no multipliers.
+#[allow(clippy::too_many_arguments)]
+fn finish(
+    mut cache: Evaluations,
+    name: &str,
+    routine: &'static str,
+    status: Status,
+    x: Vec<f64>,
+    kinds: &[ConstraintKind],
+    started: Instant,
+    iterations: fn(&Effort) -> usize,
+    observe: &mut dyn FnMut(&Iteration),
+) -> Result<OptimisationResult> {
+    let values = cache.final_values(&x, routine)?;
+    let mut effort = cache.effort;
+    effort.iterations = iterations(&effort);
+    effort.wall_time_s = started.elapsed().as_secs_f64();
+    let it = final_row(name, &values, kinds, &effort);
+    observe(&it);
+    Ok(result_without_multipliers(
+        status,
+        x,
+        values,
+        kinds,
+        vec![it],
+        effort,
+    ))
 }
 
 /// The result of a run without multipliers: its KKT error is not measured (NaN).

@@ -7,7 +7,7 @@
 //! so an equality c = 0 is given to them as the pair c ≤ 0, −c ≤ 0 (on which NLopt's MMA is
 //! known to stall). NLopt reports no multipliers; `bench` measures the KKT error itself.
 
-use super::{final_row, inequality_rows, result_without_multipliers, start, Evaluations};
+use super::{finish, inequality_rows, start, Evaluations};
 use crate::error::{Error, Result};
 use crate::optim::{ConstraintKind, Iteration, NlpProblem, OptimisationResult, Optimizer, Status};
 use nlopt::{Algorithm, FailState, Nlopt, SuccessState, Target};
@@ -49,29 +49,6 @@ impl NloptSolver {
     }
 }
 
-/// The value of the problem's constraint `i` with `sign`, and its gradient.
-fn constraint(
-    e: &mut Evaluations,
-    x: &[f64],
-    grad: Option<&mut [f64]>,
-    i: usize,
-    sign: f64,
-) -> f64 {
-    let Some(v) = e.values(x).map(|v| v.constraints[i]) else {
-        return f64::NAN;
-    };
-    if let Some(g) = grad {
-        match e.gradients(x) {
-            Some(j) => g
-                .iter_mut()
-                .zip(&j.jacobian[i])
-                .for_each(|(a, b)| *a = sign * b),
-            None => return f64::NAN,
-        }
-    }
-    sign * v
-}
-
 impl Optimizer for NloptSolver {
     fn name(&self) -> &str {
         match self.method {
@@ -92,17 +69,7 @@ impl Optimizer for NloptSolver {
         let n = x.len();
         let cache = RefCell::new(Evaluations::new(problem));
         let objective = |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
-            let mut c = cache.borrow_mut();
-            let Some(f) = c.values(x).map(|v| v.objective) else {
-                return f64::NAN;
-            };
-            if let Some(g) = grad {
-                match c.gradients(x) {
-                    Some(gr) => g.copy_from_slice(&gr.objective),
-                    None => return f64::NAN,
-                }
-            }
-            f
+            cache.borrow_mut().objective_callback(x, grad)
         };
         let algorithm = match self.method {
             NloptMethod::Slsqp => Algorithm::Slsqp,
@@ -140,7 +107,7 @@ impl Optimizer for NloptSolver {
         for &(i, sign, equality) in &rows {
             let cache = &cache;
             let f = move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| {
-                constraint(&mut cache.borrow_mut(), x, g, i, sign)
+                cache.borrow_mut().constraint_callback(x, g, i, sign)
             };
             let added = if equality {
                 opt.add_equality_constraint(f, (), self.constraint_tolerance)
@@ -151,7 +118,7 @@ impl Optimizer for NloptSolver {
         }
         let outcome = opt.optimize(&mut x);
         drop(opt);
-        let mut cache = cache.into_inner();
+        let cache = cache.into_inner();
         let status = match outcome {
             Ok((SuccessState::MaxEvalReached, _)) | Ok((SuccessState::MaxTimeReached, _)) => {
                 Status::MaxIterations
@@ -160,24 +127,17 @@ impl Optimizer for NloptSolver {
             Err((FailState::RoundoffLimited, _)) => Status::LineSearchFailed,
             Err(_) => Status::EvaluationFailed,
         };
-        let status = if cache.failed && status == Status::Converged {
-            Status::EvaluationFailed
-        } else {
-            status
-        };
-        let values = cache.final_values(&x, "nlopt")?;
-        let mut effort = cache.effort;
-        effort.iterations = effort.gradient_evaluations;
-        effort.wall_time_s = started.elapsed().as_secs_f64();
-        let it = final_row(self.name(), &values, &kinds, &effort);
-        observe(&it);
-        Ok(result_without_multipliers(
+        let status = cache.checked(status);
+        finish(
+            cache,
+            self.name(),
+            "nlopt",
             status,
             x,
-            values,
             &kinds,
-            vec![it],
-            effort,
-        ))
+            started,
+            |e| e.gradient_evaluations,
+            observe,
+        )
     }
 }

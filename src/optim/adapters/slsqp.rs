@@ -9,7 +9,7 @@
 //! mode tracking by shape sees more points than under linkopt's SQP. SLSQP reports no
 //! multipliers, so the KKT error of its result is not measured (NaN).
 
-use super::{final_row, inequality_rows, result_without_multipliers, start, Evaluations};
+use super::{finish, inequality_rows, start, Evaluations};
 use crate::error::Result;
 use crate::optim::{Iteration, NlpProblem, OptimisationResult, Optimizer, Status};
 use std::cell::RefCell;
@@ -36,29 +36,6 @@ impl Default for Slsqp {
     }
 }
 
-/// Constraint `i` (of the problem's) with sign `sign`, and its gradient.
-fn constraint(
-    e: &mut Evaluations,
-    x: &[f64],
-    grad: Option<&mut [f64]>,
-    i: usize,
-    sign: f64,
-) -> f64 {
-    let Some(v) = e.values(x).map(|v| v.constraints[i]) else {
-        return f64::NAN;
-    };
-    if let Some(g) = grad {
-        match e.gradients(x) {
-            Some(j) => g
-                .iter_mut()
-                .zip(&j.jacobian[i])
-                .for_each(|(a, b)| *a = sign * b),
-            None => return f64::NAN,
-        }
-    }
-    sign * v
-}
-
 impl Optimizer for Slsqp {
     fn name(&self) -> &str {
         "slsqp"
@@ -74,17 +51,7 @@ impl Optimizer for Slsqp {
         let (kinds, bounds, x) = start(&*problem, x0)?;
         let cache = RefCell::new(Evaluations::new(problem));
         let objective = |x: &[f64], grad: Option<&mut [f64]>, _: &mut ()| -> f64 {
-            let mut c = cache.borrow_mut();
-            let Some(f) = c.values(x).map(|v| v.objective) else {
-                return f64::NAN;
-            };
-            if let Some(g) = grad {
-                match c.gradients(x) {
-                    Some(gr) => g.copy_from_slice(&gr.objective),
-                    None => return f64::NAN,
-                }
-            }
-            f
+            cache.borrow_mut().objective_callback(x, grad)
         };
         let rows = inequality_rows(&kinds);
         let constraints: Vec<Box<Callback>> = rows
@@ -92,7 +59,7 @@ impl Optimizer for Slsqp {
             .map(|&(i, sign)| {
                 let cache = &cache;
                 Box::new(move |x: &[f64], g: Option<&mut [f64]>, _: &mut ()| {
-                    constraint(&mut cache.borrow_mut(), x, g, i, sign)
+                    cache.borrow_mut().constraint_callback(x, g, i, sign)
                 }) as Box<Callback>
             })
             .collect();
@@ -111,31 +78,24 @@ impl Optimizer for Slsqp {
         );
         drop(constraint_refs);
         drop(constraints);
-        let mut cache = cache.into_inner();
+        let cache = cache.into_inner();
         let (status, x_opt) = match outcome {
             Ok((slsqp::SuccessStatus::MaxEvalReached, x, _)) => (Status::MaxIterations, x),
             Ok((_, x, _)) => (Status::Converged, x),
             Err((slsqp::FailStatus::RoundoffLimited, x, _)) => (Status::LineSearchFailed, x),
             Err((_, x, _)) => (Status::EvaluationFailed, x),
         };
-        let status = if cache.failed && status == Status::Converged {
-            Status::EvaluationFailed
-        } else {
-            status
-        };
-        let values = cache.final_values(&x_opt, "slsqp")?;
-        let mut effort = cache.effort;
-        effort.iterations = effort.gradient_evaluations;
-        effort.wall_time_s = started.elapsed().as_secs_f64();
-        let it = final_row(self.name(), &values, &kinds, &effort);
-        observe(&it);
-        Ok(result_without_multipliers(
+        let status = cache.checked(status);
+        finish(
+            cache,
+            self.name(),
+            "slsqp",
             status,
             x_opt,
-            values,
             &kinds,
-            vec![it],
-            effort,
-        ))
+            started,
+            |e| e.gradient_evaluations,
+            observe,
+        )
     }
 }

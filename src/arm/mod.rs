@@ -29,11 +29,14 @@
 //! motions along the links) are the way to lift that floor.
 
 pub mod design;
+pub(crate) mod eigen;
+pub mod frame3d;
 pub mod outputs;
+pub mod spatial;
 
 use crate::error::{Error, Result};
 use crate::fem::{BeamElement, BeamTheory, EulerBernoulli, Hub, Link, Payload};
-use nalgebra::{DMatrix, DVector, Matrix6};
+use nalgebra::{DMatrix, Matrix6};
 use rayon::prelude::*;
 
 /// How two consecutive links are joined.
@@ -488,238 +491,14 @@ fn scatter(a: &mut DMatrix<f64>, map: &ElementMap, ae: &Matrix6<f64>) {
 }
 
 impl ArmSystem {
-    /// The lowest `count` modes: subspace iteration on K⁻¹M with one sparse Cholesky
-    /// factorisation of K (faer), Rayleigh-Ritz in the trial space, for all but the
-    /// smallest models, which the dense inverse form solves directly.
+    /// The lowest `count` modes (see [`eigen::Pencil::lowest_modes`]).
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
-        let n = self.n_dofs;
-        if count == 0 || count > n {
-            return Err(Error::invalid(
-                "modes",
-                format!("asks for {count} modes of an arm with {n} DOFs"),
-            ));
+        eigen::Pencil {
+            n: self.n_dofs,
+            stiffness: eigen::entries(&self.stiffness),
+            mass: eigen::entries(&self.mass),
+            rigid_mode: self.rigid_mode.clone(),
         }
-        let width = (2 * count).max(count + 4);
-        if self.rigid_mode.is_none() && 3 * width >= n {
-            return self.lowest_modes_dense(count);
-        }
-        if width + 1 > n {
-            return Err(Error::invalid(
-                "modes",
-                format!("asks for {count} modes of an arm with {n} DOFs and a free hub"),
-            ));
-        }
-        self.lowest_modes_subspace(count, width)
-    }
-
-    fn entries(m: &DMatrix<f64>) -> Vec<(usize, usize, f64)> {
-        let mut out = Vec::new();
-        for c in 0..m.ncols() {
-            for r in 0..m.nrows() {
-                let v = m[(r, c)];
-                if v != 0.0 {
-                    out.push((r, c, v));
-                }
-            }
-        }
-        out
-    }
-
-    fn lowest_modes_subspace(&self, count: usize, width: usize) -> Result<ArmModes> {
-        use faer::linalg::solvers::SolveCore;
-        use faer::sparse::{SparseColMat, Triplet};
-        let n = self.n_dofs;
-        let failure = |reason: String| Error::Numerical {
-            routine: "arm eigensolver",
-            reason,
-        };
-        let k_entries = Self::entries(&self.stiffness);
-        let m_entries = Self::entries(&self.mass);
-        // With a free hub, K is singular along the rigid rotation r: the solves hold the
-        // hub's DOF at zero (a particular solution of K y = b for b ⊥ r) and the trial
-        // vectors are kept M-orthogonal to r, so the iteration sees only elastic modes.
-        let held = self.rigid_mode.as_ref().map(|(h, _)| *h);
-        let mut solve_entries: Vec<(usize, usize, f64)> = k_entries
-            .iter()
-            .copied()
-            .filter(|&(r, c, _)| Some(r) != held && Some(c) != held)
-            .collect();
-        if let Some(h) = held {
-            solve_entries.push((h, h, 1.0));
-        }
-        let triplets: Vec<Triplet<usize, usize, f64>> = solve_entries
-            .iter()
-            .map(|&(r, c, v)| Triplet::new(r, c, v))
-            .collect();
-        let k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
-            .map_err(|e| failure(format!("{e:?}")))?;
-        let llt = k
-            .sp_cholesky(faer::Side::Lower)
-            .map_err(|_| Error::Singular {
-                reason: "the arm's stiffness is not positive definite: a mechanism (a joint or \
-                     base without stiffness) is not modelled"
-                    .to_string(),
-            })?;
-        let mul = |entries: &[(usize, usize, f64)], x: &DMatrix<f64>| -> DMatrix<f64> {
-            let mut y = DMatrix::<f64>::zeros(n, x.ncols());
-            for &(r, c, v) in entries {
-                for j in 0..x.ncols() {
-                    y[(r, j)] += v * x[(c, j)];
-                }
-            }
-            y
-        };
-        // Deterministic, well-spread start vectors.
-        let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let mut x = DMatrix::<f64>::from_fn(n, width, |_, _| next());
-        let rigid = self.rigid_mode.as_ref().map(|(_, r)| {
-            let r = DVector::from_column_slice(r);
-            let mr = mul(&m_entries, &DMatrix::from_column_slice(n, 1, r.as_slice()));
-            let mr = DVector::from_column_slice(mr.as_slice());
-            let norm = r.dot(&mr);
-            (r, mr, norm)
-        });
-        // x ← x − r (rᵀ M x)/(rᵀ M r), column by column.
-        let deflate = |x: &mut DMatrix<f64>| {
-            if let Some((r, mr, norm)) = &rigid {
-                for j in 0..x.ncols() {
-                    let a = mr.dot(&x.column(j)) / norm;
-                    let mut col = x.column_mut(j);
-                    col.axpy(-a, r, 1.0);
-                }
-            }
-        };
-        deflate(&mut x);
-        let mut previous = vec![f64::INFINITY; count];
-        let mut settled = 0;
-        let mut residuals: Vec<f64> = Vec::new();
-        // M X, carried from one iteration to the next as (M Y) Z.
-        let mut mx = mul(&m_entries, &x);
-        for _ in 0..500 {
-            let mut y = mx.clone();
-            for j in 0..width {
-                let mut col = y.column_mut(j);
-                if let Some(h) = held {
-                    col[h] = 0.0;
-                }
-                let slice = col.as_mut_slice();
-                llt.solve_in_place_with_conj(
-                    faer::Conj::No,
-                    faer::MatMut::from_column_major_slice_mut(slice, n, 1),
-                );
-            }
-            deflate(&mut y);
-            // Rayleigh-Ritz: Yᵀ K Y = Yᵀ M X, Yᵀ M Y.
-            let my = mul(&m_entries, &y);
-            let kr = y.transpose() * &mx;
-            let mr = y.transpose() * &my;
-            let kr = (&kr + kr.transpose()) * 0.5;
-            let mr = (&mr + mr.transpose()) * 0.5;
-            let chol = nalgebra::Cholesky::new(mr)
-                .ok_or_else(|| failure("trial vectors became dependent".into()))?;
-            let li = chol
-                .l()
-                .solve_lower_triangular(&DMatrix::identity(width, width))
-                .ok_or_else(|| failure("trial vectors became dependent".into()))?;
-            let a = &li * kr * li.transpose();
-            let eig = nalgebra::SymmetricEigen::new((&a + a.transpose()) * 0.5);
-            let mut order: Vec<usize> = (0..width).collect();
-            order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
-            let z = DMatrix::<f64>::from_fn(width, width, |r, c| {
-                (li.transpose() * eig.eigenvectors.column(order[c]))[r]
-            });
-            x = &y * &z;
-            mx = &my * &z;
-            let theta: Vec<f64> = order
-                .iter()
-                .take(count)
-                .map(|&i| eig.eigenvalues[i])
-                .collect();
-            let change = theta
-                .iter()
-                .zip(&previous)
-                .map(|(t, p)| ((t - p) / t).abs())
-                .fold(0.0_f64, f64::max);
-            previous = theta;
-            settled = if change < 1e-11 { settled + 1 } else { 0 };
-            // The inverse-iteration residual ‖K x − λ M x‖ / ‖K x‖ of every wanted vector
-            // decides: below 1e-10 the Rayleigh quotients are exact to rounding; Ritz values
-            // that stop moving (three iterations below 1e-11), or a residual that stops
-            // falling (five iterations without halving, below 1e-6), are at the floor of
-            // the global coordinates' rounding (see the module notes).
-            let kx = mul(&k_entries, &x);
-            let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(count);
-            let mut residual: f64 = 0.0;
-            for c in 0..count {
-                let m = x.column(c).dot(&mx.column(c));
-                let lambda = x.column(c).dot(&kx.column(c)) / m;
-                let r = (kx.column(c) - mx.column(c) * lambda).norm() / kx.column(c).norm();
-                residual = residual.max(r);
-                let phi: Vec<f64> = x.column(c).iter().map(|v| v / m.sqrt()).collect();
-                pairs.push((lambda, phi));
-            }
-            residuals.push(residual);
-            let k = residuals.len();
-            let stalled = k > 5 && residual > 0.5 * residuals[k - 6];
-            if residual < 1e-10 || settled >= 3 || (stalled && residual < 1e-6) {
-                pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-                return Ok(ArmModes {
-                    eigenvalues: pairs.iter().map(|p| p.0).collect(),
-                    shapes: pairs.into_iter().map(|p| p.1).collect(),
-                });
-            }
-        }
-        Err(failure(
-            "the subspace iteration did not settle in 500 iterations".into(),
-        ))
-    }
-
-    /// The dense inverse form: with K = L Lᵀ, the largest eigenvalues μ of L⁻¹ M L⁻ᵀ are
-    /// 1/λ of the lowest modes, φ = L⁻ᵀ y; λ is then the Rayleigh quotient of φ.
-    fn lowest_modes_dense(&self, count: usize) -> Result<ArmModes> {
-        let n = self.n_dofs;
-        let failure = |reason: &str| Error::Numerical {
-            routine: "arm eigensolver",
-            reason: reason.to_string(),
-        };
-        let k = (&self.stiffness + self.stiffness.transpose()) * 0.5;
-        let chol = nalgebra::Cholesky::new(k.clone()).ok_or_else(|| Error::Singular {
-            reason: "the arm's stiffness is not positive definite: a mechanism (a joint or \
-                     base without stiffness) is not modelled"
-                .to_string(),
-        })?;
-        let l = chol.l();
-        let li = l
-            .clone()
-            .solve_lower_triangular(&DMatrix::identity(n, n))
-            .ok_or_else(|| failure("the Cholesky factor is singular"))?;
-        let a = &li * &self.mass * li.transpose();
-        let a = (&a + a.transpose()) * 0.5;
-        let eig = nalgebra::SymmetricEigen::new(a);
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|&i, &j| eig.eigenvalues[j].total_cmp(&eig.eigenvalues[i]));
-        let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(count);
-        for &i in order.iter().take(count) {
-            let y: DVector<f64> = eig.eigenvectors.column(i).into_owned();
-            let phi = li.transpose() * y;
-            let m = (phi.transpose() * &self.mass * &phi)[(0, 0)];
-            if !(m.is_finite() && m > 0.0) {
-                return Err(failure("a mode has no kinetic energy"));
-            }
-            let phi = phi / m.sqrt();
-            let lambda = (phi.transpose() * &k * &phi)[(0, 0)];
-            pairs.push((lambda, phi.iter().copied().collect()));
-        }
-        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-        Ok(ArmModes {
-            eigenvalues: pairs.iter().map(|p| p.0).collect(),
-            shapes: pairs.into_iter().map(|p| p.1).collect(),
-        })
+        .lowest_modes(count)
     }
 }

@@ -1,0 +1,468 @@
+//! Spatial arms: flexible links in series in three dimensions, each meshed with the spatial
+//! frame element of [`super::frame3d`], joined by revolute joints that are welded or held
+//! by six-DOF spring sets, on a clamped base, with a payload at the end.
+//!
+//! # Kinematics
+//! The configuration is the product of exponentials of the joints: joint j turns by θ_j
+//! about its axis a_j (given in the base frame with every angle zero), and the link i's
+//! orientation is Q_i = R(a₁, θ₁) R(a₂, θ₂) ⋯ R(a_k, θ_k) over the joints up to and
+//! including those at link i's root. The link's axis is then Q_i d_i and its section's z
+//! axis Q_i z_i. Joint j's axis in space is R(a₁, θ₁) ⋯ R(a_{j−1}, θ_{j−1}) a_j. Positions
+//! do not enter K and M (no gravity or prestress here), only these orientations.
+//!
+//! # Joints
+//! A joint sits at the root of the link it drives; several joints at one root (a waist and
+//! a shoulder) act in series, with a massless node between their springs. A sprung joint
+//! couples the two nodes by k_t on every translation, k_drive on the rotation about its
+//! axis and k_tilt on the rotations about the two directions across it:
+//! K_rot = k_tilt I + (k_drive − k_tilt) â âᵀ. A welded joint shares the node. A link with
+//! no joint at its root is welded to the previous link; the first link with none is
+//! clamped to the ground.
+//!
+//! # Accuracy
+//! As for the planar arm, K is assembled in global coordinates, so the stiff axial and
+//! joint terms bound the lowest eigenvalues' relative rounding (measured in the tests).
+
+use super::eigen::Pencil;
+use super::frame3d::{self, FrameElementData, FrameSection, Matrix12};
+use super::ArmModes;
+use crate::error::{Error, Result};
+use crate::fem::{BeamElement, BeamTheory, EulerBernoulli, Payload};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
+use rayon::prelude::*;
+
+/// One flexible link of a spatial arm, meshed into equal elements.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialLink {
+    pub length_m: f64,
+    pub youngs_modulus_pa: f64,
+    pub shear_modulus_pa: f64,
+    pub density_kg_m3: f64,
+    /// The reference section; element e's is scaled by `scales[e]`.
+    pub section: FrameSection,
+    pub theory: BeamTheory,
+    /// The link's axis at zero joint angles, in the base frame.
+    pub direction: [f64; 3],
+    /// The section's z axis (the direction of deflection that I_y resists) at zero joint
+    /// angles; only its part across `direction` counts.
+    pub z_axis: [f64; 3],
+    /// The section scale of every element (its count is the link's element count).
+    pub scales: Vec<f64>,
+}
+
+impl SpatialLink {
+    pub fn n_elements(&self) -> usize {
+        self.scales.len()
+    }
+
+    pub fn element_length_m(&self) -> f64 {
+        self.length_m / self.n_elements() as f64
+    }
+
+    /// The mass of element e per unit of its scale: ρ A₀ h.
+    pub fn element_mass_per_scale(&self) -> f64 {
+        self.density_kg_m3 * self.section.area_m2 * self.element_length_m()
+    }
+
+    pub fn mass_kg(&self) -> f64 {
+        self.element_mass_per_scale() * self.scales.iter().sum::<f64>()
+    }
+
+    fn element_data(&self, e: usize) -> FrameElementData {
+        FrameElementData {
+            length_m: self.element_length_m(),
+            youngs_modulus_pa: self.youngs_modulus_pa,
+            shear_modulus_pa: self.shear_modulus_pa,
+            density_kg_m3: self.density_kg_m3,
+            reference: self.section,
+            scale: self.scales[e],
+        }
+    }
+
+    fn bending_element(&self) -> Box<dyn BeamElement> {
+        match self.theory {
+            BeamTheory::EulerBernoulli => Box::new(EulerBernoulli),
+            BeamTheory::Timoshenko { shear_coefficient } => {
+                Box::new(crate::fem::timoshenko::Timoshenko {
+                    shear_modulus_pa: self.shear_modulus_pa,
+                    shear_coefficient,
+                })
+            }
+        }
+    }
+}
+
+/// How a joint holds its two sides.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum SpatialJointKind {
+    /// Welded: the two sides share every DOF.
+    Rigid,
+    /// Six springs: translations (N/m, the same in every direction), rotation about the
+    /// joint's axis (the drive, N·m/rad) and about the two directions across it (N·m/rad).
+    Sprung {
+        translational_n_per_m: f64,
+        drive_nm_per_rad: f64,
+        tilt_nm_per_rad: f64,
+    },
+}
+
+/// A revolute joint at the root of link `link` (0-based).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpatialJoint {
+    pub link: usize,
+    /// The joint's axis at zero joint angles, in the base frame.
+    pub axis: [f64; 3],
+    pub kind: SpatialJointKind,
+}
+
+/// A spatial arm on a clamped base.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpatialArm {
+    pub links: Vec<SpatialLink>,
+    /// In chain order (non-decreasing `link`).
+    pub joints: Vec<SpatialJoint>,
+    /// At the end of the last link: its mass on the translations, its rotary inertia on
+    /// the three rotations (a body of equal principal moments).
+    pub payload: Payload,
+}
+
+/// An element's place in the arm: the global DOF of each local DOF's global counterpart
+/// (None where the node is clamped) and its rotation R (local = R global, per node and
+/// per translation or rotation triple).
+pub(crate) struct ElementPlace {
+    dofs: [Option<usize>; 12],
+    rotation: Matrix3<f64>,
+}
+
+impl ElementPlace {
+    /// The element's local displacements for global displacements `q`.
+    fn local(&self, q: &[f64]) -> nalgebra::SVector<f64, 12> {
+        let mut u = nalgebra::SVector::<f64, 12>::zeros();
+        for block in 0..4 {
+            let g = Vector3::from_fn(|i, _| self.dofs[3 * block + i].map_or(0.0, |d| q[d]));
+            let l = self.rotation * g;
+            for i in 0..3 {
+                u[3 * block + i] = l[i];
+            }
+        }
+        u
+    }
+
+    /// The 12 × 12 transformation T with u_local = T u_global.
+    fn transformation(&self) -> Matrix12 {
+        let mut t = Matrix12::zeros();
+        for block in 0..4 {
+            t.fixed_view_mut::<3, 3>(3 * block, 3 * block)
+                .copy_from(&self.rotation);
+        }
+        t
+    }
+}
+
+/// The assembled spatial arm in one configuration.
+pub struct SpatialSystem {
+    pub(crate) pencil: Pencil,
+    pub(crate) places: Vec<ElementPlace>,
+}
+
+fn vector(v: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(v[0], v[1], v[2])
+}
+
+fn rotation(axis: Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle).into_inner()
+}
+
+impl SpatialArm {
+    pub fn validate(&self) -> Result<()> {
+        if self.links.is_empty() {
+            return Err(Error::invalid(
+                "spatial_arm.links",
+                "an arm needs at least one link",
+            ));
+        }
+        for (i, l) in self.links.iter().enumerate() {
+            let f = |name: &str| format!("spatial_arm.links[{i}].{name}");
+            for (name, v) in [
+                ("length_m", l.length_m),
+                ("material.youngs_modulus_pa", l.youngs_modulus_pa),
+                ("material.shear_modulus_pa", l.shear_modulus_pa),
+                ("material.density_kg_m3", l.density_kg_m3),
+                ("section.area_m2", l.section.area_m2),
+                ("section.iy_m4", l.section.iy_m4),
+                ("section.iz_m4", l.section.iz_m4),
+                ("section.torsion_m4", l.section.torsion_m4),
+            ] {
+                if !(v.is_finite() && v > 0.0) {
+                    return Err(Error::invalid(
+                        f(name),
+                        format!("must be positive and finite, got {v}"),
+                    ));
+                }
+            }
+            if l.scales.is_empty() {
+                return Err(Error::invalid(f("elements"), "must be at least 1"));
+            }
+            if let Some(s) = l.scales.iter().find(|s| !(s.is_finite() && **s > 0.0)) {
+                return Err(Error::invalid(
+                    f("scales"),
+                    format!("section scales must be positive, got {s}"),
+                ));
+            }
+            let d = vector(l.direction);
+            if !(d.iter().all(|v| v.is_finite()) && d.norm() > 0.0) {
+                return Err(Error::invalid(
+                    f("direction"),
+                    "must be a nonzero, finite vector",
+                ));
+            }
+            let z = vector(l.z_axis);
+            if !(z.iter().all(|v| v.is_finite())
+                && d.normalize().cross(&z).norm() > 1e-6 * z.norm())
+            {
+                return Err(Error::invalid(
+                    f("z_axis"),
+                    "must be finite and not along the link's direction",
+                ));
+            }
+        }
+        let mut previous = 0;
+        for (j, joint) in self.joints.iter().enumerate() {
+            let f = |name: &str| format!("spatial_arm.joints[{j}].{name}");
+            if joint.link >= self.links.len() || joint.link < previous {
+                return Err(Error::invalid(
+                    f("link"),
+                    format!(
+                        "joints go in chain order onto links 1 … {}; got link {} after link {}",
+                        self.links.len(),
+                        joint.link + 1,
+                        previous + 1
+                    ),
+                ));
+            }
+            previous = joint.link;
+            let a = vector(joint.axis);
+            if !(a.iter().all(|v| v.is_finite()) && a.norm() > 0.0) {
+                return Err(Error::invalid(
+                    f("axis"),
+                    "must be a nonzero, finite vector",
+                ));
+            }
+            if let SpatialJointKind::Sprung {
+                translational_n_per_m,
+                drive_nm_per_rad,
+                tilt_nm_per_rad,
+            } = joint.kind
+            {
+                for (name, v) in [
+                    ("translational_stiffness_n_per_m", translational_n_per_m),
+                    ("drive_stiffness_nm_per_rad", drive_nm_per_rad),
+                    ("tilt_stiffness_nm_per_rad", tilt_nm_per_rad),
+                ] {
+                    if !(v.is_finite() && v > 0.0) {
+                        return Err(Error::invalid(
+                            f(name),
+                            format!("must be positive and finite, got {v}"),
+                        ));
+                    }
+                }
+            }
+        }
+        for (name, v) in [
+            ("spatial_arm.payload.mass_kg", self.payload.mass_kg),
+            (
+                "spatial_arm.payload.inertia_kg_m2",
+                self.payload.inertia_kg_m2,
+            ),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::invalid(
+                    name,
+                    format!("must be finite and not negative, got {v}"),
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The total element count.
+    pub fn n_elements(&self) -> usize {
+        self.links.iter().map(SpatialLink::n_elements).sum()
+    }
+
+    pub fn mass_kg(&self) -> f64 {
+        self.links.iter().map(SpatialLink::mass_kg).sum()
+    }
+
+    /// Assemble K and M with the joint angles `angles_rad` (one per joint, in order).
+    pub fn assemble(&self, angles_rad: &[f64]) -> Result<SpatialSystem> {
+        self.validate()?;
+        if angles_rad.len() != self.joints.len() {
+            return Err(Error::invalid(
+                "configuration",
+                format!(
+                    "{} joint angles for {} joints",
+                    angles_rad.len(),
+                    self.joints.len()
+                ),
+            ));
+        }
+        if let Some(a) = angles_rad.iter().find(|a| !a.is_finite()) {
+            return Err(Error::invalid(
+                "configuration",
+                format!("angle {a} is not finite"),
+            ));
+        }
+        let mut nodes = 0usize;
+        let mut stiffness: Vec<(usize, usize, f64)> = Vec::new();
+        let mut mass: Vec<(usize, usize, f64)> = Vec::new();
+        let mut places = Vec::with_capacity(self.n_elements());
+        // The orientation so far (joints passed), and the current node (None: the ground).
+        let mut q = Matrix3::<f64>::identity();
+        let mut node: Option<usize> = None;
+        let mut next_joint = 0;
+        let dofs_of = |n: Option<usize>| -> [Option<usize>; 6] {
+            std::array::from_fn(|c| n.map(|n| 6 * n + c))
+        };
+        for (i, link) in self.links.iter().enumerate() {
+            while next_joint < self.joints.len() && self.joints[next_joint].link == i {
+                let joint = &self.joints[next_joint];
+                let axis = (q * vector(joint.axis)).normalize();
+                if let SpatialJointKind::Sprung {
+                    translational_n_per_m,
+                    drive_nm_per_rad,
+                    tilt_nm_per_rad,
+                } = joint.kind
+                {
+                    let outboard = nodes;
+                    nodes += 1;
+                    let rot = Matrix3::identity() * tilt_nm_per_rad
+                        + axis * axis.transpose() * (drive_nm_per_rad - tilt_nm_per_rad);
+                    let blocks = [Matrix3::identity() * translational_n_per_m, rot];
+                    let (a, b) = (dofs_of(node), dofs_of(Some(outboard)));
+                    for (t, block) in blocks.iter().enumerate() {
+                        for r in 0..3 {
+                            for c in 0..3 {
+                                let v = block[(r, c)];
+                                if v == 0.0 {
+                                    continue;
+                                }
+                                let (ra, ca) = (a[3 * t + r], a[3 * t + c]);
+                                let (rb, cb) = (b[3 * t + r], b[3 * t + c]);
+                                for (x, y, sign) in
+                                    [(ra, ca, 1.0), (rb, cb, 1.0), (ra, cb, -1.0), (rb, ca, -1.0)]
+                                {
+                                    if let (Some(x), Some(y)) = (x, y) {
+                                        stiffness.push((x, y, sign * v));
+                                    }
+                                }
+                            }
+                        }
+                    }
+                    node = Some(outboard);
+                }
+                q *= rotation(vector(joint.axis), angles_rad[next_joint]);
+                next_joint += 1;
+            }
+            let ex = (q * vector(link.direction)).normalize();
+            let z = q * vector(link.z_axis);
+            let ez = (z - ex * ex.dot(&z)).normalize();
+            let ey = ez.cross(&ex);
+            let rotation = Matrix3::from_rows(&[ex.transpose(), ey.transpose(), ez.transpose()]);
+            let element = link.bending_element();
+            for e in 0..link.n_elements() {
+                let end = nodes;
+                nodes += 1;
+                let (a, b) = (dofs_of(node), dofs_of(Some(end)));
+                let place = ElementPlace {
+                    dofs: std::array::from_fn(|k| if k < 6 { a[k] } else { b[k - 6] }),
+                    rotation,
+                };
+                let t = place.transformation();
+                let (ke, me) = frame3d::matrices(element.as_ref(), &link.element_data(e));
+                let kg = t.transpose() * ke * t;
+                let mg = t.transpose() * me * t;
+                for r in 0..12 {
+                    let Some(gr) = place.dofs[r] else { continue };
+                    for c in 0..12 {
+                        let Some(gc) = place.dofs[c] else { continue };
+                        if kg[(r, c)] != 0.0 {
+                            stiffness.push((gr, gc, kg[(r, c)]));
+                        }
+                        if mg[(r, c)] != 0.0 {
+                            mass.push((gr, gc, mg[(r, c)]));
+                        }
+                    }
+                }
+                places.push(place);
+                node = Some(end);
+            }
+        }
+        let tip = node.expect("the last link has a tip node");
+        for c in 0..6 {
+            let value = if c < 3 {
+                self.payload.mass_kg
+            } else {
+                self.payload.inertia_kg_m2
+            };
+            if value > 0.0 {
+                mass.push((6 * tip + c, 6 * tip + c, value));
+            }
+        }
+        Ok(SpatialSystem {
+            pencil: Pencil {
+                n: 6 * nodes,
+                stiffness,
+                mass,
+                rigid_mode: None,
+            },
+            places,
+        })
+    }
+
+    /// The lowest `count` modes in the configuration `angles_rad`.
+    pub fn modes(&self, angles_rad: &[f64], count: usize) -> Result<ArmModes> {
+        self.assemble(angles_rad)?.lowest_modes(count)
+    }
+
+    /// The lowest `count` frequencies (Hz) in every configuration, computed in parallel;
+    /// the result is in the order of `configurations` whatever the thread count.
+    pub fn configuration_sweep(
+        &self,
+        configurations: &[Vec<f64>],
+        count: usize,
+    ) -> Result<Vec<Vec<f64>>> {
+        configurations
+            .par_iter()
+            .map(|angles| Ok(self.modes(angles, count)?.frequencies_hz()))
+            .collect()
+    }
+}
+
+impl SpatialSystem {
+    pub fn n_dofs(&self) -> usize {
+        self.pencil.n
+    }
+
+    /// The lowest `count` modes (see [`Pencil::lowest_modes`]).
+    pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
+        self.pencil.lowest_modes(count)
+    }
+
+    /// ∂λ/∂s_e over every element of the arm, links in order, for an M-normalised mode
+    /// `phi` of eigenvalue `lambda`: φ_eᵀ(∂K_e/∂s − λ ∂M_e/∂s)φ_e in local DOFs.
+    pub fn eigenvalue_gradient(&self, arm: &SpatialArm, lambda: f64, phi: &[f64]) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.places.len());
+        let mut k = 0;
+        for link in &arm.links {
+            let element = link.bending_element();
+            for e in 0..link.n_elements() {
+                let (dk, dm) = frame3d::derivatives(element.as_ref(), &link.element_data(e));
+                let u = self.places[k].local(phi);
+                out.push((u.transpose() * (dk - dm * lambda) * u)[(0, 0)]);
+                k += 1;
+            }
+        }
+        out
+    }
+}

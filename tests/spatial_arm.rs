@@ -1,0 +1,321 @@
+//! Spatial arms: the frame element against closed-form cantilever bending and torsion, a
+//! planar configuration against the planar arm, invariance under a rotation of the whole
+//! arm, joint springs between the hinge and the weld, and section-scale gradients against
+//! central differences.
+
+mod common;
+use common::*;
+use linkopt::arm::frame3d::FrameSection;
+use linkopt::arm::spatial::{SpatialArm, SpatialJoint, SpatialJointKind, SpatialLink};
+use linkopt::arm::{Arm, ArmBase, ArmJoint};
+use linkopt::fem::*;
+use nalgebra::{Rotation3, Vector3};
+
+const E: f64 = 69e9;
+const G: f64 = 26e9;
+const RHO: f64 = 2710.0;
+
+/// A rectangular section b (along z) × h (along y): I_z = b h³/12 resists deflection
+/// along y. The torsion constant is taken as the polar moment (a test value only).
+fn rectangle(b: f64, h: f64) -> FrameSection {
+    FrameSection {
+        area_m2: b * h,
+        iy_m4: h * b.powi(3) / 12.0,
+        iz_m4: b * h.powi(3) / 12.0,
+        torsion_m4: b * h * (b * b + h * h) / 12.0,
+    }
+}
+
+fn link(length: f64, n: usize, section: FrameSection, direction: [f64; 3]) -> SpatialLink {
+    SpatialLink {
+        length_m: length,
+        youngs_modulus_pa: E,
+        shear_modulus_pa: G,
+        density_kg_m3: RHO,
+        section,
+        theory: BeamTheory::EulerBernoulli,
+        direction,
+        z_axis: [0.0, 0.0, 1.0],
+        scales: vec![1.0; n],
+    }
+}
+
+fn welded(link: usize, axis: [f64; 3]) -> SpatialJoint {
+    SpatialJoint {
+        link,
+        axis,
+        kind: SpatialJointKind::Rigid,
+    }
+}
+
+#[test]
+fn a_cantilever_bends_in_both_planes_and_twists_as_in_closed_form() {
+    let (b, h, length) = (0.03, 0.02, 1.0);
+    let s = rectangle(b, h);
+    let arm = SpatialArm {
+        links: vec![link(length, 200, s, [1.0, 0.0, 0.0])],
+        joints: vec![],
+        payload: Payload::default(),
+    };
+    let f = arm.modes(&[], 6).unwrap().frequencies_hz();
+    let bending = |beta: f64, i: f64| {
+        beta * beta / (2.0 * std::f64::consts::PI) * (E * i / (RHO * s.area_m2)).sqrt()
+            / (length * length)
+    };
+    // I_z < I_y: the lowest mode bends along y.
+    let mut expected = vec![
+        bending(1.875_104_068_711_961, s.iz_m4),
+        bending(1.875_104_068_711_961, s.iy_m4),
+        bending(4.694_091_132_974_175, s.iz_m4),
+        bending(4.694_091_132_974_175, s.iy_m4),
+        bending(7.854_757_438_237_613, s.iz_m4),
+        bending(7.854_757_438_237_613, s.iy_m4),
+    ];
+    let torsion = 1.0 / (4.0 * length) * (G * s.torsion_m4 / (RHO * (s.iy_m4 + s.iz_m4))).sqrt();
+    expected.push(torsion);
+    expected.sort_by(f64::total_cmp);
+    for (a, e) in f.iter().zip(&expected) {
+        // Bending converges as h⁴, the linear torsion element as h².
+        assert!(rel(*a, *e) < 2e-6, "{a} vs {e}");
+    }
+}
+
+/// The planar arm of rectangular links whose in-plane modes the spatial arm must have.
+fn planar(theory: BeamTheory, n: usize) -> Arm {
+    let material = Material {
+        youngs_modulus_pa: E,
+        density_kg_m3: RHO,
+        shear_modulus_pa: Some(G),
+    };
+    let mut l = Link::uniform(
+        0.5,
+        material,
+        Section::Rectangular { width_m: 0.06 },
+        n,
+        0.02,
+    )
+    .unwrap();
+    l.theory = theory;
+    Arm {
+        base: ArmBase::Clamped,
+        links: vec![l.clone(), l],
+        joints: vec![ArmJoint::Rigid],
+        payload: Payload {
+            mass_kg: 0.3,
+            ..Payload::default()
+        },
+    }
+}
+
+fn spatial(theory: BeamTheory, n: usize) -> SpatialArm {
+    // The planar arm's section: b = 0.06 along z, h = 0.02 in the plane.
+    let s = rectangle(0.06, 0.02);
+    let mut first = link(0.5, n, s, [1.0, 0.0, 0.0]);
+    first.theory = theory;
+    let second = first.clone();
+    SpatialArm {
+        links: vec![first, second],
+        joints: vec![welded(1, [0.0, 0.0, 1.0])],
+        payload: Payload {
+            mass_kg: 0.3,
+            ..Payload::default()
+        },
+    }
+}
+
+#[test]
+fn a_planar_configuration_has_the_planar_arms_modes() {
+    for theory in [
+        BeamTheory::EulerBernoulli,
+        BeamTheory::Timoshenko {
+            shear_coefficient: 5.0 / 6.0,
+        },
+    ] {
+        for angle in [0.0, 0.8, -2.1] {
+            let expected = planar(theory, 16)
+                .modes(&[0.0, angle], 3)
+                .unwrap()
+                .frequencies_hz();
+            // The spatial arm's out-of-plane modes lie between; every in-plane one is there.
+            let f = spatial(theory, 16)
+                .modes(&[angle], 6)
+                .unwrap()
+                .frequencies_hz();
+            for e in &expected {
+                let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
+                assert!(nearest < 1e-9, "{theory:?} at {angle}: {e} not in {f:?}");
+            }
+        }
+    }
+}
+
+/// The arm with every direction and axis turned by `r`.
+fn turned(arm: &SpatialArm, r: &Rotation3<f64>) -> SpatialArm {
+    let t = |v: [f64; 3]| {
+        let w = r * Vector3::new(v[0], v[1], v[2]);
+        [w[0], w[1], w[2]]
+    };
+    let mut out = arm.clone();
+    for l in &mut out.links {
+        l.direction = t(l.direction);
+        l.z_axis = t(l.z_axis);
+    }
+    for j in &mut out.joints {
+        j.axis = t(j.axis);
+    }
+    out
+}
+
+/// Seed 004's kind of arm: a waist and a shoulder at the root of link 1, an elbow at
+/// link 2's, all sprung.
+fn rrr(n: usize, theory: BeamTheory) -> SpatialArm {
+    let sprung = |link, axis, scale: f64| SpatialJoint {
+        link,
+        axis,
+        kind: SpatialJointKind::Sprung {
+            translational_n_per_m: 3e9 * scale,
+            drive_nm_per_rad: 3e6 * scale,
+            tilt_nm_per_rad: 3e7 * scale,
+        },
+    };
+    let mut first = link(0.6, n, rectangle(0.04, 0.07), [1.0, 0.0, 0.0]);
+    let mut second = link(0.72, n, rectangle(0.035, 0.06), [1.0, 0.0, 0.0]);
+    first.theory = theory;
+    second.theory = theory;
+    SpatialArm {
+        links: vec![first, second],
+        joints: vec![
+            sprung(0, [0.0, 1.0, 0.0], 1.0),
+            sprung(0, [0.0, 0.0, 1.0], 1.0),
+            sprung(1, [0.0, 0.0, 1.0], 0.5),
+        ],
+        payload: Payload {
+            mass_kg: 2.0,
+            inertia_kg_m2: 1e-3,
+            offset_m: 0.0,
+        },
+    }
+}
+
+#[test]
+fn frequencies_do_not_depend_on_where_the_arm_points() {
+    let timoshenko = BeamTheory::Timoshenko {
+        shear_coefficient: 5.0 / 6.0,
+    };
+    let arm = rrr(8, timoshenko);
+    let angles = [0.4, -0.3, 1.1];
+    let f = arm.modes(&angles, 6).unwrap().frequencies_hz();
+    let r = Rotation3::from_euler_angles(0.3, -1.2, 2.0);
+    let g = turned(&arm, &r).modes(&angles, 6).unwrap().frequencies_hz();
+    for (a, b) in f.iter().zip(&g) {
+        assert!(rel(*a, *b) < 1e-9, "{a} vs {b}");
+    }
+    // The waist turns the whole arm: no change; the elbow's mirror image: no change.
+    let waist = arm.modes(&[2.0, -0.3, 1.1], 6).unwrap().frequencies_hz();
+    // Mirrored in the plane normal to the waist's axis: the shoulder and elbow turn back.
+    let mirror = arm.modes(&[0.4, 0.3, -1.1], 6).unwrap().frequencies_hz();
+    for ((a, b), c) in f.iter().zip(&waist).zip(&mirror) {
+        assert!(rel(*a, *b) < 1e-9, "waist: {a} vs {b}");
+        assert!(rel(*a, *c) < 1e-9, "mirror: {a} vs {c}");
+    }
+    // The elbow does change them.
+    let bent = arm.modes(&[0.4, -0.3, 0.0], 6).unwrap().frequencies_hz();
+    assert!(rel(bent[0], f[0]) > 1e-3);
+}
+
+#[test]
+fn joint_springs_run_from_a_hinge_to_a_weld() {
+    let arm = |kind| SpatialArm {
+        links: vec![
+            link(0.5, 10, rectangle(0.03, 0.02), [1.0, 0.0, 0.0]),
+            link(0.5, 10, rectangle(0.03, 0.02), [1.0, 0.0, 0.0]),
+        ],
+        joints: vec![SpatialJoint {
+            link: 1,
+            axis: [0.0, 0.0, 1.0],
+            kind,
+        }],
+        payload: Payload {
+            mass_kg: 0.5,
+            ..Payload::default()
+        },
+    };
+    let angles = [0.7];
+    let weld = arm(SpatialJointKind::Rigid)
+        .modes(&angles, 4)
+        .unwrap()
+        .frequencies_hz();
+    let sprung = |k: f64| {
+        arm(SpatialJointKind::Sprung {
+            translational_n_per_m: 1e14,
+            drive_nm_per_rad: k,
+            tilt_nm_per_rad: 1e12,
+        })
+        .modes(&angles, 4)
+        .unwrap()
+        .frequencies_hz()
+    };
+    let stiff = sprung(1e12);
+    for (a, b) in stiff.iter().zip(&weld) {
+        assert!(rel(*a, *b) < 1e-5, "stiff joint: {a} vs {b}");
+    }
+    // A soft drive: the first mode is the payload swinging on the joint spring, ω ∝ √k.
+    let (soft, softer) = (sprung(0.04), sprung(0.01));
+    assert!(soft[0] < 0.1 * weld[0], "{soft:?} {softer:?} {weld:?}");
+    assert!(
+        (soft[0] / softer[0] - 2.0).abs() < 1e-4,
+        "{}",
+        soft[0] / softer[0]
+    );
+}
+
+#[test]
+fn section_scale_gradients_match_central_differences() {
+    let timoshenko = BeamTheory::Timoshenko {
+        shear_coefficient: 5.0 / 6.0,
+    };
+    let mut arm = rrr(4, timoshenko);
+    for (k, s) in arm.links[0].scales.iter_mut().enumerate() {
+        *s = 1.0 + 0.1 * k as f64;
+    }
+    let angles = [0.2, 0.5, 1.3];
+    let system = arm.assemble(&angles).unwrap();
+    let modes = system.lowest_modes(3).unwrap();
+    for mode in 0..3 {
+        let g = system.eigenvalue_gradient(&arm, modes.eigenvalues[mode], &modes.shapes[mode]);
+        let mut worst: f64 = 0.0;
+        for e in 0..arm.n_elements() {
+            let (link, local) = if e < 4 { (0, e) } else { (1, e - 4) };
+            let step = 1e-5;
+            let at = |d: f64| {
+                let mut a = arm.clone();
+                a.links[link].scales[local] += d;
+                a.modes(&angles, 3).unwrap().eigenvalues[mode]
+            };
+            let fd = (at(step) - at(-step)) / (2.0 * step);
+            worst = worst.max((g[e] - fd).abs() / modes.eigenvalues[mode]);
+        }
+        assert!(worst < 1e-6, "mode {mode}: {worst}");
+    }
+}
+
+#[test]
+fn bad_spatial_arms_are_refused_by_name() {
+    let mut arm = rrr(3, BeamTheory::EulerBernoulli);
+    arm.links[1].z_axis = [2.0, 0.0, 0.0];
+    let e = arm.modes(&[0.0; 3], 2).unwrap_err().to_string();
+    assert!(e.contains("spatial_arm.links[1].z_axis"), "{e}");
+    let mut arm = rrr(3, BeamTheory::EulerBernoulli);
+    arm.joints.swap(0, 2);
+    let e = arm.modes(&[0.0; 3], 2).unwrap_err().to_string();
+    assert!(e.contains("spatial_arm.joints[1].link"), "{e}");
+    let mut arm = rrr(3, BeamTheory::EulerBernoulli);
+    arm.links[0].section.iy_m4 = -1.0;
+    let e = arm.modes(&[0.0; 3], 2).unwrap_err().to_string();
+    assert!(e.contains("section.iy_m4"), "{e}");
+    let e = rrr(3, BeamTheory::EulerBernoulli)
+        .modes(&[0.0; 2], 2)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("2 joint angles for 3 joints"), "{e}");
+}

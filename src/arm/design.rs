@@ -1,32 +1,59 @@
 //! Optimising the links of an arm together: maximise the lowest first frequency over a set
 //! of configurations (and payloads: every configuration with every payload is a case) at
-//! the arm's mass.
+//! the arm's mass, for planar arms ([`Arm`]) and spatial ones ([`SpatialArm`]) alike
+//! through [`DesignableArm`].
 //!
-//! Variables are the area ratios v_e = A_e/A_ref,e of every element of every link (the
-//! mass Σ ρ h A_ref v is linear, as for one link). The worst case is written in the bound
+//! Variables are ratios v_e of every element of every link to the reference arm's, in
+//! which the mass Σ m_e v_e is linear: area ratios A_e/A_ref,e for a planar arm's sections,
+//! section scales s_e/s_ref,e for a spatial arm's similar sections. The worst case is written in the bound
 //! form: maximise β subject to β ≤ f₁(c)/s and β ≤ f₂(c)/s in every configuration c (s the
 //! reference arm's lowest f₁), so the objective stays smooth where the worst configuration
 //! changes or two modes meet. Frequency gradients are the element sums
 //! ∂λ/∂x_e = φ_eᵀ(∂K_e/∂x_e − λ ∂M_e/∂x_e)φ_e over the frame elements.
 
+use super::spatial::SpatialArm;
 use super::{Arm, ArmSystem};
 use crate::error::{Error, Result};
-use crate::fem::Link;
+use crate::fem::Payload;
 use crate::optim::{ConstraintKind, Gradients, NlpProblem, Values};
 use rayon::prelude::*;
 
-/// λ₁ and λ₂ of one configuration, each with its gradient over the area ratios.
+/// λ₁ and λ₂ of one configuration, each with its gradient over the ratios.
 type ModePair = [(f64, Vec<f64>); 2];
 
+/// The design variables of an arm: per element, its mass at ratio 1 and its bounds.
+#[derive(Clone, Debug)]
+pub struct DesignLayout {
+    pub mass_per_ratio: Vec<f64>,
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+}
+
+/// What the worst-case design problem needs of an arm model.
+pub trait DesignableArm: Clone + Send + Sync {
+    /// The layout for bounds `lower_ratio` … `upper_ratio` on every element's linear size,
+    /// as multiples of this (the reference) arm's.
+    fn design_layout(&self, lower_ratio: f64, upper_ratio: f64) -> Result<DesignLayout>;
+    /// The arm at ratios v to this (the reference) arm.
+    fn at_ratios(&self, v: &[f64]) -> Result<Self>;
+    fn payload(&self) -> Payload;
+    fn with_payload(&self, payload: Payload) -> Self;
+    /// The lowest `count` eigenvalues of this arm at `angles_rad`, each with its gradient
+    /// over the ratios to `reference`.
+    fn eigenpairs(
+        &self,
+        reference: &Self,
+        angles_rad: &[f64],
+        count: usize,
+    ) -> Result<Vec<(f64, Vec<f64>)>>;
+}
+
 /// The arm design problem.
-pub struct ArmDesignProblem {
-    reference: Arm,
+pub struct ArmDesignProblem<A: DesignableArm = Arm> {
+    reference: A,
     configurations: Vec<Vec<f64>>,
     /// The payloads every configuration is analysed with (the arm's own by default).
-    payloads: Vec<crate::fem::Payload>,
-    /// Element counts of the links, in order.
-    counts: Vec<usize>,
-    reference_area: Vec<f64>,
+    payloads: Vec<Payload>,
     element_mass_per_ratio: Vec<f64>,
     reference_mass: f64,
     mass_factor: f64,
@@ -38,17 +65,16 @@ pub struct ArmDesignProblem {
     analysed: Option<(Vec<f64>, Vec<ModePair>)>,
 }
 
-impl ArmDesignProblem {
-    /// `lower_ratio` and `upper_ratio` bound every element's design value as multiples of
+impl<A: DesignableArm> ArmDesignProblem<A> {
+    /// `lower_ratio` and `upper_ratio` bound every element's linear size as multiples of
     /// the reference arm's.
     pub fn new(
-        reference: Arm,
+        reference: A,
         configurations: Vec<Vec<f64>>,
         mass_factor: f64,
         lower_ratio: f64,
         upper_ratio: f64,
     ) -> Result<Self> {
-        reference.validate()?;
         if configurations.is_empty() {
             return Err(Error::invalid(
                 "arm.optimise.configurations_deg",
@@ -65,35 +91,18 @@ impl ArmDesignProblem {
                 format!("bounds {lower_ratio} … {upper_ratio} must hold the reference design"),
             ));
         }
-        let mut reference_area = Vec::new();
-        let mut element_mass_per_ratio = Vec::new();
-        let mut lower = Vec::new();
-        let mut upper = Vec::new();
-        for link in &reference.links {
-            for e in 0..link.n_elements() {
-                let p = link.element_properties(e);
-                let area = p.section.area_m2;
-                reference_area.push(area);
-                element_mass_per_ratio.push(p.density_kg_m3 * p.length_m * area);
-                let x = link.design[e];
-                lower.push(link.section_of(e).properties(lower_ratio * x).area_m2 / area);
-                upper.push(link.section_of(e).properties(upper_ratio * x).area_m2 / area);
-            }
-        }
-        let counts = reference.links.iter().map(Link::n_elements).collect();
-        let reference_mass = element_mass_per_ratio.iter().sum();
-        let payloads = vec![reference.payload];
+        let layout = reference.design_layout(lower_ratio, upper_ratio)?;
+        let reference_mass = layout.mass_per_ratio.iter().sum();
+        let payloads = vec![reference.payload()];
         let mut problem = ArmDesignProblem {
             reference,
             payloads,
             configurations,
-            counts,
-            reference_area,
-            element_mass_per_ratio,
+            element_mass_per_ratio: layout.mass_per_ratio,
             reference_mass,
             mass_factor,
-            lower,
-            upper,
+            lower: layout.lower,
+            upper: layout.upper,
             scale: 1.0,
             analysed: None,
         };
@@ -102,7 +111,7 @@ impl ArmDesignProblem {
     }
 
     /// The same problem over every configuration with each of `payloads`.
-    pub fn with_payloads(mut self, payloads: Vec<crate::fem::Payload>) -> Result<Self> {
+    pub fn with_payloads(mut self, payloads: Vec<Payload>) -> Result<Self> {
         if payloads.is_empty() {
             return Err(Error::invalid(
                 "arm.optimise.payloads_kg",
@@ -128,7 +137,7 @@ impl ArmDesignProblem {
     }
 
     /// The cases: every configuration with every payload.
-    fn cases(&self) -> Vec<(&Vec<f64>, crate::fem::Payload)> {
+    fn cases(&self) -> Vec<(&Vec<f64>, Payload)> {
         self.configurations
             .iter()
             .flat_map(|c| self.payloads.iter().map(move |p| (c, *p)))
@@ -136,46 +145,12 @@ impl ArmDesignProblem {
     }
 
     fn n_design(&self) -> usize {
-        self.reference_area.len()
+        self.element_mass_per_ratio.len()
     }
 
-    /// The arm at area ratios v.
-    pub fn arm_at(&self, v: &[f64]) -> Result<Arm> {
-        let mut arm = self.reference.clone();
-        let mut k = 0;
-        for (link, &n) in arm.links.iter_mut().zip(&self.counts) {
-            let mut design = Vec::with_capacity(n);
-            for e in 0..n {
-                let r = v[k + e];
-                if !(r.is_finite() && r > 0.0) {
-                    return Err(Error::invalid(
-                        "design",
-                        format!("area ratio {r} is not positive"),
-                    ));
-                }
-                design.push(
-                    link.section_of(e)
-                        .design_for_area(r * self.reference_area[k + e])?,
-                );
-            }
-            *link = link.with_design(design)?;
-            k += n;
-        }
-        Ok(arm)
-    }
-
-    /// ∂x_e/∂v_e for the design values at v.
-    fn dx_dv(&self, arm: &Arm) -> Vec<f64> {
-        let mut out = Vec::with_capacity(self.n_design());
-        let mut k = 0;
-        for link in &arm.links {
-            for e in 0..link.n_elements() {
-                let p = link.element_properties(e);
-                out.push(self.reference_area[k] / p.section.d_area);
-                k += 1;
-            }
-        }
-        out
+    /// The arm at ratios v.
+    pub fn arm_at(&self, v: &[f64]) -> Result<A> {
+        self.reference.at_ratios(v)
     }
 
     fn analyse(&mut self, v: &[f64]) -> Result<()> {
@@ -183,26 +158,15 @@ impl ArmDesignProblem {
             return Ok(());
         }
         let arm = self.arm_at(v)?;
-        let dx_dv = self.dx_dv(&arm);
+        let reference = &self.reference;
         let modes: Vec<ModePair> = self
             .cases()
             .par_iter()
             .map(|(c, payload)| -> Result<ModePair> {
-                let arm = Arm {
-                    payload: *payload,
-                    ..arm.clone()
-                };
-                let system = arm.assemble(c)?;
-                let m = system.lowest_modes(2)?;
-                let g = |k: usize| -> Vec<f64> {
-                    system
-                        .eigenvalue_gradient(&arm, m.eigenvalues[k], &m.shapes[k])
-                        .iter()
-                        .zip(&dx_dv)
-                        .map(|(a, b)| a * b)
-                        .collect()
-                };
-                Ok([(m.eigenvalues[0], g(0)), (m.eigenvalues[1], g(1))])
+                let mut pairs = arm.with_payload(*payload).eigenpairs(reference, c, 2)?;
+                let second = pairs.pop().expect("two modes");
+                let first = pairs.pop().expect("two modes");
+                Ok([first, second])
             })
             .collect::<Result<_>>()?;
         self.analysed = Some((v.to_vec(), modes));
@@ -251,7 +215,7 @@ impl ArmDesignProblem {
     }
 }
 
-impl NlpProblem for ArmDesignProblem {
+impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
     fn dimension(&self) -> usize {
         self.n_design() + 1
     }
@@ -334,6 +298,172 @@ impl NlpProblem for ArmDesignProblem {
             objective,
             jacobian,
         })
+    }
+}
+
+impl DesignableArm for Arm {
+    /// Area ratios; a size bound r on the design value x bounds v at A(r x)/A(x).
+    fn design_layout(&self, lower_ratio: f64, upper_ratio: f64) -> Result<DesignLayout> {
+        self.validate()?;
+        let mut layout = DesignLayout {
+            mass_per_ratio: Vec::new(),
+            lower: Vec::new(),
+            upper: Vec::new(),
+        };
+        for link in &self.links {
+            for e in 0..link.n_elements() {
+                let p = link.element_properties(e);
+                let area = p.section.area_m2;
+                layout
+                    .mass_per_ratio
+                    .push(p.density_kg_m3 * p.length_m * area);
+                let x = link.design[e];
+                let section = link.section_of(e);
+                layout
+                    .lower
+                    .push(section.properties(lower_ratio * x).area_m2 / area);
+                layout
+                    .upper
+                    .push(section.properties(upper_ratio * x).area_m2 / area);
+            }
+        }
+        Ok(layout)
+    }
+
+    fn at_ratios(&self, v: &[f64]) -> Result<Arm> {
+        let mut arm = self.clone();
+        let mut k = 0;
+        for link in arm.links.iter_mut() {
+            let n = link.n_elements();
+            let mut design = Vec::with_capacity(n);
+            for e in 0..n {
+                let r = v[k + e];
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(Error::invalid(
+                        "design",
+                        format!("area ratio {r} is not positive"),
+                    ));
+                }
+                let area = link.element_properties(e).section.area_m2;
+                design.push(link.section_of(e).design_for_area(r * area)?);
+            }
+            *link = link.with_design(design)?;
+            k += n;
+        }
+        Ok(arm)
+    }
+
+    fn payload(&self) -> Payload {
+        self.payload
+    }
+
+    fn with_payload(&self, payload: Payload) -> Self {
+        Arm {
+            payload,
+            ..self.clone()
+        }
+    }
+
+    /// ∂λ/∂v_e = ∂λ/∂x_e · A_ref,e / (dA/dx)(x_e).
+    fn eigenpairs(
+        &self,
+        reference: &Arm,
+        angles_rad: &[f64],
+        count: usize,
+    ) -> Result<Vec<(f64, Vec<f64>)>> {
+        let mut dx_dv = Vec::new();
+        for (link, base) in self.links.iter().zip(&reference.links) {
+            for e in 0..link.n_elements() {
+                dx_dv.push(
+                    base.element_properties(e).section.area_m2
+                        / link.element_properties(e).section.d_area,
+                );
+            }
+        }
+        let system = self.assemble(angles_rad)?;
+        let m = system.lowest_modes(count)?;
+        Ok((0..count)
+            .map(|k| {
+                let g = system.eigenvalue_gradient(self, m.eigenvalues[k], &m.shapes[k]);
+                let g = g.iter().zip(&dx_dv).map(|(a, b)| a * b).collect();
+                (m.eigenvalues[k], g)
+            })
+            .collect())
+    }
+}
+
+impl DesignableArm for SpatialArm {
+    /// Section scales: the linear size goes as √s, so a size bound r bounds v at r².
+    fn design_layout(&self, lower_ratio: f64, upper_ratio: f64) -> Result<DesignLayout> {
+        self.validate()?;
+        let mut layout = DesignLayout {
+            mass_per_ratio: Vec::new(),
+            lower: Vec::new(),
+            upper: Vec::new(),
+        };
+        for link in &self.links {
+            for s in &link.scales {
+                layout
+                    .mass_per_ratio
+                    .push(link.element_mass_per_scale() * s);
+                layout.lower.push(lower_ratio * lower_ratio);
+                layout.upper.push(upper_ratio * upper_ratio);
+            }
+        }
+        Ok(layout)
+    }
+
+    fn at_ratios(&self, v: &[f64]) -> Result<SpatialArm> {
+        let mut arm = self.clone();
+        let mut k = 0;
+        for link in arm.links.iter_mut() {
+            for s in link.scales.iter_mut() {
+                let r = v[k];
+                if !(r.is_finite() && r > 0.0) {
+                    return Err(Error::invalid(
+                        "design",
+                        format!("section scale ratio {r} is not positive"),
+                    ));
+                }
+                *s *= r;
+                k += 1;
+            }
+        }
+        Ok(arm)
+    }
+
+    fn payload(&self) -> Payload {
+        self.payload
+    }
+
+    fn with_payload(&self, payload: Payload) -> Self {
+        SpatialArm {
+            payload,
+            ..self.clone()
+        }
+    }
+
+    /// ∂λ/∂v_e = ∂λ/∂s_e · s_ref,e.
+    fn eigenpairs(
+        &self,
+        reference: &SpatialArm,
+        angles_rad: &[f64],
+        count: usize,
+    ) -> Result<Vec<(f64, Vec<f64>)>> {
+        let ds_dv: Vec<f64> = reference
+            .links
+            .iter()
+            .flat_map(|l| l.scales.iter().copied())
+            .collect();
+        let system = self.assemble(angles_rad)?;
+        let m = system.lowest_modes(count)?;
+        Ok((0..count)
+            .map(|k| {
+                let g = system.eigenvalue_gradient(self, m.eigenvalues[k], &m.shapes[k]);
+                let g = g.iter().zip(&ds_dv).map(|(a, b)| a * b).collect();
+                (m.eigenvalues[k], g)
+            })
+            .collect())
     }
 }
 

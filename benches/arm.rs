@@ -1,6 +1,8 @@
 //! Seed 002's two-link arm (2 × 50 elements, 5 kg payload): the sweep of 100 elbow angles
 //! (lowest 4 modes each) against one configuration, and the optimisation of both links for
-//! the worst of 8 elbow angles against that for one, in the same run.
+//! the worst of 8 elbow angles against that for one, in the same run; seed 004's spatial
+//! R-R-R arm (2 × 10 Timoshenko frame elements, three sprung joints): one configuration and
+//! its sweep of 73 elbow angles.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use linkopt::spec::ArmProblem;
@@ -45,5 +47,22 @@ fn arm(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, arm);
+fn spatial_arm(c: &mut Criterion) {
+    let p = linkopt::spec::SpatialArmProblem::from_path(std::path::Path::new(
+        "problems/rrr-spatial-arm.toml",
+    ))
+    .expect("the shipped spatial arm file");
+    let configurations = p.configurations();
+    let mut group = c.benchmark_group("spatial arm");
+    group.sample_size(20);
+    group.bench_function("one configuration", |b| {
+        b.iter(|| black_box(p.arm.modes(&configurations[10], 3).unwrap()))
+    });
+    group.bench_function("sweep of 73 configurations", |b| {
+        b.iter(|| black_box(p.arm.configuration_sweep(&configurations, 3).unwrap()))
+    });
+    group.finish();
+}
+
+criterion_group!(benches, arm, spatial_arm);
 criterion_main!(benches);

@@ -788,24 +788,44 @@ fn arm(file: &Path, out: &Path) -> Result<Exit> {
         design_csv, frequencies_csv, frequencies_svg, optimise, run, summary_json,
     };
     linkopt::result_set::check_target(out, file)?;
-    let problem = linkopt::spec::ArmProblem::from_path(file)?;
+    let text = std::fs::read_to_string(file)
+        .with_context(|| format!("{}: cannot read the arm file", file.display()))?;
+    if linkopt::spec::is_spatial_arm_file(&text) {
+        return spatial_arm(file, &text, out);
+    }
+    let problem = linkopt::spec::ArmProblem::from_toml(&text, &file.display().to_string())?;
     let start = std::time::Instant::now();
     let result = run(&problem)?;
     let elapsed = start.elapsed().as_secs_f64();
     let design = optimise(&problem)?;
+    let view = problem.view();
     let mut files = vec![
         ("frequencies.csv", frequencies_csv(&result)?),
-        ("frequencies.svg", frequencies_svg(&problem, &result)?),
+        ("frequencies.svg", frequencies_svg(&view, &result)?),
         (
             "summary.json",
-            summary_json(&problem, &result, design.as_ref()).into_bytes(),
+            summary_json(&view, &result, design.as_ref()).into_bytes(),
         ),
     ];
     if let Some(d) = &design {
         files.push(("design.csv", design_csv(d)?));
         files.push(("optimised_frequencies.csv", frequencies_csv(&d.sweep)?));
+    }
+    report_arm_run(file, out, &files, &result, elapsed, design.as_ref())
+}
+
+/// Print what an arm run found and write its files as one result set.
+fn report_arm_run<A>(
+    file: &Path,
+    out: &Path,
+    files: &[(&str, Vec<u8>)],
+    result: &linkopt::arm::outputs::ArmRun,
+    elapsed: f64,
+    design: Option<&linkopt::arm::outputs::ArmDesignRun<A>>,
+) -> Result<Exit> {
+    if let Some(d) = design {
         println!(
-            "{}: [arm.optimise] {} after {} iterations: worst f1 {:.4} -> {:.4} Hz ({:.3}x)",
+            "{}: optimised {} after {} iterations: worst f1 {:.4} -> {:.4} Hz ({:.3}x)",
             file.display(),
             d.result.status.as_str(),
             d.result.effort.iterations,
@@ -814,7 +834,7 @@ fn arm(file: &Path, out: &Path) -> Result<Exit> {
             d.worst_f1_hz / d.reference_worst_f1_hz
         );
     }
-    linkopt::result_set::write_result_set(out, &files)?;
+    linkopt::result_set::write_result_set(out, files)?;
     let f1 = result.frequencies_hz.iter().map(|f| f[0]);
     let (lo, hi) = f1.fold((f64::INFINITY, 0.0_f64), |(l, h), v| (l.min(v), h.max(v)));
     println!(
@@ -824,6 +844,37 @@ fn arm(file: &Path, out: &Path) -> Result<Exit> {
     );
     println!("  wrote {}", out.display());
     Ok(Exit::Success)
+}
+
+fn spatial_arm(file: &Path, text: &str, out: &Path) -> Result<Exit> {
+    use linkopt::arm::outputs::{
+        convergence, convergence_csv, convergence_svg, frequencies_csv, frequencies_svg,
+        optimise_spatial, run_spatial, spatial_design_csv, summary_json,
+    };
+    let problem = linkopt::spec::SpatialArmProblem::from_toml(text, &file.display().to_string())?;
+    let start = std::time::Instant::now();
+    let result = run_spatial(&problem, &problem.arm)?;
+    let elapsed = start.elapsed().as_secs_f64();
+    let study = convergence(&problem)?;
+    let design = optimise_spatial(&problem)?;
+    let view = problem.view();
+    let mut files = vec![
+        ("frequencies.csv", frequencies_csv(&result)?),
+        ("frequencies.svg", frequencies_svg(&view, &result)?),
+        (
+            "summary.json",
+            summary_json(&view, &result, design.as_ref()).into_bytes(),
+        ),
+    ];
+    if !study.is_empty() {
+        files.push(("convergence.csv", convergence_csv(&study)?));
+        files.push(("convergence.svg", convergence_svg(&view, &study)?));
+    }
+    if let Some(d) = &design {
+        files.push(("design.csv", spatial_design_csv(d)?));
+        files.push(("optimised_frequencies.csv", frequencies_csv(&d.sweep)?));
+    }
+    report_arm_run(file, out, &files, &result, elapsed, design.as_ref())
 }
 
 fn simulate(file: &Path, design: Option<&Path>, out: &Path, quiet: bool) -> Result<Exit> {

@@ -319,3 +319,135 @@ fn bad_spatial_arms_are_refused_by_name() {
         .to_string();
     assert!(e.contains("2 joint angles for 3 joints"), "{e}");
 }
+
+const RRR: &str = "problems/rrr-spatial-arm.toml";
+
+#[test]
+fn the_committed_rrr_arm_results_are_what_the_code_produces() {
+    use linkopt::arm::outputs::{
+        convergence, convergence_csv, frequencies_csv, optimise_spatial, run_spatial,
+        spatial_design_csv,
+    };
+    let p = linkopt::spec::SpatialArmProblem::from_path(std::path::Path::new(RRR)).unwrap();
+    let dir = std::path::Path::new("results/arm/rrr-spatial-arm");
+    let same = |fresh: Vec<u8>, name: &str| {
+        let saved = std::fs::read(dir.join(name)).unwrap();
+        assert_eq!(
+            String::from_utf8(fresh).unwrap(),
+            String::from_utf8(saved).unwrap(),
+            "{name}"
+        );
+    };
+    let run = run_spatial(&p, &p.arm).unwrap();
+    same(frequencies_csv(&run).unwrap(), "frequencies.csv");
+    let study = convergence(&p).unwrap();
+    same(convergence_csv(&study).unwrap(), "convergence.csv");
+    let design = optimise_spatial(&p).unwrap().unwrap();
+    assert_eq!(design.result.status, linkopt::optim::Status::Converged);
+    same(spatial_design_csv(&design).unwrap(), "design.csv");
+    // The mass is kept and the worst f1 over the five elbow angles rises.
+    assert!(rel(design.arm.mass_kg(), p.arm.mass_kg()) < 1e-9);
+    assert!(design.worst_f1_hz > 1.5 * design.reference_worst_f1_hz);
+    // The paper: "three elements for each link ... are a reasonable choice". Here 3
+    // two-node elements per link are within 5.3e-4 of 20 in f1 and f2 and 1.9e-3 in f3 at
+    // every elbow angle (measured), converging from above as h².
+    let at = |n: usize| &study.iter().find(|(k, _)| *k == n).unwrap().1;
+    for (a, b) in at(3).frequencies_hz.iter().zip(&at(20).frequencies_hz) {
+        for (k, bound) in [(0, 1e-3), (1, 1e-3), (2, 3e-3)] {
+            assert!(
+                a[k] > b[k] && rel(a[k], b[k]) < bound,
+                "{} vs {}",
+                a[k],
+                b[k]
+            );
+        }
+    }
+    // Straight, the first mode bends out of the plane at 78 Hz (the paper: "about 100 Hz
+    // for a small rotation angle"); folding the elbow raises it, symmetric about 180°.
+    let f1: Vec<f64> = run.frequencies_hz.iter().map(|f| f[0]).collect();
+    assert!((70.0..90.0).contains(&f1[0]), "{}", f1[0]);
+    let n = f1.len();
+    for i in 0..n {
+        assert!(rel(f1[i], f1[n - 1 - i]) < 1e-9);
+    }
+    assert!(f1[n / 2] > 2.0 * f1[0]);
+}
+
+#[test]
+fn the_rrr_arms_joint_springs_barely_move_its_frequencies() {
+    // The paper's Fig. 6 leaves joint elasticity out; with its joint springs f1 and f2 move
+    // by less than 0.5 % at every elbow angle tried.
+    let p = linkopt::spec::SpatialArmProblem::from_path(std::path::Path::new(RRR)).unwrap();
+    let mut welded = p.arm.clone();
+    for j in &mut welded.joints {
+        j.kind = SpatialJointKind::Rigid;
+    }
+    for elbow in [0.0_f64, 60.0, 120.0, 180.0] {
+        let angles = [0.0, 0.0, elbow.to_radians()];
+        let a = p.arm.modes(&angles, 2).unwrap().frequencies_hz();
+        let b = welded.modes(&angles, 2).unwrap().frequencies_hz();
+        for k in 0..2 {
+            assert!(
+                a[k] < b[k] && rel(a[k], b[k]) < 5e-3,
+                "{elbow}: {} vs {}",
+                a[k],
+                b[k]
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_spatial_arm_files_are_refused_by_field() {
+    let text = std::fs::read_to_string(RRR).unwrap();
+    for (from, to, field) in [
+        (
+            "area_m2 = 4.48e-3",
+            "area_m2 = -4.48e-3",
+            "spatial_arm.links[0].section.area_m2",
+        ),
+        ("link = 2", "link = 3", "spatial_arm.joints[2].link"),
+        (
+            "drive_stiffness_nm_per_rad = 3.0e10\n",
+            "",
+            "spatial_arm.joints[0].drive_stiffness_nm_per_rad",
+        ),
+        ("joint = 3", "joint = 4", "spatial_arm.sweep.joint"),
+        (
+            "angles_deg = [0.0, 0.0, 0.0]",
+            "angles_deg = [0.0, 0.0]",
+            "spatial_arm.angles_deg",
+        ),
+        (
+            "[0.0, 0.0, 45.0]",
+            "[0.0, 45.0]",
+            "spatial_arm.optimise.configurations_deg[1]",
+        ),
+        (
+            "elements = [1, 2",
+            "elements = [0, 2",
+            "spatial_arm.convergence.elements",
+        ),
+        (
+            "z_axis = [0.0, 0.0, 1.0]",
+            "z_axis = [2.0, 0.0, 0.0]",
+            "spatial_arm.links[0].z_axis",
+        ),
+        ("modes = 3", "modes = 3\nmodez = 3", "modez"),
+        (
+            "shear_coefficient = 0.8333333333333334",
+            "shear_coefficient = 1.5",
+            "spatial_arm.links[0].shear_coefficient",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let err =
+            linkopt::spec::SpatialArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
+                .unwrap_err()
+                .to_string();
+        assert!(
+            err.starts_with("bad.toml") && err.contains(field),
+            "{field}: {err}"
+        );
+    }
+}

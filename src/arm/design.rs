@@ -14,7 +14,7 @@
 use super::spatial::SpatialArm;
 use super::{Arm, ArmSystem};
 use crate::error::{Error, Result};
-use crate::fem::Payload;
+use crate::fem::{Link, Payload};
 use crate::optim::{ConstraintKind, Gradients, NlpProblem, Values};
 use rayon::prelude::*;
 
@@ -38,6 +38,8 @@ pub trait DesignableArm: Clone + Send + Sync {
     fn at_ratios(&self, v: &[f64]) -> Result<Self>;
     fn payload(&self) -> Payload;
     fn with_payload(&self, payload: Payload) -> Self;
+    /// The links' mass, kg.
+    fn mass_kg(&self) -> f64;
     /// The lowest `count` eigenvalues of this arm at `angles_rad`, each with its gradient
     /// over the ratios to `reference`.
     fn eigenpairs(
@@ -357,6 +359,10 @@ impl DesignableArm for Arm {
         self.payload
     }
 
+    fn mass_kg(&self) -> f64 {
+        self.links.iter().map(Link::mass_kg).sum()
+    }
+
     fn with_payload(&self, payload: Payload) -> Self {
         Arm {
             payload,
@@ -434,6 +440,10 @@ impl DesignableArm for SpatialArm {
 
     fn payload(&self) -> Payload {
         self.payload
+    }
+
+    fn mass_kg(&self) -> f64 {
+        SpatialArm::mass_kg(self)
     }
 
     fn with_payload(&self, payload: Payload) -> Self {

@@ -1,12 +1,51 @@
 //! What `linkopt arm` writes: the frequencies of every configuration (`frequencies.csv`),
 //! their plot against the swept joint angle (`frequencies.svg`) and a summary with the
-//! worst configuration for the first frequency (`summary.json`).
+//! worst configuration for the first frequency (`summary.json`); with `[*.optimise]` the
+//! optimised design and its frequencies; for a spatial arm with `[spatial_arm.convergence]`
+//! the sweep at every element count (`convergence.csv`, `convergence.svg`).
 
+use super::design::{ArmDesignProblem, DesignableArm};
+use super::spatial::SpatialArm;
+use super::Arm;
 use crate::error::Result;
 use crate::io::{csv_error, to_json};
 use crate::plot::{panels_svg, Panel, Series};
-use crate::spec::ArmProblem;
+use crate::spec::{ArmOptimise, ArmProblem, SpatialArmProblem};
 use serde::Serialize;
+
+/// What the outputs need of an arm file, planar or spatial.
+pub struct FileView<'a> {
+    pub file: &'a str,
+    pub title: &'a str,
+    pub modes: usize,
+    pub angles_deg: &'a [f64],
+    /// The swept joint (0-based; the first without a sweep).
+    pub sweep_joint: usize,
+}
+
+impl ArmProblem {
+    pub fn view(&self) -> FileView<'_> {
+        FileView {
+            file: &self.file,
+            title: &self.title,
+            modes: self.modes,
+            angles_deg: &self.angles_deg,
+            sweep_joint: self.sweep.as_ref().map_or(0, |s| s.joint),
+        }
+    }
+}
+
+impl SpatialArmProblem {
+    pub fn view(&self) -> FileView<'_> {
+        FileView {
+            file: &self.file,
+            title: &self.title,
+            modes: self.modes,
+            angles_deg: &self.angles_deg,
+            sweep_joint: self.sweep.as_ref().map_or(0, |s| s.joint),
+        }
+    }
+}
 
 /// The frequencies of an arm over its configurations.
 #[derive(Clone, Debug)]
@@ -17,6 +56,18 @@ pub struct ArmRun {
     pub frequencies_hz: Vec<Vec<f64>>,
 }
 
+impl ArmRun {
+    fn new(configurations: &[Vec<f64>], frequencies_hz: Vec<Vec<f64>>) -> ArmRun {
+        ArmRun {
+            configurations_deg: configurations
+                .iter()
+                .map(|c| c.iter().map(|a| a.to_degrees()).collect())
+                .collect(),
+            frequencies_hz,
+        }
+    }
+}
+
 /// Analyse every configuration of `problem` (in parallel, in order).
 pub fn run(problem: &ArmProblem) -> Result<ArmRun> {
     let configurations = problem.configurations();
@@ -24,21 +75,33 @@ pub fn run(problem: &ArmProblem) -> Result<ArmRun> {
         .arm
         .configuration_sweep(&configurations, problem.modes)
         .map_err(|e| e.in_file(&problem.file))?;
-    Ok(ArmRun {
-        configurations_deg: configurations
-            .iter()
-            .map(|c| c.iter().map(|a| a.to_degrees()).collect())
-            .collect(),
-        frequencies_hz,
-    })
+    Ok(ArmRun::new(&configurations, frequencies_hz))
 }
 
-/// The outcome of `[arm.optimise]`.
+/// Analyse every configuration of a spatial arm file with `arm` (in parallel, in order).
+pub fn run_spatial(problem: &SpatialArmProblem, arm: &SpatialArm) -> Result<ArmRun> {
+    let configurations = problem.configurations();
+    let frequencies_hz = arm
+        .configuration_sweep(&configurations, problem.modes)
+        .map_err(|e| e.in_file(&problem.file))?;
+    Ok(ArmRun::new(&configurations, frequencies_hz))
+}
+
+/// The sweep of a spatial arm file at every element count of its convergence study.
+pub fn convergence(problem: &SpatialArmProblem) -> Result<Vec<(usize, ArmRun)>> {
+    problem
+        .convergence_elements
+        .iter()
+        .map(|&n| Ok((n, run_spatial(problem, &problem.arm_with_elements(n))?)))
+        .collect()
+}
+
+/// The outcome of `[arm.optimise]` (or `[spatial_arm.optimise]`).
 #[derive(Clone, Debug)]
-pub struct ArmDesignRun {
+pub struct ArmDesignRun<A = Arm> {
     pub result: crate::optim::OptimisationResult,
     /// The optimised arm.
-    pub arm: crate::arm::Arm,
+    pub arm: A,
     /// The lowest f1 over the optimised configurations, reference and optimised arm, Hz.
     pub reference_worst_f1_hz: f64,
     pub worst_f1_hz: f64,
@@ -46,33 +109,32 @@ pub struct ArmDesignRun {
     pub sweep: ArmRun,
 }
 
-/// Run `[arm.optimise]`, if the file has one, with linkopt's SQP.
-pub fn optimise(problem: &ArmProblem) -> Result<Option<ArmDesignRun>> {
-    use crate::arm::design::ArmDesignProblem;
+/// Optimise `reference` for the worst case of `o` with linkopt's SQP: the result, the
+/// optimised arm, and the worst f1 (Hz) before and after.
+fn optimise_arm<A: DesignableArm>(
+    reference: &A,
+    o: &ArmOptimise,
+    file: &str,
+) -> Result<(crate::optim::OptimisationResult, A, f64, f64)> {
     use crate::optim::{Optimizer, Sqp, SqpSettings};
-    let Some(o) = &problem.optimise else {
-        return Ok(None);
-    };
     let mut nlp = ArmDesignProblem::new(
-        problem.arm.clone(),
+        reference.clone(),
         o.configurations_rad.clone(),
         o.mass_factor,
         o.lower_bound_ratio,
         o.upper_bound_ratio,
     )
-    .map_err(|e| e.in_file(&problem.file))?;
+    .map_err(|e| e.in_file(file))?;
     if !o.payloads_kg.is_empty() {
         let payloads = o
             .payloads_kg
             .iter()
             .map(|&mass_kg| crate::fem::Payload {
                 mass_kg,
-                ..problem.arm.payload
+                ..reference.payload()
             })
             .collect();
-        nlp = nlp
-            .with_payloads(payloads)
-            .map_err(|e| e.in_file(&problem.file))?;
+        nlp = nlp.with_payloads(payloads).map_err(|e| e.in_file(file))?;
     }
     let x0 = nlp.start_point()?;
     let n = x0.len() - 1;
@@ -80,11 +142,38 @@ pub fn optimise(problem: &ArmProblem) -> Result<Option<ArmDesignRun>> {
     let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {})?;
     let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
     let arm = nlp.arm_at(&result.x[..n])?;
+    Ok((result, arm, reference_worst_f1_hz, worst_f1_hz))
+}
+
+/// Run `[arm.optimise]`, if the file has one, with linkopt's SQP.
+pub fn optimise(problem: &ArmProblem) -> Result<Option<ArmDesignRun>> {
+    let Some(o) = &problem.optimise else {
+        return Ok(None);
+    };
+    let (result, arm, reference_worst_f1_hz, worst_f1_hz) =
+        optimise_arm(&problem.arm, o, &problem.file)?;
     let optimised = ArmProblem {
         arm: arm.clone(),
         ..problem.clone()
     };
     let sweep = run(&optimised)?;
+    Ok(Some(ArmDesignRun {
+        result,
+        arm,
+        reference_worst_f1_hz,
+        worst_f1_hz,
+        sweep,
+    }))
+}
+
+/// Run `[spatial_arm.optimise]`, if the file has one, with linkopt's SQP.
+pub fn optimise_spatial(problem: &SpatialArmProblem) -> Result<Option<ArmDesignRun<SpatialArm>>> {
+    let Some(o) = &problem.optimise else {
+        return Ok(None);
+    };
+    let (result, arm, reference_worst_f1_hz, worst_f1_hz) =
+        optimise_arm(&problem.arm, o, &problem.file)?;
+    let sweep = run_spatial(problem, &arm)?;
     Ok(Some(ArmDesignRun {
         result,
         arm,
@@ -115,55 +204,130 @@ pub fn design_csv(design: &ArmDesignRun) -> Result<Vec<u8>> {
     w.into_inner().map_err(csv_error)
 }
 
+/// `design.csv` of a spatial arm: link, element, x_start_m, x_end_m, scale (of the
+/// reference section: A = s A₀, second moments s² I₀), area_m2.
+pub fn spatial_design_csv(design: &ArmDesignRun<SpatialArm>) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "link",
+        "element",
+        "x_start_m",
+        "x_end_m",
+        "scale",
+        "area_m2",
+    ])
+    .map_err(csv_error)?;
+    for (i, link) in design.arm.links.iter().enumerate() {
+        let h = link.element_length_m();
+        for (e, s) in link.scales.iter().enumerate() {
+            w.write_record([
+                (i + 1).to_string(),
+                (e + 1).to_string(),
+                format!("{:.12e}", h * e as f64),
+                format!("{:.12e}", h * (e + 1) as f64),
+                format!("{s:.12e}"),
+                format!("{:.12e}", s * link.section.area_m2),
+            ])
+            .map_err(csv_error)?;
+        }
+    }
+    w.into_inner().map_err(csv_error)
+}
+
 /// `frequencies.csv`: angle_1_deg … angle_n_deg, f1_hz … fm_hz per configuration.
 pub fn frequencies_csv(run: &ArmRun) -> Result<Vec<u8>> {
+    frequency_table(&[(None, run)])
+}
+
+/// `convergence.csv`: elements_per_link, then the columns of `frequencies.csv`.
+pub fn convergence_csv(runs: &[(usize, ArmRun)]) -> Result<Vec<u8>> {
+    let rows: Vec<(Option<usize>, &ArmRun)> = runs.iter().map(|(n, r)| (Some(*n), r)).collect();
+    frequency_table(&rows)
+}
+
+/// Rows of every run, each led by its element count where one is given.
+fn frequency_table(runs: &[(Option<usize>, &ArmRun)]) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let links = run.configurations_deg.first().map_or(0, |c| c.len());
-    let modes = run.frequencies_hz.first().map_or(0, |f| f.len());
-    let header: Vec<String> = (1..=links)
-        .map(|i| format!("angle_{i}_deg"))
+    let Some((count, first)) = runs.first() else {
+        return w.into_inner().map_err(csv_error);
+    };
+    let angles = first.configurations_deg.first().map_or(0, |c| c.len());
+    let modes = first.frequencies_hz.first().map_or(0, |f| f.len());
+    let header: Vec<String> = count
+        .map(|_| "elements_per_link".to_string())
+        .into_iter()
+        .chain((1..=angles).map(|i| format!("angle_{i}_deg")))
         .chain((1..=modes).map(|k| format!("f{k}_hz")))
         .collect();
     w.write_record(&header).map_err(csv_error)?;
-    for (c, f) in run.configurations_deg.iter().zip(&run.frequencies_hz) {
-        let row: Vec<String> = c
-            .iter()
-            .map(|a| format!("{a:.9}"))
-            .chain(f.iter().map(|v| format!("{v:.12e}")))
-            .collect();
-        w.write_record(&row).map_err(csv_error)?;
+    for (count, run) in runs {
+        for (c, f) in run.configurations_deg.iter().zip(&run.frequencies_hz) {
+            let row: Vec<String> = count
+                .map(|n| n.to_string())
+                .into_iter()
+                .chain(c.iter().map(|a| format!("{a:.9}")))
+                .chain(f.iter().map(|v| format!("{v:.12e}")))
+                .collect();
+            w.write_record(&row).map_err(csv_error)?;
+        }
     }
     w.into_inner().map_err(csv_error)
 }
 
 /// `frequencies.svg`: every mode's frequency against the swept joint angle.
-pub fn frequencies_svg(problem: &ArmProblem, run: &ArmRun) -> Result<Vec<u8>> {
-    let joint = problem.sweep.as_ref().map_or(0, |s| s.joint);
+pub fn frequencies_svg(problem: &FileView, run: &ArmRun) -> Result<Vec<u8>> {
+    let joint = problem.sweep_joint;
     let modes = run.frequencies_hz.first().map_or(0, |f| f.len());
     let series = (0..modes)
         .map(|k| Series {
             label: format!("f{}", k + 1),
-            points: run
-                .configurations_deg
-                .iter()
-                .zip(&run.frequencies_hz)
-                .map(|(c, f)| (c[joint], f[k]))
-                .collect(),
+            points: sweep_points(run, joint, k),
         })
         .collect();
-    let title = if problem.title.is_empty() {
-        problem.file.clone()
-    } else {
-        problem.title.clone()
-    };
     panels_svg(
-        &title,
+        &plot_title(problem),
         &[Panel {
             x_desc: format!("joint {} angle (deg)", joint + 1),
             y_desc: "natural frequency (Hz)".to_string(),
             series,
         }],
     )
+}
+
+/// `convergence.svg`: one panel per mode, its frequency against the swept joint angle at
+/// every element count.
+pub fn convergence_svg(problem: &FileView, runs: &[(usize, ArmRun)]) -> Result<Vec<u8>> {
+    let joint = problem.sweep_joint;
+    let panels: Vec<Panel> = (0..problem.modes)
+        .map(|k| Panel {
+            x_desc: format!("joint {} angle (deg)", joint + 1),
+            y_desc: format!("f{} (Hz)", k + 1),
+            series: runs
+                .iter()
+                .map(|(n, run)| Series {
+                    label: format!("{n} element{} per link", if *n == 1 { "" } else { "s" }),
+                    points: sweep_points(run, joint, k),
+                })
+                .collect(),
+        })
+        .collect();
+    panels_svg(&plot_title(problem), &panels)
+}
+
+fn sweep_points(run: &ArmRun, joint: usize, mode: usize) -> Vec<(f64, f64)> {
+    run.configurations_deg
+        .iter()
+        .zip(&run.frequencies_hz)
+        .map(|(c, f)| (c[joint], f[mode]))
+        .collect()
+}
+
+fn plot_title(problem: &FileView) -> String {
+    if problem.title.is_empty() {
+        problem.file.to_string()
+    } else {
+        problem.title.to_string()
+    }
 }
 
 #[derive(Serialize)]
@@ -200,7 +364,11 @@ struct DesignSummary {
 }
 
 /// `summary.json`.
-pub fn summary_json(problem: &ArmProblem, run: &ArmRun, design: Option<&ArmDesignRun>) -> String {
+pub fn summary_json<A: DesignableArm>(
+    problem: &FileView,
+    run: &ArmRun,
+    design: Option<&ArmDesignRun<A>>,
+) -> String {
     let f1: Vec<f64> = run.frequencies_hz.iter().map(|f| f[0]).collect();
     let arg = |better: fn(f64, f64) -> bool| {
         let mut best = 0;
@@ -213,11 +381,11 @@ pub fn summary_json(problem: &ArmProblem, run: &ArmRun, design: Option<&ArmDesig
     };
     let (lo, hi) = (arg(|a, b| a < b), arg(|a, b| a > b));
     to_json(&Summary {
-        problem: &problem.file,
-        title: &problem.title,
+        problem: problem.file,
+        title: problem.title,
         configurations: run.frequencies_hz.len(),
         modes: problem.modes,
-        angles_deg: &problem.angles_deg,
+        angles_deg: problem.angles_deg,
         lowest_f1_hz: f1[lo],
         lowest_f1_angles_deg: &run.configurations_deg[lo],
         highest_f1_hz: f1[hi],
@@ -229,7 +397,7 @@ pub fn summary_json(problem: &ArmProblem, run: &ArmRun, design: Option<&ArmDesig
             kkt_error: d.result.kkt.error(),
             max_violation: d.result.max_violation,
             wall_time_s: d.result.effort.wall_time_s,
-            mass_kg: d.arm.links.iter().map(|l| l.mass_kg()).sum(),
+            mass_kg: d.arm.mass_kg(),
             reference_worst_f1_hz: d.reference_worst_f1_hz,
             worst_f1_hz: d.worst_f1_hz,
             worst_f1_ratio: d.worst_f1_hz / d.reference_worst_f1_hz,

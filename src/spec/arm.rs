@@ -68,7 +68,7 @@ struct ArmSpec {
 /// `[arm.optimise]`: maximise the lowest f1 over the configurations at the arm's mass.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ArmOptimiseSpec {
+pub(super) struct ArmOptimiseSpec {
     configurations_deg: Vec<Vec<f64>>,
     /// Payload masses, kg, each analysed in every configuration (the arm's own payload
     /// by default).
@@ -134,7 +134,7 @@ struct ArmJointSpec {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct SweepSpec {
+pub(super) struct SweepSpec {
     joint: usize,
     from_deg: f64,
     to_deg: f64,
@@ -182,19 +182,24 @@ impl ArmProblem {
 
     /// The configurations of the sweep (radians), or the file's one configuration.
     pub fn configurations(&self) -> Vec<Vec<f64>> {
-        let base: Vec<f64> = self.angles_deg.iter().map(|a| a.to_radians()).collect();
-        match &self.sweep {
-            None => vec![base],
-            Some(s) => s
-                .angles_deg
-                .iter()
-                .map(|a| {
-                    let mut c = base.clone();
-                    c[s.joint] = a.to_radians();
-                    c
-                })
-                .collect(),
-        }
+        configurations_of(&self.angles_deg, self.sweep.as_ref())
+    }
+}
+
+/// The configurations (radians) of a sweep from `angles_deg`, or that one configuration.
+pub(super) fn configurations_of(angles_deg: &[f64], sweep: Option<&AngleSweep>) -> Vec<Vec<f64>> {
+    let base: Vec<f64> = angles_deg.iter().map(|a| a.to_radians()).collect();
+    match sweep {
+        None => vec![base],
+        Some(s) => s
+            .angles_deg
+            .iter()
+            .map(|a| {
+                let mut c = base.clone();
+                c[s.joint] = a.to_radians();
+                c
+            })
+            .collect(),
     }
 }
 
@@ -343,104 +348,16 @@ impl ArmFile {
                 v.clone()
             }
         };
-        let sweep = match &a.sweep {
-            None => None,
-            Some(s) => {
-                if s.joint == 0 || s.joint > links.len() {
-                    return Err(invalid(
-                        "arm.sweep.joint",
-                        format!("joints run from 1 to {}, got {}", links.len(), s.joint),
-                    ));
-                }
-                let (from, to) = (
-                    finite("arm.sweep.from_deg", s.from_deg)?,
-                    finite("arm.sweep.to_deg", s.to_deg)?,
-                );
-                if !(2..=10_000).contains(&s.samples) || to <= from {
-                    return Err(invalid(
-                        "arm.sweep.samples",
-                        format!(
-                            "needs from_deg < to_deg and 2 to 10000 samples, got {from} … {to} \
-                             with {}",
-                            s.samples
-                        ),
-                    ));
-                }
-                let step = (to - from) / (s.samples - 1) as f64;
-                Some(AngleSweep {
-                    joint: s.joint - 1,
-                    angles_deg: (0..s.samples).map(|i| from + step * i as f64).collect(),
-                })
-            }
-        };
-        let optimise = match &a.optimise {
-            None => None,
-            Some(o) => {
-                if o.configurations_deg.is_empty() {
-                    return Err(invalid(
-                        "arm.optimise.configurations_deg",
-                        "must list at least one configuration",
-                    ));
-                }
-                let mut configurations_rad = Vec::with_capacity(o.configurations_deg.len());
-                for (i, c) in o.configurations_deg.iter().enumerate() {
-                    let field = format!("arm.optimise.configurations_deg[{i}]");
-                    if c.len() != links.len() {
-                        return Err(invalid(
-                            &field,
-                            format!("has {} angles for {} links", c.len(), links.len()),
-                        ));
-                    }
-                    let mut rad = Vec::with_capacity(c.len());
-                    for &x in c {
-                        rad.push(finite(&field, x)?.to_radians());
-                    }
-                    configurations_rad.push(rad);
-                }
-                let mass_factor = finite("arm.optimise.mass_factor", o.mass_factor.unwrap_or(1.0))?;
-                if mass_factor <= 0.0 {
-                    return Err(invalid(
-                        "arm.optimise.mass_factor",
-                        format!("must be positive, got {mass_factor}"),
-                    ));
-                }
-                let lo = finite(
-                    "arm.optimise.lower_bound_ratio",
-                    o.lower_bound_ratio.unwrap_or(0.2),
-                )?;
-                let hi = finite(
-                    "arm.optimise.upper_bound_ratio",
-                    o.upper_bound_ratio.unwrap_or(3.0),
-                )?;
-                if !(lo > 0.0 && lo <= 1.0 && hi >= 1.0) {
-                    return Err(invalid(
-                        "arm.optimise.lower_bound_ratio",
-                        format!("bounds {lo} … {hi} must hold the file's design (lo ≤ 1 ≤ hi)"),
-                    ));
-                }
-                let mut payloads_kg = Vec::new();
-                for (i, &m) in o.payloads_kg.iter().flatten().enumerate() {
-                    let field = format!("arm.optimise.payloads_kg[{i}]");
-                    if finite(&field, m)? < 0.0 {
-                        return Err(invalid(&field, format!("must not be negative, got {m}")));
-                    }
-                    payloads_kg.push(m);
-                }
-                if o.payloads_kg.as_ref().is_some_and(|p| p.is_empty()) {
-                    return Err(invalid(
-                        "arm.optimise.payloads_kg",
-                        "must list at least one payload (leave it out for the arm's own)",
-                    ));
-                }
-                Some(ArmOptimise {
-                    configurations_rad,
-                    payloads_kg,
-                    mass_factor,
-                    lower_bound_ratio: lo,
-                    upper_bound_ratio: hi,
-                })
-            }
-        };
+        let sweep = a
+            .sweep
+            .as_ref()
+            .map(|sw| sweep_of(sw, "arm", links.len()))
+            .transpose()?;
+        let optimise = a
+            .optimise
+            .as_ref()
+            .map(|o| optimise_of(o, "arm", links.len(), "links"))
+            .transpose()?;
         let arm = Arm {
             base,
             links,
@@ -465,4 +382,109 @@ impl ArmFile {
             optimise,
         })
     }
+}
+
+/// A validated `[<prefix>.sweep]` over one of `angles` joint angles.
+pub(super) fn sweep_of(s: &SweepSpec, prefix: &str, angles: usize) -> Result<AngleSweep> {
+    if s.joint == 0 || s.joint > angles {
+        return Err(invalid(
+            &format!("{prefix}.sweep.joint"),
+            format!("joints run from 1 to {}, got {}", angles, s.joint),
+        ));
+    }
+    let (from, to) = (
+        finite(&format!("{prefix}.sweep.from_deg"), s.from_deg)?,
+        finite(&format!("{prefix}.sweep.to_deg"), s.to_deg)?,
+    );
+    if !(2..=10_000).contains(&s.samples) || to <= from {
+        return Err(invalid(
+            &format!("{prefix}.sweep.samples"),
+            format!(
+                "needs from_deg < to_deg and 2 to 10000 samples, got {from} … {to} \
+                     with {}",
+                s.samples
+            ),
+        ));
+    }
+    let step = (to - from) / (s.samples - 1) as f64;
+    Ok(AngleSweep {
+        joint: s.joint - 1,
+        angles_deg: (0..s.samples).map(|i| from + step * i as f64).collect(),
+    })
+}
+
+/// A validated `[<prefix>.optimise]` whose configurations have `angles` angles (one per
+/// `what`: links or joints).
+pub(super) fn optimise_of(
+    o: &ArmOptimiseSpec,
+    prefix: &str,
+    angles: usize,
+    what: &str,
+) -> Result<ArmOptimise> {
+    if o.configurations_deg.is_empty() {
+        return Err(invalid(
+            &format!("{prefix}.optimise.configurations_deg"),
+            "must list at least one configuration",
+        ));
+    }
+    let mut configurations_rad = Vec::with_capacity(o.configurations_deg.len());
+    for (i, c) in o.configurations_deg.iter().enumerate() {
+        let field = format!("{prefix}.optimise.configurations_deg[{i}]");
+        if c.len() != angles {
+            return Err(invalid(
+                &field,
+                format!("has {} angles for {} {what}", c.len(), angles),
+            ));
+        }
+        let mut rad = Vec::with_capacity(c.len());
+        for &x in c {
+            rad.push(finite(&field, x)?.to_radians());
+        }
+        configurations_rad.push(rad);
+    }
+    let mass_factor = finite(
+        &format!("{prefix}.optimise.mass_factor"),
+        o.mass_factor.unwrap_or(1.0),
+    )?;
+    if mass_factor <= 0.0 {
+        return Err(invalid(
+            &format!("{prefix}.optimise.mass_factor"),
+            format!("must be positive, got {mass_factor}"),
+        ));
+    }
+    let lo = finite(
+        &format!("{prefix}.optimise.lower_bound_ratio"),
+        o.lower_bound_ratio.unwrap_or(0.2),
+    )?;
+    let hi = finite(
+        &format!("{prefix}.optimise.upper_bound_ratio"),
+        o.upper_bound_ratio.unwrap_or(3.0),
+    )?;
+    if !(lo > 0.0 && lo <= 1.0 && hi >= 1.0) {
+        return Err(invalid(
+            &format!("{prefix}.optimise.lower_bound_ratio"),
+            format!("bounds {lo} … {hi} must hold the file's design (lo ≤ 1 ≤ hi)"),
+        ));
+    }
+    let mut payloads_kg = Vec::new();
+    for (i, &m) in o.payloads_kg.iter().flatten().enumerate() {
+        let field = format!("{prefix}.optimise.payloads_kg[{i}]");
+        if finite(&field, m)? < 0.0 {
+            return Err(invalid(&field, format!("must not be negative, got {m}")));
+        }
+        payloads_kg.push(m);
+    }
+    if o.payloads_kg.as_ref().is_some_and(|p| p.is_empty()) {
+        return Err(invalid(
+            &format!("{prefix}.optimise.payloads_kg"),
+            "must list at least one payload (leave it out for the arm's own)",
+        ));
+    }
+    Ok(ArmOptimise {
+        configurations_rad,
+        payloads_kg,
+        mass_factor,
+        lower_bound_ratio: lo,
+        upper_bound_ratio: hi,
+    })
 }

@@ -34,6 +34,8 @@ use std::path::Path;
 mod arm;
 mod link;
 pub use arm::{AngleSweep, ArmOptimise, ArmProblem};
+mod spatial_arm;
+pub use spatial_arm::{is_spatial_arm_file, SpatialArmProblem};
 mod optimise;
 mod simulation;
 mod supports;

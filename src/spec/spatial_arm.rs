@@ -1,0 +1,452 @@
+//! Spatial arm files: the serde mirror of [`crate::arm::spatial::SpatialArm`] with a
+//! configuration, an optional sweep of one joint angle, a study of the element count and
+//! the links' optimisation for the worst configuration.
+//!
+//! ```toml
+//! title = "R-R-R arm"
+//! [spatial_arm]
+//! modes = 3
+//! angles_deg = [0.0, 0.0, 0.0]     # one per joint, in the joints' order
+//! [spatial_arm.payload]            # optional: mass on the translations, rotary inertia
+//! mass_kg = 0.0                    #  on the three rotations
+//! [[spatial_arm.links]]
+//! length_m = 0.6
+//! elements = 3
+//! theory = "timoshenko"            # or "euler-bernoulli" (the default)
+//! shear_coefficient = 0.8333       # Timoshenko only (default 5/6)
+//! direction = [1.0, 0.0, 0.0]      # the link's axis with every angle zero (base frame)
+//! z_axis = [0.0, 0.0, 1.0]         # the section's z axis then (default: the base Z
+//!                                  #  across the link, or X for a link along Z)
+//! [spatial_arm.links.material]
+//! youngs_modulus_pa = 69e9
+//! shear_modulus_pa = 26e9
+//! density_kg_m3 = 2710.0
+//! [spatial_arm.links.section]      # I_y = ∫z² dA resists deflection along z
+//! area_m2 = 4.48e-3
+//! iy_m4 = 8.287e-6
+//! iz_m4 = 2.108e-5
+//! torsion_m4 = 2.9367e-5
+//! [[spatial_arm.joints]]           # in chain order
+//! link = 1                         # the joint sits at this link's root (1-based)
+//! axis = [0.0, 1.0, 0.0]           # with every angle zero (base frame)
+//! kind = "sprung"                  # or "rigid"
+//! translational_stiffness_n_per_m = 3e12
+//! drive_stiffness_nm_per_rad = 3e10    # about the axis
+//! tilt_stiffness_nm_per_rad = 3e11     # about the two directions across it
+//! [spatial_arm.sweep]              # as [arm.sweep]; `joint` counts joints
+//! [spatial_arm.convergence]        # the sweep again with every link at these counts
+//! elements = [1, 2, 3, 6]
+//! [spatial_arm.optimise]           # as [arm.optimise]; bounds on the linear size
+//! ```
+
+use super::arm::{configurations_of, optimise_of, sweep_of, ArmOptimiseSpec, SweepSpec};
+use super::{finite, invalid, AngleSweep, ArmOptimise};
+use crate::arm::frame3d::FrameSection;
+use crate::arm::spatial::{SpatialArm, SpatialJoint, SpatialJointKind, SpatialLink};
+use crate::error::{Error, Result};
+use crate::fem::{BeamTheory, Payload};
+use serde::Deserialize;
+use std::path::Path;
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpatialArmFile {
+    title: Option<String>,
+    spatial_arm: SpatialArmSpec,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpatialArmSpec {
+    modes: Option<usize>,
+    angles_deg: Option<Vec<f64>>,
+    payload: Option<PayloadSpec>,
+    links: Vec<LinkSpec>,
+    #[serde(default)]
+    joints: Vec<JointSpec>,
+    sweep: Option<SweepSpec>,
+    convergence: Option<ConvergenceSpec>,
+    optimise: Option<ArmOptimiseSpec>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PayloadSpec {
+    #[serde(default)]
+    mass_kg: f64,
+    #[serde(default)]
+    inertia_kg_m2: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum Theory {
+    EulerBernoulli,
+    Timoshenko,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LinkSpec {
+    length_m: f64,
+    elements: usize,
+    theory: Option<Theory>,
+    shear_coefficient: Option<f64>,
+    direction: [f64; 3],
+    z_axis: Option<[f64; 3]>,
+    material: MaterialSpec,
+    section: SectionSpec,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MaterialSpec {
+    youngs_modulus_pa: f64,
+    shear_modulus_pa: f64,
+    density_kg_m3: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SectionSpec {
+    area_m2: f64,
+    iy_m4: f64,
+    iz_m4: f64,
+    torsion_m4: f64,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum JointKind {
+    Rigid,
+    Sprung,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct JointSpec {
+    link: usize,
+    axis: [f64; 3],
+    kind: JointKind,
+    translational_stiffness_n_per_m: Option<f64>,
+    drive_stiffness_nm_per_rad: Option<f64>,
+    tilt_stiffness_nm_per_rad: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ConvergenceSpec {
+    elements: Vec<usize>,
+}
+
+/// A validated spatial arm file.
+#[derive(Clone, Debug)]
+pub struct SpatialArmProblem {
+    pub file: String,
+    pub title: String,
+    pub arm: SpatialArm,
+    pub modes: usize,
+    /// The configuration: joint angles, degrees.
+    pub angles_deg: Vec<f64>,
+    pub sweep: Option<AngleSweep>,
+    /// Element counts per link for the convergence study (empty: none).
+    pub convergence_elements: Vec<usize>,
+    pub optimise: Option<ArmOptimise>,
+}
+
+impl SpatialArmProblem {
+    pub fn from_path(path: &Path) -> Result<SpatialArmProblem> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
+            path: path.to_path_buf(),
+            cause,
+        })?;
+        SpatialArmProblem::from_toml(&text, &file)
+    }
+
+    pub fn from_toml(text: &str, file: &str) -> Result<SpatialArmProblem> {
+        let raw: SpatialArmFile = toml::from_str(text).map_err(|e| Error::Parse {
+            file: file.to_string(),
+            message: e.to_string().trim_end().to_string(),
+        })?;
+        raw.validate(file).map_err(|e| e.in_file(file))
+    }
+
+    /// The configurations of the sweep (radians), or the file's one configuration.
+    pub fn configurations(&self) -> Vec<Vec<f64>> {
+        configurations_of(&self.angles_deg, self.sweep.as_ref())
+    }
+
+    /// The arm with every link meshed into `n` elements of its reference section.
+    pub fn arm_with_elements(&self, n: usize) -> SpatialArm {
+        let mut arm = self.arm.clone();
+        for l in &mut arm.links {
+            l.scales = vec![1.0; n];
+        }
+        arm
+    }
+}
+
+/// Whether a file describes a spatial arm (a top-level `[spatial_arm]` table).
+pub fn is_spatial_arm_file(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("spatial_arm"))
+}
+
+fn vector3(field: &str, v: [f64; 3]) -> Result<[f64; 3]> {
+    for (i, x) in v.iter().enumerate() {
+        finite(&format!("{field}[{i}]"), *x)?;
+    }
+    if v.iter().all(|x| *x == 0.0) {
+        return Err(invalid(field, "must not be the zero vector"));
+    }
+    Ok(v)
+}
+
+impl LinkSpec {
+    fn link(&self, i: usize) -> Result<SpatialLink> {
+        let f = |name: &str| format!("spatial_arm.links[{i}].{name}");
+        if self.elements == 0 || self.elements > 100_000 {
+            return Err(invalid(
+                &f("elements"),
+                format!("must be 1 to 100000, got {}", self.elements),
+            ));
+        }
+        let theory = match (
+            self.theory.unwrap_or(Theory::EulerBernoulli),
+            self.shear_coefficient,
+        ) {
+            (Theory::EulerBernoulli, Some(_)) => {
+                return Err(invalid(
+                    &f("shear_coefficient"),
+                    "belongs to theory = \"timoshenko\"",
+                ))
+            }
+            (Theory::EulerBernoulli, None) => BeamTheory::EulerBernoulli,
+            (Theory::Timoshenko, k) => {
+                let k = finite(&f("shear_coefficient"), k.unwrap_or(5.0 / 6.0))?;
+                if !(k > 0.0 && k <= 1.0) {
+                    return Err(invalid(
+                        &f("shear_coefficient"),
+                        format!("must lie in (0, 1], got {k}"),
+                    ));
+                }
+                BeamTheory::Timoshenko {
+                    shear_coefficient: k,
+                }
+            }
+        };
+        let direction = vector3(&f("direction"), self.direction)?;
+        let z_axis = match self.z_axis {
+            Some(z) => vector3(&f("z_axis"), z)?,
+            None => {
+                let norm = direction.iter().map(|x| x * x).sum::<f64>().sqrt();
+                if (direction[2] / norm).abs() > 1.0 - 1e-9 {
+                    [1.0, 0.0, 0.0]
+                } else {
+                    [0.0, 0.0, 1.0]
+                }
+            }
+        };
+        let m = &self.material;
+        let s = &self.section;
+        for (name, v) in [
+            ("length_m", self.length_m),
+            ("material.youngs_modulus_pa", m.youngs_modulus_pa),
+            ("material.shear_modulus_pa", m.shear_modulus_pa),
+            ("material.density_kg_m3", m.density_kg_m3),
+            ("section.area_m2", s.area_m2),
+            ("section.iy_m4", s.iy_m4),
+            ("section.iz_m4", s.iz_m4),
+            ("section.torsion_m4", s.torsion_m4),
+        ] {
+            if finite(&f(name), v)? <= 0.0 {
+                return Err(invalid(&f(name), format!("must be positive, got {v}")));
+            }
+        }
+        Ok(SpatialLink {
+            length_m: self.length_m,
+            youngs_modulus_pa: m.youngs_modulus_pa,
+            shear_modulus_pa: m.shear_modulus_pa,
+            density_kg_m3: m.density_kg_m3,
+            section: FrameSection {
+                area_m2: s.area_m2,
+                iy_m4: s.iy_m4,
+                iz_m4: s.iz_m4,
+                torsion_m4: s.torsion_m4,
+            },
+            theory,
+            direction,
+            z_axis,
+            scales: vec![1.0; self.elements],
+        })
+    }
+}
+
+impl JointSpec {
+    fn joint(&self, j: usize, links: usize) -> Result<SpatialJoint> {
+        let f = |name: &str| format!("spatial_arm.joints[{j}].{name}");
+        if self.link == 0 || self.link > links {
+            return Err(invalid(
+                &f("link"),
+                format!("links run from 1 to {links}, got {}", self.link),
+            ));
+        }
+        let axis = vector3(&f("axis"), self.axis)?;
+        let springs = [
+            (
+                "translational_stiffness_n_per_m",
+                self.translational_stiffness_n_per_m,
+            ),
+            (
+                "drive_stiffness_nm_per_rad",
+                self.drive_stiffness_nm_per_rad,
+            ),
+            ("tilt_stiffness_nm_per_rad", self.tilt_stiffness_nm_per_rad),
+        ];
+        let kind = match self.kind {
+            JointKind::Rigid => {
+                if let Some((name, _)) = springs.iter().find(|(_, v)| v.is_some()) {
+                    return Err(invalid(&f(name), "a rigid joint has no springs"));
+                }
+                SpatialJointKind::Rigid
+            }
+            JointKind::Sprung => {
+                let mut k = [0.0; 3];
+                for (slot, (name, v)) in k.iter_mut().zip(springs) {
+                    let v = v.ok_or_else(|| {
+                        invalid(&f(name), "missing: a sprung joint needs all three springs")
+                    })?;
+                    if finite(&f(name), v)? <= 0.0 {
+                        return Err(invalid(&f(name), format!("must be positive, got {v}")));
+                    }
+                    *slot = v;
+                }
+                SpatialJointKind::Sprung {
+                    translational_n_per_m: k[0],
+                    drive_nm_per_rad: k[1],
+                    tilt_nm_per_rad: k[2],
+                }
+            }
+        };
+        Ok(SpatialJoint {
+            link: self.link - 1,
+            axis,
+            kind,
+        })
+    }
+}
+
+impl SpatialArmFile {
+    fn validate(self, file: &str) -> Result<SpatialArmProblem> {
+        let a = self.spatial_arm;
+        let modes = a.modes.unwrap_or(3);
+        if modes == 0 {
+            return Err(invalid(
+                "spatial_arm.modes",
+                "must ask for at least one mode",
+            ));
+        }
+        if a.links.is_empty() {
+            return Err(invalid(
+                "spatial_arm.links",
+                "an arm needs at least one [[spatial_arm.links]]",
+            ));
+        }
+        let links = a
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| l.link(i))
+            .collect::<Result<Vec<_>>>()?;
+        let joints = a
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(j, s)| s.joint(j, links.len()))
+            .collect::<Result<Vec<_>>>()?;
+        let payload = match &a.payload {
+            None => Payload::default(),
+            Some(p) => {
+                for (field, v) in [
+                    ("spatial_arm.payload.mass_kg", p.mass_kg),
+                    ("spatial_arm.payload.inertia_kg_m2", p.inertia_kg_m2),
+                ] {
+                    if finite(field, v)? < 0.0 {
+                        return Err(invalid(field, format!("must not be negative, got {v}")));
+                    }
+                }
+                Payload {
+                    mass_kg: p.mass_kg,
+                    inertia_kg_m2: p.inertia_kg_m2,
+                    offset_m: 0.0,
+                }
+            }
+        };
+        let angles_deg = match &a.angles_deg {
+            None => vec![0.0; joints.len()],
+            Some(v) => {
+                if v.len() != joints.len() {
+                    return Err(invalid(
+                        "spatial_arm.angles_deg",
+                        format!("has {} angles for {} joints", v.len(), joints.len()),
+                    ));
+                }
+                for (i, &x) in v.iter().enumerate() {
+                    finite(&format!("spatial_arm.angles_deg[{i}]"), x)?;
+                }
+                v.clone()
+            }
+        };
+        let sweep = a
+            .sweep
+            .as_ref()
+            .map(|s| sweep_of(s, "spatial_arm", joints.len()))
+            .transpose()?;
+        let optimise = a
+            .optimise
+            .as_ref()
+            .map(|o| optimise_of(o, "spatial_arm", joints.len(), "joints"))
+            .transpose()?;
+        let convergence_elements = match &a.convergence {
+            None => Vec::new(),
+            Some(c) => {
+                if c.elements.is_empty() {
+                    return Err(invalid(
+                        "spatial_arm.convergence.elements",
+                        "must list at least one element count",
+                    ));
+                }
+                if let Some(n) = c.elements.iter().find(|n| **n == 0 || **n > 10_000) {
+                    return Err(invalid(
+                        "spatial_arm.convergence.elements",
+                        format!("counts must be 1 to 10000, got {n}"),
+                    ));
+                }
+                c.elements.clone()
+            }
+        };
+        let arm = SpatialArm {
+            links,
+            joints,
+            payload,
+        };
+        arm.validate()?;
+        let dofs = 6 * (arm.n_elements() + arm.links.len());
+        if modes > dofs / 2 {
+            return Err(invalid(
+                "spatial_arm.modes",
+                format!("asks for {modes} modes of an arm with about {dofs} DOFs"),
+            ));
+        }
+        Ok(SpatialArmProblem {
+            file: file.to_string(),
+            title: self.title.unwrap_or_default(),
+            arm,
+            modes,
+            angles_deg,
+            sweep,
+            convergence_elements,
+            optimise,
+        })
+    }
+}

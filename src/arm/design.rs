@@ -38,7 +38,7 @@ pub trait DesignableArm: Clone + Send + Sync {
     fn at_ratios(&self, v: &[f64]) -> Result<Self>;
     fn payload(&self) -> Payload;
     fn with_payload(&self, payload: Payload) -> Self;
-    /// The links' mass, kg.
+    /// The mass of the links the design sizes (a planar arm's rigid links excluded), kg.
     fn mass_kg(&self) -> f64;
     /// The lowest `count` eigenvalues of this arm at `angles_rad`, each with its gradient
     /// over the ratios to `reference`.
@@ -312,7 +312,7 @@ impl DesignableArm for Arm {
             lower: Vec::new(),
             upper: Vec::new(),
         };
-        for link in &self.links {
+        for link in self.flexible_links() {
             for e in 0..link.n_elements() {
                 let p = link.element_properties(e);
                 let area = p.section.area_m2;
@@ -335,7 +335,7 @@ impl DesignableArm for Arm {
     fn at_ratios(&self, v: &[f64]) -> Result<Arm> {
         let mut arm = self.clone();
         let mut k = 0;
-        for link in arm.links.iter_mut() {
+        for link in arm.links.iter_mut().filter(|l| !l.is_rigid()) {
             let n = link.n_elements();
             let mut design = Vec::with_capacity(n);
             for e in 0..n {
@@ -360,7 +360,7 @@ impl DesignableArm for Arm {
     }
 
     fn mass_kg(&self) -> f64 {
-        self.links.iter().map(Link::mass_kg).sum()
+        self.flexible_links().map(Link::mass_kg).sum()
     }
 
     fn with_payload(&self, payload: Payload) -> Self {
@@ -378,7 +378,7 @@ impl DesignableArm for Arm {
         count: usize,
     ) -> Result<Vec<(f64, Vec<f64>)>> {
         let mut dx_dv = Vec::new();
-        for (link, base) in self.links.iter().zip(&reference.links) {
+        for (link, base) in self.flexible_links().zip(reference.flexible_links()) {
             for e in 0..link.n_elements() {
                 dx_dv.push(
                     base.element_properties(e).section.area_m2
@@ -484,6 +484,11 @@ impl ArmSystem {
         let mut out = Vec::with_capacity(self.maps.len());
         let mut k = 0;
         for link in &arm.links {
+            if link.is_rigid() {
+                // No design variables; its elements' maps are passed over.
+                k += link.n_elements();
+                continue;
+            }
             let element = super::bending_element(link).expect("validated when assembled");
             for e in 0..link.n_elements() {
                 let p = link.element_properties(e);

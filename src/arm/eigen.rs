@@ -2,8 +2,8 @@
 //!
 //! Subspace iteration on K⁻¹M with one sparse Cholesky factorisation of K (faer),
 //! Rayleigh-Ritz in the trial space, each eigenvalue the Rayleigh quotient of its vector;
-//! the dense inverse form for the smallest models. A rigid mode about a free hub is kept
-//! out of the iteration (see [`Pencil::rigid_mode`]).
+//! the dense inverse form for the smallest models. Rigid-body modes (a free hub's, a free
+//! joint's) are kept out of the iteration (see [`Pencil::rigid_modes`]).
 
 use super::ArmModes;
 use crate::error::{Error, Result};
@@ -14,9 +14,10 @@ pub(crate) struct Pencil {
     pub n: usize,
     pub stiffness: Vec<(usize, usize, f64)>,
     pub mass: Vec<(usize, usize, f64)>,
-    /// A rigid mode along which K is singular: the DOF the solves hold at zero, and the
+    /// The rigid modes along which K is singular: for each, the DOF the solves hold at
+    /// zero, and the mode over all DOFs.
     /// mode over all DOFs.
-    pub rigid_mode: Option<(usize, Vec<f64>)>,
+    pub rigid_modes: Vec<(usize, Vec<f64>)>,
 }
 
 impl Pencil {
@@ -32,13 +33,16 @@ impl Pencil {
             ));
         }
         let width = (2 * count).max(count + 4);
-        if self.rigid_mode.is_none() && 3 * width >= n {
+        if self.rigid_modes.is_empty() && 3 * width >= n {
             return self.lowest_modes_dense(count);
         }
-        if width + 1 > n {
+        if width + self.rigid_modes.len() > n {
             return Err(Error::invalid(
                 "modes",
-                format!("asks for {count} modes of an arm with {n} DOFs and a free hub"),
+                format!(
+                    "asks for {count} modes of an arm with {n} DOFs and {} rigid-body modes",
+                    self.rigid_modes.len()
+                ),
             ));
         }
         self.lowest_modes_subspace(count, width)
@@ -54,17 +58,21 @@ impl Pencil {
         };
         let k_entries = &self.stiffness;
         let m_entries = &self.mass;
-        // With a free hub, K is singular along the rigid rotation r: the solves hold the
-        // hub's DOF at zero (a particular solution of K y = b for b ⊥ r) and the trial
-        // vectors are kept M-orthogonal to r, so the iteration sees only elastic modes.
-        let held = self.rigid_mode.as_ref().map(|(h, _)| *h);
+        // With free hubs or joints, K is singular along their rigid modes R: the solves
+        // hold one DOF per mode at zero (a particular solution of K y = b for b ⊥ R) and
+        // the trial vectors are kept M-orthogonal to R, so the iteration sees only elastic
+        // modes.
+        let mut is_held = vec![false; n];
+        for (h, _) in &self.rigid_modes {
+            is_held[*h] = true;
+        }
         let mut solve_entries: Vec<(usize, usize, f64)> = k_entries
             .iter()
             .copied()
-            .filter(|&(r, c, _)| Some(r) != held && Some(c) != held)
+            .filter(|&(r, c, _)| !is_held[r] && !is_held[c])
             .collect();
-        if let Some(h) = held {
-            solve_entries.push((h, h, 1.0));
+        for (h, _) in &self.rigid_modes {
+            solve_entries.push((*h, *h, 1.0));
         }
         let triplets: Vec<Triplet<usize, usize, f64>> = solve_entries
             .iter()
@@ -97,20 +105,34 @@ impl Pencil {
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let mut x = DMatrix::<f64>::from_fn(n, width, |_, _| next());
-        let rigid = self.rigid_mode.as_ref().map(|(_, r)| {
-            let r = DVector::from_column_slice(r);
-            let mr = mul(m_entries, &DMatrix::from_column_slice(n, 1, r.as_slice()));
-            let mr = DVector::from_column_slice(mr.as_slice());
-            let norm = r.dot(&mr);
-            (r, mr, norm)
-        });
-        // x ← x − r (rᵀ M x)/(rᵀ M r), column by column.
+        // The rigid modes M-orthonormalised (Gram-Schmidt): q_k with M q_k.
+        let mut rigid: Vec<(DVector<f64>, DVector<f64>)> = Vec::new();
+        for (_, r) in &self.rigid_modes {
+            let mut q = DVector::from_column_slice(r);
+            for (p, mp) in &rigid {
+                let a = mp.dot(&q);
+                q.axpy(-a, p, 1.0);
+            }
+            let mq = mul(m_entries, &DMatrix::from_column_slice(n, 1, q.as_slice()));
+            let mq = DVector::from_column_slice(mq.as_slice());
+            let norm = q.dot(&mq);
+            if !(norm > 0.0) {
+                return Err(failure(
+                    "two rigid-body modes coincide (free joints at one point with no \
+                     inertia between them)"
+                        .into(),
+                ));
+            }
+            let s = norm.sqrt();
+            rigid.push((q / s, mq / s));
+        }
+        // x ← x − Σ q_k (q_kᵀ M x), column by column.
         let deflate = |x: &mut DMatrix<f64>| {
-            if let Some((r, mr, norm)) = &rigid {
+            for (q, mq) in &rigid {
                 for j in 0..x.ncols() {
-                    let a = mr.dot(&x.column(j)) / norm;
+                    let a = mq.dot(&x.column(j));
                     let mut col = x.column_mut(j);
-                    col.axpy(-a, r, 1.0);
+                    col.axpy(-a, q, 1.0);
                 }
             }
         };
@@ -124,8 +146,8 @@ impl Pencil {
             let mut y = mx.clone();
             for j in 0..width {
                 let mut col = y.column_mut(j);
-                if let Some(h) = held {
-                    col[h] = 0.0;
+                for (h, _) in &self.rigid_modes {
+                    col[*h] = 0.0;
                 }
                 let slice = col.as_mut_slice();
                 llt.solve_in_place_with_conj(

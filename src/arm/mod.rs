@@ -120,14 +120,26 @@ pub struct ArmSystem {
     pub mass: DMatrix<f64>,
     /// Every element's DOF map, links in order.
     pub(crate) maps: Vec<ElementMap>,
-    /// The rigid rotation about a free hub: the hub's DOF and the mode over all DOFs.
-    pub(crate) rigid_mode: Option<(usize, Vec<f64>)>,
+    /// The rigid-body modes (a free hub's, a free joint's): the DOF each one's solves
+    /// hold, and the mode over all DOFs.
+    pub(crate) rigid_modes: Vec<(usize, Vec<f64>)>,
+}
+
+/// A free hub or free joint: everything outboard of `pivot` turning rigidly about it.
+struct Mechanism {
+    /// The DOF that the solves hold to ground the mechanism (the hub's, or the joint's
+    /// outgoing rotation).
+    held: usize,
+    pivot: [f64; 2],
+    /// The mode's entries: X by −(y − y_p), Y by (x − x_p), every rotation by 1, per radian.
+    mode: Vec<(usize, f64)>,
 }
 
 /// The bending element of a link's beam theory.
 pub(crate) fn bending_element(link: &Link) -> Result<Box<dyn BeamElement>> {
     Ok(match link.theory {
-        BeamTheory::EulerBernoulli => Box::new(EulerBernoulli),
+        // A rigid link's elements only lend their consistent mass.
+        BeamTheory::EulerBernoulli | BeamTheory::Rigid => Box::new(EulerBernoulli),
         BeamTheory::Timoshenko { shear_coefficient } => {
             Box::new(crate::fem::timoshenko::Timoshenko {
                 shear_modulus_pa: link.material.shear_modulus_pa.ok_or_else(|| {
@@ -143,6 +155,11 @@ pub(crate) fn bending_element(link: &Link) -> Result<Box<dyn BeamElement>> {
 }
 
 impl Arm {
+    /// The links that deform (the design's), in order.
+    pub fn flexible_links(&self) -> impl Iterator<Item = &Link> {
+        self.links.iter().filter(|l| !l.is_rigid())
+    }
+
     pub fn validate(&self) -> Result<()> {
         if self.links.is_empty() {
             return Err(Error::invalid(
@@ -170,10 +187,10 @@ impl Arm {
                 inertia_kg_m2,
             } = j
             {
-                if !(k.is_finite() && *k > 0.0) {
+                if !(k.is_finite() && *k >= 0.0) {
                     return Err(Error::invalid(
                         format!("arm.joints[{i}].stiffness_nm_per_rad"),
-                        format!("must be positive and finite, got {k}"),
+                        format!("must be finite and not negative (0: a free joint), got {k}"),
                     ));
                 }
                 for (field, v) in [("mass_kg", mass_kg), ("inertia_kg_m2", inertia_kg_m2)] {
@@ -229,7 +246,7 @@ impl Arm {
         }
         // DOF numbering, node by node: the hub angle first (if any); a link's root node is
         // the previous link's tip node (translations shared), with its own rotation after a
-        // revolute joint.
+        // revolute joint. A rigid link adds no DOFs: its nodes move with its root.
         let mut next = 0usize;
         let mut fresh = || {
             next += 1;
@@ -240,30 +257,40 @@ impl Arm {
             ArmBase::Clamped => None,
         };
         let mut maps: Vec<ElementMap> = Vec::new();
-        let mut springs: Vec<(usize, usize, f64)> = Vec::new();
+        let mut springs: Vec<(Option<usize>, usize, f64)> = Vec::new();
         let mut absolute = 0.0;
-        // Global (X, Y, θ) of the current node: each an optional DOF, or the hub's rigid
-        // motion at the root.
+        // Global (X, Y, θ) of the current node: each a combination of DOFs (empty where
+        // the node is held).
         type NodeDofs = [Vec<(usize, f64)>; 3];
-        // The rigid rotation of the whole arm about the hub's axis, DOF by DOF (X, Y move
-        // by (−y, x) per radian, every rotation by 1): kept where the hub turns freely.
-        let mut rigid: Vec<(usize, f64)> = Vec::new();
+        // The mechanisms: a free hub, and every free joint, turn everything outboard
+        // rigidly about their pivot; K is singular along each (see `Mechanism`).
+        let mut mechanisms: Vec<Mechanism> = Vec::new();
         // Lumped terms value·(Σ c q)² of the kinetic energy: joint masses and inertias.
         let mut point_masses: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
         let mut position = [0.0_f64, 0.0];
         let mut node: NodeDofs = match self.base {
             ArmBase::Clamped => [vec![], vec![], vec![]],
-            ArmBase::Hub { hub, .. } => {
+            ArmBase::Hub {
+                hub,
+                stiffness_nm_per_rad,
+            } => {
                 let h = hub_dof.expect("hub DOF");
                 let phi = angles_rad[0];
                 let (rx, ry) = (hub.radius_m * phi.cos(), hub.radius_m * phi.sin());
                 position = [rx, ry];
-                rigid.push((h, 1.0));
+                if stiffness_nm_per_rad == 0.0 {
+                    mechanisms.push(Mechanism {
+                        held: h,
+                        pivot: [0.0, 0.0],
+                        mode: vec![(h, 1.0)],
+                    });
+                }
                 // θ_h × r = θ_h (−r_y, r_x).
                 [vec![(h, -ry)], vec![(h, rx)], vec![(h, 1.0)]]
             }
         };
         let mut tip_node: NodeDofs = [vec![], vec![], vec![]];
+        let mut rigid_elements: Vec<bool> = Vec::new();
         for (i, link) in self.links.iter().enumerate() {
             absolute += angles_rad[i];
             if i > 0 {
@@ -278,36 +305,60 @@ impl Arm {
                         point_masses.push((node[1].clone(), mass_kg));
                         let before = node[2].clone();
                         let after = fresh();
-                        // The end before the joint rotates with its own DOF.
+                        // The end before the joint rotates with its own DOF, or is held.
                         let own = match before.as_slice() {
+                            [] => None,
                             [(b, a)] if *a == 1.0 => Some(*b),
-                            _ => None,
+                            _ => {
+                                return Err(Error::invalid(
+                                    "arm.joints",
+                                    "a revolute joint needs a link end that can rotate",
+                                ))
+                            }
                         };
-                        if let Some(b) = own {
-                            springs.push((b, after, stiffness_nm_per_rad));
-                        } else {
-                            return Err(Error::invalid(
-                                "arm.joints",
-                                "a revolute joint needs a link end that can rotate",
-                            ));
+                        for m in &mut mechanisms {
+                            m.mode.push((after, 1.0));
                         }
-                        rigid.push((after, 1.0));
+                        if stiffness_nm_per_rad > 0.0 {
+                            springs.push((own, after, stiffness_nm_per_rad));
+                        } else {
+                            mechanisms.push(Mechanism {
+                                held: after,
+                                pivot: position,
+                                mode: vec![(after, 1.0)],
+                            });
+                        }
                         point_masses.push((vec![(after, 1.0)], inertia_kg_m2));
                         node[2] = vec![(after, 1.0)];
                     }
                 }
             }
             let (c, s) = (absolute.cos(), absolute.sin());
+            let rigid = link.is_rigid();
             for &h in &link.element_lengths_m {
-                let end: NodeDofs = [
-                    vec![(fresh(), 1.0)],
-                    vec![(fresh(), 1.0)],
-                    vec![(fresh(), 1.0)],
-                ];
                 position = [position[0] + h * c, position[1] + h * s];
-                rigid.push((end[0][0].0, -position[1]));
-                rigid.push((end[1][0].0, position[0]));
-                rigid.push((end[2][0].0, 1.0));
+                let end: NodeDofs = if rigid {
+                    // u_end = u + θ × d with d = h (c, s): (X − h s θ, Y + h c θ, θ).
+                    let shifted = |base: &[(usize, f64)], by: f64| -> Vec<(usize, f64)> {
+                        base.iter()
+                            .copied()
+                            .chain(node[2].iter().map(|&(d, a)| (d, a * by)))
+                            .collect()
+                    };
+                    [
+                        shifted(&node[0], -h * s),
+                        shifted(&node[1], h * c),
+                        node[2].clone(),
+                    ]
+                } else {
+                    let end = [fresh(), fresh(), fresh()];
+                    for m in &mut mechanisms {
+                        m.mode.push((end[0], -(position[1] - m.pivot[1])));
+                        m.mode.push((end[1], position[0] - m.pivot[0]));
+                        m.mode.push((end[2], 1.0));
+                    }
+                    [vec![(end[0], 1.0)], vec![(end[1], 1.0)], vec![(end[2], 1.0)]]
+                };
                 let mut entries: Vec<(usize, [f64; 6])> = Vec::new();
                 for (side, dofs) in [(0usize, &node), (3usize, &end)] {
                     // Local u = c X + s Y, w = −s X + c Y, θ = θ.
@@ -330,6 +381,7 @@ impl Arm {
                     }
                 }
                 maps.push(ElementMap { entries });
+                rigid_elements.push(rigid);
                 node = end;
             }
             tip_node = node.clone();
@@ -343,16 +395,20 @@ impl Arm {
             for e in 0..link.n_elements() {
                 let p = link.element_properties(e);
                 let (ke, me) = frame_matrices(element.as_ref(), &p);
-                scatter(&mut stiffness, &maps[e_global], &ke);
+                if !rigid_elements[e_global] {
+                    scatter(&mut stiffness, &maps[e_global], &ke);
+                }
                 scatter(&mut mass, &maps[e_global], &me);
                 e_global += 1;
             }
         }
         for (a, b, k) in springs {
-            stiffness[(a, a)] += k;
             stiffness[(b, b)] += k;
-            stiffness[(a, b)] -= k;
-            stiffness[(b, a)] -= k;
+            if let Some(a) = a {
+                stiffness[(a, a)] += k;
+                stiffness[(a, b)] -= k;
+                stiffness[(b, a)] -= k;
+            }
         }
         if let ArmBase::Hub {
             hub,
@@ -379,25 +435,22 @@ impl Arm {
                 }
             }
         }
-        let rigid_mode = match self.base {
-            ArmBase::Hub {
-                stiffness_nm_per_rad: 0.0,
-                ..
-            } => {
+        let rigid_modes = mechanisms
+            .into_iter()
+            .map(|m| {
                 let mut r = vec![0.0; n];
-                for (d, v) in rigid {
+                for (d, v) in m.mode {
                     r[d] = v;
                 }
-                Some((hub_dof.expect("hub DOF"), r))
-            }
-            _ => None,
-        };
+                (m.held, r)
+            })
+            .collect();
         Ok(ArmSystem {
             n_dofs: n,
             stiffness,
             mass,
             maps,
-            rigid_mode,
+            rigid_modes,
         })
     }
 
@@ -497,7 +550,7 @@ impl ArmSystem {
             n: self.n_dofs,
             stiffness: eigen::entries(&self.stiffness),
             mass: eigen::entries(&self.mass),
-            rigid_mode: self.rigid_mode.clone(),
+            rigid_modes: self.rigid_modes.clone(),
         }
         .lowest_modes(count)
     }

@@ -81,7 +81,7 @@ impl SpatialLink {
 
     fn bending_element(&self) -> Box<dyn BeamElement> {
         match self.theory {
-            BeamTheory::EulerBernoulli => Box::new(EulerBernoulli),
+            BeamTheory::EulerBernoulli | BeamTheory::Rigid => Box::new(EulerBernoulli),
             BeamTheory::Timoshenko { shear_coefficient } => {
                 Box::new(crate::fem::timoshenko::Timoshenko {
                     shear_modulus_pa: self.shear_modulus_pa,
@@ -199,6 +199,12 @@ impl SpatialArm {
                         format!("must be positive and finite, got {v}"),
                     ));
                 }
+            }
+            if l.theory == BeamTheory::Rigid {
+                return Err(Error::invalid(
+                    f("theory"),
+                    "rigid links are modelled in planar arms only",
+                ));
             }
             if l.scales.is_empty() {
                 return Err(Error::invalid(f("elements"), "must be at least 1"));
@@ -414,7 +420,7 @@ impl SpatialArm {
                 n: 6 * nodes,
                 stiffness,
                 mass,
-                rigid_mode: None,
+                rigid_modes: Vec::new(),
             },
             places,
         })

@@ -45,6 +45,10 @@ pub enum BeamTheory {
     /// Shear deformation and rotary inertia, with shear coefficient κ (the material's
     /// shear modulus must be given).
     Timoshenko { shear_coefficient: f64 },
+    /// A rigid body (links of an arm only): its elements carry the consistent mass of the
+    /// section, which for rigid motions is the body's exact kinetic energy (mass ρAL,
+    /// inertia ρAL³/3 about the root), and no stiffness.
+    Rigid,
 }
 
 /// A link split into beam elements, each with its own value of the section's design
@@ -75,6 +79,11 @@ pub enum DesignVariable {
 }
 
 impl Link {
+    /// Whether the link is a rigid body ([`BeamTheory::Rigid`], arms only).
+    pub fn is_rigid(&self) -> bool {
+        self.theory == BeamTheory::Rigid
+    }
+
     /// A uniform link of `n` equal elements, all with design value `x`.
     pub fn uniform(
         length_m: f64,

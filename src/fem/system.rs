@@ -343,6 +343,12 @@ impl System {
             hub_radius_m: radius,
             tip_dofs: (tip_w, tip_t),
             element: match link.theory {
+                BeamTheory::Rigid => {
+                    return Err(Error::invalid(
+                        "link.beam",
+                        "a rigid link belongs to an arm ([[arm.links]]); a single link must deform",
+                    ))
+                }
                 BeamTheory::EulerBernoulli => Arc::new(EulerBernoulli),
                 BeamTheory::Timoshenko { shear_coefficient } => Arc::new(Timoshenko {
                     shear_modulus_pa: link.material.shear_modulus_pa.ok_or_else(|| {

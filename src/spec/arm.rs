@@ -10,7 +10,8 @@
 //! angles_deg = [0.0, 0.0]        # joint angles: link i to link i − 1 (link 1 to the X axis)
 //! [arm.payload]
 //! mass_kg = 5.0
-//! [[arm.links]]                  # each a [link] table of a problem file
+//! [[arm.links]]                  # each a [link] table of a problem file (beam =
+//!                                #  "rigid": a rigid link, its elements mass only)
 //! length_m = 1.0
 //! elements = 50
 //! [arm.links.material]
@@ -22,7 +23,7 @@
 //! height_m = 0.02
 //! [[arm.joints]]                 # one between each pair of links
 //! kind = "revolute"              # or "rigid"
-//! stiffness_nm_per_rad = 1.0e4
+//! stiffness_nm_per_rad = 1.0e4    # 0: a free joint (a rigid-body mode, left out)
 //! mass_kg = 0.5                  # optional: the joint's mass and rotary inertia
 //! inertia_kg_m2 = 1.0e-4
 //! [arm.optimise]                 # the links for the worst case (optional)
@@ -268,8 +269,11 @@ impl ArmFile {
                     ))
                 }
                 (JointKind::Revolute, Some(k)) => {
-                    if finite(&field, k)? <= 0.0 {
-                        return Err(invalid(&field, format!("must be positive, got {k}")));
+                    if finite(&field, k)? < 0.0 {
+                        return Err(invalid(
+                            &field,
+                            format!("must not be negative (0: a free joint), got {k}"),
+                        ));
                     }
                     ArmJoint::Revolute {
                         stiffness_nm_per_rad: k,

@@ -320,6 +320,15 @@ fn theory_of(
     use crate::fem::timoshenko::shear;
     use crate::fem::{BeamTheory, Section, Wall};
     match l.beam.unwrap_or(super::BeamKind::EulerBernoulli) {
+        super::BeamKind::Rigid => {
+            if l.shear_coefficient.is_some() {
+                return Err(invalid(
+                    "link.shear_coefficient",
+                    "applies to beam = \"timoshenko\" only",
+                ));
+            }
+            Ok(BeamTheory::Rigid)
+        }
         super::BeamKind::EulerBernoulli => {
             if l.shear_coefficient.is_some() {
                 return Err(invalid(

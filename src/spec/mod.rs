@@ -99,6 +99,8 @@ pub struct LinkSpec {
 pub enum BeamKind {
     EulerBernoulli,
     Timoshenko,
+    /// A link that does not deform (arms only): its elements carry mass, no stiffness.
+    Rigid,
 }
 
 #[derive(Debug, Deserialize)]

@@ -357,7 +357,11 @@ impl Arm {
                         m.mode.push((end[1], position[0] - m.pivot[0]));
                         m.mode.push((end[2], 1.0));
                     }
-                    [vec![(end[0], 1.0)], vec![(end[1], 1.0)], vec![(end[2], 1.0)]]
+                    [
+                        vec![(end[0], 1.0)],
+                        vec![(end[1], 1.0)],
+                        vec![(end[2], 1.0)],
+                    ]
                 };
                 let mut entries: Vec<(usize, [f64; 6])> = Vec::new();
                 for (side, dofs) in [(0usize, &node), (3usize, &end)] {

@@ -335,53 +335,52 @@ impl System {
             .map(|l| m_pattern.block_slots(&l.dofs))
             .collect();
 
-        let mut system = System {
-            n_dofs,
-            rotor_dof,
-            hub_dof,
-            first_node_dof,
-            hub_radius_m: radius,
-            tip_dofs: (tip_w, tip_t),
-            element: match link.theory {
-                BeamTheory::Rigid => {
-                    return Err(Error::invalid(
+        let mut system =
+            System {
+                n_dofs,
+                rotor_dof,
+                hub_dof,
+                first_node_dof,
+                hub_radius_m: radius,
+                tip_dofs: (tip_w, tip_t),
+                element: match link.theory {
+                    BeamTheory::Rigid => return Err(Error::invalid(
                         "link.beam",
                         "a rigid link belongs to an arm ([[arm.links]]); a single link must deform",
-                    ))
-                }
-                BeamTheory::EulerBernoulli => Arc::new(EulerBernoulli),
-                BeamTheory::Timoshenko { shear_coefficient } => Arc::new(Timoshenko {
-                    shear_modulus_pa: link.material.shear_modulus_pa.ok_or_else(|| {
-                        Error::invalid(
-                            "link.material.shear_modulus_pa",
-                            "missing: the Timoshenko element needs the shear modulus",
-                        )
-                    })?,
-                    shear_coefficient,
-                }),
-            },
-            props: Vec::new(),
-            derivative: DesignVariable::Primary,
-            flexibilities: Vec::new(),
-            link: link.clone(),
-            stiffness_maps,
-            mass_maps,
-            lumped_masses,
-            springs,
-            joint_stiffness,
-            rigid_modes,
-            rigid_chain_dofs,
-            k_values: vec![0.0; k_pattern.nnz()],
-            k_pattern,
-            k_element_slots,
-            k_spring_slots,
-            m_values: vec![0.0; m_pattern.nnz()],
-            m_pattern,
-            m_element_slots,
-            m_lumped_slots,
-            tip_supports: None,
-            tip_held: (tip_kt.is_infinite(), tip_kr.is_infinite()),
-        };
+                    )),
+                    BeamTheory::EulerBernoulli => Arc::new(EulerBernoulli),
+                    BeamTheory::Timoshenko { shear_coefficient } => Arc::new(Timoshenko {
+                        shear_modulus_pa: link.material.shear_modulus_pa.ok_or_else(|| {
+                            Error::invalid(
+                                "link.material.shear_modulus_pa",
+                                "missing: the Timoshenko element needs the shear modulus",
+                            )
+                        })?,
+                        shear_coefficient,
+                    }),
+                },
+                props: Vec::new(),
+                derivative: DesignVariable::Primary,
+                flexibilities: Vec::new(),
+                link: link.clone(),
+                stiffness_maps,
+                mass_maps,
+                lumped_masses,
+                springs,
+                joint_stiffness,
+                rigid_modes,
+                rigid_chain_dofs,
+                k_values: vec![0.0; k_pattern.nnz()],
+                k_pattern,
+                k_element_slots,
+                k_spring_slots,
+                m_values: vec![0.0; m_pattern.nnz()],
+                m_pattern,
+                m_element_slots,
+                m_lumped_slots,
+                tip_supports: None,
+                tip_held: (tip_kt.is_infinite(), tip_kr.is_infinite()),
+            };
         system.tip_supports = TipSupports::new(&system, tip_kt, tip_kr, &rigid_before);
         system.set_design(&link.design)?;
         Ok(system)

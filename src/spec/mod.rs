@@ -359,6 +359,12 @@ impl ProblemFile {
     fn validate(self, base: Option<&Path>) -> Result<Problem> {
         let modes = self.analysis.as_ref().and_then(|a| a.modes).unwrap_or(4);
         let link = link::link_of(&self.link, modes)?;
+        if link.is_rigid() {
+            return Err(invalid(
+                "link.beam",
+                "a rigid link belongs to an arm ([[arm.links]]); a single link must deform",
+            ));
+        }
         let n = link.n_elements();
         let mut warnings = Vec::new();
         if self.link.material.shear_modulus_pa.is_some()

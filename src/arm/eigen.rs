@@ -109,6 +109,8 @@ impl Pencil {
         let mut rigid: Vec<(DVector<f64>, DVector<f64>)> = Vec::new();
         for (_, r) in &self.rigid_modes {
             let mut q = DVector::from_column_slice(r);
+            let mr = mul(m_entries, &DMatrix::from_column_slice(n, 1, q.as_slice()));
+            let own = q.dot(&DVector::from_column_slice(mr.as_slice()));
             for (p, mp) in &rigid {
                 let a = mp.dot(&q);
                 q.axpy(-a, p, 1.0);
@@ -116,7 +118,7 @@ impl Pencil {
             let mq = mul(m_entries, &DMatrix::from_column_slice(n, 1, q.as_slice()));
             let mq = DVector::from_column_slice(mq.as_slice());
             let norm = q.dot(&mq);
-            if !(norm > 0.0) {
+            if norm.is_nan() || norm <= 1e-12 * own {
                 return Err(failure(
                     "two rigid-body modes coincide (free joints at one point with no \
                      inertia between them)"

@@ -300,22 +300,24 @@ impl Pencil {
     }
 }
 
-/// The nonzero entries (row, column, value) of a dense matrix, column by column.
-pub(crate) fn entries(m: &DMatrix<f64>) -> Vec<(usize, usize, f64)> {
-    let mut out = Vec::new();
-    for c in 0..m.ncols() {
-        for r in 0..m.nrows() {
-            let v = m[(r, c)];
-            if v != 0.0 {
-                out.push((r, c, v));
-            }
+/// Entries merged to one per position, column by column: duplicates summed in the order
+/// they were given (deterministic), exact zeros dropped.
+pub(crate) fn merged(mut entries: Vec<(usize, usize, f64)>) -> Vec<(usize, usize, f64)> {
+    // A stable sort keeps the order of each position's contributions.
+    entries.sort_by_key(|&(r, c, _)| (c, r));
+    let mut out: Vec<(usize, usize, f64)> = Vec::with_capacity(entries.len() / 2);
+    for (r, c, v) in entries {
+        match out.last_mut() {
+            Some(last) if last.0 == r && last.1 == c => last.2 += v,
+            _ => out.push((r, c, v)),
         }
     }
+    out.retain(|e| e.2 != 0.0);
     out
 }
 
 /// The dense matrix of an entry list.
-fn dense(n: usize, entries: &[(usize, usize, f64)]) -> DMatrix<f64> {
+pub(crate) fn dense(n: usize, entries: &[(usize, usize, f64)]) -> DMatrix<f64> {
     let mut a = DMatrix::<f64>::zeros(n, n);
     for &(r, c, v) in entries {
         a[(r, c)] += v;

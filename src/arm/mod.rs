@@ -116,8 +116,9 @@ impl ElementMap {
 /// The assembled arm in one configuration.
 pub struct ArmSystem {
     pub n_dofs: usize,
-    pub stiffness: DMatrix<f64>,
-    pub mass: DMatrix<f64>,
+    /// K and M as entries (row, column, value), column by column, one per position.
+    pub(crate) stiffness: Vec<(usize, usize, f64)>,
+    pub(crate) mass: Vec<(usize, usize, f64)>,
     /// Every element's DOF map, links in order.
     pub(crate) maps: Vec<ElementMap>,
     /// The rigid-body modes (a free hub's, a free joint's): the DOF each one's solves
@@ -391,8 +392,8 @@ impl Arm {
             tip_node = node.clone();
         }
         let n = next;
-        let mut stiffness = DMatrix::<f64>::zeros(n, n);
-        let mut mass = DMatrix::<f64>::zeros(n, n);
+        let mut stiffness: Vec<(usize, usize, f64)> = Vec::new();
+        let mut mass: Vec<(usize, usize, f64)> = Vec::new();
         let mut e_global = 0;
         for link in &self.links {
             let element = bending_element(link)?;
@@ -407,11 +408,9 @@ impl Arm {
             }
         }
         for (a, b, k) in springs {
-            stiffness[(b, b)] += k;
+            stiffness.push((b, b, k));
             if let Some(a) = a {
-                stiffness[(a, a)] += k;
-                stiffness[(a, b)] -= k;
-                stiffness[(b, a)] -= k;
+                stiffness.extend([(a, a, k), (a, b, -k), (b, a, -k)]);
             }
         }
         if let ArmBase::Hub {
@@ -420,8 +419,8 @@ impl Arm {
         } = self.base
         {
             let h = hub_dof.expect("hub DOF");
-            stiffness[(h, h)] += stiffness_nm_per_rad;
-            mass[(h, h)] += hub.inertia_kg_m2;
+            stiffness.push((h, h, stiffness_nm_per_rad));
+            mass.push((h, h, hub.inertia_kg_m2));
         }
         // The payload: a point mass on both translations of the tip node, its rotary
         // inertia on the rotation (offset along the last link's axis not modelled yet).
@@ -435,7 +434,7 @@ impl Arm {
         for (dofs, value) in &point_masses {
             for &(a, ca) in dofs {
                 for &(b, cb) in dofs {
-                    mass[(a, b)] += value * ca * cb;
+                    mass.push((a, b, value * ca * cb));
                 }
             }
         }
@@ -451,8 +450,8 @@ impl Arm {
             .collect();
         Ok(ArmSystem {
             n_dofs: n,
-            stiffness,
-            mass,
+            stiffness: eigen::merged(stiffness),
+            mass: eigen::merged(mass),
             maps,
             rigid_modes,
         })
@@ -535,14 +534,15 @@ fn frame_of(
     (k, m)
 }
 
-/// A += Σ c_iᵀ A_e c_j over the map's columns (both triangles alike).
-fn scatter(a: &mut DMatrix<f64>, map: &ElementMap, ae: &Matrix6<f64>) {
+/// The entries c_jᵀ A_e c_i of the element's contribution over the map's columns (both
+/// triangles alike).
+fn scatter(a: &mut Vec<(usize, usize, f64)>, map: &ElementMap, ae: &Matrix6<f64>) {
     for (di, ci) in &map.entries {
         let ci = nalgebra::Vector6::from_column_slice(ci);
         let aci = ae * ci;
         for (dj, cj) in &map.entries {
             let cj = nalgebra::Vector6::from_column_slice(cj);
-            a[(*dj, *di)] += cj.dot(&aci);
+            a.push((*dj, *di, cj.dot(&aci)));
         }
     }
 }
@@ -552,10 +552,20 @@ impl ArmSystem {
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
         eigen::Pencil {
             n: self.n_dofs,
-            stiffness: eigen::entries(&self.stiffness),
-            mass: eigen::entries(&self.mass),
+            stiffness: self.stiffness.clone(),
+            mass: self.mass.clone(),
             rigid_modes: self.rigid_modes.clone(),
         }
         .lowest_modes(count)
+    }
+
+    /// K as a dense matrix (for tests and small exports).
+    pub fn dense_stiffness(&self) -> DMatrix<f64> {
+        eigen::dense(self.n_dofs, &self.stiffness)
+    }
+
+    /// M as a dense matrix.
+    pub fn dense_mass(&self) -> DMatrix<f64> {
+        eigen::dense(self.n_dofs, &self.mass)
     }
 }

@@ -418,8 +418,8 @@ impl SpatialArm {
         Ok(SpatialSystem {
             pencil: Pencil {
                 n: 6 * nodes,
-                stiffness,
-                mass,
+                stiffness: super::eigen::merged(stiffness),
+                mass: super::eigen::merged(mass),
                 rigid_modes: Vec::new(),
             },
             places,

@@ -1,8 +1,10 @@
 //! One modal analysis (lowest four cantilever modes, and the hub system modes) at 20, 200
-//! and 2000 elements; also the refill of K and M for a new design.
+//! and 2000 elements; also the refill of K and M for a new design. Eigen strategies: the
+//! lowest three cantilever modes by subspace iteration and by Lanczos at 20 … 20 000
+//! elements, in the same run.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use linkopt::analysis::{solve_modes, ModalSettings};
+use linkopt::analysis::{solve_modes, EigenMethod, ModalSettings};
 use linkopt::fem::*;
 use std::hint::black_box;
 
@@ -52,5 +54,28 @@ fn bench_modal(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_modal);
+fn bench_eigen_strategies(c: &mut Criterion) {
+    let mut group = c.benchmark_group("eigen strategies");
+    group.sample_size(10);
+    for n in [20usize, 200, 2000, 20_000] {
+        let system =
+            System::new(&Model::new(link(n), Support::Clamped, Payload::default()).unwrap())
+                .unwrap();
+        for (name, method) in [
+            ("subspace", EigenMethod::Subspace),
+            ("lanczos", EigenMethod::Lanczos),
+        ] {
+            let settings = ModalSettings {
+                method,
+                ..ModalSettings::default()
+            };
+            group.bench_with_input(BenchmarkId::new(name, n), &n, |b, _| {
+                b.iter(|| solve_modes(black_box(&system), 3, &settings).unwrap())
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_modal, bench_eigen_strategies);
 criterion_main!(benches);

@@ -29,6 +29,29 @@ use faer::{Accum, Mat, Par};
 use nalgebra::DMatrix;
 
 mod dense;
+mod lanczos;
+
+/// How a cold start (no warm-start subspace) begins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum EigenMethod {
+    /// By size: Lanczos from [`LANCZOS_MIN_DOFS`] elastic DOFs, random vectors below
+    /// (a warm start is always used as given).
+    #[default]
+    Auto,
+    /// Subspace iteration from pseudo-random vectors.
+    Subspace,
+    /// Shift-invert Lanczos for the start of the subspace iteration (see `lanczos.rs`).
+    Lanczos,
+}
+
+/// From this many elastic DOFs a cold start runs Lanczos. Measured (`benches/modal.rs`,
+/// lowest 3 cantilever modes, medians of one run): Lanczos, its pairs accepted, takes
+/// 0.65×, 0.57×, 0.58× and 0.69× the subspace iteration's time at 20, 200, 2000 and
+/// 20 000 elements (32.4 ms against 47.2 ms at 20 000), the eigenvalues agreeing to
+/// 6e-15. Below this size the subspace iteration stays the default all the same: the
+/// committed results were made with it, and switching moves optimisation paths by an
+/// iteration here and there (the optima agree to 1e-9).
+pub const LANCZOS_MIN_DOFS: usize = 1000;
 
 /// Controls of the eigen solver.
 #[derive(Clone, Copy, Debug)]
@@ -37,6 +60,8 @@ pub struct ModalSettings {
     /// below this (the eigenvalue error is of the order of its square).
     pub tolerance: f64,
     pub max_iterations: usize,
+    /// The solver of a cold start.
+    pub method: EigenMethod,
 }
 
 impl Default for ModalSettings {
@@ -44,6 +69,7 @@ impl Default for ModalSettings {
         ModalSettings {
             tolerance: 1e-11,
             max_iterations: 300,
+            method: EigenMethod::Auto,
         }
     }
 }
@@ -60,7 +86,7 @@ pub struct Modes {
     pub chain_shapes: Vec<Vec<f64>>,
     /// How many of the leading modes are rigid-body modes.
     pub rigid_body_modes: usize,
-    /// Subspace iterations used.
+    /// Subspace iterations used (Lanczos steps where Lanczos' pairs were accepted).
     pub iterations: usize,
     /// The final trial subspace (chain coordinates): a warm start for a nearby design.
     pub subspace: Vec<Vec<f64>>,
@@ -116,7 +142,30 @@ pub fn solve_modes_from(
         let found = dense::lowest_modes(system, count, &rigid, &m_rigid)?;
         return finish(system, found, &rigid);
     }
-    match subspace_iteration(system, count, settings, start, &rigid, &m_rigid) {
+    let lanczos = start.is_none()
+        && match settings.method {
+            EigenMethod::Auto => n - r >= LANCZOS_MIN_DOFS,
+            EigenMethod::Subspace => false,
+            EigenMethod::Lanczos => true,
+        };
+    // Lanczos pairs whose true residual passes the tolerance are the answer; otherwise
+    // they start the subspace iteration (see `lanczos.rs`), which starts cold should
+    // Lanczos fail.
+    let accelerated = if lanczos {
+        lanczos::lanczos(system, count, settings, &rigid, &m_rigid).ok()
+    } else {
+        None
+    };
+    if let Some((found, residual)) = &accelerated {
+        if *residual <= settings.tolerance {
+            return finish(system, found.clone(), &rigid);
+        }
+    }
+    let start = accelerated
+        .as_ref()
+        .map_or(start, |(f, _)| Some(f.subspace.as_slice()));
+    let found = subspace_iteration(system, count, settings, start, &rigid, &m_rigid);
+    match found {
         Ok(found) => finish(system, found, &rigid),
         // Where the iteration cannot settle (a spectrum of extreme spread), the dense
         // solver of a model this size is the reliable answer.
@@ -180,6 +229,7 @@ pub fn check_mode_count(count: usize, elastic_dofs: usize) -> Result<()> {
 }
 
 /// What an eigensolver hands to [`finish`].
+#[derive(Clone)]
 struct Found {
     /// Chain vectors of the wanted elastic modes (any scale).
     vectors: Vec<Vec<f64>>,

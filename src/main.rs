@@ -608,8 +608,52 @@ fn bench_problems(files: &[PathBuf]) -> Result<Vec<(String, Problem)>> {
             .unwrap_or_default();
         problems.push((name, p));
     }
+    Ok(problems)
+}
+
+/// The problems the solver comparison runs: the files given, single links and arms alike
+/// (each read and checked before anything is timed), or the shipped single-link ones.
+fn comparison_problems(
+    files: &[PathBuf],
+) -> Result<Vec<(String, linkopt::bench::compare::BenchProblem)>> {
+    use linkopt::bench::compare::BenchProblem;
+    let mut links = Vec::new();
+    let mut problems = Vec::new();
+    for f in files {
+        let text = std::fs::read_to_string(f)
+            .with_context(|| format!("{}: cannot read the problem file", f.display()))?;
+        let name = f
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let file = f.display().to_string();
+        let arm = if linkopt::spec::is_spatial_arm_file(&text) {
+            let p = linkopt::spec::SpatialArmProblem::from_toml(&text, &file)?;
+            Some((p.optimise.is_some(), BenchProblem::SpatialArm(Box::new(p))))
+        } else if linkopt::spec::is_arm_file(&text) {
+            let p = linkopt::spec::ArmProblem::from_toml(&text, &file)?;
+            Some((p.optimise.is_some(), BenchProblem::Arm(Box::new(p))))
+        } else {
+            None
+        };
+        match arm {
+            Some((true, p)) => problems.push((name, p)),
+            Some((false, _)) => eprintln!(
+                "note: {}: no [arm.optimise] or [spatial_arm.optimise] section, not benchmarked",
+                f.display()
+            ),
+            None => links.push(f.clone()),
+        }
+    }
+    if !links.is_empty() || files.is_empty() {
+        problems.extend(
+            bench_problems(&links)?
+                .into_iter()
+                .map(|(n, p)| (n, BenchProblem::Link(Box::new(p)))),
+        );
+    }
     if problems.is_empty() {
-        bail!("none of the files has an [optimise] section: nothing to benchmark");
+        bail!("none of the files has an optimisation section: nothing to benchmark");
     }
     Ok(problems)
 }
@@ -622,7 +666,7 @@ fn bench_solvers(
     solvers: &[String],
     out: &Path,
 ) -> Result<Exit> {
-    use linkopt::bench::compare::{self, SolverChoice};
+    use linkopt::bench::compare::{self, BenchProblem, SolverChoice};
     if repeat == 0 {
         bail!("argument --repeat: must be at least 1, got 0");
     }
@@ -638,13 +682,13 @@ fn bench_solvers(
     for f in files.iter().map(PathBuf::as_path).chain([Path::new("")]) {
         linkopt::result_set::check_target(out, f)?;
     }
-    let mut problems = bench_problems(&files)?;
+    let mut problems = comparison_problems(&files)?;
     if !scaling.is_empty() {
         for (name, p) in linkopt::bench::scaling_problems()? {
             for &n in &scaling {
                 let mut p = p.clone();
                 p.remesh(n)?;
-                problems.push((format!("{name}@{n}"), p));
+                problems.push((format!("{name}@{n}"), BenchProblem::Link(Box::new(p))));
             }
         }
     }
@@ -654,11 +698,7 @@ fn bench_solvers(
     );
     let mut rows = Vec::new();
     for (name, p) in &problems {
-        let reps = if p.link.n_elements() <= 100 {
-            repeat
-        } else {
-            1
-        };
+        let reps = if p.n_elements() <= 100 { repeat } else { 1 };
         let r = compare::compare_solvers(name, p, &solvers, reps, &mut |r| {
             println!(
                 "{:<44} {:>5} {:<8} {:<20} {:>9.1e} {:>5} {:>6} {:>11.3}",
@@ -706,6 +746,9 @@ fn bench(
     let json = json.map(|p| target(&p, "--json", &inputs)).transpose()?;
     // Every problem is read and checked before the first run is timed.
     let problems = bench_problems(&files)?;
+    if problems.is_empty() {
+        bail!("none of the files has an [optimise] section: nothing to benchmark");
+    }
     let scaling_problems = if scaling.is_empty() {
         Vec::new()
     } else {

@@ -1,7 +1,7 @@
 //! The solver comparison: the solver-independent KKT measure, Svanberg's cantilever against
 //! its closed form, the augmented-Lagrangian solver, and `bench --out`.
 
-use linkopt::bench::compare::{compare_solvers, SolverChoice};
+use linkopt::bench::compare::{compare_solvers, BenchProblem, SolverChoice};
 use linkopt::bench::{solve, solve_with};
 use linkopt::optim::adapters::AugmentedLagrangian;
 use linkopt::optim::{kkt_measure, ConstraintKind, Gradients, NlpProblem, Status, Values};
@@ -53,6 +53,7 @@ fn the_kkt_measure_is_zero_at_a_kkt_point_and_not_elsewhere() {
 #[test]
 fn the_measure_agrees_with_the_sqp_at_its_optimum() {
     let p = Problem::from_path(Path::new("problems/thesis-prob2-max-beam-f1.toml")).unwrap();
+    let p = BenchProblem::Link(Box::new(p));
     let rows = compare_solvers("prob2", &p, &[SolverChoice::Sqp], 1, &mut |_| {}).unwrap();
     let r = &rows[0];
     assert_eq!(r.status, "converged");
@@ -218,4 +219,42 @@ fn nlopt_solvers_say_which_feature_they_need() {
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--features nlopt"), "{err}");
+}
+
+#[test]
+fn arms_are_compared_like_links() {
+    // The rigid-flexible double link's worst-case program: linkopt's SQP and SLSQP reach
+    // the same optimum, measured by the same KKT rule; OC does not take it.
+    let p =
+        linkopt::spec::ArmProblem::from_path(Path::new("problems/rigid-flexible-double-link.toml"))
+            .unwrap();
+    let p = BenchProblem::Arm(Box::new(p));
+    assert_eq!(p.n_elements(), 20);
+    let solvers = [SolverChoice::Sqp, SolverChoice::Slsqp, SolverChoice::Oc];
+    let rows = compare_solvers("double-link", &p, &solvers, 1, &mut |_| {}).unwrap();
+    assert!(rows[0].solved && rows[1].solved, "{rows:?}");
+    assert!(rows[0].kkt_error <= 1e-8, "{}", rows[0].kkt_error);
+    assert!((rows[0].objective - rows[1].objective).abs() <= 1e-6 * rows[0].objective.abs());
+    assert_eq!(rows[2].status, "not-applicable");
+    // A spatial arm file without [spatial_arm.optimise] is no benchmark.
+    let text = std::fs::read_to_string("problems/rrr-spatial-arm.toml").unwrap();
+    let cut = text.find("[spatial_arm.optimise]").unwrap();
+    let dir = std::env::temp_dir().join(format!("linkopt-arm-bench-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("no-optimise.toml");
+    std::fs::write(&file, &text[..cut]).unwrap();
+    let out = linkopt()
+        .args(["bench", "--solvers", "sqp", "--out"])
+        .arg(dir.join("out"))
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("not benchmarked") && err.contains("nothing to benchmark"),
+        "{err}"
+    );
+    assert!(!dir.join("out").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
 }

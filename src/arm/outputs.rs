@@ -109,14 +109,12 @@ pub struct ArmDesignRun<A = Arm> {
     pub sweep: ArmRun,
 }
 
-/// Optimise `reference` for the worst case of `o` with linkopt's SQP: the result, the
-/// optimised arm, and the worst f1 (Hz) before and after.
-fn optimise_arm<A: DesignableArm>(
+/// The worst-case program of `o` for `reference` (errors name `file`).
+pub fn arm_program<A: DesignableArm>(
     reference: &A,
     o: &ArmOptimise,
     file: &str,
-) -> Result<(crate::optim::OptimisationResult, A, f64, f64)> {
-    use crate::optim::{Optimizer, Sqp, SqpSettings};
+) -> Result<ArmDesignProblem<A>> {
     let mut nlp = ArmDesignProblem::new(
         reference.clone(),
         o.configurations_rad.clone(),
@@ -136,6 +134,18 @@ fn optimise_arm<A: DesignableArm>(
             .collect();
         nlp = nlp.with_payloads(payloads).map_err(|e| e.in_file(file))?;
     }
+    Ok(nlp)
+}
+
+/// Optimise `reference` for the worst case of `o` with linkopt's SQP: the result, the
+/// optimised arm, and the worst f1 (Hz) before and after.
+fn optimise_arm<A: DesignableArm>(
+    reference: &A,
+    o: &ArmOptimise,
+    file: &str,
+) -> Result<(crate::optim::OptimisationResult, A, f64, f64)> {
+    use crate::optim::{Optimizer, Sqp, SqpSettings};
+    let mut nlp = arm_program(reference, o, file)?;
     let x0 = nlp.start_point()?;
     let n = x0.len() - 1;
     let reference_worst_f1_hz = nlp.worst_f1_hz(&vec![1.0; n])?;

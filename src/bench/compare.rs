@@ -8,12 +8,12 @@
 //! and a problem counts as solved by a solver when its point is feasible and within
 //! [`SOLVED_GAP`] of that best.
 
-use super::{median, solve_with};
+use super::median;
 use crate::error::{Error, Result};
 use crate::optim::adapters::{AugmentedLagrangian, Cobyla, OptimalityCriteria, Slsqp};
-use crate::optim::{kkt_measure, Optimizer, Sqp};
+use crate::optim::{kkt_measure, NlpProblem, OptimisationResult, Optimizer, Sqp, SqpSettings};
 use crate::plot::{Panel, Series};
-use crate::spec::Problem;
+use crate::spec::{ArmProblem, Problem, SpatialArmProblem};
 use crate::study::StudyProblem;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -30,6 +30,74 @@ pub const SMALL_SOLVER_MAX_ELEMENTS: usize = 200;
 /// iteration; at 200 variables one run was still going after 5 minutes, at 100 one takes
 /// over 30 s and ends at its evaluation limit.
 pub const COBYLA_MAX_ELEMENTS: usize = 50;
+
+/// A problem the comparison runs: a single link's `[optimise]`, or an arm's
+/// `[arm.optimise]` / `[spatial_arm.optimise]` (the worst case over its configurations).
+#[derive(Clone, Debug)]
+pub enum BenchProblem {
+    Link(Box<Problem>),
+    Arm(Box<ArmProblem>),
+    SpatialArm(Box<SpatialArmProblem>),
+}
+
+impl BenchProblem {
+    /// The design's element count.
+    pub fn n_elements(&self) -> usize {
+        match self {
+            BenchProblem::Link(p) => p.link.n_elements(),
+            BenchProblem::Arm(p) => p.arm.flexible_links().map(|l| l.n_elements()).sum(),
+            BenchProblem::SpatialArm(p) => p.arm.n_elements(),
+        }
+    }
+
+    /// linkopt's SQP settings: the file's for a link, the defaults for an arm.
+    fn sqp_settings(&self) -> SqpSettings {
+        match self {
+            BenchProblem::Link(p) => p
+                .optimise
+                .as_ref()
+                .and_then(|o| o.solver)
+                .unwrap_or_default(),
+            _ => SqpSettings::default(),
+        }
+    }
+
+    /// A fresh program and its start point.
+    pub fn program(&self) -> Result<(Box<dyn NlpProblem>, Vec<f64>)> {
+        use crate::arm::outputs::arm_program;
+        let missing = |table: &str| Error::invalid(table, "missing: nothing to optimise");
+        Ok(match self {
+            BenchProblem::Link(p) => {
+                let (spec, start) = p.design_problem()?;
+                let mut nlp = StudyProblem::new(spec)?;
+                let ratios = nlp.ratios_of(&start);
+                let x0 = nlp.start_point(&ratios)?;
+                (Box::new(nlp), x0)
+            }
+            BenchProblem::Arm(p) => {
+                let o = p.optimise.as_ref().ok_or_else(|| missing("arm.optimise"))?;
+                let mut nlp = arm_program(&p.arm, o, &p.file)?;
+                let x0 = nlp.start_point()?;
+                (Box::new(nlp), x0)
+            }
+            BenchProblem::SpatialArm(p) => {
+                let o = p
+                    .optimise
+                    .as_ref()
+                    .ok_or_else(|| missing("spatial_arm.optimise"))?;
+                let mut nlp = arm_program(&p.arm, o, &p.file)?;
+                let x0 = nlp.start_point()?;
+                (Box::new(nlp), x0)
+            }
+        })
+    }
+
+    /// One run of `optimizer` on a fresh program.
+    fn solve(&self, optimizer: &dyn Optimizer) -> Result<OptimisationResult> {
+        let (mut nlp, x0) = self.program()?;
+        optimizer.minimise(nlp.as_mut(), &x0, &mut |_| {})
+    }
+}
 
 /// The optimisers `bench --solvers` knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -118,15 +186,9 @@ impl SolverChoice {
         }
     }
 
-    fn optimizer(&self, problem: &Problem) -> Box<dyn Optimizer> {
+    fn optimizer(&self, problem: &BenchProblem) -> Box<dyn Optimizer> {
         match self {
-            SolverChoice::Sqp => Box::new(Sqp::new(
-                problem
-                    .optimise
-                    .as_ref()
-                    .and_then(|o| o.solver)
-                    .unwrap_or_default(),
-            )),
+            SolverChoice::Sqp => Box::new(Sqp::new(problem.sqp_settings())),
             SolverChoice::Slsqp => Box::new(Slsqp::default()),
             SolverChoice::Cobyla => Box::new(Cobyla::default()),
             SolverChoice::AugLag => Box::new(AugmentedLagrangian::default()),
@@ -208,7 +270,7 @@ impl SolverRow {
 /// row as it is finished.
 pub fn compare_solvers(
     name: &str,
-    problem: &Problem,
+    problem: &BenchProblem,
     solvers: &[SolverChoice],
     repeats: usize,
     progress: &mut dyn FnMut(&SolverRow),
@@ -216,7 +278,7 @@ pub fn compare_solvers(
     if repeats == 0 {
         return Err(Error::argument("--repeat", "must be at least 1, got 0"));
     }
-    let n = problem.link.n_elements();
+    let n = problem.n_elements();
     let mut rows = Vec::with_capacity(solvers.len());
     for &solver in solvers {
         if !solver.runs_at(n) {
@@ -231,7 +293,7 @@ pub fn compare_solvers(
         let mut refused = None;
         for _ in 0..repeats {
             let t = Instant::now();
-            match solve_with(problem, optimizer.as_ref()) {
+            match problem.solve(optimizer.as_ref()) {
                 Ok(r) => {
                     times.push(t.elapsed().as_secs_f64());
                     last = Some(r);
@@ -288,12 +350,11 @@ pub fn compare_solvers(
 }
 
 /// The KKT error at `x` on a fresh copy of the problem (NaN where it cannot be measured).
-fn measured_kkt_error(problem: &Problem, x: &[f64]) -> f64 {
+fn measured_kkt_error(problem: &BenchProblem, x: &[f64]) -> f64 {
     let measure = || -> Result<f64> {
-        let (spec, _) = problem.design_problem()?;
-        let mut nlp = StudyProblem::new(spec)?;
-        crate::optim::NlpProblem::accept(&mut nlp, x)?;
-        Ok(kkt_measure::measure(&mut nlp, x)?.error())
+        let (mut nlp, _) = problem.program()?;
+        nlp.accept(x)?;
+        Ok(kkt_measure::measure(nlp.as_mut(), x)?.error())
     };
     measure().unwrap_or(f64::NAN)
 }

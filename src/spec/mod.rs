@@ -35,7 +35,7 @@ mod arm;
 mod link;
 pub use arm::{AngleSweep, ArmOptimise, ArmProblem};
 mod spatial_arm;
-pub use spatial_arm::{is_spatial_arm_file, SpatialArmProblem};
+pub use spatial_arm::{is_arm_file, is_spatial_arm_file, SpatialArmProblem};
 mod optimise;
 mod simulation;
 mod supports;

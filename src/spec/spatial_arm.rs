@@ -192,6 +192,11 @@ pub fn is_spatial_arm_file(text: &str) -> bool {
     toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("spatial_arm"))
 }
 
+/// Whether a file describes a planar arm (a top-level `[arm]` table).
+pub fn is_arm_file(text: &str) -> bool {
+    toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("arm"))
+}
+
 fn vector3(field: &str, v: [f64; 3]) -> Result<[f64; 3]> {
     for (i, x) in v.iter().enumerate() {
         finite(&format!("{field}[{i}]"), *x)?;

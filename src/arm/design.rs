@@ -303,6 +303,24 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
     }
 }
 
+/// Every mode's eigenvalue with its gradient over the ratios: `gradient(λ, φ)` over the
+/// design values, times their derivatives over the ratios `chain`.
+fn chained(
+    modes: &super::ArmModes,
+    chain: &[f64],
+    gradient: impl Fn(f64, &[f64]) -> Vec<f64>,
+) -> Vec<(f64, Vec<f64>)> {
+    modes
+        .eigenvalues
+        .iter()
+        .zip(&modes.shapes)
+        .map(|(&lambda, phi)| {
+            let g = gradient(lambda, phi);
+            (lambda, g.iter().zip(chain).map(|(a, b)| a * b).collect())
+        })
+        .collect()
+}
+
 impl DesignableArm for Arm {
     /// Area ratios; a size bound r on the design value x bounds v at A(r x)/A(x).
     fn design_layout(&self, lower_ratio: f64, upper_ratio: f64) -> Result<DesignLayout> {
@@ -387,14 +405,10 @@ impl DesignableArm for Arm {
             }
         }
         let system = self.assemble(angles_rad)?;
-        let m = system.lowest_modes(count)?;
-        Ok((0..count)
-            .map(|k| {
-                let g = system.eigenvalue_gradient(self, m.eigenvalues[k], &m.shapes[k]);
-                let g = g.iter().zip(&dx_dv).map(|(a, b)| a * b).collect();
-                (m.eigenvalues[k], g)
-            })
-            .collect())
+        let modes = system.lowest_modes(count)?;
+        Ok(chained(&modes, &dx_dv, |l, phi| {
+            system.eigenvalue_gradient(self, l, phi)
+        }))
     }
 }
 
@@ -466,14 +480,10 @@ impl DesignableArm for SpatialArm {
             .flat_map(|l| l.scales.iter().copied())
             .collect();
         let system = self.assemble(angles_rad)?;
-        let m = system.lowest_modes(count)?;
-        Ok((0..count)
-            .map(|k| {
-                let g = system.eigenvalue_gradient(self, m.eigenvalues[k], &m.shapes[k]);
-                let g = g.iter().zip(&ds_dv).map(|(a, b)| a * b).collect();
-                (m.eigenvalues[k], g)
-            })
-            .collect())
+        let modes = system.lowest_modes(count)?;
+        Ok(chained(&modes, &ds_dv, |l, phi| {
+            system.eigenvalue_gradient(self, l, phi)
+        }))
     }
 }
 

@@ -109,7 +109,7 @@ struct ArmHubSpec {
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ArmPayloadSpec {
+pub(super) struct ArmPayloadSpec {
     #[serde(default)]
     mass_kg: f64,
     #[serde(default)]
@@ -319,39 +319,8 @@ impl ArmFile {
                 }
             }
         };
-        let payload = match &a.payload {
-            None => Payload::default(),
-            Some(p) => {
-                for (field, v) in [
-                    ("arm.payload.mass_kg", p.mass_kg),
-                    ("arm.payload.inertia_kg_m2", p.inertia_kg_m2),
-                ] {
-                    if finite(field, v)? < 0.0 {
-                        return Err(invalid(field, format!("must not be negative, got {v}")));
-                    }
-                }
-                Payload {
-                    mass_kg: p.mass_kg,
-                    inertia_kg_m2: p.inertia_kg_m2,
-                    offset_m: 0.0,
-                }
-            }
-        };
-        let angles_deg = match &a.angles_deg {
-            None => vec![0.0; links.len()],
-            Some(v) => {
-                if v.len() != links.len() {
-                    return Err(invalid(
-                        "arm.angles_deg",
-                        format!("has {} angles for {} links", v.len(), links.len()),
-                    ));
-                }
-                for (i, &x) in v.iter().enumerate() {
-                    finite(&format!("arm.angles_deg[{i}]"), x)?;
-                }
-                v.clone()
-            }
-        };
+        let payload = payload_of(a.payload.as_ref(), "arm")?;
+        let angles_deg = angles_of(a.angles_deg.as_ref(), "arm", links.len(), "links")?;
         let sweep = a
             .sweep
             .as_ref()
@@ -491,4 +460,46 @@ pub(super) fn optimise_of(
         lower_bound_ratio: lo,
         upper_bound_ratio: hi,
     })
+}
+
+/// A validated `[<prefix>.payload]` (none: no payload).
+pub(super) fn payload_of(p: Option<&ArmPayloadSpec>, prefix: &str) -> Result<Payload> {
+    let Some(p) = p else {
+        return Ok(Payload::default());
+    };
+    for (name, v) in [("mass_kg", p.mass_kg), ("inertia_kg_m2", p.inertia_kg_m2)] {
+        let field = format!("{prefix}.payload.{name}");
+        if finite(&field, v)? < 0.0 {
+            return Err(invalid(&field, format!("must not be negative, got {v}")));
+        }
+    }
+    Ok(Payload {
+        mass_kg: p.mass_kg,
+        inertia_kg_m2: p.inertia_kg_m2,
+        offset_m: 0.0,
+    })
+}
+
+/// A validated `<prefix>.angles_deg`: `count` finite angles, one per `what` (zeros when
+/// left out).
+pub(super) fn angles_of(
+    v: Option<&Vec<f64>>,
+    prefix: &str,
+    count: usize,
+    what: &str,
+) -> Result<Vec<f64>> {
+    let Some(v) = v else {
+        return Ok(vec![0.0; count]);
+    };
+    let field = format!("{prefix}.angles_deg");
+    if v.len() != count {
+        return Err(invalid(
+            &field,
+            format!("has {} angles for {count} {what}", v.len()),
+        ));
+    }
+    for (i, &x) in v.iter().enumerate() {
+        finite(&format!("{field}[{i}]"), x)?;
+    }
+    Ok(v.clone())
 }

@@ -39,12 +39,15 @@
 //! [spatial_arm.optimise]           # as [arm.optimise]; bounds on the linear size
 //! ```
 
-use super::arm::{configurations_of, optimise_of, sweep_of, ArmOptimiseSpec, SweepSpec};
+use super::arm::{
+    angles_of, configurations_of, optimise_of, payload_of, sweep_of, ArmOptimiseSpec,
+    ArmPayloadSpec, SweepSpec,
+};
 use super::{finite, invalid, AngleSweep, ArmOptimise};
 use crate::arm::frame3d::FrameSection;
 use crate::arm::spatial::{SpatialArm, SpatialJoint, SpatialJointKind, SpatialLink};
 use crate::error::{Error, Result};
-use crate::fem::{BeamTheory, Payload};
+use crate::fem::BeamTheory;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -60,22 +63,13 @@ struct SpatialArmFile {
 struct SpatialArmSpec {
     modes: Option<usize>,
     angles_deg: Option<Vec<f64>>,
-    payload: Option<PayloadSpec>,
+    payload: Option<ArmPayloadSpec>,
     links: Vec<LinkSpec>,
     #[serde(default)]
     joints: Vec<JointSpec>,
     sweep: Option<SweepSpec>,
     convergence: Option<ConvergenceSpec>,
     optimise: Option<ArmOptimiseSpec>,
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
-struct PayloadSpec {
-    #[serde(default)]
-    mass_kg: f64,
-    #[serde(default)]
-    inertia_kg_m2: f64,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -369,39 +363,8 @@ impl SpatialArmFile {
             .enumerate()
             .map(|(j, s)| s.joint(j, links.len()))
             .collect::<Result<Vec<_>>>()?;
-        let payload = match &a.payload {
-            None => Payload::default(),
-            Some(p) => {
-                for (field, v) in [
-                    ("spatial_arm.payload.mass_kg", p.mass_kg),
-                    ("spatial_arm.payload.inertia_kg_m2", p.inertia_kg_m2),
-                ] {
-                    if finite(field, v)? < 0.0 {
-                        return Err(invalid(field, format!("must not be negative, got {v}")));
-                    }
-                }
-                Payload {
-                    mass_kg: p.mass_kg,
-                    inertia_kg_m2: p.inertia_kg_m2,
-                    offset_m: 0.0,
-                }
-            }
-        };
-        let angles_deg = match &a.angles_deg {
-            None => vec![0.0; joints.len()],
-            Some(v) => {
-                if v.len() != joints.len() {
-                    return Err(invalid(
-                        "spatial_arm.angles_deg",
-                        format!("has {} angles for {} joints", v.len(), joints.len()),
-                    ));
-                }
-                for (i, &x) in v.iter().enumerate() {
-                    finite(&format!("spatial_arm.angles_deg[{i}]"), x)?;
-                }
-                v.clone()
-            }
-        };
+        let payload = payload_of(a.payload.as_ref(), "spatial_arm")?;
+        let angles_deg = angles_of(a.angles_deg.as_ref(), "spatial_arm", joints.len(), "joints")?;
         let sweep = a
             .sweep
             .as_ref()

@@ -126,6 +126,17 @@ pub struct ArmSystem {
     pub(crate) rigid_modes: Vec<(usize, Vec<f64>)>,
 }
 
+/// The frequencies (Hz) of `modes` in every configuration, in parallel, in input order.
+fn sweep(
+    configurations: &[Vec<f64>],
+    modes: impl Fn(&[f64]) -> Result<ArmModes> + Sync,
+) -> Result<Vec<Vec<f64>>> {
+    configurations
+        .par_iter()
+        .map(|angles| Ok(modes(angles)?.frequencies_hz()))
+        .collect()
+}
+
 /// A free hub or free joint: everything outboard of `pivot` turning rigidly about it.
 struct Mechanism {
     /// The DOF that the solves hold to ground the mechanism (the hub's, or the joint's
@@ -469,10 +480,7 @@ impl Arm {
         configurations: &[Vec<f64>],
         count: usize,
     ) -> Result<Vec<Vec<f64>>> {
-        configurations
-            .par_iter()
-            .map(|angles| Ok(self.modes(angles, count)?.frequencies_hz()))
-            .collect()
+        sweep(configurations, |angles| self.modes(angles, count))
     }
 }
 

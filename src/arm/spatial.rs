@@ -29,7 +29,6 @@ use super::ArmModes;
 use crate::error::{Error, Result};
 use crate::fem::{BeamElement, BeamTheory, EulerBernoulli, Payload};
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
-use rayon::prelude::*;
 
 /// One flexible link of a spatial arm, meshed into equal elements.
 #[derive(Clone, Debug, PartialEq)]
@@ -438,10 +437,7 @@ impl SpatialArm {
         configurations: &[Vec<f64>],
         count: usize,
     ) -> Result<Vec<Vec<f64>>> {
-        configurations
-            .par_iter()
-            .map(|angles| Ok(self.modes(angles, count)?.frequencies_hz()))
-            .collect()
+        super::sweep(configurations, |angles| self.modes(angles, count))
     }
 }
 

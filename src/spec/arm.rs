@@ -165,19 +165,12 @@ pub struct ArmProblem {
 
 impl ArmProblem {
     pub fn from_path(path: &Path) -> Result<ArmProblem> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
-            path: path.to_path_buf(),
-            cause,
-        })?;
+        let (text, file) = read_file(path)?;
         ArmProblem::from_toml(&text, &file)
     }
 
     pub fn from_toml(text: &str, file: &str) -> Result<ArmProblem> {
-        let raw: ArmFile = toml::from_str(text).map_err(|e| Error::Parse {
-            file: file.to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let raw: ArmFile = parse_toml(text, file)?;
         raw.validate(file).map_err(|e| e.in_file(file))
     }
 
@@ -502,4 +495,21 @@ pub(super) fn angles_of(
         finite(&format!("{field}[{i}]"), x)?;
     }
     Ok(v.clone())
+}
+
+/// A file's text and its name as errors give it.
+pub(super) fn read_file(path: &Path) -> Result<(String, String)> {
+    let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
+        path: path.to_path_buf(),
+        cause,
+    })?;
+    Ok((text, path.display().to_string()))
+}
+
+/// The serde mirror of a TOML file, a syntax or schema error naming `file`.
+pub(super) fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, file: &str) -> Result<T> {
+    toml::from_str(text).map_err(|e| Error::Parse {
+        file: file.to_string(),
+        message: e.to_string().trim_end().to_string(),
+    })
 }

@@ -40,13 +40,13 @@
 //! ```
 
 use super::arm::{
-    angles_of, configurations_of, optimise_of, payload_of, sweep_of, ArmOptimiseSpec,
-    ArmPayloadSpec, SweepSpec,
+    angles_of, configurations_of, optimise_of, parse_toml, payload_of, read_file, sweep_of,
+    ArmOptimiseSpec, ArmPayloadSpec, SweepSpec,
 };
 use super::{finite, invalid, AngleSweep, ArmOptimise};
 use crate::arm::frame3d::FrameSection;
 use crate::arm::spatial::{SpatialArm, SpatialJoint, SpatialJointKind, SpatialLink};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::fem::BeamTheory;
 use serde::Deserialize;
 use std::path::Path;
@@ -150,19 +150,12 @@ pub struct SpatialArmProblem {
 
 impl SpatialArmProblem {
     pub fn from_path(path: &Path) -> Result<SpatialArmProblem> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
-            path: path.to_path_buf(),
-            cause,
-        })?;
+        let (text, file) = read_file(path)?;
         SpatialArmProblem::from_toml(&text, &file)
     }
 
     pub fn from_toml(text: &str, file: &str) -> Result<SpatialArmProblem> {
-        let raw: SpatialArmFile = toml::from_str(text).map_err(|e| Error::Parse {
-            file: file.to_string(),
-            message: e.to_string().trim_end().to_string(),
-        })?;
+        let raw: SpatialArmFile = parse_toml(text, file)?;
         raw.validate(file).map_err(|e| e.in_file(file))
     }
 

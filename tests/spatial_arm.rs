@@ -451,3 +451,57 @@ fn bad_spatial_arm_files_are_refused_by_field() {
         );
     }
 }
+
+#[test]
+fn free_joints_turn_without_stiffness() {
+    let free = |link, axis| SpatialJoint {
+        link,
+        axis,
+        kind: SpatialJointKind::Sprung {
+            translational_n_per_m: 1e13,
+            drive_nm_per_rad: 0.0,
+            tilt_nm_per_rad: 1e11,
+        },
+    };
+    // A free waist about Z at the root of one link along X: pinned-free in the X-Y plane
+    // (I_z), still clamped out of it by the tilt springs (I_y).
+    let (b, h, length) = (0.03, 0.02, 1.0);
+    let s = rectangle(b, h);
+    let arm = SpatialArm {
+        links: vec![link(length, 200, s, [1.0, 0.0, 0.0])],
+        joints: vec![free(0, [0.0, 0.0, 1.0])],
+        payload: Payload::default(),
+    };
+    let f = arm.modes(&[0.3], 4).unwrap().frequencies_hz();
+    let bending = |beta: f64, i: f64| {
+        beta * beta / (2.0 * std::f64::consts::PI) * (E * i / (RHO * s.area_m2)).sqrt()
+            / (length * length)
+    };
+    let mut expected = vec![
+        bending(3.926_602_312_047_919, s.iz_m4),
+        bending(7.068_582_745_628_732, s.iz_m4),
+        bending(1.875_104_068_711_961, s.iy_m4),
+        bending(4.694_091_132_974_175, s.iy_m4),
+    ];
+    expected.sort_by(f64::total_cmp);
+    for (a, e) in f.iter().zip(&expected) {
+        assert!(rel(*a, *e) < 1e-6, "{a} vs {e}");
+    }
+    // A free elbow in the plane: the planar arm's modes with a free revolute joint.
+    let mut bent = spatial(BeamTheory::EulerBernoulli, 16);
+    bent.joints = vec![free(1, [0.0, 0.0, 1.0])];
+    let mut flat = planar(BeamTheory::EulerBernoulli, 16);
+    flat.joints = vec![ArmJoint::Revolute {
+        stiffness_nm_per_rad: 0.0,
+        mass_kg: 0.0,
+        inertia_kg_m2: 0.0,
+    }];
+    for angle in [0.0, 0.8] {
+        let expected = flat.modes(&[0.0, angle], 3).unwrap().frequencies_hz();
+        let f = bent.modes(&[angle], 6).unwrap().frequencies_hz();
+        for e in &expected {
+            let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
+            assert!(nearest < 1e-6, "at {angle}: {e} not in {f:?}");
+        }
+    }
+}

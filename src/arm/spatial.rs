@@ -22,6 +22,11 @@
 //! # Accuracy
 //! As for the planar arm, K is assembled in global coordinates, so the stiff axial and
 //! joint terms bound the lowest eigenvalues' relative rounding (measured in the tests).
+//!
+//! # Free joints
+//! A sprung joint without drive stiffness turns freely: everything outboard of it turning
+//! about its axis is a rigid-body mode, which the eigensolver holds and deflates (as for
+//! the planar arm), so only elastic modes are reported.
 
 use super::eigen::Pencil;
 use super::frame3d::{self, FrameElementData, FrameSection, Matrix12};
@@ -158,6 +163,27 @@ impl ElementPlace {
     }
 }
 
+/// A free joint (no drive stiffness): everything outboard turning about its axis through
+/// its pivot, along which K is singular.
+struct Mechanism {
+    /// The DOF the solves hold to ground it.
+    held: usize,
+    pivot: Vector3<f64>,
+    axis: Vector3<f64>,
+    /// Per radian: translations a × (p − p_j), rotations a.
+    mode: Vec<(usize, f64)>,
+}
+
+impl Mechanism {
+    fn add_node(&mut self, node: usize, at: &Vector3<f64>) {
+        let t = self.axis.cross(&(at - self.pivot));
+        for c in 0..3 {
+            self.mode.push((6 * node + c, t[c]));
+            self.mode.push((6 * node + 3 + c, self.axis[c]));
+        }
+    }
+}
+
 /// The assembled spatial arm in one configuration.
 pub struct SpatialSystem {
     pub(crate) pencil: Pencil,
@@ -261,7 +287,6 @@ impl SpatialArm {
             {
                 for (name, v) in [
                     ("translational_stiffness_n_per_m", translational_n_per_m),
-                    ("drive_stiffness_nm_per_rad", drive_nm_per_rad),
                     ("tilt_stiffness_nm_per_rad", tilt_nm_per_rad),
                 ] {
                     if !(v.is_finite() && v > 0.0) {
@@ -270,6 +295,14 @@ impl SpatialArm {
                             format!("must be positive and finite, got {v}"),
                         ));
                     }
+                }
+                if !(drive_nm_per_rad.is_finite() && drive_nm_per_rad >= 0.0) {
+                    return Err(Error::invalid(
+                        f("drive_stiffness_nm_per_rad"),
+                        format!(
+                            "must be finite and not negative (0: a free joint), got {drive_nm_per_rad}"
+                        ),
+                    ));
                 }
             }
         }
@@ -325,6 +358,9 @@ impl SpatialArm {
         // The orientation so far (joints passed), and the current node (None: the ground).
         let mut q = Matrix3::<f64>::identity();
         let mut node: Option<usize> = None;
+        // Where the current node is, and the free joints passed (see `Mechanism`).
+        let mut position = Vector3::<f64>::zeros();
+        let mut mechanisms: Vec<Mechanism> = Vec::new();
         let mut next_joint = 0;
         let dofs_of = |n: Option<usize>| -> [Option<usize>; 6] {
             std::array::from_fn(|c| n.map(|n| 6 * n + c))
@@ -341,6 +377,19 @@ impl SpatialArm {
                 {
                     let outboard = nodes;
                     nodes += 1;
+                    if drive_nm_per_rad == 0.0 {
+                        // Hold the outboard rotation most nearly along the axis.
+                        let k = axis.iamax();
+                        mechanisms.push(Mechanism {
+                            held: 6 * outboard + 3 + k,
+                            pivot: position,
+                            axis,
+                            mode: Vec::new(),
+                        });
+                    }
+                    for m in &mut mechanisms {
+                        m.add_node(outboard, &position);
+                    }
                     let rot = Matrix3::identity() * tilt_nm_per_rad
                         + axis * axis.transpose() * (drive_nm_per_rad - tilt_nm_per_rad);
                     let blocks = [Matrix3::identity() * translational_n_per_m, rot];
@@ -378,6 +427,10 @@ impl SpatialArm {
             for e in 0..link.n_elements() {
                 let end = nodes;
                 nodes += 1;
+                position += ex * link.element_length_m();
+                for m in &mut mechanisms {
+                    m.add_node(end, &position);
+                }
                 let (a, b) = (dofs_of(node), dofs_of(Some(end)));
                 let place = ElementPlace {
                     dofs: std::array::from_fn(|k| if k < 6 { a[k] } else { b[k - 6] }),
@@ -419,7 +472,16 @@ impl SpatialArm {
                 n: 6 * nodes,
                 stiffness: super::eigen::merged(stiffness),
                 mass: super::eigen::merged(mass),
-                rigid_modes: Vec::new(),
+                rigid_modes: mechanisms
+                    .into_iter()
+                    .map(|m| {
+                        let mut r = vec![0.0; 6 * nodes];
+                        for (d, v) in m.mode {
+                            r[d] = v;
+                        }
+                        (m.held, r)
+                    })
+                    .collect(),
             },
             places,
         })

@@ -31,7 +31,7 @@
 //! axis = [0.0, 1.0, 0.0]           # with every angle zero (base frame)
 //! kind = "sprung"                  # or "rigid"
 //! translational_stiffness_n_per_m = 3e12
-//! drive_stiffness_nm_per_rad = 3e10    # about the axis
+//! drive_stiffness_nm_per_rad = 3e10    # about the axis (0: a free joint)
 //! tilt_stiffness_nm_per_rad = 3e11     # about the two directions across it
 //! [spatial_arm.sweep]              # as [arm.sweep]; `joint` counts joints
 //! [spatial_arm.convergence]        # the sweep again with every link at these counts
@@ -308,7 +308,9 @@ impl JointSpec {
                     let v = v.ok_or_else(|| {
                         invalid(&f(name), "missing: a sprung joint needs all three springs")
                     })?;
-                    if finite(&f(name), v)? <= 0.0 {
+                    let v = finite(&f(name), v)?;
+                    let free_drive = name == "drive_stiffness_nm_per_rad" && v == 0.0;
+                    if v <= 0.0 && !free_drive {
                         return Err(invalid(&f(name), format!("must be positive, got {v}")));
                     }
                     *slot = v;

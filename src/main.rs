@@ -858,7 +858,7 @@ fn arm(file: &Path, out: &Path) -> Result<Exit> {
 }
 
 /// Print what an arm run found and write its files as one result set.
-fn report_arm_run<A>(
+fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
     file: &Path,
     out: &Path,
     files: &[(&str, Vec<u8>)],
@@ -867,14 +867,26 @@ fn report_arm_run<A>(
     design: Option<&linkopt::arm::outputs::ArmDesignRun<A>>,
 ) -> Result<Exit> {
     if let Some(d) = design {
+        let gain = match d.min_f1_hz {
+            Some(floor) => format!(
+                "mass {:.6} -> {:.6} kg ({:.3}x) with worst f1 {:.4} Hz (floor {floor} Hz)",
+                d.reference_mass_kg,
+                d.arm.mass_kg(),
+                d.arm.mass_kg() / d.reference_mass_kg,
+                d.worst_f1_hz
+            ),
+            None => format!(
+                "worst f1 {:.4} -> {:.4} Hz ({:.3}x)",
+                d.reference_worst_f1_hz,
+                d.worst_f1_hz,
+                d.worst_f1_hz / d.reference_worst_f1_hz
+            ),
+        };
         println!(
-            "{}: optimised {} after {} iterations: worst f1 {:.4} -> {:.4} Hz ({:.3}x)",
+            "{}: optimised {} after {} iterations: {gain}",
             file.display(),
             d.result.status.as_str(),
             d.result.effort.iterations,
-            d.reference_worst_f1_hz,
-            d.worst_f1_hz,
-            d.worst_f1_hz / d.reference_worst_f1_hz
         );
     }
     linkopt::result_set::write_result_set(out, files)?;

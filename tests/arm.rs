@@ -415,6 +415,54 @@ fn arm_design_gradients_match_central_differences() {
 }
 
 #[test]
+fn minimum_mass_designs_keep_the_frequency_floor() {
+    use linkopt::arm::design::ArmDesignProblem;
+    use linkopt::optim::{NlpProblem, Optimizer, Sqp, SqpSettings, Status};
+    let configurations = vec![vec![0.0, 0.0], vec![0.0, 1.2]];
+    let reference = coarse_arm();
+    let mut p = ArmDesignProblem::new(reference.clone(), configurations, 1.0, 0.2, 3.0)
+        .unwrap()
+        .with_frequency_floor(1.0)
+        .unwrap();
+    let x0 = p.start_point().unwrap();
+    assert_eq!(x0.len(), 16);
+    // The rows: mass over the reference mass, then 1 − √λ_k/ω_min per case and mode,
+    // against central differences at a perturbed design.
+    let x: Vec<f64> = (0..16)
+        .map(|i| 1.0 + 0.1 * ((i * 7 % 5) as f64 - 2.0) / 2.0)
+        .collect();
+    let g = p.gradients(&x).unwrap();
+    for j in 0..16 {
+        let h = 1e-4 * x[j];
+        let mut xp = x.clone();
+        xp[j] += h;
+        let plus = p.values(&xp).unwrap();
+        xp[j] -= 2.0 * h;
+        let minus = p.values(&xp).unwrap();
+        let fd = (plus.objective - minus.objective) / (2.0 * h);
+        assert!((fd - g.objective[j]).abs() <= 1e-9 * g.objective[j].abs());
+        for (i, row) in g.jacobian.iter().enumerate() {
+            let fd = (plus.constraints[i] - minus.constraints[i]) / (2.0 * h);
+            let scale = row.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+            assert!((fd - row[j]).abs() <= 1e-5 * scale, "row {i}, variable {j}");
+        }
+    }
+    // The reference's worst f1 is 1.278 Hz: a 1 Hz floor lets the links lose mass, and
+    // the optimum sits on the floor.
+    let before = p.worst_f1_hz(&x0).unwrap();
+    let result = Sqp::new(SqpSettings::default())
+        .minimise(&mut p, &x0, &mut |_| {})
+        .unwrap();
+    assert_eq!(result.status, Status::Converged);
+    let after = p.worst_f1_hz(&result.x).unwrap();
+    assert!(before > 1.27, "{before}");
+    assert!((after - 1.0).abs() < 1e-6, "{after}");
+    let mass = p.mass_kg(&result.x);
+    let reference_mass: f64 = reference.links.iter().map(|l| l.mass_kg()).sum();
+    assert!(mass < 0.8 * reference_mass, "{mass} of {reference_mass}");
+}
+
+#[test]
 fn optimising_for_the_worst_configuration_raises_it() {
     use linkopt::arm::design::ArmDesignProblem;
     use linkopt::optim::{Optimizer, Sqp, SqpSettings, Status};

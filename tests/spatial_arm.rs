@@ -505,3 +505,40 @@ fn free_joints_turn_without_stiffness() {
         }
     }
 }
+
+#[test]
+fn the_lightest_rrr_arm_keeps_100_hz() {
+    use linkopt::arm::outputs::{frequencies_csv, optimise_spatial, spatial_design_csv};
+    let p = linkopt::spec::SpatialArmProblem::from_path(std::path::Path::new(
+        "problems/rrr-spatial-arm-min-mass.toml",
+    ))
+    .unwrap();
+    let design = optimise_spatial(&p).unwrap().unwrap();
+    assert_eq!(design.result.status, linkopt::optim::Status::Converged);
+    let dir = std::path::Path::new("results/arm/rrr-spatial-arm-min-mass");
+    let saved = std::fs::read_to_string(dir.join("design.csv")).unwrap();
+    assert_eq!(
+        String::from_utf8(spatial_design_csv(&design).unwrap()).unwrap(),
+        saved
+    );
+    let saved = std::fs::read_to_string(dir.join("optimised_frequencies.csv")).unwrap();
+    assert_eq!(
+        String::from_utf8(frequencies_csv(&design.sweep).unwrap()).unwrap(),
+        saved
+    );
+    // On the floor at the straight arm, above it over the whole turn of the elbow, at
+    // about half the paper's mass (7.21 of 13.92 kg).
+    assert!(
+        (design.worst_f1_hz - 100.0).abs() < 1e-6,
+        "{}",
+        design.worst_f1_hz
+    );
+    let lowest = design
+        .sweep
+        .frequencies_hz
+        .iter()
+        .map(|f| f[0])
+        .fold(f64::INFINITY, f64::min);
+    assert!(lowest > 100.0 - 1e-6, "{lowest}");
+    assert!(design.arm.mass_kg() < 0.55 * p.arm.mass_kg());
+}

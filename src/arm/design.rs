@@ -1,6 +1,7 @@
 //! Optimising the links of an arm together: maximise the lowest first frequency over a set
 //! of configurations (and payloads: every configuration with every payload is a case) at
-//! the arm's mass, for planar arms ([`Arm`]) and spatial ones ([`SpatialArm`]) alike
+//! the arm's mass, or find the lightest arm whose first frequency stays above a floor in
+//! every case, for planar arms ([`Arm`]) and spatial ones ([`SpatialArm`]) alike
 //! through [`DesignableArm`].
 //!
 //! Variables are ratios v_e of every element of every link to the reference arm's, in
@@ -62,6 +63,10 @@ pub struct ArmDesignProblem<A: DesignableArm = Arm> {
     lower: Vec<f64>,
     upper: Vec<f64>,
     scale: f64,
+    /// With a floor ω_min (rad/s), the problem is the lightest arm whose lowest two
+    /// frequencies stay above it in every case, instead of the highest worst f1 at the
+    /// mass budget.
+    frequency_floor: Option<f64>,
     /// The last analysed area ratios and, per configuration, λ₁ and λ₂ with their
     /// gradients over the area ratios.
     analysed: Option<(Vec<f64>, Vec<ModePair>)>,
@@ -106,10 +111,33 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             lower: layout.lower,
             upper: layout.upper,
             scale: 1.0,
+            frequency_floor: None,
             analysed: None,
         };
         problem.set_scale()?;
         Ok(problem)
+    }
+
+    /// The lightest arm whose f1 (and f2) stay at or above `f1_min_hz` in every case:
+    /// minimise Σ m_e v_e subject to 1 − √λ_k(c)/ω_min ≤ 0 (k = 1, 2), from the reference
+    /// design. The mass budget no longer applies.
+    pub fn with_frequency_floor(mut self, f1_min_hz: f64) -> Result<Self> {
+        if !(f1_min_hz.is_finite() && f1_min_hz > 0.0) {
+            return Err(Error::invalid(
+                "arm.optimise.min_f1_hz",
+                format!("must be positive and finite, got {f1_min_hz}"),
+            ));
+        }
+        self.frequency_floor = Some(2.0 * std::f64::consts::PI * f1_min_hz);
+        Ok(self)
+    }
+
+    /// The design's mass at ratios v, kg.
+    pub fn mass_kg(&self, v: &[f64]) -> f64 {
+        v.iter()
+            .zip(&self.element_mass_per_ratio)
+            .map(|(a, b)| a * b)
+            .sum()
     }
 
     /// The same problem over every configuration with each of `payloads`.
@@ -146,7 +174,8 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             .collect()
     }
 
-    fn n_design(&self) -> usize {
+    /// The number of design ratios (the variables but β).
+    pub fn n_design(&self) -> usize {
         self.element_mass_per_ratio.len()
     }
 
@@ -188,6 +217,12 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
     /// A feasible start: the reference design (v = 1, the mass at factor 1) scaled to the
     /// budget, then β at its tightest.
     pub fn start_point(&mut self) -> Result<Vec<f64>> {
+        if self.frequency_floor.is_some() {
+            // The reference design, within the bounds.
+            return Ok((0..self.n_design())
+                .map(|e| 1.0_f64.clamp(self.lower[e], self.upper[e]))
+                .collect());
+        }
         let mut v: Vec<f64> = (0..self.n_design())
             .map(|e| self.mass_factor.clamp(self.lower[e], self.upper[e]))
             .collect();
@@ -219,19 +254,24 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
 
 impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
     fn dimension(&self) -> usize {
-        self.n_design() + 1
+        self.n_design() + usize::from(self.frequency_floor.is_none())
     }
 
     fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
         let mut lo = self.lower.clone();
         let mut hi = self.upper.clone();
-        lo.push(0.0);
-        hi.push(1e3);
+        if self.frequency_floor.is_none() {
+            lo.push(0.0);
+            hi.push(1e3);
+        }
         (lo, hi)
     }
 
     fn constraint_kinds(&self) -> Vec<ConstraintKind> {
-        let mut k = vec![ConstraintKind::Equality];
+        let mut k = Vec::new();
+        if self.frequency_floor.is_none() {
+            k.push(ConstraintKind::Equality);
+        }
         k.extend(std::iter::repeat_n(
             ConstraintKind::Inequality,
             2 * self.configurations.len() * self.payloads.len(),
@@ -241,20 +281,37 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
 
     fn linear_variables(&self) -> Vec<bool> {
         let mut v = vec![false; self.n_design()];
-        v.push(true);
+        if self.frequency_floor.is_none() {
+            v.push(true);
+        }
         v
     }
 
     fn sqrt_variables(&self) -> Vec<bool> {
         let mut v = vec![true; self.n_design()];
-        v.push(false);
+        if self.frequency_floor.is_none() {
+            v.push(false);
+        }
         v
     }
 
-    /// Minimise −β; the mass row, then β − √λ_k(c)/s ≤ 0 (scaled ω; f = ω/2π).
+    /// Minimise −β; the mass row, then β − √λ_k(c)/s ≤ 0 (scaled ω; f = ω/2π). With a
+    /// frequency floor: minimise the mass over the reference mass subject to
+    /// 1 − √λ_k(c)/ω_min ≤ 0.
     fn values(&mut self, x: &[f64]) -> Result<Values> {
         let n = self.n_design();
         self.analyse(&x[..n])?;
+        if let Some(floor) = self.frequency_floor {
+            let (_, modes) = self.analysed.as_ref().expect("analysed");
+            let constraints = modes
+                .iter()
+                .flat_map(|m| m.iter().map(|(l, _)| 1.0 - l.max(0.0).sqrt() / floor))
+                .collect();
+            return Ok(Values {
+                objective: self.mass_kg(&x[..n]) / self.reference_mass,
+                constraints,
+            });
+        }
         let mass: f64 = x[..n]
             .iter()
             .zip(&self.element_mass_per_ratio)
@@ -277,6 +334,27 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
     fn gradients(&mut self, x: &[f64]) -> Result<Gradients> {
         let n = self.n_design();
         self.analyse(&x[..n])?;
+        if let Some(floor) = self.frequency_floor {
+            let (_, modes) = self.analysed.as_ref().expect("analysed");
+            let jacobian = modes
+                .iter()
+                .flat_map(|m| {
+                    // ∂(1 − √λ/ω_min)/∂v = −∂λ/∂v / (2 √λ ω_min).
+                    m.iter().map(|(l, g)| {
+                        let d = 0.5 / (l.sqrt() * floor);
+                        g.iter().map(|v| -v * d).collect()
+                    })
+                })
+                .collect();
+            return Ok(Gradients {
+                objective: self
+                    .element_mass_per_ratio
+                    .iter()
+                    .map(|m| m / self.reference_mass)
+                    .collect(),
+                jacobian,
+            });
+        }
         let mut mass_row: Vec<f64> = self
             .element_mass_per_ratio
             .iter()

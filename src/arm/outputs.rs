@@ -105,6 +105,10 @@ pub struct ArmDesignRun<A = Arm> {
     /// The lowest f1 over the optimised configurations, reference and optimised arm, Hz.
     pub reference_worst_f1_hz: f64,
     pub worst_f1_hz: f64,
+    /// The reference arm's mass (of the links the design sizes), kg.
+    pub reference_mass_kg: f64,
+    /// The frequency floor of a minimum-mass design, Hz.
+    pub min_f1_hz: Option<f64>,
     /// The optimised arm over the file's configurations (as `frequencies.csv`).
     pub sweep: ArmRun,
 }
@@ -134,6 +138,9 @@ pub fn arm_program<A: DesignableArm>(
             .collect();
         nlp = nlp.with_payloads(payloads).map_err(|e| e.in_file(file))?;
     }
+    if let Some(f) = o.min_f1_hz {
+        nlp = nlp.with_frequency_floor(f).map_err(|e| e.in_file(file))?;
+    }
     Ok(nlp)
 }
 
@@ -147,7 +154,7 @@ fn optimise_arm<A: DesignableArm>(
     use crate::optim::{Optimizer, Sqp, SqpSettings};
     let mut nlp = arm_program(reference, o, file)?;
     let x0 = nlp.start_point()?;
-    let n = x0.len() - 1;
+    let n = nlp.n_design();
     let reference_worst_f1_hz = nlp.worst_f1_hz(&vec![1.0; n])?;
     let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {})?;
     let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
@@ -169,6 +176,8 @@ pub fn optimise(problem: &ArmProblem) -> Result<Option<ArmDesignRun>> {
     let sweep = run(&optimised)?;
     Ok(Some(ArmDesignRun {
         result,
+        reference_mass_kg: problem.arm.mass_kg(),
+        min_f1_hz: o.min_f1_hz,
         arm,
         reference_worst_f1_hz,
         worst_f1_hz,
@@ -186,6 +195,8 @@ pub fn optimise_spatial(problem: &SpatialArmProblem) -> Result<Option<ArmDesignR
     let sweep = run_spatial(problem, &arm)?;
     Ok(Some(ArmDesignRun {
         result,
+        reference_mass_kg: problem.arm.mass_kg(),
+        min_f1_hz: o.min_f1_hz,
         arm,
         reference_worst_f1_hz,
         worst_f1_hz,
@@ -366,6 +377,11 @@ struct DesignSummary {
     kkt_error: f64,
     max_violation: f64,
     wall_time_s: f64,
+    /// "max-worst-f1" (at the mass budget) or "min-mass" (above `min_f1_hz`).
+    objective: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    min_f1_hz: Option<f64>,
+    reference_mass_kg: f64,
     mass_kg: f64,
     /// The lowest f1 over `[arm.optimise]`'s configurations: reference arm, optimised arm.
     reference_worst_f1_hz: f64,
@@ -407,6 +423,13 @@ pub fn summary_json<A: DesignableArm>(
             kkt_error: d.result.kkt.error(),
             max_violation: d.result.max_violation,
             wall_time_s: d.result.effort.wall_time_s,
+            objective: if d.min_f1_hz.is_some() {
+                "min-mass"
+            } else {
+                "max-worst-f1"
+            },
+            min_f1_hz: d.min_f1_hz,
+            reference_mass_kg: d.reference_mass_kg,
             mass_kg: d.arm.mass_kg(),
             reference_worst_f1_hz: d.reference_worst_f1_hz,
             worst_f1_hz: d.worst_f1_hz,

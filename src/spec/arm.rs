@@ -27,6 +27,7 @@
 //! mass_kg = 0.5                  # optional: the joint's mass and rotary inertia
 //! inertia_kg_m2 = 1.0e-4
 //! [arm.optimise]                 # the links for the worst case (optional)
+//! objective = "max-worst-f1"     # at mass_factor x the mass; or "min-mass" with min_f1_hz
 //! configurations_deg = [[0.0, 0.0], [0.0, 90.0]]
 //! payloads_kg = [0.0, 5.0]       # each with every configuration (default: [arm.payload])
 //! [arm.sweep]                    # frequencies against one joint angle
@@ -70,6 +71,9 @@ struct ArmSpec {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ArmOptimiseSpec {
+    /// "max-worst-f1" (the default) or "min-mass" (with `min_f1_hz`).
+    objective: Option<ArmObjectiveKind>,
+    min_f1_hz: Option<f64>,
     configurations_deg: Vec<Vec<f64>>,
     /// Payload masses, kg, each analysed in every configuration (the arm's own payload
     /// by default).
@@ -79,6 +83,13 @@ pub(super) struct ArmOptimiseSpec {
     upper_bound_ratio: Option<f64>,
 }
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum ArmObjectiveKind {
+    MaxWorstF1,
+    MinMass,
+}
+
 /// The validated `[arm.optimise]`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmOptimise {
@@ -86,6 +97,9 @@ pub struct ArmOptimise {
     pub configurations_rad: Vec<Vec<f64>>,
     /// Payload masses (kg) of the cases; empty: the arm's own payload.
     pub payloads_kg: Vec<f64>,
+    /// The frequency floor (Hz) of a minimum-mass design; None: the highest worst f1 at
+    /// `mass_factor` times the file's mass.
+    pub min_f1_hz: Option<f64>,
     pub mass_factor: f64,
     pub lower_bound_ratio: f64,
     pub upper_bound_ratio: f64,
@@ -446,9 +460,39 @@ pub(super) fn optimise_of(
             "must list at least one payload (leave it out for the arm's own)",
         ));
     }
+    let objective = o.objective.unwrap_or(ArmObjectiveKind::MaxWorstF1);
+    let min_f1_hz = match (objective, o.min_f1_hz) {
+        (ArmObjectiveKind::MaxWorstF1, None) => None,
+        (ArmObjectiveKind::MaxWorstF1, Some(_)) => {
+            return Err(invalid(
+                &format!("{prefix}.optimise.min_f1_hz"),
+                "belongs to objective = \"min-mass\"",
+            ))
+        }
+        (ArmObjectiveKind::MinMass, None) => {
+            return Err(invalid(
+                &format!("{prefix}.optimise.min_f1_hz"),
+                "missing: objective = \"min-mass\" needs the frequency floor",
+            ))
+        }
+        (ArmObjectiveKind::MinMass, Some(f)) => {
+            let field = format!("{prefix}.optimise.min_f1_hz");
+            if finite(&field, f)? <= 0.0 {
+                return Err(invalid(&field, format!("must be positive, got {f}")));
+            }
+            if o.mass_factor.is_some() {
+                return Err(invalid(
+                    &format!("{prefix}.optimise.mass_factor"),
+                    "belongs to objective = \"max-worst-f1\" (a minimum-mass design has no budget)",
+                ));
+            }
+            Some(f)
+        }
+    };
     Ok(ArmOptimise {
         configurations_rad,
         payloads_kg,
+        min_f1_hz,
         mass_factor,
         lower_bound_ratio: lo,
         upper_bound_ratio: hi,

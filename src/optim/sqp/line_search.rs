@@ -78,7 +78,13 @@ pub(super) fn search(
     // The full step first; where the merit function rejects it, the step with its
     // second-order correction (see `correction`), before any backtracking.
     let full: Vec<f64> = point.x.iter().zip(d).map(|(x, di)| x + di).collect();
-    let sufficient = |phi: f64| phi <= phi0 + s.armijo * slope;
+    // Where the predicted decrease is below the merit function's rounding, its values
+    // cannot tell a better point from a worse one: the step counts as sufficient unless
+    // it raises the merit beyond that rounding (backtracking there only shortens steps
+    // that the KKT test still needs).
+    let rounding = 1e-14 * (1.0 + phi0.abs());
+    let sufficient =
+        |phi: f64| phi <= phi0 + s.armijo * slope || (-slope <= rounding && phi <= phi0 + rounding);
     let mut direct: Option<(Vec<f64>, Values)> = None;
     let phi_full = merit.cost(&full).map_err(argmin_error)?;
     if sufficient(phi_full) {

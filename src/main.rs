@@ -99,9 +99,12 @@ enum Command {
         shard: Option<String>,
     },
     /// The natural frequencies of a planar arm (an arm file: [arm] with [[arm.links]] and
-    /// [[arm.joints]]) in its configuration or over its [arm.sweep], and with
-    /// [arm.optimise] its links optimised for the worst configuration: frequencies.csv,
-    /// frequencies.svg, summary.json (design.csv, optimised_frequencies.csv).
+    /// [[arm.joints]]) or a spatial one ([spatial_arm]) in its configuration or over its
+    /// sweep, and with an optimise section its links optimised for the worst configuration
+    /// (the highest worst f1 at a mass budget, or the least mass above an f1 floor):
+    /// frequencies.csv, frequencies.svg, summary.json (design.csv,
+    /// optimised_frequencies.csv; convergence.csv, convergence.svg for a spatial arm's
+    /// [spatial_arm.convergence]).
     Arm {
         /// Arm file (TOML).
         file: PathBuf,
@@ -162,7 +165,8 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
         /// Compare these optimisers (sqp, slsqp, cobyla, auglag, oc) and write bench.csv,
-        /// bench.md and bench.svg into --out.
+        /// bench.md and bench.svg into --out; the files may also be arm files with an
+        /// [arm.optimise] or [spatial_arm.optimise] section.
         #[arg(long, value_delimiter = ',')]
         solvers: Vec<String>,
         /// Directory of the solver comparison (default solvers: all five).

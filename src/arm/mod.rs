@@ -126,6 +126,23 @@ pub struct ArmSystem {
     pub(crate) rigid_modes: Vec<(usize, Vec<f64>)>,
 }
 
+/// A configuration of `count` finite joint angles (one per `what`).
+fn check_configuration(angles_rad: &[f64], count: usize, what: &str) -> Result<()> {
+    if angles_rad.len() != count {
+        return Err(Error::invalid(
+            "configuration",
+            format!("{} joint angles for {count} {what}", angles_rad.len()),
+        ));
+    }
+    if let Some(a) = angles_rad.iter().find(|a| !a.is_finite()) {
+        return Err(Error::invalid(
+            "configuration",
+            format!("angle {a} is not finite"),
+        ));
+    }
+    Ok(())
+}
+
 /// The frequencies (Hz) of `modes` in every configuration, in parallel, in input order.
 fn sweep(
     configurations: &[Vec<f64>],
@@ -240,22 +257,7 @@ impl Arm {
     /// link 0's to the X axis).
     pub fn assemble(&self, angles_rad: &[f64]) -> Result<ArmSystem> {
         self.validate()?;
-        if angles_rad.len() != self.links.len() {
-            return Err(Error::invalid(
-                "configuration",
-                format!(
-                    "{} joint angles for {} links",
-                    angles_rad.len(),
-                    self.links.len()
-                ),
-            ));
-        }
-        if let Some(a) = angles_rad.iter().find(|a| !a.is_finite()) {
-            return Err(Error::invalid(
-                "configuration",
-                format!("angle {a} is not finite"),
-            ));
-        }
+        check_configuration(angles_rad, self.links.len(), "links")?;
         // DOF numbering, node by node: the hub angle first (if any); a link's root node is
         // the previous link's tip node (translations shared), with its own rotation after a
         // revolute joint. A rigid link adds no DOFs: its nodes move with its root.

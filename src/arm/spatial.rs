@@ -335,22 +335,7 @@ impl SpatialArm {
     /// Assemble K and M with the joint angles `angles_rad` (one per joint, in order).
     pub fn assemble(&self, angles_rad: &[f64]) -> Result<SpatialSystem> {
         self.validate()?;
-        if angles_rad.len() != self.joints.len() {
-            return Err(Error::invalid(
-                "configuration",
-                format!(
-                    "{} joint angles for {} joints",
-                    angles_rad.len(),
-                    self.joints.len()
-                ),
-            ));
-        }
-        if let Some(a) = angles_rad.iter().find(|a| !a.is_finite()) {
-            return Err(Error::invalid(
-                "configuration",
-                format!("angle {a} is not finite"),
-            ));
-        }
+        super::check_configuration(angles_rad, self.joints.len(), "joints")?;
         let mut nodes = 0usize;
         let mut stiffness: Vec<(usize, usize, f64)> = Vec::new();
         let mut mass: Vec<(usize, usize, f64)> = Vec::new();

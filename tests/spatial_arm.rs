@@ -176,6 +176,8 @@ fn rrr(n: usize, theory: BeamTheory) -> SpatialArm {
             translational_n_per_m: 3e9 * scale,
             drive_nm_per_rad: 3e6 * scale,
             tilt_nm_per_rad: 3e7 * scale,
+            mass_kg: 0.0,
+            inertia_kg_m2: 0.0,
         },
     };
     let mut first = link(0.6, n, rectangle(0.04, 0.07), [1.0, 0.0, 0.0]);
@@ -250,6 +252,8 @@ fn joint_springs_run_from_a_hinge_to_a_weld() {
             translational_n_per_m: 1e14,
             drive_nm_per_rad: k,
             tilt_nm_per_rad: 1e12,
+            mass_kg: 0.0,
+            inertia_kg_m2: 0.0,
         })
         .modes(&angles, 4)
         .unwrap()
@@ -461,6 +465,8 @@ fn free_joints_turn_without_stiffness() {
             translational_n_per_m: 1e13,
             drive_nm_per_rad: 0.0,
             tilt_nm_per_rad: 1e11,
+            mass_kg: 0.0,
+            inertia_kg_m2: 0.0,
         },
     };
     // A free waist about Z at the root of one link along X: pinned-free in the X-Y plane
@@ -541,4 +547,73 @@ fn the_lightest_rrr_arm_keeps_100_hz() {
         .fold(f64::INFINITY, f64::min);
     assert!(lowest > 100.0 - 1e-6, "{lowest}");
     assert!(design.arm.mass_kg() < 0.55 * p.arm.mass_kg());
+}
+
+#[test]
+fn joint_masses_and_a_hub_match_the_planar_models() {
+    let sprung = |link, drive: f64, mass_kg: f64, inertia_kg_m2: f64| SpatialJoint {
+        link,
+        axis: [0.0, 0.0, 1.0],
+        kind: SpatialJointKind::Sprung {
+            translational_n_per_m: 1e13,
+            drive_nm_per_rad: drive,
+            tilt_nm_per_rad: 1e11,
+            mass_kg,
+            inertia_kg_m2,
+        },
+    };
+    // An elbow spring with the joint's mass and inertia: the planar arm's revolute joint.
+    let mut bent = spatial(BeamTheory::EulerBernoulli, 16);
+    bent.joints = vec![sprung(1, 300.0, 0.4, 2e-3)];
+    let mut flat = planar(BeamTheory::EulerBernoulli, 16);
+    flat.joints = vec![ArmJoint::Revolute {
+        stiffness_nm_per_rad: 300.0,
+        mass_kg: 0.4,
+        inertia_kg_m2: 2e-3,
+    }];
+    let expected = flat.modes(&[0.0, 0.6], 3).unwrap().frequencies_hz();
+    let f = bent.modes(&[0.6], 6).unwrap().frequencies_hz();
+    for e in &expected {
+        let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
+        assert!(nearest < 1e-6, "{e} not in {f:?}");
+    }
+    // A free waist with inertia is a hub: the link's system frequencies in its plane.
+    let thesis = thesis_link(100);
+    let p = thesis.element_properties(0);
+    let d = 0.01_f64;
+    let circle = FrameSection {
+        area_m2: p.section.area_m2,
+        iy_m4: p.section.inertia_m4,
+        iz_m4: p.section.inertia_m4,
+        torsion_m4: std::f64::consts::PI * d.powi(4) / 32.0,
+    };
+    let mut l = link(0.75, 100, circle, [1.0, 0.0, 0.0]);
+    l.youngs_modulus_pa = p.youngs_modulus_pa;
+    l.density_kg_m3 = p.density_kg_m3;
+    let arm = SpatialArm {
+        links: vec![l],
+        joints: vec![sprung(0, 0.0, 0.0, 0.003)],
+        payload: Payload::default(),
+    };
+    let f = arm.modes(&[0.0], 6).unwrap().frequencies_hz();
+    let hub = Hub {
+        inertia_kg_m2: 0.003,
+        radius_m: 0.0,
+    };
+    let system = System::new(
+        &Model::new(
+            thesis,
+            Support::Hub { hub, joint: None },
+            Payload::default(),
+        )
+        .unwrap(),
+    )
+    .unwrap();
+    let expected = linkopt::analysis::solve_modes(&system, 2, &Default::default())
+        .unwrap()
+        .elastic_frequencies_hz();
+    for e in &expected {
+        let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
+        assert!(nearest < 1e-6, "{e} not in {f:?}");
+    }
 }

@@ -107,6 +107,11 @@ pub enum SpatialJointKind {
         translational_n_per_m: f64,
         drive_nm_per_rad: f64,
         tilt_nm_per_rad: f64,
+        /// The joint's own mass (kg, on the outboard node's translations) and rotary
+        /// inertia (kg·m², on its rotations: the housing turning with the outboard link).
+        /// A free joint with inertia at the base is a hub.
+        mass_kg: f64,
+        inertia_kg_m2: f64,
     },
 }
 
@@ -283,8 +288,18 @@ impl SpatialArm {
                 translational_n_per_m,
                 drive_nm_per_rad,
                 tilt_nm_per_rad,
+                mass_kg,
+                inertia_kg_m2,
             } = joint.kind
             {
+                for (name, v) in [("mass_kg", mass_kg), ("inertia_kg_m2", inertia_kg_m2)] {
+                    if !(v.is_finite() && v >= 0.0) {
+                        return Err(Error::invalid(
+                            f(name),
+                            format!("must be finite and not negative, got {v}"),
+                        ));
+                    }
+                }
                 for (name, v) in [
                     ("translational_stiffness_n_per_m", translational_n_per_m),
                     ("tilt_stiffness_nm_per_rad", tilt_nm_per_rad),
@@ -358,10 +373,18 @@ impl SpatialArm {
                     translational_n_per_m,
                     drive_nm_per_rad,
                     tilt_nm_per_rad,
+                    mass_kg,
+                    inertia_kg_m2,
                 } = joint.kind
                 {
                     let outboard = nodes;
                     nodes += 1;
+                    for c in 0..6 {
+                        let value = if c < 3 { mass_kg } else { inertia_kg_m2 };
+                        if value > 0.0 {
+                            mass.push((6 * outboard + c, 6 * outboard + c, value));
+                        }
+                    }
                     if drive_nm_per_rad == 0.0 {
                         // Hold the outboard rotation most nearly along the axis.
                         let k = axis.iamax();

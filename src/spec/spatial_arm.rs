@@ -33,6 +33,8 @@
 //! translational_stiffness_n_per_m = 3e12
 //! drive_stiffness_nm_per_rad = 3e10    # about the axis (0: a free joint)
 //! tilt_stiffness_nm_per_rad = 3e11     # about the two directions across it
+//! mass_kg = 2.0                    # optional: the joint's mass and rotary inertia (a
+//! inertia_kg_m2 = 0.01             #  free joint with inertia at the base is a hub)
 //! [spatial_arm.sweep]              # as [arm.sweep]; `joint` counts joints
 //! [spatial_arm.convergence]        # the sweep again with every link at these counts
 //! elements = [1, 2, 3, 6]
@@ -125,6 +127,9 @@ struct JointSpec {
     translational_stiffness_n_per_m: Option<f64>,
     drive_stiffness_nm_per_rad: Option<f64>,
     tilt_stiffness_nm_per_rad: Option<f64>,
+    /// The joint's mass (kg) and rotary inertia (kg·m²), sprung joints only.
+    mass_kg: Option<f64>,
+    inertia_kg_m2: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -300,6 +305,12 @@ impl JointSpec {
                 if let Some((name, _)) = springs.iter().find(|(_, v)| v.is_some()) {
                     return Err(invalid(&f(name), "a rigid joint has no springs"));
                 }
+                if self.mass_kg.is_some() || self.inertia_kg_m2.is_some() {
+                    return Err(invalid(
+                        &f("mass_kg"),
+                        "joint masses belong to sprung joints (a weld's mass is the links')",
+                    ));
+                }
                 SpatialJointKind::Rigid
             }
             JointKind::Sprung => {
@@ -315,10 +326,23 @@ impl JointSpec {
                     }
                     *slot = v;
                 }
+                let mut lumped = [0.0; 2];
+                for (slot, (name, v)) in lumped.iter_mut().zip([
+                    ("mass_kg", self.mass_kg),
+                    ("inertia_kg_m2", self.inertia_kg_m2),
+                ]) {
+                    let v = finite(&f(name), v.unwrap_or(0.0))?;
+                    if v < 0.0 {
+                        return Err(invalid(&f(name), format!("must not be negative, got {v}")));
+                    }
+                    *slot = v;
+                }
                 SpatialJointKind::Sprung {
                     translational_n_per_m: k[0],
                     drive_nm_per_rad: k[1],
                     tilt_nm_per_rad: k[2],
+                    mass_kg: lumped[0],
+                    inertia_kg_m2: lumped[1],
                 }
             }
         };

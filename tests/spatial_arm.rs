@@ -52,12 +52,14 @@ fn welded(link: usize, axis: [f64; 3]) -> SpatialJoint {
 fn a_cantilever_bends_in_both_planes_and_twists_as_in_closed_form() {
     let (b, h, length) = (0.03, 0.02, 1.0);
     let s = rectangle(b, h);
+    // 400 elements: the linear torsion element's error is (kh)²/24 = 6.4e-7 there.
     let arm = SpatialArm {
-        links: vec![link(length, 200, s, [1.0, 0.0, 0.0])],
+        links: vec![link(length, 400, s, [1.0, 0.0, 0.0])],
         joints: vec![],
         payload: Payload::default(),
     };
-    let f = arm.modes(&[], 6).unwrap().frequencies_hz();
+    // Bending along y and z up to the fifth root, then torsion at 774 Hz, 8th.
+    let f = arm.modes(&[], 8).unwrap().frequencies_hz();
     let bending = |beta: f64, i: f64| {
         beta * beta / (2.0 * std::f64::consts::PI) * (E * i / (RHO * s.area_m2)).sqrt()
             / (length * length)
@@ -70,10 +72,13 @@ fn a_cantilever_bends_in_both_planes_and_twists_as_in_closed_form() {
         bending(4.694_091_132_974_175, s.iy_m4),
         bending(7.854_757_438_237_613, s.iz_m4),
         bending(7.854_757_438_237_613, s.iy_m4),
+        bending(10.995_540_734_875_467, s.iz_m4),
+        bending(10.995_540_734_875_467, s.iy_m4),
     ];
     let torsion = 1.0 / (4.0 * length) * (G * s.torsion_m4 / (RHO * (s.iy_m4 + s.iz_m4))).sqrt();
     expected.push(torsion);
     expected.sort_by(f64::total_cmp);
+    assert!(expected.iter().position(|&e| e == torsion) == Some(7));
     for (a, e) in f.iter().zip(&expected) {
         // Bending converges as h⁴, the linear torsion element as h².
         assert!(rel(*a, *e) < 2e-6, "{a} vs {e}");

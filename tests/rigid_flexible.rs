@@ -83,7 +83,10 @@ fn a_free_elbow_leaves_two_rigid_body_modes_out_of_the_elastic_ones() {
         let m = nalgebra::Cholesky::new(system.dense_mass()).unwrap();
         let li = m
             .l()
-            .solve_lower_triangular(&nalgebra::DMatrix::identity(system.n_dofs, system.n_dofs))
+            .solve_lower_triangular(&nalgebra::DMatrix::identity(
+                system.n_dofs(),
+                system.n_dofs(),
+            ))
             .unwrap();
         let a = &li * system.dense_stiffness() * li.transpose();
         let mut all: Vec<f64> = nalgebra::SymmetricEigen::new((&a + a.transpose()) * 0.5)

@@ -21,6 +21,33 @@ pub(crate) struct Pencil {
 }
 
 impl Pencil {
+    /// The pencil of assembled entries (duplicates summed, see [`merged`]) and rigid
+    /// modes given sparsely: for each, the DOF the solves hold and its (DOF, value)
+    /// entries.
+    pub fn new(
+        n: usize,
+        stiffness: Vec<(usize, usize, f64)>,
+        mass: Vec<(usize, usize, f64)>,
+        rigid_modes: Vec<(usize, Vec<(usize, f64)>)>,
+    ) -> Pencil {
+        let rigid_modes = rigid_modes
+            .into_iter()
+            .map(|(held, entries)| {
+                let mut r = vec![0.0; n];
+                for (d, v) in entries {
+                    r[d] = v;
+                }
+                (held, r)
+            })
+            .collect();
+        Pencil {
+            n,
+            stiffness: merged(stiffness),
+            mass: merged(mass),
+            rigid_modes,
+        }
+    }
+
     /// The lowest `count` modes: subspace iteration on K⁻¹M with one sparse Cholesky
     /// factorisation of K (faer), Rayleigh-Ritz in the trial space, for all but the
     /// smallest models, which the dense inverse form solves directly.

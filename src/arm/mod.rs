@@ -115,15 +115,10 @@ impl ElementMap {
 
 /// The assembled arm in one configuration.
 pub struct ArmSystem {
-    pub n_dofs: usize,
-    /// K and M as entries (row, column, value), column by column, one per position.
-    pub(crate) stiffness: Vec<(usize, usize, f64)>,
-    pub(crate) mass: Vec<(usize, usize, f64)>,
+    /// K, M and the rigid-body modes (a free hub's, a free joint's).
+    pub(crate) pencil: eigen::Pencil,
     /// Every element's DOF map, links in order.
     pub(crate) maps: Vec<ElementMap>,
-    /// The rigid-body modes (a free hub's, a free joint's): the DOF each one's solves
-    /// hold, and the mode over all DOFs.
-    pub(crate) rigid_modes: Vec<(usize, Vec<f64>)>,
 }
 
 /// A configuration of `count` finite joint angles (one per `what`).
@@ -451,22 +446,10 @@ impl Arm {
                 }
             }
         }
-        let rigid_modes = mechanisms
-            .into_iter()
-            .map(|m| {
-                let mut r = vec![0.0; n];
-                for (d, v) in m.mode {
-                    r[d] = v;
-                }
-                (m.held, r)
-            })
-            .collect();
+        let modes = mechanisms.into_iter().map(|m| (m.held, m.mode)).collect();
         Ok(ArmSystem {
-            n_dofs: n,
-            stiffness: eigen::merged(stiffness),
-            mass: eigen::merged(mass),
+            pencil: eigen::Pencil::new(n, stiffness, mass, modes),
             maps,
-            rigid_modes,
         })
     }
 
@@ -558,24 +541,22 @@ fn scatter(a: &mut Vec<(usize, usize, f64)>, map: &ElementMap, ae: &Matrix6<f64>
 }
 
 impl ArmSystem {
+    pub fn n_dofs(&self) -> usize {
+        self.pencil.n
+    }
+
     /// The lowest `count` modes (see [`eigen::Pencil::lowest_modes`]).
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
-        eigen::Pencil {
-            n: self.n_dofs,
-            stiffness: self.stiffness.clone(),
-            mass: self.mass.clone(),
-            rigid_modes: self.rigid_modes.clone(),
-        }
-        .lowest_modes(count)
+        self.pencil.lowest_modes(count)
     }
 
     /// K as a dense matrix (for tests and small exports).
     pub fn dense_stiffness(&self) -> DMatrix<f64> {
-        eigen::dense(self.n_dofs, &self.stiffness)
+        eigen::dense(self.pencil.n, &self.pencil.stiffness)
     }
 
     /// M as a dense matrix.
     pub fn dense_mass(&self) -> DMatrix<f64> {
-        eigen::dense(self.n_dofs, &self.mass)
+        eigen::dense(self.pencil.n, &self.pencil.mass)
     }
 }

@@ -476,21 +476,12 @@ impl SpatialArm {
             }
         }
         Ok(SpatialSystem {
-            pencil: Pencil {
-                n: 6 * nodes,
-                stiffness: super::eigen::merged(stiffness),
-                mass: super::eigen::merged(mass),
-                rigid_modes: mechanisms
-                    .into_iter()
-                    .map(|m| {
-                        let mut r = vec![0.0; 6 * nodes];
-                        for (d, v) in m.mode {
-                            r[d] = v;
-                        }
-                        (m.held, r)
-                    })
-                    .collect(),
-            },
+            pencil: Pencil::new(
+                6 * nodes,
+                stiffness,
+                mass,
+                mechanisms.into_iter().map(|m| (m.held, m.mode)).collect(),
+            ),
             places,
         })
     }

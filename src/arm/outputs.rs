@@ -144,13 +144,14 @@ pub fn arm_program<A: DesignableArm>(
     Ok(nlp)
 }
 
-/// Optimise `reference` for the worst case of `o` with linkopt's SQP: the result, the
-/// optimised arm, and the worst f1 (Hz) before and after.
+/// Optimise `reference` for `o` with linkopt's SQP; `sweep` analyses the optimised arm
+/// over the file's configurations.
 fn optimise_arm<A: DesignableArm>(
     reference: &A,
     o: &ArmOptimise,
     file: &str,
-) -> Result<(crate::optim::OptimisationResult, A, f64, f64)> {
+    sweep: impl FnOnce(&A) -> Result<ArmRun>,
+) -> Result<ArmDesignRun<A>> {
     use crate::optim::{Optimizer, Sqp, SqpSettings};
     let mut nlp = arm_program(reference, o, file)?;
     let x0 = nlp.start_point()?;
@@ -159,7 +160,15 @@ fn optimise_arm<A: DesignableArm>(
     let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {})?;
     let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
     let arm = nlp.arm_at(&result.x[..n])?;
-    Ok((result, arm, reference_worst_f1_hz, worst_f1_hz))
+    Ok(ArmDesignRun {
+        result,
+        reference_mass_kg: reference.mass_kg(),
+        min_f1_hz: o.min_f1_hz,
+        sweep: sweep(&arm)?,
+        arm,
+        reference_worst_f1_hz,
+        worst_f1_hz,
+    })
 }
 
 /// Run `[arm.optimise]`, if the file has one, with linkopt's SQP.
@@ -167,22 +176,13 @@ pub fn optimise(problem: &ArmProblem) -> Result<Option<ArmDesignRun>> {
     let Some(o) = &problem.optimise else {
         return Ok(None);
     };
-    let (result, arm, reference_worst_f1_hz, worst_f1_hz) =
-        optimise_arm(&problem.arm, o, &problem.file)?;
-    let optimised = ArmProblem {
-        arm: arm.clone(),
-        ..problem.clone()
+    let sweep = |arm: &Arm| {
+        run(&ArmProblem {
+            arm: arm.clone(),
+            ..problem.clone()
+        })
     };
-    let sweep = run(&optimised)?;
-    Ok(Some(ArmDesignRun {
-        result,
-        reference_mass_kg: problem.arm.mass_kg(),
-        min_f1_hz: o.min_f1_hz,
-        arm,
-        reference_worst_f1_hz,
-        worst_f1_hz,
-        sweep,
-    }))
+    optimise_arm(&problem.arm, o, &problem.file, sweep).map(Some)
 }
 
 /// Run `[spatial_arm.optimise]`, if the file has one, with linkopt's SQP.
@@ -190,18 +190,8 @@ pub fn optimise_spatial(problem: &SpatialArmProblem) -> Result<Option<ArmDesignR
     let Some(o) = &problem.optimise else {
         return Ok(None);
     };
-    let (result, arm, reference_worst_f1_hz, worst_f1_hz) =
-        optimise_arm(&problem.arm, o, &problem.file)?;
-    let sweep = run_spatial(problem, &arm)?;
-    Ok(Some(ArmDesignRun {
-        result,
-        reference_mass_kg: problem.arm.mass_kg(),
-        min_f1_hz: o.min_f1_hz,
-        arm,
-        reference_worst_f1_hz,
-        worst_f1_hz,
-        sweep,
-    }))
+    let sweep = |arm: &SpatialArm| run_spatial(problem, arm);
+    optimise_arm(&problem.arm, o, &problem.file, sweep).map(Some)
 }
 
 /// `design.csv`: link, element, x_start_m, x_end_m, design_m of the optimised arm.

@@ -831,9 +831,7 @@ fn bench(
 }
 
 fn arm(file: &Path, out: &Path) -> Result<Exit> {
-    use linkopt::arm::outputs::{
-        design_csv, frequencies_csv, frequencies_svg, optimise, run, summary_json,
-    };
+    use linkopt::arm::outputs::{arm_files, design_csv, optimise, run};
     linkopt::result_set::check_target(out, file)?;
     let text = std::fs::read_to_string(file)
         .with_context(|| format!("{}: cannot read the arm file", file.display()))?;
@@ -845,19 +843,7 @@ fn arm(file: &Path, out: &Path) -> Result<Exit> {
     let result = run(&problem)?;
     let elapsed = start.elapsed().as_secs_f64();
     let design = optimise(&problem)?;
-    let view = problem.view();
-    let mut files = vec![
-        ("frequencies.csv", frequencies_csv(&result)?),
-        ("frequencies.svg", frequencies_svg(&view, &result)?),
-        (
-            "summary.json",
-            summary_json(&view, &result, design.as_ref()).into_bytes(),
-        ),
-    ];
-    if let Some(d) = &design {
-        files.push(("design.csv", design_csv(d)?));
-        files.push(("optimised_frequencies.csv", frequencies_csv(&d.sweep)?));
-    }
+    let files = arm_files(&problem.view(), &result, design.as_ref(), design_csv)?;
     report_arm_run(file, out, &files, &result, elapsed, design.as_ref())
 }
 
@@ -907,8 +893,8 @@ fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
 
 fn spatial_arm(file: &Path, text: &str, out: &Path) -> Result<Exit> {
     use linkopt::arm::outputs::{
-        convergence, convergence_csv, convergence_svg, frequencies_csv, frequencies_svg,
-        optimise_spatial, run_spatial, spatial_design_csv, summary_json,
+        arm_files, convergence, convergence_csv, convergence_svg, optimise_spatial, run_spatial,
+        spatial_design_csv,
     };
     let problem = linkopt::spec::SpatialArmProblem::from_toml(text, &file.display().to_string())?;
     let start = std::time::Instant::now();
@@ -917,21 +903,10 @@ fn spatial_arm(file: &Path, text: &str, out: &Path) -> Result<Exit> {
     let study = convergence(&problem)?;
     let design = optimise_spatial(&problem)?;
     let view = problem.view();
-    let mut files = vec![
-        ("frequencies.csv", frequencies_csv(&result)?),
-        ("frequencies.svg", frequencies_svg(&view, &result)?),
-        (
-            "summary.json",
-            summary_json(&view, &result, design.as_ref()).into_bytes(),
-        ),
-    ];
+    let mut files = arm_files(&view, &result, design.as_ref(), spatial_design_csv)?;
     if !study.is_empty() {
         files.push(("convergence.csv", convergence_csv(&study)?));
         files.push(("convergence.svg", convergence_svg(&view, &study)?));
-    }
-    if let Some(d) = &design {
-        files.push(("design.csv", spatial_design_csv(d)?));
-        files.push(("optimised_frequencies.csv", frequencies_csv(&d.sweep)?));
     }
     report_arm_run(file, out, &files, &result, elapsed, design.as_ref())
 }

@@ -245,6 +245,26 @@ pub fn spatial_design_csv(design: &ArmDesignRun<SpatialArm>) -> Result<Vec<u8>> 
     w.into_inner().map_err(csv_error)
 }
 
+/// The files every arm run writes: `frequencies.csv`, `frequencies.svg`, `summary.json`,
+/// and with a design `design.csv` (by `design_csv`) and `optimised_frequencies.csv`.
+pub fn arm_files<A: DesignableArm>(
+    view: &FileView,
+    run: &ArmRun,
+    design: Option<&ArmDesignRun<A>>,
+    design_csv: impl Fn(&ArmDesignRun<A>) -> Result<Vec<u8>>,
+) -> Result<Vec<(&'static str, Vec<u8>)>> {
+    let mut files = vec![
+        ("frequencies.csv", frequencies_csv(run)?),
+        ("frequencies.svg", frequencies_svg(view, run)?),
+        ("summary.json", summary_json(view, run, design).into_bytes()),
+    ];
+    if let Some(d) = design {
+        files.push(("design.csv", design_csv(d)?));
+        files.push(("optimised_frequencies.csv", frequencies_csv(&d.sweep)?));
+    }
+    Ok(files)
+}
+
 /// `frequencies.csv`: angle_1_deg … angle_n_deg, f1_hz … fm_hz per configuration.
 pub fn frequencies_csv(run: &ArmRun) -> Result<Vec<u8>> {
     frequency_table(&[(None, run)])

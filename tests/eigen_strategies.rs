@@ -123,7 +123,7 @@ fn both_solvers_reach_the_closed_form_cantilever_at_20000_elements() {
 #[test]
 fn a_payload_a_million_times_the_links_mass_falls_back_to_the_iteration() {
     // Lanczos' pairs keep parts of the dominant payload mode there (their true residual is
-    // 1e-1); the subspace iteration started from them gives the characteristic
+    // 0.045 at 300 elements); the subspace iteration started from them gives the characteristic
     // equation's roots.
     use linkopt::analysis::analytic::LinkParameters;
     let link = thesis_link(300);

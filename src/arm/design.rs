@@ -577,7 +577,7 @@ impl ArmSystem {
                 k += link.n_elements();
                 continue;
             }
-            let element = super::bending_element(link).expect("validated when assembled");
+            let element = link.element().expect("validated when assembled");
             for e in 0..link.n_elements() {
                 let p = link.element_properties(e);
                 let (dk, dm) = super::frame_derivatives(element.as_ref(), &p);

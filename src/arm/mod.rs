@@ -35,7 +35,7 @@ pub mod outputs;
 pub mod spatial;
 
 use crate::error::{Error, Result};
-use crate::fem::{BeamElement, BeamTheory, EulerBernoulli, Hub, Link, Payload};
+use crate::fem::{BeamElement, Hub, Link, Payload};
 use nalgebra::{DMatrix, Matrix6};
 use rayon::prelude::*;
 
@@ -157,25 +157,6 @@ struct Mechanism {
     pivot: [f64; 2],
     /// The mode's entries: X by −(y − y_p), Y by (x − x_p), every rotation by 1, per radian.
     mode: Vec<(usize, f64)>,
-}
-
-/// The bending element of a link's beam theory.
-pub(crate) fn bending_element(link: &Link) -> Result<Box<dyn BeamElement>> {
-    Ok(match link.theory {
-        // A rigid link's elements only lend their consistent mass.
-        BeamTheory::EulerBernoulli | BeamTheory::Rigid => Box::new(EulerBernoulli),
-        BeamTheory::Timoshenko { shear_coefficient } => {
-            Box::new(crate::fem::timoshenko::Timoshenko {
-                shear_modulus_pa: link.material.shear_modulus_pa.ok_or_else(|| {
-                    Error::invalid(
-                        "link.material.shear_modulus_pa",
-                        "missing: the Timoshenko element needs the shear modulus",
-                    )
-                })?,
-                shear_coefficient,
-            })
-        }
-    })
 }
 
 impl Arm {
@@ -404,7 +385,7 @@ impl Arm {
         let mut mass: Vec<(usize, usize, f64)> = Vec::new();
         let mut e_global = 0;
         for link in &self.links {
-            let element = bending_element(link)?;
+            let element = link.element()?;
             for e in 0..link.n_elements() {
                 let p = link.element_properties(e);
                 let (ke, me) = frame_matrices(element.as_ref(), &p);

@@ -84,6 +84,26 @@ impl Link {
         self.theory == BeamTheory::Rigid
     }
 
+    /// The element of the link's beam theory (a rigid link's elements only lend their
+    /// consistent mass: the Euler-Bernoulli element's).
+    pub fn element(&self) -> Result<std::sync::Arc<dyn super::BeamElement>> {
+        use super::timoshenko::Timoshenko;
+        Ok(match self.theory {
+            BeamTheory::EulerBernoulli | BeamTheory::Rigid => {
+                std::sync::Arc::new(super::EulerBernoulli)
+            }
+            BeamTheory::Timoshenko { shear_coefficient } => std::sync::Arc::new(Timoshenko {
+                shear_modulus_pa: self.material.shear_modulus_pa.ok_or_else(|| {
+                    Error::invalid(
+                        "link.material.shear_modulus_pa",
+                        "missing: the Timoshenko element needs the shear modulus",
+                    )
+                })?,
+                shear_coefficient,
+            }),
+        })
+    }
+
     /// A uniform link of `n` equal elements, all with design value `x`.
     pub fn uniform(
         length_m: f64,

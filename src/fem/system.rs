@@ -30,12 +30,11 @@
 //! form) and `M_c = Tᵀ M T` is applied as an operator, where `q = T c` is the recursive
 //! kinematics of the chain.
 
-use super::element::{BeamElement, ElementProperties, EulerBernoulli};
-use super::link::{BeamTheory, DesignVariable, Link};
+use super::element::{BeamElement, ElementProperties};
+use super::link::{DesignVariable, Link};
 use super::model::{Model, Payload, Rotor, Support};
 use super::pattern::{CscPattern, NOT_STORED};
 use super::supports::TipSupports;
-use super::timoshenko::Timoshenko;
 use crate::error::{Error, Result};
 use nalgebra::Vector4;
 use std::sync::Arc;
@@ -335,52 +334,43 @@ impl System {
             .map(|l| m_pattern.block_slots(&l.dofs))
             .collect();
 
-        let mut system =
-            System {
-                n_dofs,
-                rotor_dof,
-                hub_dof,
-                first_node_dof,
-                hub_radius_m: radius,
-                tip_dofs: (tip_w, tip_t),
-                element: match link.theory {
-                    BeamTheory::Rigid => return Err(Error::invalid(
-                        "link.beam",
-                        "a rigid link belongs to an arm ([[arm.links]]); a single link must deform",
-                    )),
-                    BeamTheory::EulerBernoulli => Arc::new(EulerBernoulli),
-                    BeamTheory::Timoshenko { shear_coefficient } => Arc::new(Timoshenko {
-                        shear_modulus_pa: link.material.shear_modulus_pa.ok_or_else(|| {
-                            Error::invalid(
-                                "link.material.shear_modulus_pa",
-                                "missing: the Timoshenko element needs the shear modulus",
-                            )
-                        })?,
-                        shear_coefficient,
-                    }),
-                },
-                props: Vec::new(),
-                derivative: DesignVariable::Primary,
-                flexibilities: Vec::new(),
-                link: link.clone(),
-                stiffness_maps,
-                mass_maps,
-                lumped_masses,
-                springs,
-                joint_stiffness,
-                rigid_modes,
-                rigid_chain_dofs,
-                k_values: vec![0.0; k_pattern.nnz()],
-                k_pattern,
-                k_element_slots,
-                k_spring_slots,
-                m_values: vec![0.0; m_pattern.nnz()],
-                m_pattern,
-                m_element_slots,
-                m_lumped_slots,
-                tip_supports: None,
-                tip_held: (tip_kt.is_infinite(), tip_kr.is_infinite()),
-            };
+        let mut system = System {
+            n_dofs,
+            rotor_dof,
+            hub_dof,
+            first_node_dof,
+            hub_radius_m: radius,
+            tip_dofs: (tip_w, tip_t),
+            element: if link.is_rigid() {
+                return Err(Error::invalid(
+                    "link.beam",
+                    "a rigid link belongs to an arm ([[arm.links]]); a single link must deform",
+                ));
+            } else {
+                link.element()?
+            },
+            props: Vec::new(),
+            derivative: DesignVariable::Primary,
+            flexibilities: Vec::new(),
+            link: link.clone(),
+            stiffness_maps,
+            mass_maps,
+            lumped_masses,
+            springs,
+            joint_stiffness,
+            rigid_modes,
+            rigid_chain_dofs,
+            k_values: vec![0.0; k_pattern.nnz()],
+            k_pattern,
+            k_element_slots,
+            k_spring_slots,
+            m_values: vec![0.0; m_pattern.nnz()],
+            m_pattern,
+            m_element_slots,
+            m_lumped_slots,
+            tip_supports: None,
+            tip_held: (tip_kt.is_infinite(), tip_kr.is_infinite()),
+        };
         system.tip_supports = TipSupports::new(&system, tip_kt, tip_kr, &rigid_before);
         system.set_design(&link.design)?;
         Ok(system)

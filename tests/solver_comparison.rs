@@ -185,7 +185,7 @@ fn bench_refuses_unknown_solvers_and_solvers_without_out() {
         .args([
             "bench",
             "--solvers",
-            "sqp,ipopt",
+            "sqp,snopt",
             "--out",
             "/tmp/never-written",
         ])
@@ -193,7 +193,7 @@ fn bench_refuses_unknown_solvers_and_solvers_without_out() {
         .unwrap();
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--solvers") && err.contains("ipopt"), "{err}");
+    assert!(err.contains("--solvers") && err.contains("snopt"), "{err}");
     assert!(!Path::new("/tmp/never-written").exists());
     let out = linkopt()
         .args(["bench", "--solvers", "sqp"])
@@ -219,6 +219,26 @@ fn nlopt_solvers_say_which_feature_they_need() {
     assert_eq!(out.status.code(), Some(1));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("--features nlopt"), "{err}");
+}
+
+#[test]
+#[cfg(not(feature = "ipopt"))]
+fn ipopt_says_which_feature_and_library_it_needs() {
+    let out = linkopt()
+        .args([
+            "bench",
+            "--solvers",
+            "ipopt",
+            "--out",
+            "/tmp/never-written-ipopt",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--features ipopt"), "{err}");
+    assert!(err.contains("coinor-libipopt-dev"), "{err}");
+    assert!(!Path::new("/tmp/never-written-ipopt").exists());
 }
 
 #[test]

@@ -114,7 +114,15 @@ pub enum SolverChoice {
     NloptSlsqp,
     NloptMma,
     NloptCcsaq,
+    /// IPOPT with a limited-memory Hessian (built with the `ipopt` feature).
+    Ipopt,
 }
+
+/// What the `nlopt` feature's build needs.
+const NLOPT_BUILD: &str = "cmake builds the NLopt library";
+/// What the `ipopt` feature's build needs.
+const IPOPT_BUILD: &str = "it links the system's IPOPT: apt-get install coinor-libipopt-dev \
+                           libclang-dev, and on Debian set IPOPT_NO_PKG_CONFIG=1";
 
 impl SolverChoice {
     pub const ALL: [SolverChoice; 5] = [
@@ -123,13 +131,6 @@ impl SolverChoice {
         SolverChoice::Cobyla,
         SolverChoice::AugLag,
         SolverChoice::Oc,
-    ];
-
-    /// The solvers that need the `nlopt` feature.
-    pub const NLOPT: [SolverChoice; 3] = [
-        SolverChoice::NloptSlsqp,
-        SolverChoice::NloptMma,
-        SolverChoice::NloptCcsaq,
     ];
 
     pub fn name(&self) -> &'static str {
@@ -142,20 +143,29 @@ impl SolverChoice {
             SolverChoice::NloptSlsqp => "nlopt-slsqp",
             SolverChoice::NloptMma => "nlopt-mma",
             SolverChoice::NloptCcsaq => "nlopt-ccsaq",
+            SolverChoice::Ipopt => "ipopt",
         }
     }
 
+    /// The solvers behind a cargo feature, with the feature and what its build needs.
+    pub const OPTIONAL: [(SolverChoice, &'static str, &'static str); 4] = [
+        (SolverChoice::NloptSlsqp, "nlopt", NLOPT_BUILD),
+        (SolverChoice::NloptMma, "nlopt", NLOPT_BUILD),
+        (SolverChoice::NloptCcsaq, "nlopt", NLOPT_BUILD),
+        (SolverChoice::Ipopt, "ipopt", IPOPT_BUILD),
+    ];
+
     /// The choice named `name` (as on the command line).
     pub fn parse(name: &str) -> Result<SolverChoice> {
-        if let Some(s) = Self::NLOPT.into_iter().find(|s| s.name() == name) {
-            if cfg!(feature = "nlopt") {
+        if let Some((s, feature, build)) = Self::OPTIONAL.into_iter().find(|s| s.0.name() == name) {
+            if s.built() {
                 return Ok(s);
             }
             return Err(Error::argument(
                 "--solvers",
                 format!(
-                    "'{name}' needs the nlopt feature: cargo build --release --features nlopt \
-                     (cmake builds the NLopt library)"
+                    "'{name}' needs the {feature} feature: cargo build --release --features \
+                     {feature} ({build})"
                 ),
             ));
         }
@@ -165,7 +175,7 @@ impl SolverChoice {
             .ok_or_else(|| {
                 let known: Vec<&str> = Self::ALL
                     .iter()
-                    .chain(&Self::NLOPT)
+                    .chain(Self::OPTIONAL.iter().map(|s| &s.0))
                     .map(|s| s.name())
                     .collect();
                 Error::argument(
@@ -175,6 +185,17 @@ impl SolverChoice {
             })
     }
 
+    /// Whether this build has the solver.
+    pub fn built(&self) -> bool {
+        match self {
+            SolverChoice::NloptSlsqp | SolverChoice::NloptMma | SolverChoice::NloptCcsaq => {
+                cfg!(feature = "nlopt")
+            }
+            SolverChoice::Ipopt => cfg!(feature = "ipopt"),
+            _ => true,
+        }
+    }
+
     /// Whether the solver is run on a problem of `n` elements.
     fn runs_at(&self, n: usize) -> bool {
         match self {
@@ -182,6 +203,8 @@ impl SolverChoice {
             SolverChoice::Cobyla => n <= COBYLA_MAX_ELEMENTS,
             // MMA and CCSAQ are O(n) per iteration; NLopt's SLSQP is dense like the crate's.
             SolverChoice::NloptMma | SolverChoice::NloptCcsaq => true,
+            // The dense Jacobian and limited-memory Hessian are O(n m) per iteration.
+            SolverChoice::Ipopt => true,
             _ => n <= SMALL_SOLVER_MAX_ELEMENTS,
         }
     }
@@ -202,6 +225,12 @@ impl SolverChoice {
             #[cfg(not(feature = "nlopt"))]
             SolverChoice::NloptSlsqp | SolverChoice::NloptMma | SolverChoice::NloptCcsaq => {
                 unreachable!("refused by SolverChoice::parse without the nlopt feature")
+            }
+            #[cfg(feature = "ipopt")]
+            SolverChoice::Ipopt => Box::new(crate::optim::adapters::ipopt::IpoptSolver::default()),
+            #[cfg(not(feature = "ipopt"))]
+            SolverChoice::Ipopt => {
+                unreachable!("refused by SolverChoice::parse without the ipopt feature")
             }
         }
     }

@@ -5,6 +5,8 @@
 
 pub mod auglag;
 pub mod cobyla;
+#[cfg(feature = "ipopt")]
+pub mod ipopt;
 #[cfg(feature = "nlopt")]
 pub mod nlopt;
 pub mod oc;

@@ -35,16 +35,19 @@ where
     }
 }
 
-fn both_models() -> [SqpSettings; 2] {
+/// Both curvature models, each with both ways of backtracking (the default for each
+/// model and the other one).
+fn both_models() -> [SqpSettings; 4] {
+    let with = |hessian, backtracking| SqpSettings {
+        hessian,
+        backtracking,
+        ..SqpSettings::default()
+    };
     [
-        SqpSettings {
-            hessian: HessianKind::DenseBfgs,
-            ..SqpSettings::default()
-        },
-        SqpSettings {
-            hessian: HessianKind::Diagonal,
-            ..SqpSettings::default()
-        },
+        with(HessianKind::DenseBfgs, Backtracking::Auto),
+        with(HessianKind::DenseBfgs, Backtracking::Interpolating),
+        with(HessianKind::Diagonal, Backtracking::Auto),
+        with(HessianKind::Diagonal, Backtracking::Halving),
     ]
 }
 

@@ -187,13 +187,12 @@ impl SolverChoice {
 
     /// Whether this build has the solver.
     pub fn built(&self) -> bool {
-        match self {
-            SolverChoice::NloptSlsqp | SolverChoice::NloptMma | SolverChoice::NloptCcsaq => {
-                cfg!(feature = "nlopt")
-            }
-            SolverChoice::Ipopt => cfg!(feature = "ipopt"),
-            _ => true,
-        }
+        let feature = Self::OPTIONAL.iter().find(|o| o.0 == *self).map(|o| o.1);
+        let compiled = [
+            ("nlopt", cfg!(feature = "nlopt")),
+            ("ipopt", cfg!(feature = "ipopt")),
+        ];
+        feature.is_none_or(|f| compiled.iter().any(|&(name, on)| name == f && on))
     }
 
     /// Whether the solver is run on a problem of `n` elements.

@@ -207,7 +207,11 @@ impl Link {
         let name = self.section.design_name();
         let min = self.section.min_design();
         for (e, &x) in design.iter().enumerate() {
-            require_positive(&format!("link.section.{name}[{e}]"), x)?;
+            // The field name is formatted only for a value that fails (this runs on every
+            // evaluation; formatting 2000 names cost a tenth of a 2000-element one).
+            if !(x.is_finite() && x > 0.0) {
+                require_positive(&format!("link.section.{name}[{e}]"), x)?;
+            }
             if x <= min {
                 return Err(Error::invalid(
                     format!("link.section.{name}[{e}]"),

@@ -22,6 +22,7 @@ mod settings;
 pub mod sqp;
 
 pub use hessian::HessianKind;
+pub use settings::Backtracking;
 pub use sqp::{Sqp, SqpSettings};
 
 use crate::error::Result;

@@ -4,6 +4,22 @@ use super::hessian::HessianKind;
 use crate::error::{Error, Result};
 use serde::Deserialize;
 
+/// How the SQP's line search shortens a rejected step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backtracking {
+    /// Interpolating where the curvature model is diagonal (large problems, whose full
+    /// steps are poorly scaled and often cut by more than half), halving where it is
+    /// dense BFGS.
+    #[default]
+    Auto,
+    /// Halve α until the Armijo condition holds (argmin's backtracking line search).
+    Halving,
+    /// Safeguarded quadratic interpolation of the merit function: each trial cuts α to
+    /// between a tenth and a half of the last.
+    Interpolating,
+}
+
 /// Controls of the SQP solver; every field has a default.
 #[derive(Clone, Copy, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -34,6 +50,8 @@ pub struct SqpSettings {
     /// Try the step with a second-order correction before backtracking where the merit
     /// function rejects the full step (see `optim::correction`).
     pub second_order_correction: bool,
+    /// How the line search shortens a rejected step.
+    pub backtracking: Backtracking,
     /// Learn the curvature in the square roots of the variables the problem names (the
     /// area ratios: diameter-like variables), see `NlpProblem::sqrt_variables`.
     pub sqrt_curvature: bool,
@@ -53,6 +71,7 @@ impl Default for SqpSettings {
             elastic_penalty: 1e2,
             move_limit: 0.5,
             second_order_correction: true,
+            backtracking: Backtracking::Auto,
             sqrt_curvature: true,
         }
     }

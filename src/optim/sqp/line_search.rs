@@ -6,6 +6,7 @@ use super::SqpSettings;
 use crate::error::{Error, Result};
 use crate::optim::correction::second_order_correction;
 use crate::optim::merit::{violation, Merit, Scaling};
+use crate::optim::settings::Backtracking;
 use crate::optim::{ConstraintKind, Effort, NlpProblem, Values};
 use argmin::core::{CostFunction, Executor, State, TerminationReason, TerminationStatus};
 use argmin::solver::linesearch::condition::ArmijoCondition;
@@ -33,13 +34,8 @@ pub(super) struct Search<'a> {
     pub lower: &'a [f64],
     pub upper: &'a [f64],
     pub settings: &'a SqpSettings,
-}
-
-/// How a step was accepted: directly (the full step or its second-order correction), or
-/// by argmin's backtracking line search.
-enum LineSearchOutcome<'a, R> {
-    Direct(Merit<'a>),
-    Searched(R),
+    /// Whether the QP's curvature model is dense BFGS (else diagonal).
+    pub dense_curvature: bool,
 }
 
 /// Search along the step: `None` where the line search itself failed, else whether a
@@ -62,6 +58,7 @@ pub(super) fn search(
         lower,
         upper,
         settings: s,
+        dense_curvature,
     } = *input;
     let d_norm2: f64 = d.iter().map(|v| v * v).sum();
     let merit = Merit {
@@ -120,43 +117,16 @@ pub(super) fn search(
             }
         }
     }
-    let slope_vector: Vec<f64> = d.iter().map(|v| v * slope / d_norm2).collect();
-    let mut search =
-        BacktrackingLineSearch::new(ArmijoCondition::new(s.armijo).map_err(argmin_error)?)
-            .rho(0.5)
-            .map_err(argmin_error)?;
-    use argmin::solver::linesearch::LineSearch;
-    search.search_direction(d.to_vec());
-    // The full step was evaluated (and rejected) above: backtracking starts at its first
-    // reduction instead of evaluating it again.
-    search.initial_step_length(0.5).map_err(argmin_error)?;
-    let x_start = point.x.clone();
-    let outcome = if let Some(found) = direct {
-        *merit.last.borrow_mut() = Some(found);
-        Ok(LineSearchOutcome::Direct(merit))
-    } else {
-        Executor::new(merit, search)
-            .configure(|state| {
-                state
-                    .param(x_start)
-                    .gradient(slope_vector)
-                    .cost(phi0)
-                    .max_iters(s.max_backtracks)
-            })
-            .run()
-            .map(LineSearchOutcome::Searched)
-    };
-    let (merit, accepted) = match outcome {
-        Ok(LineSearchOutcome::Direct(merit)) => (Some(merit), true),
-        Ok(LineSearchOutcome::Searched(res)) => {
-            let accepted = matches!(
-                res.state().get_termination_status(),
-                TerminationStatus::Terminated(TerminationReason::SolverConverged)
-            );
-            let merit = res.problem.problem.expect("problem returned by argmin");
+    let (merit, accepted) = match direct {
+        Some(found) => {
+            *merit.last.borrow_mut() = Some(found);
+            (Some(merit), true)
+        }
+        None if interpolates(s.backtracking, dense_curvature) => {
+            let accepted = interpolating_backtracking(&merit, point, d, phi0, phi_full, slope, s)?;
             (Some(merit), accepted)
         }
-        Err(_) => (None, false),
+        None => halving_backtracking(merit, point, d, slope, phi0, d_norm2, s)?,
     };
     let Some(merit) = merit else {
         return Ok(None);
@@ -165,6 +135,107 @@ pub(super) fn search(
     effort.evaluation_time_s += merit.eval_time.get();
     let last = merit.last.into_inner();
     Ok(Some((accepted, last)))
+}
+
+fn interpolates(rule: Backtracking, dense_curvature: bool) -> bool {
+    match rule {
+        Backtracking::Auto => !dense_curvature,
+        Backtracking::Halving => false,
+        Backtracking::Interpolating => true,
+    }
+}
+
+/// argmin's backtracking line search from α = ½ (the full step was evaluated and rejected
+/// before), halving α until the Armijo condition holds: `None` for the merit where the
+/// search itself failed.
+fn halving_backtracking<'a>(
+    merit: Merit<'a>,
+    point: &Point,
+    d: &[f64],
+    slope: f64,
+    phi0: f64,
+    d_norm2: f64,
+    s: &SqpSettings,
+) -> Result<(Option<Merit<'a>>, bool)> {
+    use argmin::solver::linesearch::LineSearch;
+    let slope_vector: Vec<f64> = d.iter().map(|v| v * slope / d_norm2).collect();
+    let mut search =
+        BacktrackingLineSearch::new(ArmijoCondition::new(s.armijo).map_err(argmin_error)?)
+            .rho(0.5)
+            .map_err(argmin_error)?;
+    search.search_direction(d.to_vec());
+    search.initial_step_length(0.5).map_err(argmin_error)?;
+    let outcome = Executor::new(merit, search)
+        .configure(|state| {
+            state
+                .param(point.x.clone())
+                .gradient(slope_vector)
+                .cost(phi0)
+                .max_iters(s.max_backtracks)
+        })
+        .run();
+    Ok(match outcome {
+        Ok(res) => {
+            let accepted = matches!(
+                res.state().get_termination_status(),
+                TerminationStatus::Terminated(TerminationReason::SolverConverged)
+            );
+            (
+                Some(res.problem.problem.expect("problem returned by argmin")),
+                accepted,
+            )
+        }
+        Err(_) => (None, false),
+    })
+}
+
+/// Backtracking by safeguarded quadratic interpolation: after a rejected α with merit
+/// φ(α), the next trial is the minimiser of the quadratic through φ(0), φ'(0) and φ(α),
+///
+/// ```text
+///   α⁺ = −φ'(0) α² / (2 (φ(α) − φ(0) − φ'(0) α)),   kept within [α/10, α/2],
+/// ```
+///
+/// so that a step whose merit rose steeply is cut by more than half at once, and one that
+/// only just failed is not cut further than halving would. argmin's backtracking has a
+/// fixed contraction factor only, and its Moré–Thuente and Hager–Zhang searches need the
+/// merit's slope at every trial point, which the ℓ1 merit's kinks and the cost of a
+/// gradient evaluation rule out here. Returns whether a point was accepted; the merit keeps
+/// the last point evaluated.
+fn interpolating_backtracking(
+    merit: &Merit,
+    point: &Point,
+    d: &[f64],
+    phi0: f64,
+    phi_full: f64,
+    slope: f64,
+    s: &SqpSettings,
+) -> Result<bool> {
+    let rounding = 1e-14 * (1.0 + phi0.abs());
+    let (mut alpha, mut phi_alpha) = (1.0, phi_full);
+    for _ in 0..s.max_backtracks {
+        let curvature = phi_alpha - phi0 - slope * alpha;
+        let next = if curvature > 0.0 && curvature.is_finite() {
+            -slope * alpha * alpha / (2.0 * curvature)
+        } else {
+            0.5 * alpha
+        };
+        alpha = next.clamp(0.1 * alpha, 0.5 * alpha);
+        let x: Vec<f64> = point
+            .x
+            .iter()
+            .zip(d)
+            .map(|(x, di)| x + alpha * di)
+            .collect();
+        phi_alpha = merit.cost(&x).map_err(argmin_error)?;
+        let predicted = alpha * slope;
+        if phi_alpha <= phi0 + s.armijo * predicted
+            || (-predicted <= rounding && phi_alpha <= phi0 + rounding)
+        {
+            return Ok(true);
+        }
+    }
+    Ok(false)
 }
 
 fn argmin_error(e: argmin::core::Error) -> Error {

@@ -251,6 +251,7 @@ impl Sqp {
                         lower: &lower,
                         upper: &upper,
                         settings: s,
+                        dense_curvature: dense,
                     },
                     &mut effort,
                 )?;

@@ -35,8 +35,7 @@ where
     }
 }
 
-/// Both curvature models, each with both ways of backtracking (the default for each
-/// model and the other one).
+/// Both curvature models, each with both ways of backtracking.
 fn both_models() -> [SqpSettings; 4] {
     let with = |hessian, backtracking| SqpSettings {
         hessian,
@@ -44,10 +43,10 @@ fn both_models() -> [SqpSettings; 4] {
         ..SqpSettings::default()
     };
     [
-        with(HessianKind::DenseBfgs, Backtracking::Auto),
+        with(HessianKind::DenseBfgs, Backtracking::Halving),
         with(HessianKind::DenseBfgs, Backtracking::Interpolating),
-        with(HessianKind::Diagonal, Backtracking::Auto),
         with(HessianKind::Diagonal, Backtracking::Halving),
+        with(HessianKind::Diagonal, Backtracking::Interpolating),
     ]
 }
 

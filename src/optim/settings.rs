@@ -8,15 +8,14 @@ use serde::Deserialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Backtracking {
-    /// Interpolating where the curvature model is diagonal (large problems, whose full
-    /// steps are poorly scaled and often cut by more than half), halving where it is
-    /// dense BFGS.
-    #[default]
-    Auto,
     /// Halve α until the Armijo condition holds (argmin's backtracking line search).
+    #[default]
     Halving,
     /// Safeguarded quadratic interpolation of the merit function: each trial cuts α to
-    /// between a tenth and a half of the last.
+    /// between a tenth and a half of the last. Measured against halving (with the
+    /// secant-scaled diagonal model): max f1 at 2000 elements 43 against 47 iterations,
+    /// but it ended at the merit's rounding floor (KKT 3.6e-7, where halving reached
+    /// 9.5e-9), and the 50-segment stepped cantilever took 60 against 35 iterations.
     Interpolating,
 }
 
@@ -71,7 +70,7 @@ impl Default for SqpSettings {
             elastic_penalty: 1e2,
             move_limit: 0.5,
             second_order_correction: true,
-            backtracking: Backtracking::Auto,
+            backtracking: Backtracking::Halving,
             sqrt_curvature: true,
         }
     }

@@ -34,8 +34,6 @@ pub(super) struct Search<'a> {
     pub lower: &'a [f64],
     pub upper: &'a [f64],
     pub settings: &'a SqpSettings,
-    /// Whether the QP's curvature model is dense BFGS (else diagonal).
-    pub dense_curvature: bool,
 }
 
 /// Search along the step: `None` where the line search itself failed, else whether a
@@ -58,7 +56,6 @@ pub(super) fn search(
         lower,
         upper,
         settings: s,
-        dense_curvature,
     } = *input;
     let d_norm2: f64 = d.iter().map(|v| v * v).sum();
     let merit = Merit {
@@ -122,7 +119,7 @@ pub(super) fn search(
             *merit.last.borrow_mut() = Some(found);
             (Some(merit), true)
         }
-        None if interpolates(s.backtracking, dense_curvature) => {
+        None if s.backtracking == Backtracking::Interpolating => {
             let accepted = interpolating_backtracking(&merit, point, d, phi0, phi_full, slope, s)?;
             (Some(merit), accepted)
         }
@@ -135,14 +132,6 @@ pub(super) fn search(
     effort.evaluation_time_s += merit.eval_time.get();
     let last = merit.last.into_inner();
     Ok(Some((accepted, last)))
-}
-
-fn interpolates(rule: Backtracking, dense_curvature: bool) -> bool {
-    match rule {
-        Backtracking::Auto => !dense_curvature,
-        Backtracking::Halving => false,
-        Backtracking::Interpolating => true,
-    }
 }
 
 /// argmin's backtracking line search from α = ½ (the full step was evaluated and rejected

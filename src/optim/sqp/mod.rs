@@ -251,7 +251,6 @@ impl Sqp {
                         lower: &lower,
                         upper: &upper,
                         settings: s,
-                        dense_curvature: dense,
                     },
                     &mut effort,
                 )?;

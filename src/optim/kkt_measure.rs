@@ -210,14 +210,29 @@ fn estimate(d: &Data) -> Result<Vec<f64>> {
             reason: format!("clarabel refused the multiplier estimate: {e:?}"),
         })?;
     solver.solve();
-    match solver.solution.status {
-        SolverStatus::Solved | SolverStatus::AlmostSolved | SolverStatus::MaxIterations => {
-            Ok(solver.solution.x.clone())
+    // Any multipliers of the right signs give an upper bound of the KKT error (the measure
+    // is the least error over them), so an estimate that clarabel could not finish to its
+    // tolerances still measures honestly; only a non-finite one does not. (Max f1 at 500
+    // elements had its measure refused before: NaN, now 4.8e-9.)
+    let x = &solver.solution.x;
+    let usable = x.iter().all(|v| v.is_finite())
+        && !matches!(
+            solver.solution.status,
+            SolverStatus::PrimalInfeasible | SolverStatus::DualInfeasible
+        );
+    if usable {
+        let mut w = x.clone();
+        for (k, v) in w.iter_mut().enumerate() {
+            if d.signed[k] {
+                *v = v.max(0.0);
+            }
         }
-        s => Err(Error::Numerical {
+        Ok(w)
+    } else {
+        Err(Error::Numerical {
             routine: "KKT measure",
-            reason: format!("the multiplier estimate ended {s:?}"),
-        }),
+            reason: format!("the multiplier estimate ended {:?}", solver.solution.status),
+        })
     }
 }
 

@@ -872,8 +872,17 @@ fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
                 d.worst_f1_hz / d.reference_worst_f1_hz
             ),
         };
+        let sag = match d.tip_deflection_m {
+            Some([limit, before, after]) => format!(
+                "; worst tip deflection {:.3} -> {:.3} mm (limit {:.3} mm)",
+                before * 1e3,
+                after * 1e3,
+                limit * 1e3
+            ),
+            None => String::new(),
+        };
         println!(
-            "{}: optimised {} after {} iterations: {gain}",
+            "{}: optimised {} after {} iterations: {gain}{sag}",
             file.display(),
             d.result.status.as_str(),
             d.result.effort.iterations,

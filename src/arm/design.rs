@@ -49,6 +49,15 @@ pub trait DesignableArm: Clone + Send + Sync {
         angles_rad: &[f64],
         count: usize,
     ) -> Result<Vec<(f64, Vec<f64>)>>;
+    /// The static tip deflection δ = fᵀu/|f| under the tip force `force_n` at
+    /// `angles_rad`, with its gradient over the ratios to `reference`:
+    /// ∂δ/∂x_e = −u_eᵀ (∂K_e/∂x_e) u_e / |f| (K u = f).
+    fn tip_deflection(
+        &self,
+        reference: &Self,
+        angles_rad: &[f64],
+        force_n: &[f64],
+    ) -> Result<(f64, Vec<f64>)>;
 }
 
 /// The arm design problem.
@@ -67,9 +76,19 @@ pub struct ArmDesignProblem<A: DesignableArm = Arm> {
     /// frequencies stay above it in every case, instead of the highest worst f1 at the
     /// mass budget.
     frequency_floor: Option<f64>,
-    /// The last analysed area ratios and, per configuration, λ₁ and λ₂ with their
-    /// gradients over the area ratios.
-    analysed: Option<(Vec<f64>, Vec<ModePair>)>,
+    /// A static tip deflection limit in every case: the tip force (N, base frame) and
+    /// the largest deflection along it (m).
+    deflection_limit: Option<(Vec<f64>, f64)>,
+    /// The last analysed ratios and, per case, λ₁ and λ₂ with their gradients over the
+    /// ratios, and the tip deflection with its gradient where a limit is set.
+    analysed: Option<Analysis>,
+}
+
+/// The cases analysed at one design.
+struct Analysis {
+    at: Vec<f64>,
+    modes: Vec<ModePair>,
+    deflections: Vec<(f64, Vec<f64>)>,
 }
 
 impl<A: DesignableArm> ArmDesignProblem<A> {
@@ -112,6 +131,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             upper: layout.upper,
             scale: 1.0,
             frequency_floor: None,
+            deflection_limit: None,
             analysed: None,
         };
         problem.set_scale()?;
@@ -130,6 +150,47 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
         }
         self.frequency_floor = Some(2.0 * std::f64::consts::PI * f1_min_hz);
         Ok(self)
+    }
+
+    /// Keep the static tip deflection under the tip force `force_n` (N, in the base frame:
+    /// two components for a planar arm, three for a spatial one) at or below `max_m` in
+    /// every case: rows δ(c)/δ_max − 1 ≤ 0. Every hub and joint must be sprung (a free one
+    /// has no static equilibrium).
+    pub fn with_deflection_limit(mut self, force_n: Vec<f64>, max_m: f64) -> Result<Self> {
+        if !(max_m.is_finite() && max_m > 0.0) {
+            return Err(Error::invalid(
+                "arm.optimise.max_tip_deflection_m",
+                format!("must be positive and finite, got {max_m}"),
+            ));
+        }
+        let straight = vec![0.0; self.configurations[0].len()];
+        self.reference
+            .tip_deflection(&self.reference, &straight, &force_n)
+            .map_err(|e| match e {
+                Error::Singular { reason } => Error::invalid(
+                    "arm.optimise.max_tip_deflection_m",
+                    format!("cannot be kept: {reason}"),
+                ),
+                other => other,
+            })?;
+        self.deflection_limit = Some((force_n, max_m));
+        self.analysed = None;
+        Ok(self)
+    }
+
+    /// The largest static tip deflection over the cases at v (m), where a limit is set.
+    pub fn worst_tip_deflection_m(&mut self, v: &[f64]) -> Result<Option<f64>> {
+        if self.deflection_limit.is_none() {
+            return Ok(None);
+        }
+        self.analyse(v)?;
+        let a = self.analysed.as_ref().expect("analysed");
+        Ok(Some(
+            a.deflections
+                .iter()
+                .map(|d| d.0)
+                .fold(f64::NEG_INFINITY, f64::max),
+        ))
     }
 
     /// The design's mass at ratios v, kg.
@@ -158,7 +219,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
     fn set_scale(&mut self) -> Result<()> {
         let ones = vec![1.0; self.n_design()];
         self.analyse(&ones)?;
-        let (_, modes) = self.analysed.as_ref().expect("analysed");
+        let modes = &self.analysed.as_ref().expect("analysed").modes;
         self.scale = modes
             .iter()
             .map(|m| m[0].0.sqrt())
@@ -185,29 +246,40 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
     }
 
     fn analyse(&mut self, v: &[f64]) -> Result<()> {
-        if self.analysed.as_ref().is_some_and(|(at, _)| at == v) {
+        if self.analysed.as_ref().is_some_and(|a| a.at == v) {
             return Ok(());
         }
         let arm = self.arm_at(v)?;
         let reference = &self.reference;
-        let modes: Vec<ModePair> = self
+        let limit = self.deflection_limit.as_ref();
+        type Case = (ModePair, Option<(f64, Vec<f64>)>);
+        let cases: Vec<Case> = self
             .cases()
             .par_iter()
-            .map(|(c, payload)| -> Result<ModePair> {
-                let mut pairs = arm.with_payload(*payload).eigenpairs(reference, c, 2)?;
+            .map(|(c, payload)| -> Result<Case> {
+                let loaded = arm.with_payload(*payload);
+                let mut pairs = loaded.eigenpairs(reference, c, 2)?;
                 let second = pairs.pop().expect("two modes");
                 let first = pairs.pop().expect("two modes");
-                Ok([first, second])
+                let deflection = limit
+                    .map(|(force, _)| loaded.tip_deflection(reference, c, force))
+                    .transpose()?;
+                Ok(([first, second], deflection))
             })
             .collect::<Result<_>>()?;
-        self.analysed = Some((v.to_vec(), modes));
+        let (modes, deflections): (Vec<ModePair>, Vec<_>) = cases.into_iter().unzip();
+        self.analysed = Some(Analysis {
+            at: v.to_vec(),
+            modes,
+            deflections: deflections.into_iter().flatten().collect(),
+        });
         Ok(())
     }
 
     /// The lowest first frequency (Hz) over the cases at v.
     pub fn worst_f1_hz(&mut self, v: &[f64]) -> Result<f64> {
         self.analyse(v)?;
-        let (_, modes) = self.analysed.as_ref().expect("analysed");
+        let modes = &self.analysed.as_ref().expect("analysed").modes;
         Ok(modes
             .iter()
             .map(|m| m[0].0.sqrt() / (2.0 * std::f64::consts::PI))
@@ -241,7 +313,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             }
         }
         self.analyse(&v)?;
-        let (_, modes) = self.analysed.as_ref().expect("analysed");
+        let modes = &self.analysed.as_ref().expect("analysed").modes;
         let beta = modes
             .iter()
             .flat_map(|m| [m[0].0.sqrt(), m[1].0.sqrt()])
@@ -272,9 +344,11 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
         if self.frequency_floor.is_none() {
             k.push(ConstraintKind::Equality);
         }
+        let cases = self.configurations.len() * self.payloads.len();
+        let per_case = 2 + usize::from(self.deflection_limit.is_some());
         k.extend(std::iter::repeat_n(
             ConstraintKind::Inequality,
-            2 * self.configurations.len() * self.payloads.len(),
+            per_case * cases,
         ));
         k
     }
@@ -297,16 +371,28 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
 
     /// Minimise −β; the mass row, then β − √λ_k(c)/s ≤ 0 (scaled ω; f = ω/2π). With a
     /// frequency floor: minimise the mass over the reference mass subject to
-    /// 1 − √λ_k(c)/ω_min ≤ 0.
+    /// 1 − √λ_k(c)/ω_min ≤ 0. With a deflection limit, the rows δ(c)/δ_max − 1 ≤ 0 last.
     fn values(&mut self, x: &[f64]) -> Result<Values> {
         let n = self.n_design();
         self.analyse(&x[..n])?;
+        let deflection_rows: Vec<f64> = match &self.deflection_limit {
+            Some((_, max)) => self
+                .analysed
+                .as_ref()
+                .expect("analysed")
+                .deflections
+                .iter()
+                .map(|(d, _)| d / max - 1.0)
+                .collect(),
+            None => Vec::new(),
+        };
         if let Some(floor) = self.frequency_floor {
-            let (_, modes) = self.analysed.as_ref().expect("analysed");
-            let constraints = modes
+            let modes = &self.analysed.as_ref().expect("analysed").modes;
+            let mut constraints: Vec<f64> = modes
                 .iter()
                 .flat_map(|m| m.iter().map(|(l, _)| 1.0 - l.max(0.0).sqrt() / floor))
                 .collect();
+            constraints.extend(deflection_rows);
             return Ok(Values {
                 objective: self.mass_kg(&x[..n]) / self.reference_mass,
                 constraints,
@@ -319,12 +405,13 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
             .sum();
         let mut constraints =
             vec![(mass - self.mass_factor * self.reference_mass) / self.reference_mass];
-        let (_, modes) = self.analysed.as_ref().expect("analysed");
+        let modes = &self.analysed.as_ref().expect("analysed").modes;
         for m in modes {
             for (lambda, _) in m {
                 constraints.push(x[n] - lambda.max(0.0).sqrt() / self.scale);
             }
         }
+        constraints.extend(deflection_rows);
         Ok(Values {
             objective: -x[n],
             constraints,
@@ -334,9 +421,28 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
     fn gradients(&mut self, x: &[f64]) -> Result<Gradients> {
         let n = self.n_design();
         self.analyse(&x[..n])?;
+        // ∂(δ/δ_max − 1)/∂v, with a zero for β where the problem has it.
+        let with_beta = self.frequency_floor.is_none();
+        let deflection_rows: Vec<Vec<f64>> = match &self.deflection_limit {
+            Some((_, max)) => self
+                .analysed
+                .as_ref()
+                .expect("analysed")
+                .deflections
+                .iter()
+                .map(|(_, g)| {
+                    let mut row: Vec<f64> = g.iter().map(|v| v / max).collect();
+                    if with_beta {
+                        row.push(0.0);
+                    }
+                    row
+                })
+                .collect(),
+            None => Vec::new(),
+        };
         if let Some(floor) = self.frequency_floor {
-            let (_, modes) = self.analysed.as_ref().expect("analysed");
-            let jacobian = modes
+            let modes = &self.analysed.as_ref().expect("analysed").modes;
+            let mut jacobian: Vec<Vec<f64>> = modes
                 .iter()
                 .flat_map(|m| {
                     // ∂(1 − √λ/ω_min)/∂v = −∂λ/∂v / (2 √λ ω_min).
@@ -346,6 +452,7 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
                     })
                 })
                 .collect();
+            jacobian.extend(deflection_rows);
             return Ok(Gradients {
                 objective: self
                     .element_mass_per_ratio
@@ -362,7 +469,7 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
             .collect();
         mass_row.push(0.0);
         let mut jacobian = vec![mass_row];
-        let (_, modes) = self.analysed.as_ref().expect("analysed");
+        let modes = &self.analysed.as_ref().expect("analysed").modes;
         for m in modes {
             for (lambda, g) in m {
                 // ∂√λ/∂v = ∂λ/∂v / (2√λ).
@@ -372,12 +479,50 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
                 jacobian.push(row);
             }
         }
+        jacobian.extend(deflection_rows);
         let mut objective = vec![0.0; n + 1];
         objective[n] = -1.0;
         Ok(Gradients {
             objective,
             jacobian,
         })
+    }
+}
+
+/// ds_e/dv_e = s_ref,e over a spatial arm's elements: section scales s against their
+/// ratios v to `reference`.
+fn scale_chain(reference: &SpatialArm) -> Vec<f64> {
+    reference
+        .links
+        .iter()
+        .flat_map(|l| l.scales.iter().copied())
+        .collect()
+}
+
+/// ∂δ/∂v_e = −(u_eᵀ ∂K_e u_e)/|f| · dx_e/dv_e.
+fn deflection_gradient(energy: &[f64], dx_dv: &[f64], force_n: &[f64]) -> Vec<f64> {
+    let magnitude = force_n.iter().map(|v| v * v).sum::<f64>().sqrt();
+    energy
+        .iter()
+        .zip(dx_dv)
+        .map(|(e, d)| -e / magnitude * d)
+        .collect()
+}
+
+impl Arm {
+    /// dx_e/dv_e = A_ref,e / (dA/dx)(x_e) over the flexible links' elements: design values
+    /// x against area ratios v to `reference`.
+    fn dx_dv(&self, reference: &Arm) -> Vec<f64> {
+        let mut dx_dv = Vec::new();
+        for (link, base) in self.flexible_links().zip(reference.flexible_links()) {
+            for e in 0..link.n_elements() {
+                dx_dv.push(
+                    base.element_properties(e).section.area_m2
+                        / link.element_properties(e).section.d_area,
+                );
+            }
+        }
+        dx_dv
     }
 }
 
@@ -473,20 +618,28 @@ impl DesignableArm for Arm {
         angles_rad: &[f64],
         count: usize,
     ) -> Result<Vec<(f64, Vec<f64>)>> {
-        let mut dx_dv = Vec::new();
-        for (link, base) in self.flexible_links().zip(reference.flexible_links()) {
-            for e in 0..link.n_elements() {
-                dx_dv.push(
-                    base.element_properties(e).section.area_m2
-                        / link.element_properties(e).section.d_area,
-                );
-            }
-        }
+        let dx_dv = self.dx_dv(reference);
         let system = self.assemble(angles_rad)?;
         let modes = system.lowest_modes(count)?;
         Ok(chained(&modes, &dx_dv, |l, phi| {
             system.eigenvalue_gradient(self, l, phi)
         }))
+    }
+
+    fn tip_deflection(
+        &self,
+        reference: &Arm,
+        angles_rad: &[f64],
+        force_n: &[f64],
+    ) -> Result<(f64, Vec<f64>)> {
+        let system = self.assemble(angles_rad)?;
+        let (delta, u) = system.tip_deflection(force_n)?;
+        // uᵀ ∂K_e u is the eigenvalue gradient's stiffness term (λ = 0).
+        let energy = system.eigenvalue_gradient(self, 0.0, &u);
+        Ok((
+            delta,
+            deflection_gradient(&energy, &self.dx_dv(reference), force_n),
+        ))
     }
 }
 
@@ -552,16 +705,25 @@ impl DesignableArm for SpatialArm {
         angles_rad: &[f64],
         count: usize,
     ) -> Result<Vec<(f64, Vec<f64>)>> {
-        let ds_dv: Vec<f64> = reference
-            .links
-            .iter()
-            .flat_map(|l| l.scales.iter().copied())
-            .collect();
+        let ds_dv = scale_chain(reference);
         let system = self.assemble(angles_rad)?;
         let modes = system.lowest_modes(count)?;
         Ok(chained(&modes, &ds_dv, |l, phi| {
             system.eigenvalue_gradient(self, l, phi)
         }))
+    }
+
+    fn tip_deflection(
+        &self,
+        reference: &SpatialArm,
+        angles_rad: &[f64],
+        force_n: &[f64],
+    ) -> Result<(f64, Vec<f64>)> {
+        let system = self.assemble(angles_rad)?;
+        let (delta, u) = system.tip_deflection(force_n)?;
+        let energy = system.eigenvalue_gradient(self, 0.0, &u);
+        let ds_dv = scale_chain(reference);
+        Ok((delta, deflection_gradient(&energy, &ds_dv, force_n)))
     }
 }
 

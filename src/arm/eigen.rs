@@ -75,9 +75,71 @@ impl Pencil {
         self.lowest_modes_subspace(count, width)
     }
 
+    /// The sparse Cholesky factor of K (faer). With free hubs or joints, K is singular
+    /// along their rigid modes R: each mode's held DOF is replaced by an identity row and
+    /// column, so that the solves give a particular solution of K y = b for b ⊥ R with
+    /// that DOF at zero.
+    fn stiffness_factor(&self) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>> {
+        use faer::sparse::{SparseColMat, Triplet};
+        let n = self.n;
+        let mut is_held = vec![false; n];
+        for (h, _) in &self.rigid_modes {
+            is_held[*h] = true;
+        }
+        let mut triplets: Vec<Triplet<usize, usize, f64>> = self
+            .stiffness
+            .iter()
+            .filter(|&&(r, c, _)| !is_held[r] && !is_held[c])
+            .map(|&(r, c, v)| Triplet::new(r, c, v))
+            .collect();
+        for (h, _) in &self.rigid_modes {
+            triplets.push(Triplet::new(*h, *h, 1.0));
+        }
+        let k =
+            SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets).map_err(|e| {
+                Error::Numerical {
+                    routine: "arm stiffness",
+                    reason: format!("{e:?}"),
+                }
+            })?;
+        k.sp_cholesky(faer::Side::Lower)
+            .map_err(|_| Error::Singular {
+                reason: "the arm's stiffness is not positive definite: a mechanism (a joint or \
+                     base without stiffness) is not modelled"
+                    .to_string(),
+            })
+    }
+
+    /// The static displacements u of K u = f. Refused where the arm is a mechanism (a free
+    /// hub or joint): it has no static equilibrium under a general load.
+    pub fn static_displacements(&self, f: &[f64]) -> Result<Vec<f64>> {
+        use faer::linalg::solvers::SolveCore;
+        if !self.rigid_modes.is_empty() {
+            return Err(Error::Singular {
+                reason: format!(
+                    "a static response needs every hub and joint sprung: this arm has {} \
+                     free (a mechanism, in equilibrium under no general load)",
+                    self.rigid_modes.len()
+                ),
+            });
+        }
+        if f.len() != self.n {
+            return Err(Error::invalid(
+                "load",
+                format!("has {} entries for {} DOFs", f.len(), self.n),
+            ));
+        }
+        let llt = self.stiffness_factor()?;
+        let mut u = f.to_vec();
+        llt.solve_in_place_with_conj(
+            faer::Conj::No,
+            faer::MatMut::from_column_major_slice_mut(&mut u, self.n, 1),
+        );
+        Ok(u)
+    }
+
     fn lowest_modes_subspace(&self, count: usize, width: usize) -> Result<ArmModes> {
         use faer::linalg::solvers::SolveCore;
-        use faer::sparse::{SparseColMat, Triplet};
         let n = self.n;
         let failure = |reason: String| Error::Numerical {
             routine: "arm eigensolver",
@@ -85,35 +147,7 @@ impl Pencil {
         };
         let k_entries = &self.stiffness;
         let m_entries = &self.mass;
-        // With free hubs or joints, K is singular along their rigid modes R: the solves
-        // hold one DOF per mode at zero (a particular solution of K y = b for b ⊥ R) and
-        // the trial vectors are kept M-orthogonal to R, so the iteration sees only elastic
-        // modes.
-        let mut is_held = vec![false; n];
-        for (h, _) in &self.rigid_modes {
-            is_held[*h] = true;
-        }
-        let mut solve_entries: Vec<(usize, usize, f64)> = k_entries
-            .iter()
-            .copied()
-            .filter(|&(r, c, _)| !is_held[r] && !is_held[c])
-            .collect();
-        for (h, _) in &self.rigid_modes {
-            solve_entries.push((*h, *h, 1.0));
-        }
-        let triplets: Vec<Triplet<usize, usize, f64>> = solve_entries
-            .iter()
-            .map(|&(r, c, v)| Triplet::new(r, c, v))
-            .collect();
-        let k = SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets)
-            .map_err(|e| failure(format!("{e:?}")))?;
-        let llt = k
-            .sp_cholesky(faer::Side::Lower)
-            .map_err(|_| Error::Singular {
-                reason: "the arm's stiffness is not positive definite: a mechanism (a joint or \
-                     base without stiffness) is not modelled"
-                    .to_string(),
-            })?;
+        let llt = self.stiffness_factor()?;
         let mul = |entries: &[(usize, usize, f64)], x: &DMatrix<f64>| -> DMatrix<f64> {
             let mut y = DMatrix::<f64>::zeros(n, x.ncols());
             for &(r, c, v) in entries {

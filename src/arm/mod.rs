@@ -119,6 +119,9 @@ pub struct ArmSystem {
     pub(crate) pencil: eigen::Pencil,
     /// Every element's DOF map, links in order.
     pub(crate) maps: Vec<ElementMap>,
+    /// The tip's X and Y translations in the DOFs (each a combination, as a node that
+    /// moves with a rigid link's root is).
+    pub(crate) tip: [Vec<(usize, f64)>; 2],
 }
 
 /// A configuration of `count` finite joint angles (one per `what`).
@@ -136,6 +139,21 @@ fn check_configuration(angles_rad: &[f64], count: usize, what: &str) -> Result<(
         ));
     }
     Ok(())
+}
+
+/// |f| of a tip force of `dimension` finite components, not all zero.
+fn force_magnitude(force_n: &[f64], dimension: usize) -> Result<f64> {
+    if force_n.len() != dimension || force_n.iter().any(|v| !v.is_finite()) {
+        return Err(Error::invalid(
+            "tip_force_n",
+            format!("must be {dimension} finite components, got {force_n:?}"),
+        ));
+    }
+    let magnitude = force_n.iter().map(|v| v * v).sum::<f64>().sqrt();
+    if magnitude == 0.0 {
+        return Err(Error::invalid("tip_force_n", "must not be zero"));
+    }
+    Ok(magnitude)
 }
 
 /// The frequencies (Hz) of `modes` in every configuration, in parallel, in input order.
@@ -431,6 +449,7 @@ impl Arm {
         Ok(ArmSystem {
             pencil: eigen::Pencil::new(n, stiffness, mass, modes),
             maps,
+            tip: [tip_node[0].clone(), tip_node[1].clone()],
         })
     }
 
@@ -529,6 +548,22 @@ impl ArmSystem {
     /// The lowest `count` modes (see [`eigen::Pencil::lowest_modes`]).
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
         self.pencil.lowest_modes(count)
+    }
+
+    /// The static tip deflection under a tip force `force_n` = (F_X, F_Y) in the base
+    /// frame: the tip's displacement along the force, δ = fᵀu/|f| with K u = f, m, and
+    /// the displacements u.
+    pub fn tip_deflection(&self, force_n: &[f64]) -> Result<(f64, Vec<f64>)> {
+        let magnitude = force_magnitude(force_n, 2)?;
+        let mut f = vec![0.0; self.pencil.n];
+        for (axis, dofs) in self.tip.iter().enumerate() {
+            for &(d, c) in dofs {
+                f[d] += c * force_n[axis];
+            }
+        }
+        let u = self.pencil.static_displacements(&f)?;
+        let work: f64 = f.iter().zip(&u).map(|(a, b)| a * b).sum();
+        Ok((work / magnitude, u))
     }
 
     /// K as a dense matrix (for tests and small exports).

@@ -109,6 +109,9 @@ pub struct ArmDesignRun<A = Arm> {
     pub reference_mass_kg: f64,
     /// The frequency floor of a minimum-mass design, Hz.
     pub min_f1_hz: Option<f64>,
+    /// With a deflection limit: the limit (m) and the largest static tip deflection over
+    /// the cases, reference and optimised arm (m).
+    pub tip_deflection_m: Option<[f64; 3]>,
     /// The optimised arm over the file's configurations (as `frequencies.csv`).
     pub sweep: ArmRun,
 }
@@ -141,6 +144,11 @@ pub fn arm_program<A: DesignableArm>(
     if let Some(f) = o.min_f1_hz {
         nlp = nlp.with_frequency_floor(f).map_err(|e| e.in_file(file))?;
     }
+    if let Some((force, max)) = &o.deflection_limit {
+        nlp = nlp
+            .with_deflection_limit(force.clone(), *max)
+            .map_err(|e| e.in_file(file))?;
+    }
     Ok(nlp)
 }
 
@@ -157,13 +165,24 @@ fn optimise_arm<A: DesignableArm>(
     let x0 = nlp.start_point()?;
     let n = nlp.n_design();
     let reference_worst_f1_hz = nlp.worst_f1_hz(&vec![1.0; n])?;
+    let reference_deflection = nlp.worst_tip_deflection_m(&vec![1.0; n])?;
     let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {})?;
     let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
+    let tip_deflection_m = match (&o.deflection_limit, reference_deflection) {
+        (Some((_, max)), Some(before)) => {
+            let after = nlp
+                .worst_tip_deflection_m(&result.x[..n])?
+                .expect("a limit is set");
+            Some([*max, before, after])
+        }
+        _ => None,
+    };
     let arm = nlp.arm_at(&result.x[..n])?;
     Ok(ArmDesignRun {
         result,
         reference_mass_kg: reference.mass_kg(),
         min_f1_hz: o.min_f1_hz,
+        tip_deflection_m,
         sweep: sweep(&arm)?,
         arm,
         reference_worst_f1_hz,
@@ -391,6 +410,14 @@ struct DesignSummary {
     objective: &'static str,
     #[serde(skip_serializing_if = "Option::is_none")]
     min_f1_hz: Option<f64>,
+    /// With a static tip deflection limit: the limit and the largest deflection over the
+    /// cases, reference and optimised arm, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_tip_deflection_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reference_worst_tip_deflection_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    worst_tip_deflection_m: Option<f64>,
     reference_mass_kg: f64,
     mass_kg: f64,
     /// The lowest f1 over `[arm.optimise]`'s configurations: reference arm, optimised arm.
@@ -439,6 +466,9 @@ pub fn summary_json<A: DesignableArm>(
                 "max-worst-f1"
             },
             min_f1_hz: d.min_f1_hz,
+            max_tip_deflection_m: d.tip_deflection_m.map(|t| t[0]),
+            reference_worst_tip_deflection_m: d.tip_deflection_m.map(|t| t[1]),
+            worst_tip_deflection_m: d.tip_deflection_m.map(|t| t[2]),
             reference_mass_kg: d.reference_mass_kg,
             mass_kg: d.arm.mass_kg(),
             reference_worst_f1_hz: d.reference_worst_f1_hz,

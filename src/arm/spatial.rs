@@ -193,6 +193,8 @@ impl Mechanism {
 pub struct SpatialSystem {
     pub(crate) pencil: Pencil,
     pub(crate) places: Vec<ElementPlace>,
+    /// The tip node (its DOFs 6 tip … 6 tip + 5).
+    pub(crate) tip: usize,
 }
 
 fn vector(v: [f64; 3]) -> Vector3<f64> {
@@ -483,6 +485,7 @@ impl SpatialArm {
                 mechanisms.into_iter().map(|m| (m.held, m.mode)).collect(),
             ),
             places,
+            tip,
         })
     }
 
@@ -510,6 +513,17 @@ impl SpatialSystem {
     /// The lowest `count` modes (see [`Pencil::lowest_modes`]).
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
         self.pencil.lowest_modes(count)
+    }
+
+    /// The static tip deflection under a tip force `force_n` = (F_X, F_Y, F_Z) in the base
+    /// frame: δ = fᵀu/|f| with K u = f, m, and the displacements u.
+    pub fn tip_deflection(&self, force_n: &[f64]) -> Result<(f64, Vec<f64>)> {
+        let magnitude = super::force_magnitude(force_n, 3)?;
+        let mut f = vec![0.0; self.pencil.n];
+        f[6 * self.tip..6 * self.tip + 3].copy_from_slice(force_n);
+        let u = self.pencil.static_displacements(&f)?;
+        let work: f64 = f.iter().zip(&u).map(|(a, b)| a * b).sum();
+        Ok((work / magnitude, u))
     }
 
     /// ∂λ/∂s_e over every element of the arm, links in order, for an M-normalised mode

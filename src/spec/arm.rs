@@ -30,6 +30,8 @@
 //! objective = "max-worst-f1"     # at mass_factor x the mass; or "min-mass" with min_f1_hz
 //! configurations_deg = [[0.0, 0.0], [0.0, 90.0]]
 //! payloads_kg = [0.0, 5.0]       # each with every configuration (default: [arm.payload])
+//! max_tip_deflection_m = 0.01    # optional, with tip_force_n = [F_X, F_Y] (N, base frame):
+//! tip_force_n = [0.0, -49.05]    #   the static tip deflection along it in every case
 //! [arm.sweep]                    # frequencies against one joint angle
 //! joint = 2
 //! from_deg = -150.0
@@ -81,6 +83,11 @@ pub(super) struct ArmOptimiseSpec {
     mass_factor: Option<f64>,
     lower_bound_ratio: Option<f64>,
     upper_bound_ratio: Option<f64>,
+    /// A static tip deflection limit in every case (m), under `tip_force_n`.
+    max_tip_deflection_m: Option<f64>,
+    /// The tip force of the deflection limit, N, in the base frame ([F_X, F_Y] for a
+    /// planar arm, [F_X, F_Y, F_Z] for a spatial one).
+    tip_force_n: Option<Vec<f64>>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -103,6 +110,9 @@ pub struct ArmOptimise {
     pub mass_factor: f64,
     pub lower_bound_ratio: f64,
     pub upper_bound_ratio: f64,
+    /// The tip force (N, base frame) and the largest static tip deflection along it (m)
+    /// in every case.
+    pub deflection_limit: Option<(Vec<f64>, f64)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -489,6 +499,46 @@ pub(super) fn optimise_of(
             Some(f)
         }
     };
+    let deflection_limit = match (o.max_tip_deflection_m, &o.tip_force_n) {
+        (None, None) => None,
+        (Some(_), None) => {
+            return Err(invalid(
+                &format!("{prefix}.optimise.tip_force_n"),
+                "missing: max_tip_deflection_m needs the tip force it holds against",
+            ))
+        }
+        (None, Some(_)) => {
+            return Err(invalid(
+                &format!("{prefix}.optimise.max_tip_deflection_m"),
+                "missing: tip_force_n is the load of a tip deflection limit",
+            ))
+        }
+        (Some(max), Some(force)) => {
+            let field = format!("{prefix}.optimise.max_tip_deflection_m");
+            if finite(&field, max)? <= 0.0 {
+                return Err(invalid(&field, format!("must be positive, got {max}")));
+            }
+            let field = format!("{prefix}.optimise.tip_force_n");
+            let dimension = if prefix == "arm" { 2 } else { 3 };
+            if force.len() != dimension {
+                return Err(invalid(
+                    &field,
+                    format!(
+                        "has {} components; a {} arm's tip force has {dimension}",
+                        force.len(),
+                        if dimension == 2 { "planar" } else { "spatial" }
+                    ),
+                ));
+            }
+            for &f in force {
+                finite(&field, f)?;
+            }
+            if force.iter().all(|&f| f == 0.0) {
+                return Err(invalid(&field, "must not be zero"));
+            }
+            Some((force.clone(), max))
+        }
+    };
     Ok(ArmOptimise {
         configurations_rad,
         payloads_kg,
@@ -496,6 +546,7 @@ pub(super) fn optimise_of(
         mass_factor,
         lower_bound_ratio: lo,
         upper_bound_ratio: hi,
+        deflection_limit,
     })
 }
 

@@ -1,0 +1,486 @@
+//! Static tip deflections of arms: against PL³/3EI and its relatives for planar and
+//! spatial cantilevers, a joint spring in series, the gradients of a deflection limit
+//! against central differences, and designs that keep the limit.
+
+mod common;
+use common::*;
+use linkopt::arm::design::{ArmDesignProblem, DesignableArm};
+use linkopt::arm::frame3d::FrameSection;
+use linkopt::arm::spatial::{SpatialArm, SpatialJoint, SpatialJointKind, SpatialLink};
+use linkopt::arm::{Arm, ArmBase, ArmJoint};
+use linkopt::fem::*;
+use linkopt::optim::{NlpProblem, Optimizer, Sqp, SqpSettings, Status};
+
+fn clamped(links: Vec<Link>, joints: Vec<ArmJoint>) -> Arm {
+    Arm {
+        base: ArmBase::Clamped,
+        links,
+        joints,
+        payload: Payload::default(),
+    }
+}
+
+/// E I and E A of a uniform link.
+fn rigidities(link: &Link) -> (f64, f64) {
+    let p = link.element_properties(0);
+    (
+        p.youngs_modulus_pa * p.section.inertia_m4,
+        p.youngs_modulus_pa * p.section.area_m2,
+    )
+}
+
+/// The tip deflection along `force` of `arm` at `angles` (no design change).
+fn deflection<A: DesignableArm>(arm: &A, angles: &[f64], force: &[f64]) -> f64 {
+    arm.tip_deflection(arm, angles, force).unwrap().0
+}
+
+#[test]
+fn a_one_link_arm_deflects_as_a_cantilever_whichever_way_it_points() {
+    let link = thesis_link(20);
+    let length = link.length_m();
+    let (ei, ea) = rigidities(&link);
+    let arm = clamped(vec![link], vec![]);
+    let p = 2.5;
+    for angle in [0.0, 0.7, -2.3] {
+        let (s, c) = f64::sin_cos(angle);
+        // Across the link: P L³/3EI (exact at the nodes of Hermite elements); along it:
+        // P L/EA.
+        let across = deflection(&arm, &[angle], &[-p * s, p * c]);
+        assert!(
+            rel(across, p * length.powi(3) / (3.0 * ei)) < 1e-9,
+            "{across} vs {}",
+            p * length.powi(3) / (3.0 * ei)
+        );
+        let along = deflection(&arm, &[angle], &[p * c, p * s]);
+        assert!(rel(along, p * length / ea) < 1e-10, "{along}");
+        println!(
+            "angle {angle}: across {:.1e}, along {:.1e}",
+            rel(across, p * length.powi(3) / (3.0 * ei)),
+            rel(along, p * length / ea)
+        );
+    }
+}
+
+#[test]
+fn two_links_welded_in_line_deflect_as_one_and_a_joint_spring_adds_in_series() {
+    let half = Link::uniform(
+        0.5,
+        Material::thesis_aluminium(),
+        Section::SolidCircular,
+        10,
+        0.012,
+    )
+    .unwrap();
+    let (ei, _) = rigidities(&half);
+    let p = 1.0;
+    let welded = clamped(vec![half.clone(), half.clone()], vec![ArmJoint::Rigid]);
+    let d = deflection(&welded, &[0.0, 0.0], &[0.0, p]);
+    println!("welded {:.1e}", rel(d, p / (3.0 * ei)));
+    assert!(rel(d, p / (3.0 * ei)) < 1e-10, "{d}");
+    // A revolute spring k at mid-length turns the outer half by P (L/2)/k: the tip moves
+    // P (L/2)²/k more.
+    let k = 40.0;
+    let sprung = clamped(
+        vec![half.clone(), half],
+        vec![ArmJoint::Revolute {
+            stiffness_nm_per_rad: k,
+            mass_kg: 0.3,
+            inertia_kg_m2: 1e-3,
+        }],
+    );
+    let d = deflection(&sprung, &[0.0, 0.0], &[0.0, p]);
+    let expected = p / (3.0 * ei) + p * 0.25 / k;
+    println!("sprung {:.1e}", rel(d, expected));
+    assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
+    // Bent at the joint by 90°: a force along the first link's axis bends only the
+    // second link, and the spring turns it; the first link carries it axially.
+    let d = deflection(&sprung, &[0.0, std::f64::consts::FRAC_PI_2], &[-p, 0.0]);
+    let (_, ea) = rigidities(&sprung.links[0]);
+    // The force's moment P L/2 about the joint also bends the first link: its tip turns
+    // by P (L/2)(L/2)/EI, carrying the second link round by that angle.
+    let expected = p * 0.125 / (3.0 * ei) + p * 0.25 / k + p * 0.5 / ea + p * 0.125 / ei;
+    println!("bent {:.1e}", rel(d, expected));
+    assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
+}
+
+fn spatial_link(n: usize, direction: [f64; 3]) -> SpatialLink {
+    let (b, h) = (0.03, 0.02);
+    SpatialLink {
+        length_m: 0.8,
+        youngs_modulus_pa: 69e9,
+        shear_modulus_pa: 26e9,
+        density_kg_m3: 2710.0,
+        section: FrameSection {
+            area_m2: b * h,
+            iy_m4: h * b.powi(3) / 12.0,
+            iz_m4: b * h.powi(3) / 12.0,
+            torsion_m4: b * h * (b * b + h * h) / 12.0,
+        },
+        theory: BeamTheory::EulerBernoulli,
+        direction,
+        z_axis: [0.0, 0.0, 1.0],
+        scales: vec![1.0; n],
+    }
+}
+
+#[test]
+fn a_spatial_cantilever_deflects_in_both_planes_as_in_closed_form() {
+    let link = spatial_link(16, [1.0, 0.0, 0.0]);
+    let (e, l, s) = (link.youngs_modulus_pa, link.length_m, link.section);
+    let arm = SpatialArm {
+        links: vec![link],
+        joints: vec![],
+        payload: Payload::default(),
+    };
+    let p = 3.0;
+    let along_y = deflection(&arm, &[], &[0.0, p, 0.0]);
+    assert!(
+        rel(along_y, p * l.powi(3) / (3.0 * e * s.iz_m4)) < 1e-10,
+        "{along_y} vs {}",
+        p * l.powi(3) / (3.0 * e * s.iz_m4)
+    );
+    let along_z = deflection(&arm, &[], &[0.0, 0.0, -p]);
+    assert!(
+        rel(along_z, p * l.powi(3) / (3.0 * e * s.iy_m4)) < 1e-10,
+        "{along_z}"
+    );
+    let axial = deflection(&arm, &[], &[p, 0.0, 0.0]);
+    assert!(rel(axial, p * l / (e * s.area_m2)) < 1e-10, "{axial}");
+    println!(
+        "spatial: y {:.1e}, z {:.1e}, axial {:.1e}",
+        rel(along_y, p * l.powi(3) / (3.0 * e * s.iz_m4)),
+        rel(along_z, p * l.powi(3) / (3.0 * e * s.iy_m4)),
+        rel(axial, p * l / (e * s.area_m2))
+    );
+}
+
+fn sprung(link: usize, axis: [f64; 3]) -> SpatialJoint {
+    SpatialJoint {
+        link,
+        axis,
+        kind: SpatialJointKind::Sprung {
+            translational_n_per_m: 3e9,
+            drive_nm_per_rad: 3e5,
+            tilt_nm_per_rad: 3e6,
+            mass_kg: 0.5,
+            inertia_kg_m2: 1e-3,
+        },
+    }
+}
+
+fn two_link_spatial() -> SpatialArm {
+    SpatialArm {
+        links: vec![
+            spatial_link(4, [1.0, 0.0, 0.0]),
+            spatial_link(4, [1.0, 0.0, 0.0]),
+        ],
+        joints: vec![sprung(0, [0.0, 0.0, 1.0]), sprung(1, [0.0, 1.0, 0.0])],
+        payload: Payload {
+            mass_kg: 1.0,
+            ..Payload::default()
+        },
+    }
+}
+
+fn two_link_planar() -> Arm {
+    let link = Link::uniform(
+        1.0,
+        Material::thesis_aluminium(),
+        Section::Rectangular { width_m: 0.02 },
+        6,
+        0.02,
+    )
+    .unwrap();
+    Arm {
+        payload: Payload {
+            mass_kg: 5.0,
+            ..Payload::default()
+        },
+        ..clamped(
+            vec![link.clone(), link],
+            vec![ArmJoint::Revolute {
+                stiffness_nm_per_rad: 2e4,
+                mass_kg: 0.5,
+                inertia_kg_m2: 1e-3,
+            }],
+        )
+    }
+}
+
+/// Every row of the program's Jacobian against central differences of its values (steps
+/// of 1e-4 of each variable), at a design moved off the uniform one: the largest error
+/// relative to each row's largest entry, over the frequency rows and over the last
+/// `deflection_rows` rows.
+fn gradient_errors(
+    p: &mut dyn NlpProblem,
+    x0: &[f64],
+    n_design: usize,
+    deflection_rows: usize,
+) -> (f64, f64) {
+    let mut x = x0.to_vec();
+    for (i, v) in x.iter_mut().enumerate().take(n_design) {
+        *v *= 1.0 + 0.15 * ((i * 7 % 5) as f64 - 2.0) / 2.0;
+    }
+    let g = p.gradients(&x).unwrap();
+    let m = g.jacobian.len();
+    let (mut others, mut deflections) = (0.0_f64, 0.0_f64);
+    for j in 0..n_design {
+        let h = 1e-4 * x[j];
+        let mut xp = x.clone();
+        xp[j] += h;
+        let plus = p.values(&xp).unwrap();
+        xp[j] -= 2.0 * h;
+        let minus = p.values(&xp).unwrap();
+        for (i, row) in g.jacobian.iter().enumerate() {
+            let fd = (plus.constraints[i] - minus.constraints[i]) / (2.0 * h);
+            let scale = row.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+            let e = (fd - row[j]).abs() / scale;
+            if i + deflection_rows >= m {
+                deflections = deflections.max(e);
+            } else {
+                others = others.max(e);
+            }
+        }
+    }
+    println!(
+        "gradient errors: frequency and mass rows {others:.1e}, deflection rows {deflections:.1e}"
+    );
+    (others, deflections)
+}
+
+#[test]
+fn deflection_limit_gradients_match_central_differences() {
+    let force = vec![0.0, -49.05];
+    let configurations = vec![vec![0.0, 0.0], vec![0.0, 1.2]];
+    let arm = two_link_planar();
+    let mut p = ArmDesignProblem::new(arm, configurations, 1.0, 0.2, 3.0)
+        .unwrap()
+        .with_deflection_limit(force, 0.05)
+        .unwrap();
+    let x0 = p.start_point().unwrap();
+    // The deflection rows are the last two of seven.
+    assert_eq!(p.constraint_kinds().len(), 1 + 2 * 2 + 2);
+    let (others, deflections) = gradient_errors(&mut p, &x0, 12, 2);
+    assert!(
+        others <= 1e-5 && deflections <= 1e-6,
+        "{others:e}, {deflections:e}"
+    );
+
+    let spatial = two_link_spatial();
+    let mut p = ArmDesignProblem::new(
+        spatial,
+        vec![vec![0.0, 0.4], vec![0.9, -0.3]],
+        1.0,
+        0.5,
+        2.0,
+    )
+    .unwrap()
+    .with_frequency_floor(20.0)
+    .unwrap()
+    .with_deflection_limit(vec![0.0, -20.0, -30.0], 1e-3)
+    .unwrap();
+    let x0 = p.start_point().unwrap();
+    let (others, deflections) = gradient_errors(&mut p, &x0, 8, 2);
+    assert!(
+        others <= 1e-5 && deflections <= 1e-6,
+        "{others:e}, {deflections:e}"
+    );
+}
+
+#[test]
+fn a_deflection_limit_on_a_mechanism_is_refused_by_field() {
+    let mut arm = two_link_planar();
+    arm.joints = vec![ArmJoint::Revolute {
+        stiffness_nm_per_rad: 0.0,
+        mass_kg: 0.0,
+        inertia_kg_m2: 0.0,
+    }];
+    let err = ArmDesignProblem::new(arm, vec![vec![0.0, 0.0]], 1.0, 0.2, 3.0)
+        .unwrap()
+        .with_deflection_limit(vec![0.0, -1.0], 0.01)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("max_tip_deflection_m") && err.contains("free"),
+        "{err}"
+    );
+    let err = ArmDesignProblem::new(two_link_planar(), vec![vec![0.0, 0.0]], 1.0, 0.2, 3.0)
+        .unwrap()
+        .with_deflection_limit(vec![0.0, 0.0, -1.0], 0.01)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(err.contains("tip_force_n"), "{err}");
+}
+
+#[test]
+fn designs_keep_the_deflection_limit() {
+    // The lightest arm whose worst f1 stays at the uniform arm's, without and then with a
+    // tip deflection limit under the payload's weight below what that design gives.
+    let force = vec![0.0, -49.05];
+    let configurations = vec![vec![0.0, 0.0], vec![0.0, 1.57]];
+    let sqp = Sqp::new(SqpSettings::default());
+    let program =
+        || ArmDesignProblem::new(two_link_planar(), configurations.clone(), 1.0, 0.2, 3.0);
+    let mut probe = program()
+        .unwrap()
+        .with_deflection_limit(force.clone(), 1.0)
+        .unwrap();
+    let n = probe.n_design();
+    let ones = vec![1.0; n];
+    let floor = probe.worst_f1_hz(&ones).unwrap();
+    let reference = probe.worst_tip_deflection_m(&ones).unwrap().unwrap();
+    let mut light = program().unwrap().with_frequency_floor(floor).unwrap();
+    let x0 = light.start_point().unwrap();
+    let a = sqp.minimise(&mut light, &x0, &mut |_| {}).unwrap();
+    assert_eq!(a.status, Status::Converged);
+    let at_light = probe.worst_tip_deflection_m(&a.x).unwrap().unwrap();
+    let limit = 0.8 * at_light;
+    let mut limited = program()
+        .unwrap()
+        .with_frequency_floor(floor)
+        .unwrap()
+        .with_deflection_limit(force, limit)
+        .unwrap();
+    let x0 = limited.start_point().unwrap();
+    let b = sqp.minimise(&mut limited, &x0, &mut |_| {}).unwrap();
+    let worst = limited.worst_tip_deflection_m(&b.x).unwrap().unwrap();
+    let f1 = limited.worst_f1_hz(&b.x).unwrap();
+    println!(
+        "floor {floor:.6} Hz; deflection: uniform {reference:.6e} m, lightest {at_light:.6e} m, \
+         limit {limit:.6e} m, limited {worst:.6e} m; mass ratio {:.6} → {:.6}; worst f1 \
+         {f1:.6} Hz; {} iterations, KKT {:.1e}",
+        a.objective,
+        b.objective,
+        b.effort.iterations,
+        b.kkt.error()
+    );
+    assert_eq!(b.status, Status::Converged);
+    assert!(b.kkt.error() < 1e-8, "{:e}", b.kkt.error());
+    // The limit binds, the floor holds, and keeping the limit costs mass.
+    assert!(rel(worst, limit) < 1e-8, "{worst} vs {limit}");
+    assert!(f1 >= floor * (1.0 - 1e-9), "{f1} < {floor}");
+    assert!(b.objective > a.objective);
+}
+
+#[test]
+fn the_committed_deflection_limited_arm_is_what_the_code_produces() {
+    let file = "problems/two-link-arm-deflection-limit.toml";
+    let p = linkopt::spec::ArmProblem::from_path(std::path::Path::new(file)).unwrap();
+    let design = linkopt::arm::outputs::optimise(&p).unwrap().unwrap();
+    assert_eq!(design.result.status, Status::Converged);
+    let [limit, before, after] = design.tip_deflection_m.unwrap();
+    // The uniform arm sags 138 mm; the design holds the 100 mm limit, lighter than the
+    // uniform arm and with its worst f1 above the floor.
+    assert!(
+        before > 0.13 && rel(after, limit) < 1e-8,
+        "{before} {after} {limit}"
+    );
+    assert!(design.arm.mass_kg() < design.reference_mass_kg);
+    assert!(design.worst_f1_hz >= 1.278 * (1.0 - 1e-9));
+    let fresh = linkopt::arm::outputs::design_csv(&design).unwrap();
+    let saved = std::fs::read("results/arm/two-link-arm-deflection-limit/design.csv").unwrap();
+    assert_eq!(
+        String::from_utf8(fresh).unwrap(),
+        String::from_utf8(saved).unwrap()
+    );
+    let summary =
+        std::fs::read_to_string("results/arm/two-link-arm-deflection-limit/summary.json").unwrap();
+    for key in [
+        "\"max_tip_deflection_m\"",
+        "\"reference_worst_tip_deflection_m\"",
+        "\"worst_tip_deflection_m\"",
+    ] {
+        assert!(summary.contains(key), "{key}");
+    }
+}
+
+#[test]
+fn bad_deflection_limits_are_refused_by_field() {
+    let text = std::fs::read_to_string("problems/two-link-arm-deflection-limit.toml").unwrap();
+    for (from, to, field) in [
+        (
+            "tip_force_n = [0.0, -49.05]\n",
+            "",
+            "arm.optimise.tip_force_n",
+        ),
+        (
+            "max_tip_deflection_m = 0.1\n",
+            "",
+            "arm.optimise.max_tip_deflection_m",
+        ),
+        (
+            "tip_force_n = [0.0, -49.05]",
+            "tip_force_n = [0.0, -49.05, 1.0]",
+            "arm.optimise.tip_force_n",
+        ),
+        (
+            "tip_force_n = [0.0, -49.05]",
+            "tip_force_n = [0.0, 0.0]",
+            "arm.optimise.tip_force_n",
+        ),
+        (
+            "max_tip_deflection_m = 0.1",
+            "max_tip_deflection_m = -0.1",
+            "arm.optimise.max_tip_deflection_m",
+        ),
+        (
+            "kind = \"rigid\"",
+            "kind = \"revolute\"\nstiffness_nm_per_rad = 0.0",
+            "arm.optimise.max_tip_deflection_m",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
+            .and_then(|p| linkopt::arm::outputs::optimise(&p).map(|_| ()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("bad.toml") && err.contains(field),
+            "{field}: {err}"
+        );
+    }
+}
+
+#[test]
+fn the_spatial_arm_takes_a_three_component_tip_force() {
+    use linkopt::spec::SpatialArmProblem;
+    let text = std::fs::read_to_string("problems/rrr-spatial-arm.toml").unwrap();
+    let with = |force: &str| {
+        text.replacen(
+            "mass_factor = 1.0",
+            &format!("mass_factor = 1.0\nmax_tip_deflection_m = 1.3e-4\ntip_force_n = {force}"),
+            1,
+        )
+    };
+    let err = SpatialArmProblem::from_toml(&with("[0.0, -100.0]"), "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("spatial_arm.optimise.tip_force_n") && err.contains("3"),
+        "{err}"
+    );
+    // 100 N down at the tip of seed 004's arm: its worst sag over the elbow angles kept at
+    // 0.13 mm (the uniform arm sags 0.14 mm, the unconstrained optimum 0.16 mm) while the
+    // worst f1 is maximised at the same mass.
+    let p = SpatialArmProblem::from_toml(&with("[0.0, 0.0, -100.0]"), "ok.toml").unwrap();
+    let design = linkopt::arm::outputs::optimise_spatial(&p)
+        .unwrap()
+        .unwrap();
+    let [limit, before, after] = design.tip_deflection_m.unwrap();
+    println!(
+        "R-R-R: sag {:.4} -> {:.4} mm (limit {:.4} mm), worst f1 {:.2} -> {:.2} Hz, {:?} in {} iterations",
+        before * 1e3,
+        after * 1e3,
+        limit * 1e3,
+        design.reference_worst_f1_hz,
+        design.worst_f1_hz,
+        design.result.status,
+        design.result.effort.iterations
+    );
+    assert_eq!(design.result.status, Status::Converged);
+    // The limit binds, and costs some of the unconstrained optimum's 179.12 Hz.
+    assert!(rel(after, limit) < 1e-8, "{after} vs {limit}");
+    assert!(design.worst_f1_hz > 2.0 * design.reference_worst_f1_hz && design.worst_f1_hz < 179.1);
+}

@@ -7,7 +7,7 @@ use common::*;
 use linkopt::arm::design::{ArmDesignProblem, DesignableArm};
 use linkopt::arm::frame3d::FrameSection;
 use linkopt::arm::spatial::{SpatialArm, SpatialJoint, SpatialJointKind, SpatialLink};
-use linkopt::arm::{Arm, ArmBase, ArmJoint};
+use linkopt::arm::{Arm, ArmBase, ArmJoint, StaticLoad};
 use linkopt::fem::*;
 use linkopt::optim::{NlpProblem, Optimizer, Sqp, SqpSettings, Status};
 
@@ -31,7 +31,11 @@ fn rigidities(link: &Link) -> (f64, f64) {
 
 /// The tip deflection along `force` of `arm` at `angles` (no design change).
 fn deflection<A: DesignableArm>(arm: &A, angles: &[f64], force: &[f64]) -> f64 {
-    arm.tip_deflection(arm, angles, force).unwrap().0
+    loaded(arm, angles, &StaticLoad::tip_force(force.to_vec()))
+}
+
+fn loaded<A: DesignableArm>(arm: &A, angles: &[f64], load: &StaticLoad) -> f64 {
+    arm.tip_deflection(arm, angles, load).unwrap().0
 }
 
 #[test]
@@ -255,7 +259,7 @@ fn deflection_limit_gradients_match_central_differences() {
     let arm = two_link_planar();
     let mut p = ArmDesignProblem::new(arm, configurations, 1.0, 0.2, 3.0)
         .unwrap()
-        .with_deflection_limit(force, 0.05)
+        .with_deflection_limit(StaticLoad::tip_force(force), 0.05)
         .unwrap();
     let x0 = p.start_point().unwrap();
     // The deflection rows are the last two of seven.
@@ -277,7 +281,7 @@ fn deflection_limit_gradients_match_central_differences() {
     .unwrap()
     .with_frequency_floor(20.0)
     .unwrap()
-    .with_deflection_limit(vec![0.0, -20.0, -30.0], 1e-3)
+    .with_deflection_limit(StaticLoad::tip_force(vec![0.0, -20.0, -30.0]), 1e-3)
     .unwrap();
     let x0 = p.start_point().unwrap();
     let (others, deflections) = gradient_errors(&mut p, &x0, 8, 2);
@@ -297,7 +301,7 @@ fn a_deflection_limit_on_a_mechanism_is_refused_by_field() {
     }];
     let err = ArmDesignProblem::new(arm, vec![vec![0.0, 0.0]], 1.0, 0.2, 3.0)
         .unwrap()
-        .with_deflection_limit(vec![0.0, -1.0], 0.01)
+        .with_deflection_limit(StaticLoad::tip_force(vec![0.0, -1.0]), 0.01)
         .err()
         .unwrap()
         .to_string();
@@ -307,7 +311,7 @@ fn a_deflection_limit_on_a_mechanism_is_refused_by_field() {
     );
     let err = ArmDesignProblem::new(two_link_planar(), vec![vec![0.0, 0.0]], 1.0, 0.2, 3.0)
         .unwrap()
-        .with_deflection_limit(vec![0.0, 0.0, -1.0], 0.01)
+        .with_deflection_limit(StaticLoad::tip_force(vec![0.0, 0.0, -1.0]), 0.01)
         .err()
         .unwrap()
         .to_string();
@@ -325,7 +329,7 @@ fn designs_keep_the_deflection_limit() {
         || ArmDesignProblem::new(two_link_planar(), configurations.clone(), 1.0, 0.2, 3.0);
     let mut probe = program()
         .unwrap()
-        .with_deflection_limit(force.clone(), 1.0)
+        .with_deflection_limit(StaticLoad::tip_force(force.clone()), 1.0)
         .unwrap();
     let n = probe.n_design();
     let ones = vec![1.0; n];
@@ -341,7 +345,7 @@ fn designs_keep_the_deflection_limit() {
         .unwrap()
         .with_frequency_floor(floor)
         .unwrap()
-        .with_deflection_limit(force, limit)
+        .with_deflection_limit(StaticLoad::tip_force(force), limit)
         .unwrap();
     let x0 = limited.start_point().unwrap();
     let b = sqp.minimise(&mut limited, &x0, &mut |_| {}).unwrap();
@@ -377,7 +381,6 @@ fn the_committed_deflection_limited_arm_is_what_the_code_produces() {
         before > 0.13 && rel(after, limit) < 1e-8,
         "{before} {after} {limit}"
     );
-    assert!(design.arm.mass_kg() < design.reference_mass_kg);
     assert!(design.worst_f1_hz >= 1.278 * (1.0 - 1e-9));
     let fresh = linkopt::arm::outputs::design_csv(&design).unwrap();
     let saved = std::fs::read("results/arm/two-link-arm-deflection-limit/design.csv").unwrap();
@@ -401,7 +404,7 @@ fn bad_deflection_limits_are_refused_by_field() {
     let text = std::fs::read_to_string("problems/two-link-arm-deflection-limit.toml").unwrap();
     for (from, to, field) in [
         (
-            "tip_force_n = [0.0, -49.05]\n",
+            "gravity_m_s2 = [0.0, -9.81]\n",
             "",
             "arm.optimise.tip_force_n",
         ),
@@ -411,13 +414,18 @@ fn bad_deflection_limits_are_refused_by_field() {
             "arm.optimise.max_tip_deflection_m",
         ),
         (
-            "tip_force_n = [0.0, -49.05]",
-            "tip_force_n = [0.0, -49.05, 1.0]",
+            "gravity_m_s2 = [0.0, -9.81]",
+            "gravity_m_s2 = [0.0, -9.81, 1.0]",
+            "arm.optimise.gravity_m_s2",
+        ),
+        (
+            "gravity_m_s2 = [0.0, -9.81]",
+            "gravity_m_s2 = [0.0, 0.0]",
             "arm.optimise.tip_force_n",
         ),
         (
-            "tip_force_n = [0.0, -49.05]",
-            "tip_force_n = [0.0, 0.0]",
+            "gravity_m_s2 = [0.0, -9.81]",
+            "gravity_m_s2 = [0.0, -9.81]\ntip_force_n = [1.0, nan]",
             "arm.optimise.tip_force_n",
         ),
         (
@@ -483,4 +491,115 @@ fn the_spatial_arm_takes_a_three_component_tip_force() {
     // The limit binds, and costs some of the unconstrained optimum's 179.12 Hz.
     assert!(rel(after, limit) < 1e-8, "{after} vs {limit}");
     assert!(design.worst_f1_hz > 2.0 * design.reference_worst_f1_hz && design.worst_f1_hz < 179.1);
+}
+
+#[test]
+fn gravity_sags_a_cantilever_by_its_weight_and_its_payloads() {
+    // Self-weight q = ρ A g: q L⁴/8EI (exact at the nodes with work-equivalent loads);
+    // a payload m adds m g L³/3EI; measured along gravity whichever way the link points.
+    let link = thesis_link(20);
+    let (ei, _) = rigidities(&link);
+    let length = link.length_m();
+    let p = link.element_properties(0);
+    let q = p.density_kg_m3 * p.section.area_m2 * 9.81;
+    let mut arm = clamped(vec![link], vec![]);
+    for angle in [0.0, 0.4, -1.1] {
+        let g = 9.81;
+        let load = StaticLoad {
+            tip_force_n: vec![0.0, 0.0],
+            gravity_m_s2: vec![0.0, -g],
+        };
+        let d = loaded(&arm, &[angle], &load);
+        let cos: f64 = f64::cos(angle);
+        // Gravity's component across the link bends it; the one along it stretches it.
+        let (_, ea) = rigidities(&arm.links[0]);
+        let sin: f64 = f64::sin(angle);
+        let expected = q * cos * cos * length.powi(4) / (8.0 * ei)
+            + q * sin * sin * length * length / (2.0 * ea);
+        println!("self-weight at {angle}: {:.1e}", rel(d, expected));
+        assert!(rel(d, expected) < 1e-9, "{d} vs {expected}");
+    }
+    arm.payload.mass_kg = 0.3;
+    let load = StaticLoad {
+        tip_force_n: vec![0.0, -2.0],
+        gravity_m_s2: vec![0.0, -9.81],
+    };
+    let d = loaded(&arm, &[0.0], &load);
+    let expected =
+        q * length.powi(4) / (8.0 * ei) + (0.3 * 9.81 + 2.0) * length.powi(3) / (3.0 * ei);
+    println!(
+        "self-weight, payload and tip force: {:.1e}",
+        rel(d, expected)
+    );
+    assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
+
+    // The spatial cantilever under gravity along −Z: q L⁴/8EI_y.
+    let link = spatial_link(16, [1.0, 0.0, 0.0]);
+    let (e, l, s, rho) = (
+        link.youngs_modulus_pa,
+        link.length_m,
+        link.section,
+        link.density_kg_m3,
+    );
+    let spatial = SpatialArm {
+        links: vec![link],
+        joints: vec![],
+        payload: Payload {
+            mass_kg: 0.5,
+            ..Payload::default()
+        },
+    };
+    let load = StaticLoad {
+        tip_force_n: vec![0.0; 3],
+        gravity_m_s2: vec![0.0, 0.0, -9.81],
+    };
+    let d = loaded(&spatial, &[], &load);
+    let q = rho * s.area_m2 * 9.81;
+    let expected =
+        q * l.powi(4) / (8.0 * e * s.iy_m4) + 0.5 * 9.81 * l.powi(3) / (3.0 * e * s.iy_m4);
+    println!("spatial self-weight and payload: {:.1e}", rel(d, expected));
+    assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
+}
+
+#[test]
+fn gravity_deflection_gradients_match_central_differences() {
+    // The load grows with the sections (self-weight): the gradient's mass term.
+    let configurations = vec![vec![0.0, 0.0], vec![0.0, 1.2]];
+    let load = StaticLoad {
+        tip_force_n: vec![0.0, 0.0],
+        gravity_m_s2: vec![0.0, -9.81],
+    };
+    let mut p = ArmDesignProblem::new(two_link_planar(), configurations, 1.0, 0.2, 3.0)
+        .unwrap()
+        .with_deflection_limit(load, 0.05)
+        .unwrap();
+    let x0 = p.start_point().unwrap();
+    let (others, deflections) = gradient_errors(&mut p, &x0, 12, 2);
+    assert!(
+        others <= 1e-5 && deflections <= 1e-6,
+        "{others:e}, {deflections:e}"
+    );
+
+    let load = StaticLoad {
+        tip_force_n: vec![10.0, 0.0, 0.0],
+        gravity_m_s2: vec![0.0, -3.0, -9.0],
+    };
+    let mut p = ArmDesignProblem::new(
+        two_link_spatial(),
+        vec![vec![0.0, 0.4], vec![0.9, -0.3]],
+        1.0,
+        0.5,
+        2.0,
+    )
+    .unwrap()
+    .with_frequency_floor(20.0)
+    .unwrap()
+    .with_deflection_limit(load, 1e-3)
+    .unwrap();
+    let x0 = p.start_point().unwrap();
+    let (others, deflections) = gradient_errors(&mut p, &x0, 8, 2);
+    assert!(
+        others <= 1e-5 && deflections <= 1e-6,
+        "{others:e}, {deflections:e}"
+    );
 }

@@ -13,7 +13,7 @@
 //! ∂λ/∂x_e = φ_eᵀ(∂K_e/∂x_e − λ ∂M_e/∂x_e)φ_e over the frame elements.
 
 use super::spatial::SpatialArm;
-use super::{Arm, ArmSystem};
+use super::{Arm, ArmSystem, StaticLoad};
 use crate::error::{Error, Result};
 use crate::fem::{Link, Payload};
 use crate::optim::{ConstraintKind, Gradients, NlpProblem, Values};
@@ -49,14 +49,15 @@ pub trait DesignableArm: Clone + Send + Sync {
         angles_rad: &[f64],
         count: usize,
     ) -> Result<Vec<(f64, Vec<f64>)>>;
-    /// The static tip deflection δ = fᵀu/|f| under the tip force `force_n` at
-    /// `angles_rad`, with its gradient over the ratios to `reference`:
-    /// ∂δ/∂x_e = −u_eᵀ (∂K_e/∂x_e) u_e / |f| (K u = f).
+    /// The static tip deflection δ = cᵀu under `load` at `angles_rad` (K u = f, c the
+    /// tip's direction of measurement), with its gradient over the ratios to `reference`:
+    /// ∂δ/∂x_e = w_eᵀ(∂M_e/∂x_e a_e − ∂K_e/∂x_e u_e) with K w = c (the mass term from
+    /// gravity's self-weight).
     fn tip_deflection(
         &self,
         reference: &Self,
         angles_rad: &[f64],
-        force_n: &[f64],
+        load: &StaticLoad,
     ) -> Result<(f64, Vec<f64>)>;
 }
 
@@ -78,7 +79,7 @@ pub struct ArmDesignProblem<A: DesignableArm = Arm> {
     frequency_floor: Option<f64>,
     /// A static tip deflection limit in every case: the tip force (N, base frame) and
     /// the largest deflection along it (m).
-    deflection_limit: Option<(Vec<f64>, f64)>,
+    deflection_limit: Option<(StaticLoad, f64)>,
     /// The last analysed ratios and, per case, λ₁ and λ₂ with their gradients over the
     /// ratios, and the tip deflection with its gradient where a limit is set.
     analysed: Option<Analysis>,
@@ -152,11 +153,11 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
         Ok(self)
     }
 
-    /// Keep the static tip deflection under the tip force `force_n` (N, in the base frame:
-    /// two components for a planar arm, three for a spatial one) at or below `max_m` in
-    /// every case: rows δ(c)/δ_max − 1 ≤ 0. Every hub and joint must be sprung (a free one
-    /// has no static equilibrium).
-    pub fn with_deflection_limit(mut self, force_n: Vec<f64>, max_m: f64) -> Result<Self> {
+    /// Keep the static tip deflection under `load` (a tip force and gravity, in the base
+    /// frame: two components for a planar arm, three for a spatial one) at or below
+    /// `max_m` in every case: rows δ(c)/δ_max − 1 ≤ 0. Every hub and joint must be sprung
+    /// (a free one has no static equilibrium).
+    pub fn with_deflection_limit(mut self, load: StaticLoad, max_m: f64) -> Result<Self> {
         if !(max_m.is_finite() && max_m > 0.0) {
             return Err(Error::invalid(
                 "arm.optimise.max_tip_deflection_m",
@@ -165,7 +166,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
         }
         let straight = vec![0.0; self.configurations[0].len()];
         self.reference
-            .tip_deflection(&self.reference, &straight, &force_n)
+            .tip_deflection(&self.reference, &straight, &load)
             .map_err(|e| match e {
                 Error::Singular { reason } => Error::invalid(
                     "arm.optimise.max_tip_deflection_m",
@@ -173,7 +174,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
                 ),
                 other => other,
             })?;
-        self.deflection_limit = Some((force_n, max_m));
+        self.deflection_limit = Some((load, max_m));
         self.analysed = None;
         Ok(self)
     }
@@ -262,7 +263,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
                 let second = pairs.pop().expect("two modes");
                 let first = pairs.pop().expect("two modes");
                 let deflection = limit
-                    .map(|(force, _)| loaded.tip_deflection(reference, c, force))
+                    .map(|(load, _)| loaded.tip_deflection(reference, c, load))
                     .transpose()?;
                 Ok(([first, second], deflection))
             })
@@ -499,14 +500,9 @@ fn scale_chain(reference: &SpatialArm) -> Vec<f64> {
         .collect()
 }
 
-/// ∂δ/∂v_e = −(u_eᵀ ∂K_e u_e)/|f| · dx_e/dv_e.
-fn deflection_gradient(energy: &[f64], dx_dv: &[f64], force_n: &[f64]) -> Vec<f64> {
-    let magnitude = force_n.iter().map(|v| v * v).sum::<f64>().sqrt();
-    energy
-        .iter()
-        .zip(dx_dv)
-        .map(|(e, d)| -e / magnitude * d)
-        .collect()
+/// ∂/∂v_e = ∂/∂x_e · dx_e/dv_e.
+fn chain(g: &[f64], dx_dv: &[f64]) -> Vec<f64> {
+    g.iter().zip(dx_dv).map(|(a, b)| a * b).collect()
 }
 
 impl Arm {
@@ -630,16 +626,12 @@ impl DesignableArm for Arm {
         &self,
         reference: &Arm,
         angles_rad: &[f64],
-        force_n: &[f64],
+        load: &StaticLoad,
     ) -> Result<(f64, Vec<f64>)> {
         let system = self.assemble(angles_rad)?;
-        let (delta, u) = system.tip_deflection(force_n)?;
-        // uᵀ ∂K_e u is the eigenvalue gradient's stiffness term (λ = 0).
-        let energy = system.eigenvalue_gradient(self, 0.0, &u);
-        Ok((
-            delta,
-            deflection_gradient(&energy, &self.dx_dv(reference), force_n),
-        ))
+        let r = system.tip_deflection(self, load)?;
+        let g = system.deflection_gradient(self, load, &r);
+        Ok((r.deflection_m, chain(&g, &self.dx_dv(reference))))
     }
 }
 
@@ -717,13 +709,12 @@ impl DesignableArm for SpatialArm {
         &self,
         reference: &SpatialArm,
         angles_rad: &[f64],
-        force_n: &[f64],
+        load: &StaticLoad,
     ) -> Result<(f64, Vec<f64>)> {
         let system = self.assemble(angles_rad)?;
-        let (delta, u) = system.tip_deflection(force_n)?;
-        let energy = system.eigenvalue_gradient(self, 0.0, &u);
-        let ds_dv = scale_chain(reference);
-        Ok((delta, deflection_gradient(&energy, &ds_dv, force_n)))
+        let r = system.tip_deflection(self, load)?;
+        let g = system.deflection_gradient(self, load, &r);
+        Ok((r.deflection_m, chain(&g, &scale_chain(reference))))
     }
 }
 

@@ -110,9 +110,10 @@ impl Pencil {
             })
     }
 
-    /// The static displacements u of K u = f. Refused where the arm is a mechanism (a free
-    /// hub or joint): it has no static equilibrium under a general load.
-    pub fn static_displacements(&self, f: &[f64]) -> Result<Vec<f64>> {
+    /// The static displacements u of K u = f for each right-hand side f, from one
+    /// factorisation. Refused where the arm is a mechanism (a free hub or joint): it has
+    /// no static equilibrium under a general load.
+    pub fn static_displacements(&self, loads: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
         use faer::linalg::solvers::SolveCore;
         if !self.rigid_modes.is_empty() {
             return Err(Error::Singular {
@@ -123,19 +124,24 @@ impl Pencil {
                 ),
             });
         }
-        if f.len() != self.n {
+        if let Some(f) = loads.iter().find(|f| f.len() != self.n) {
             return Err(Error::invalid(
                 "load",
                 format!("has {} entries for {} DOFs", f.len(), self.n),
             ));
         }
         let llt = self.stiffness_factor()?;
-        let mut u = f.to_vec();
-        llt.solve_in_place_with_conj(
-            faer::Conj::No,
-            faer::MatMut::from_column_major_slice_mut(&mut u, self.n, 1),
-        );
-        Ok(u)
+        Ok(loads
+            .iter()
+            .map(|f| {
+                let mut u = f.clone();
+                llt.solve_in_place_with_conj(
+                    faer::Conj::No,
+                    faer::MatMut::from_column_major_slice_mut(&mut u, self.n, 1),
+                );
+                u
+            })
+            .collect())
     }
 
     fn lowest_modes_subspace(&self, count: usize, width: usize) -> Result<ArmModes> {

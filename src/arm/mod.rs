@@ -101,6 +101,14 @@ pub(crate) struct ElementMap {
 }
 
 impl ElementMap {
+    /// Add the local nodal forces `fe` to the global forces `f` (the transpose of
+    /// [`ElementMap::gather`]: work-equivalent).
+    fn scatter_forces(&self, fe: &nalgebra::Vector6<f64>, f: &mut [f64]) {
+        for (d, c) in &self.entries {
+            f[*d] += (0..6).map(|i| c[i] * fe[i]).sum::<f64>();
+        }
+    }
+
     /// The element's local displacements for global displacements `q`.
     fn gather(&self, q: &[f64]) -> nalgebra::Vector6<f64> {
         let mut u = nalgebra::Vector6::zeros();
@@ -113,6 +121,9 @@ impl ElementMap {
     }
 }
 
+/// A point mass on a node's translations: its X and Y as combinations of DOFs, kg.
+pub(crate) type CarriedMass = ([Vec<(usize, f64)>; 2], f64);
+
 /// The assembled arm in one configuration.
 pub struct ArmSystem {
     /// K, M and the rigid-body modes (a free hub's, a free joint's).
@@ -122,6 +133,10 @@ pub struct ArmSystem {
     /// The tip's X and Y translations in the DOFs (each a combination, as a node that
     /// moves with a rigid link's root is).
     pub(crate) tip: [Vec<(usize, f64)>; 2],
+    /// Every element's direction (cos, sin) in the base frame, links in order.
+    pub(crate) directions: Vec<[f64; 2]>,
+    /// Point masses on translations (joint masses, the payload): their (X, Y) DOFs, kg.
+    pub(crate) carried: Vec<CarriedMass>,
 }
 
 /// A configuration of `count` finite joint angles (one per `what`).
@@ -141,19 +156,72 @@ fn check_configuration(angles_rad: &[f64], count: usize, what: &str) -> Result<(
     Ok(())
 }
 
-/// |f| of a tip force of `dimension` finite components, not all zero.
-fn force_magnitude(force_n: &[f64], dimension: usize) -> Result<f64> {
-    if force_n.len() != dimension || force_n.iter().any(|v| !v.is_finite()) {
-        return Err(Error::invalid(
-            "tip_force_n",
-            format!("must be {dimension} finite components, got {force_n:?}"),
-        ));
+/// A static load on an arm: a force at the tip and a uniform acceleration (gravity) on
+/// every mass, both in the base frame (2 components for a planar arm, 3 for a spatial
+/// one). The deflection is measured along gravity where there is gravity, else along the
+/// tip force.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticLoad {
+    pub tip_force_n: Vec<f64>,
+    pub gravity_m_s2: Vec<f64>,
+}
+
+impl StaticLoad {
+    pub fn tip_force(force_n: Vec<f64>) -> StaticLoad {
+        let zero = vec![0.0; force_n.len()];
+        StaticLoad {
+            tip_force_n: force_n,
+            gravity_m_s2: zero,
+        }
     }
-    let magnitude = force_n.iter().map(|v| v * v).sum::<f64>().sqrt();
-    if magnitude == 0.0 {
-        return Err(Error::invalid("tip_force_n", "must not be zero"));
+
+    fn has_gravity(&self) -> bool {
+        self.gravity_m_s2.iter().any(|&g| g != 0.0)
     }
-    Ok(magnitude)
+
+    /// The unit direction the deflection is measured along.
+    fn direction(&self) -> Vec<f64> {
+        let along = if self.has_gravity() {
+            &self.gravity_m_s2
+        } else {
+            &self.tip_force_n
+        };
+        let norm = along.iter().map(|v| v * v).sum::<f64>().sqrt();
+        along.iter().map(|v| v / norm).collect()
+    }
+
+    /// Both vectors of `dimension` finite components, not both zero.
+    pub(crate) fn check(&self, dimension: usize) -> Result<()> {
+        for (field, v) in [
+            ("tip_force_n", &self.tip_force_n),
+            ("gravity_m_s2", &self.gravity_m_s2),
+        ] {
+            if v.len() != dimension || v.iter().any(|x| !x.is_finite()) {
+                return Err(Error::invalid(
+                    field,
+                    format!("must be {dimension} finite components, got {v:?}"),
+                ));
+            }
+        }
+        if !self.has_gravity() && self.tip_force_n.iter().all(|&f| f == 0.0) {
+            return Err(Error::invalid(
+                "tip_force_n",
+                "no load: the tip force and gravity are zero",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A static tip deflection with what its gradient needs.
+#[derive(Clone, Debug)]
+pub struct StaticResponse {
+    /// δ = cᵀu, m.
+    pub deflection_m: f64,
+    /// u of K u = f.
+    pub displacements: Vec<f64>,
+    /// w of K w = c.
+    pub adjoint: Vec<f64>,
 }
 
 /// The frequencies (Hz) of `modes` in every configuration, in parallel, in input order.
@@ -299,6 +367,10 @@ impl Arm {
         };
         let mut tip_node: NodeDofs = [vec![], vec![], vec![]];
         let mut rigid_elements: Vec<bool> = Vec::new();
+        // Point masses on translations (joints, payload), for loads: (X, Y) DOFs, kg.
+        let mut carried: Vec<CarriedMass> = Vec::new();
+        // Every element's direction (cos, sin) in the base frame.
+        let mut directions: Vec<[f64; 2]> = Vec::new();
         for (i, link) in self.links.iter().enumerate() {
             absolute += angles_rad[i];
             if i > 0 {
@@ -311,6 +383,7 @@ impl Arm {
                     } => {
                         point_masses.push((node[0].clone(), mass_kg));
                         point_masses.push((node[1].clone(), mass_kg));
+                        carried.push(([node[0].clone(), node[1].clone()], mass_kg));
                         let before = node[2].clone();
                         let after = fresh();
                         // The end before the joint rotates with its own DOF, or is held.
@@ -344,6 +417,7 @@ impl Arm {
             let (c, s) = (absolute.cos(), absolute.sin());
             let rigid = link.is_rigid();
             for &h in &link.element_lengths_m {
+                directions.push([c, s]);
                 position = [position[0] + h * c, position[1] + h * s];
                 let end: NodeDofs = if rigid {
                     // u_end = u + θ × d with d = h (c, s): (X − h s θ, Y + h c θ, θ).
@@ -438,6 +512,10 @@ impl Arm {
         ] {
             point_masses.push((tip_node[axis].clone(), value));
         }
+        carried.push((
+            [tip_node[0].clone(), tip_node[1].clone()],
+            self.payload.mass_kg,
+        ));
         for (dofs, value) in &point_masses {
             for &(a, ca) in dofs {
                 for &(b, cb) in dofs {
@@ -450,6 +528,8 @@ impl Arm {
             pencil: eigen::Pencil::new(n, stiffness, mass, modes),
             maps,
             tip: [tip_node[0].clone(), tip_node[1].clone()],
+            directions,
+            carried,
         })
     }
 
@@ -550,20 +630,99 @@ impl ArmSystem {
         self.pencil.lowest_modes(count)
     }
 
-    /// The static tip deflection under a tip force `force_n` = (F_X, F_Y) in the base
-    /// frame: the tip's displacement along the force, δ = fᵀu/|f| with K u = f, m, and
-    /// the displacements u.
-    pub fn tip_deflection(&self, force_n: &[f64]) -> Result<(f64, Vec<f64>)> {
-        let magnitude = force_magnitude(force_n, 2)?;
-        let mut f = vec![0.0; self.pencil.n];
+    /// The static tip deflection under `load`: the tip's displacement along the load's
+    /// direction, δ = cᵀu with K u = f, m; with the displacements u and the adjoint w of
+    /// K w = c, from which its gradient follows (see [`ArmSystem::deflection_gradient`]).
+    pub fn tip_deflection(&self, arm: &Arm, load: &StaticLoad) -> Result<StaticResponse> {
+        load.check(2)?;
+        let n = self.pencil.n;
+        let mut f = vec![0.0; n];
+        let mut c = vec![0.0; n];
+        let direction = load.direction();
         for (axis, dofs) in self.tip.iter().enumerate() {
-            for &(d, c) in dofs {
-                f[d] += c * force_n[axis];
+            for &(d, k) in dofs {
+                f[d] += k * load.tip_force_n[axis];
+                c[d] += k * direction[axis];
             }
         }
-        let u = self.pencil.static_displacements(&f)?;
-        let work: f64 = f.iter().zip(&u).map(|(a, b)| a * b).sum();
-        Ok((work / magnitude, u))
+        if load.has_gravity() {
+            let a = &load.gravity_m_s2;
+            for (e, me) in self.element_mass_matrices(arm)?.iter().enumerate() {
+                self.maps[e].scatter_forces(&(me * self.local_acceleration(e, a)), &mut f);
+            }
+            for (dofs, m) in &self.carried {
+                for (axis, combination) in dofs.iter().enumerate() {
+                    for &(d, k) in combination {
+                        f[d] += k * m * a[axis];
+                    }
+                }
+            }
+        }
+        let mut solved = self.pencil.static_displacements(&[f, c])?;
+        let w = solved.pop().expect("two solves");
+        let u = solved.pop().expect("two solves");
+        let c_u: f64 = self
+            .tip
+            .iter()
+            .enumerate()
+            .map(|(axis, dofs)| dofs.iter().map(|&(d, k)| k * u[d]).sum::<f64>() * direction[axis])
+            .sum();
+        Ok(StaticResponse {
+            deflection_m: c_u,
+            displacements: u,
+            adjoint: w,
+        })
+    }
+
+    /// Every element's local nodal accelerations under the uniform acceleration `a`.
+    fn local_acceleration(&self, e: usize, a: &[f64]) -> nalgebra::Vector6<f64> {
+        let [c, s] = self.directions[e];
+        let (along, across) = (c * a[0] + s * a[1], -s * a[0] + c * a[1]);
+        nalgebra::Vector6::new(along, across, 0.0, along, across, 0.0)
+    }
+
+    fn element_mass_matrices(&self, arm: &Arm) -> Result<Vec<Matrix6<f64>>> {
+        let mut out = Vec::with_capacity(self.maps.len());
+        for link in &arm.links {
+            let element = link.element()?;
+            for e in 0..link.n_elements() {
+                out.push(frame_matrices(element.as_ref(), &link.element_properties(e)).1);
+            }
+        }
+        Ok(out)
+    }
+
+    /// ∂δ/∂x_e = w_eᵀ(∂M_e/∂x_e a_e) − w_eᵀ(∂K_e/∂x_e)u_e over the flexible links'
+    /// elements (the first term where the load has gravity: self-weight grows with the
+    /// section).
+    pub fn deflection_gradient(
+        &self,
+        arm: &Arm,
+        load: &StaticLoad,
+        r: &StaticResponse,
+    ) -> Vec<f64> {
+        let mut out = Vec::with_capacity(self.maps.len());
+        let mut k = 0;
+        for link in &arm.links {
+            if link.is_rigid() {
+                k += link.n_elements();
+                continue;
+            }
+            let element = link.element().expect("validated when assembled");
+            for e in 0..link.n_elements() {
+                let (dk, dm) = frame_derivatives(element.as_ref(), &link.element_properties(e));
+                let w = self.maps[k].gather(&r.adjoint);
+                let u = self.maps[k].gather(&r.displacements);
+                let mut g = -(w.transpose() * dk * u)[(0, 0)];
+                if load.has_gravity() {
+                    let a = self.local_acceleration(k, &load.gravity_m_s2);
+                    g += (w.transpose() * dm * a)[(0, 0)];
+                }
+                out.push(g);
+                k += 1;
+            }
+        }
+        out
     }
 
     /// K as a dense matrix (for tests and small exports).

@@ -144,9 +144,9 @@ pub fn arm_program<A: DesignableArm>(
     if let Some(f) = o.min_f1_hz {
         nlp = nlp.with_frequency_floor(f).map_err(|e| e.in_file(file))?;
     }
-    if let Some((force, max)) = &o.deflection_limit {
+    if let Some((load, max)) = &o.deflection_limit {
         nlp = nlp
-            .with_deflection_limit(force.clone(), *max)
+            .with_deflection_limit(load.clone(), *max)
             .map_err(|e| e.in_file(file))?;
     }
     Ok(nlp)

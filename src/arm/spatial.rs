@@ -31,6 +31,7 @@
 use super::eigen::Pencil;
 use super::frame3d::{self, FrameElementData, FrameSection, Matrix12};
 use super::ArmModes;
+use super::{StaticLoad, StaticResponse};
 use crate::error::{Error, Result};
 use crate::fem::{BeamElement, BeamTheory, EulerBernoulli, Payload};
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
@@ -157,6 +158,33 @@ impl ElementPlace {
         u
     }
 
+    /// The element's local nodal accelerations (translations only) under the uniform
+    /// acceleration `a` (base frame).
+    fn local_acceleration(&self, a: &Vector3<f64>) -> nalgebra::SVector<f64, 12> {
+        let l = self.rotation * a;
+        let mut out = nalgebra::SVector::<f64, 12>::zeros();
+        for block in [0, 2] {
+            for i in 0..3 {
+                out[3 * block + i] = l[i];
+            }
+        }
+        out
+    }
+
+    /// Add the local nodal forces `fe` to the global forces `f` (the transpose of
+    /// [`ElementPlace::local`]).
+    fn scatter_forces(&self, fe: &nalgebra::SVector<f64, 12>, f: &mut [f64]) {
+        for block in 0..4 {
+            let l = Vector3::new(fe[3 * block], fe[3 * block + 1], fe[3 * block + 2]);
+            let g = self.rotation.transpose() * l;
+            for i in 0..3 {
+                if let Some(d) = self.dofs[3 * block + i] {
+                    f[d] += g[i];
+                }
+            }
+        }
+    }
+
     /// The 12 × 12 transformation T with u_local = T u_global.
     fn transformation(&self) -> Matrix12 {
         let mut t = Matrix12::zeros();
@@ -195,6 +223,8 @@ pub struct SpatialSystem {
     pub(crate) places: Vec<ElementPlace>,
     /// The tip node (its DOFs 6 tip … 6 tip + 5).
     pub(crate) tip: usize,
+    /// Point masses on translations (joint masses, the payload): node, kg.
+    pub(crate) carried: Vec<(usize, f64)>,
 }
 
 fn vector(v: [f64; 3]) -> Vector3<f64> {
@@ -364,6 +394,8 @@ impl SpatialArm {
         let mut position = Vector3::<f64>::zeros();
         let mut mechanisms: Vec<Mechanism> = Vec::new();
         let mut next_joint = 0;
+        // Point masses on translations, for loads: node, kg.
+        let mut carried: Vec<(usize, f64)> = Vec::new();
         let dofs_of = |n: Option<usize>| -> [Option<usize>; 6] {
             std::array::from_fn(|c| n.map(|n| 6 * n + c))
         };
@@ -381,6 +413,7 @@ impl SpatialArm {
                 {
                     let outboard = nodes;
                     nodes += 1;
+                    carried.push((outboard, mass_kg));
                     for c in 0..6 {
                         let value = if c < 3 { mass_kg } else { inertia_kg_m2 };
                         if value > 0.0 {
@@ -467,6 +500,7 @@ impl SpatialArm {
             }
         }
         let tip = node.expect("the last link has a tip node");
+        carried.push((tip, self.payload.mass_kg));
         for c in 0..6 {
             let value = if c < 3 {
                 self.payload.mass_kg
@@ -486,6 +520,7 @@ impl SpatialArm {
             ),
             places,
             tip,
+            carried,
         })
     }
 
@@ -515,15 +550,84 @@ impl SpatialSystem {
         self.pencil.lowest_modes(count)
     }
 
-    /// The static tip deflection under a tip force `force_n` = (F_X, F_Y, F_Z) in the base
-    /// frame: δ = fᵀu/|f| with K u = f, m, and the displacements u.
-    pub fn tip_deflection(&self, force_n: &[f64]) -> Result<(f64, Vec<f64>)> {
-        let magnitude = super::force_magnitude(force_n, 3)?;
-        let mut f = vec![0.0; self.pencil.n];
-        f[6 * self.tip..6 * self.tip + 3].copy_from_slice(force_n);
-        let u = self.pencil.static_displacements(&f)?;
-        let work: f64 = f.iter().zip(&u).map(|(a, b)| a * b).sum();
-        Ok((work / magnitude, u))
+    /// The static tip deflection under `load` (see [`super::StaticLoad`]): δ = cᵀu with
+    /// K u = f, the displacements u and the adjoint w of K w = c.
+    pub fn tip_deflection(&self, arm: &SpatialArm, load: &StaticLoad) -> Result<StaticResponse> {
+        load.check(3)?;
+        let n = self.pencil.n;
+        let mut f = vec![0.0; n];
+        let mut c = vec![0.0; n];
+        let direction = load.direction();
+        for i in 0..3 {
+            f[6 * self.tip + i] += load.tip_force_n[i];
+            c[6 * self.tip + i] = direction[i];
+        }
+        if load.has_gravity() {
+            let a = vector([
+                load.gravity_m_s2[0],
+                load.gravity_m_s2[1],
+                load.gravity_m_s2[2],
+            ]);
+            let mut k = 0;
+            for link in &arm.links {
+                let element = link.bending_element();
+                for e in 0..link.n_elements() {
+                    let (_, me) = frame3d::matrices(element.as_ref(), &link.element_data(e));
+                    let place = &self.places[k];
+                    let fe = me * place.local_acceleration(&a);
+                    place.scatter_forces(&fe, &mut f);
+                    k += 1;
+                }
+            }
+            for &(node, m) in &self.carried {
+                for i in 0..3 {
+                    f[6 * node + i] += m * a[i];
+                }
+            }
+        }
+        let mut solved = self.pencil.static_displacements(&[f, c])?;
+        let w = solved.pop().expect("two solves");
+        let u = solved.pop().expect("two solves");
+        let deflection_m = (0..3).map(|i| direction[i] * u[6 * self.tip + i]).sum();
+        Ok(StaticResponse {
+            deflection_m,
+            displacements: u,
+            adjoint: w,
+        })
+    }
+
+    /// ∂δ/∂s_e = w_eᵀ(∂M_e/∂s a_e) − w_eᵀ(∂K_e/∂s)u_e over every element, links in order.
+    pub fn deflection_gradient(
+        &self,
+        arm: &SpatialArm,
+        load: &StaticLoad,
+        r: &StaticResponse,
+    ) -> Vec<f64> {
+        let a = load.has_gravity().then(|| {
+            vector([
+                load.gravity_m_s2[0],
+                load.gravity_m_s2[1],
+                load.gravity_m_s2[2],
+            ])
+        });
+        let mut out = Vec::with_capacity(self.places.len());
+        let mut k = 0;
+        for link in &arm.links {
+            let element = link.bending_element();
+            for e in 0..link.n_elements() {
+                let (dk, dm) = frame3d::derivatives(element.as_ref(), &link.element_data(e));
+                let place = &self.places[k];
+                let w = place.local(&r.adjoint);
+                let u = place.local(&r.displacements);
+                let mut g = -(w.transpose() * dk * u)[(0, 0)];
+                if let Some(a) = &a {
+                    g += (w.transpose() * dm * place.local_acceleration(a))[(0, 0)];
+                }
+                out.push(g);
+                k += 1;
+            }
+        }
+        out
     }
 
     /// ∂λ/∂s_e over every element of the arm, links in order, for an M-normalised mode

@@ -30,8 +30,9 @@
 //! objective = "max-worst-f1"     # at mass_factor x the mass; or "min-mass" with min_f1_hz
 //! configurations_deg = [[0.0, 0.0], [0.0, 90.0]]
 //! payloads_kg = [0.0, 5.0]       # each with every configuration (default: [arm.payload])
-//! max_tip_deflection_m = 0.01    # optional, with tip_force_n = [F_X, F_Y] (N, base frame):
-//! tip_force_n = [0.0, -49.05]    #   the static tip deflection along it in every case
+//! max_tip_deflection_m = 0.01    # optional: the static tip deflection in every case under
+//! tip_force_n = [0.0, -49.05]    #   a tip force (N, base frame), gravity on every mass
+//! gravity_m_s2 = [0.0, -9.81]    #   (m/s², the deflection then measured along it), or both
 //! [arm.sweep]                    # frequencies against one joint angle
 //! joint = 2
 //! from_deg = -150.0
@@ -88,6 +89,9 @@ pub(super) struct ArmOptimiseSpec {
     /// The tip force of the deflection limit, N, in the base frame ([F_X, F_Y] for a
     /// planar arm, [F_X, F_Y, F_Z] for a spatial one).
     tip_force_n: Option<Vec<f64>>,
+    /// Gravity on every mass of the arm (links, joints, payload), m/s², in the base frame:
+    /// the deflection is then measured along it.
+    gravity_m_s2: Option<Vec<f64>>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -110,9 +114,9 @@ pub struct ArmOptimise {
     pub mass_factor: f64,
     pub lower_bound_ratio: f64,
     pub upper_bound_ratio: f64,
-    /// The tip force (N, base frame) and the largest static tip deflection along it (m)
+    /// The static load (tip force, gravity) and the largest tip deflection under it (m)
     /// in every case.
-    pub deflection_limit: Option<(Vec<f64>, f64)>,
+    pub deflection_limit: Option<(crate::arm::StaticLoad, f64)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -499,46 +503,59 @@ pub(super) fn optimise_of(
             Some(f)
         }
     };
-    let deflection_limit = match (o.max_tip_deflection_m, &o.tip_force_n) {
-        (None, None) => None,
-        (Some(_), None) => {
+    let dimension = if prefix == "arm" { 2 } else { 3 };
+    let vector_of = |name: &str, v: &Option<Vec<f64>>| -> Result<Option<Vec<f64>>> {
+        let Some(v) = v else { return Ok(None) };
+        let field = format!("{prefix}.optimise.{name}");
+        if v.len() != dimension {
             return Err(invalid(
-                &format!("{prefix}.optimise.tip_force_n"),
-                "missing: max_tip_deflection_m needs the tip force it holds against",
-            ))
+                &field,
+                format!(
+                    "has {} components; a {} arm's has {dimension}",
+                    v.len(),
+                    if dimension == 2 { "planar" } else { "spatial" }
+                ),
+            ));
         }
-        (None, Some(_)) => {
-            return Err(invalid(
-                &format!("{prefix}.optimise.max_tip_deflection_m"),
-                "missing: tip_force_n is the load of a tip deflection limit",
-            ))
+        for &x in v {
+            finite(&field, x)?;
         }
-        (Some(max), Some(force)) => {
-            let field = format!("{prefix}.optimise.max_tip_deflection_m");
-            if finite(&field, max)? <= 0.0 {
-                return Err(invalid(&field, format!("must be positive, got {max}")));
-            }
-            let field = format!("{prefix}.optimise.tip_force_n");
-            let dimension = if prefix == "arm" { 2 } else { 3 };
-            if force.len() != dimension {
-                return Err(invalid(
-                    &field,
-                    format!(
-                        "has {} components; a {} arm's tip force has {dimension}",
-                        force.len(),
-                        if dimension == 2 { "planar" } else { "spatial" }
-                    ),
-                ));
-            }
-            for &f in force {
-                finite(&field, f)?;
-            }
-            if force.iter().all(|&f| f == 0.0) {
-                return Err(invalid(&field, "must not be zero"));
-            }
-            Some((force.clone(), max))
-        }
+        Ok(Some(v.clone()))
     };
+    let force = vector_of("tip_force_n", &o.tip_force_n)?;
+    let gravity = vector_of("gravity_m_s2", &o.gravity_m_s2)?;
+    let deflection_limit =
+        match (o.max_tip_deflection_m, force.is_some() || gravity.is_some()) {
+            (None, false) => None,
+            (Some(_), false) => return Err(invalid(
+                &format!("{prefix}.optimise.tip_force_n"),
+                "missing: max_tip_deflection_m needs a load (tip_force_n, gravity_m_s2 or both)",
+            )),
+            (None, true) => {
+                return Err(invalid(
+                    &format!("{prefix}.optimise.max_tip_deflection_m"),
+                    "missing: tip_force_n and gravity_m_s2 are the load of a tip deflection limit",
+                ))
+            }
+            (Some(max), true) => {
+                let field = format!("{prefix}.optimise.max_tip_deflection_m");
+                if finite(&field, max)? <= 0.0 {
+                    return Err(invalid(&field, format!("must be positive, got {max}")));
+                }
+                let zero = vec![0.0; dimension];
+                let load = crate::arm::StaticLoad {
+                    tip_force_n: force.unwrap_or_else(|| zero.clone()),
+                    gravity_m_s2: gravity.unwrap_or(zero),
+                };
+                load.check(dimension).map_err(|e| match e {
+                    Error::Invalid { field, reason, .. } => {
+                        invalid(&format!("{prefix}.optimise.{field}"), reason)
+                    }
+                    other => other,
+                })?;
+                Some((load, max))
+            }
+        };
     Ok(ArmOptimise {
         configurations_rad,
         payloads_kg,

@@ -722,25 +722,9 @@ impl ArmSystem {
     /// ∂λ/∂x_e over every element of the arm (design values x), for an M-normalised
     /// mode `phi` of eigenvalue `lambda`.
     pub fn eigenvalue_gradient(&self, arm: &Arm, lambda: f64, phi: &[f64]) -> Vec<f64> {
-        let mut out = Vec::with_capacity(self.maps.len());
-        let mut k = 0;
-        for link in &arm.links {
-            if link.is_rigid() {
-                // No design variables; its elements' maps are passed over.
-                k += link.n_elements();
-                continue;
-            }
-            let element = link.element().expect("validated when assembled");
-            for e in 0..link.n_elements() {
-                let p = link.element_properties(e);
-                let (dk, dm) = super::frame_derivatives(element.as_ref(), &p);
-                let u = self.maps[k].gather(phi);
-                out.push(
-                    (u.transpose() * dk * u)[(0, 0)] - lambda * (u.transpose() * dm * u)[(0, 0)],
-                );
-                k += 1;
-            }
-        }
-        out
+        self.design_forms(arm, |k, dk, dm| {
+            let u = self.maps[k].gather(phi);
+            (u.transpose() * dk * u)[(0, 0)] - lambda * (u.transpose() * dm * u)[(0, 0)]
+        })
     }
 }

@@ -701,6 +701,26 @@ impl ArmSystem {
         load: &StaticLoad,
         r: &StaticResponse,
     ) -> Vec<f64> {
+        self.design_forms(arm, |k, dk, dm| {
+            let map = &self.maps[k];
+            let (w, u) = (map.gather(&r.adjoint), map.gather(&r.displacements));
+            let mut g = -(w.transpose() * dk * u)[(0, 0)];
+            if load.has_gravity() {
+                let a = self.local_acceleration(k, &load.gravity_m_s2);
+                g += (w.transpose() * dm * a)[(0, 0)];
+            }
+            g
+        })
+    }
+
+    /// `form(k, ∂K_e/∂x_e, ∂M_e/∂x_e)` for every element of the flexible links (the
+    /// design variables), in order, k the element's index among all the arm's elements
+    /// (rigid links' elements are passed over).
+    pub(crate) fn design_forms(
+        &self,
+        arm: &Arm,
+        form: impl Fn(usize, &Matrix6<f64>, &Matrix6<f64>) -> f64,
+    ) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.maps.len());
         let mut k = 0;
         for link in &arm.links {
@@ -711,14 +731,7 @@ impl ArmSystem {
             let element = link.element().expect("validated when assembled");
             for e in 0..link.n_elements() {
                 let (dk, dm) = frame_derivatives(element.as_ref(), &link.element_properties(e));
-                let w = self.maps[k].gather(&r.adjoint);
-                let u = self.maps[k].gather(&r.displacements);
-                let mut g = -(w.transpose() * dk * u)[(0, 0)];
-                if load.has_gravity() {
-                    let a = self.local_acceleration(k, &load.gravity_m_s2);
-                    g += (w.transpose() * dm * a)[(0, 0)];
-                }
-                out.push(g);
+                out.push(form(k, &dk, &dm));
                 k += 1;
             }
         }

@@ -227,6 +227,11 @@ pub struct SpatialSystem {
     pub(crate) carried: Vec<(usize, f64)>,
 }
 
+/// The load's gravity as a vector (three components, checked by `StaticLoad::check`).
+fn gravity_vector(load: &StaticLoad) -> Vector3<f64> {
+    Vector3::from_column_slice(&load.gravity_m_s2)
+}
+
 fn vector(v: [f64; 3]) -> Vector3<f64> {
     Vector3::new(v[0], v[1], v[2])
 }
@@ -563,11 +568,7 @@ impl SpatialSystem {
             c[6 * self.tip + i] = direction[i];
         }
         if load.has_gravity() {
-            let a = vector([
-                load.gravity_m_s2[0],
-                load.gravity_m_s2[1],
-                load.gravity_m_s2[2],
-            ]);
+            let a = gravity_vector(load);
             let mut k = 0;
             for link in &arm.links {
                 let element = link.bending_element();
@@ -603,44 +604,39 @@ impl SpatialSystem {
         load: &StaticLoad,
         r: &StaticResponse,
     ) -> Vec<f64> {
-        let a = load.has_gravity().then(|| {
-            vector([
-                load.gravity_m_s2[0],
-                load.gravity_m_s2[1],
-                load.gravity_m_s2[2],
-            ])
-        });
-        let mut out = Vec::with_capacity(self.places.len());
-        let mut k = 0;
-        for link in &arm.links {
-            let element = link.bending_element();
-            for e in 0..link.n_elements() {
-                let (dk, dm) = frame3d::derivatives(element.as_ref(), &link.element_data(e));
-                let place = &self.places[k];
-                let w = place.local(&r.adjoint);
-                let u = place.local(&r.displacements);
-                let mut g = -(w.transpose() * dk * u)[(0, 0)];
-                if let Some(a) = &a {
-                    g += (w.transpose() * dm * place.local_acceleration(a))[(0, 0)];
-                }
-                out.push(g);
-                k += 1;
+        let a = load.has_gravity().then(|| gravity_vector(load));
+        self.element_forms(arm, |place, dk, dm| {
+            let (w, u) = (place.local(&r.adjoint), place.local(&r.displacements));
+            let mut g = -(w.transpose() * dk * u)[(0, 0)];
+            if let Some(a) = &a {
+                g += (w.transpose() * dm * place.local_acceleration(a))[(0, 0)];
             }
-        }
-        out
+            g
+        })
     }
 
     /// ∂λ/∂s_e over every element of the arm, links in order, for an M-normalised mode
     /// `phi` of eigenvalue `lambda`: φ_eᵀ(∂K_e/∂s − λ ∂M_e/∂s)φ_e in local DOFs.
     pub fn eigenvalue_gradient(&self, arm: &SpatialArm, lambda: f64, phi: &[f64]) -> Vec<f64> {
+        self.element_forms(arm, |place, dk, dm| {
+            let u = place.local(phi);
+            (u.transpose() * (dk - dm * lambda) * u)[(0, 0)]
+        })
+    }
+
+    /// `form(place, ∂K_e/∂s, ∂M_e/∂s)` for every element, links in order.
+    fn element_forms(
+        &self,
+        arm: &SpatialArm,
+        form: impl Fn(&ElementPlace, &Matrix12, &Matrix12) -> f64,
+    ) -> Vec<f64> {
         let mut out = Vec::with_capacity(self.places.len());
         let mut k = 0;
         for link in &arm.links {
             let element = link.bending_element();
             for e in 0..link.n_elements() {
                 let (dk, dm) = frame3d::derivatives(element.as_ref(), &link.element_data(e));
-                let u = self.places[k].local(phi);
-                out.push((u.transpose() * (dk - dm * lambda) * u)[(0, 0)]);
+                out.push(form(&self.places[k], &dk, &dm));
                 k += 1;
             }
         }

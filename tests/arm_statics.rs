@@ -316,6 +316,25 @@ fn a_deflection_limit_on_a_mechanism_is_refused_by_field() {
         .unwrap()
         .to_string();
     assert!(err.contains("tip_force_n"), "{err}");
+    // A spatial arm's free joint, named by the spatial arm's table.
+    let mut spatial = two_link_spatial();
+    spatial.joints[1].kind = SpatialJointKind::Sprung {
+        translational_n_per_m: 3e9,
+        drive_nm_per_rad: 0.0,
+        tilt_nm_per_rad: 3e6,
+        mass_kg: 0.5,
+        inertia_kg_m2: 1e-3,
+    };
+    let err = ArmDesignProblem::new(spatial, vec![vec![0.0, 0.0]], 1.0, 0.5, 2.0)
+        .unwrap()
+        .with_deflection_limit(StaticLoad::tip_force(vec![0.0, 0.0, -1.0]), 0.01)
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        err.contains("spatial_arm.optimise.max_tip_deflection_m") && err.contains("free"),
+        "{err}"
+    );
 }
 
 #[test]

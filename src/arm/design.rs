@@ -32,6 +32,9 @@ pub struct DesignLayout {
 
 /// What the worst-case design problem needs of an arm model.
 pub trait DesignableArm: Clone + Send + Sync {
+    /// The problem file's table of this kind of arm (`arm`, `spatial_arm`), for the
+    /// fields that errors name.
+    const FILE_SECTION: &'static str;
     /// The layout for bounds `lower_ratio` … `upper_ratio` on every element's linear size,
     /// as multiples of this (the reference) arm's.
     fn design_layout(&self, lower_ratio: f64, upper_ratio: f64) -> Result<DesignLayout>;
@@ -104,7 +107,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
     ) -> Result<Self> {
         if configurations.is_empty() {
             return Err(Error::invalid(
-                "arm.optimise.configurations_deg",
+                format!("{}.optimise.configurations_deg", A::FILE_SECTION),
                 "must list at least one configuration",
             ));
         }
@@ -114,7 +117,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             && upper_ratio.is_finite())
         {
             return Err(Error::invalid(
-                "arm.optimise.lower_bound_ratio",
+                format!("{}.optimise.lower_bound_ratio", A::FILE_SECTION),
                 format!("bounds {lower_ratio} … {upper_ratio} must hold the reference design"),
             ));
         }
@@ -145,7 +148,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
     pub fn with_frequency_floor(mut self, f1_min_hz: f64) -> Result<Self> {
         if !(f1_min_hz.is_finite() && f1_min_hz > 0.0) {
             return Err(Error::invalid(
-                "arm.optimise.min_f1_hz",
+                format!("{}.optimise.min_f1_hz", A::FILE_SECTION),
                 format!("must be positive and finite, got {f1_min_hz}"),
             ));
         }
@@ -160,7 +163,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
     pub fn with_deflection_limit(mut self, load: StaticLoad, max_m: f64) -> Result<Self> {
         if !(max_m.is_finite() && max_m > 0.0) {
             return Err(Error::invalid(
-                "arm.optimise.max_tip_deflection_m",
+                format!("{}.optimise.max_tip_deflection_m", A::FILE_SECTION),
                 format!("must be positive and finite, got {max_m}"),
             ));
         }
@@ -169,7 +172,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             .tip_deflection(&self.reference, &straight, &load)
             .map_err(|e| match e {
                 Error::Singular { reason } => Error::invalid(
-                    "arm.optimise.max_tip_deflection_m",
+                    format!("{}.optimise.max_tip_deflection_m", A::FILE_SECTION),
                     format!("cannot be kept: {reason}"),
                 ),
                 other => other,
@@ -206,7 +209,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
     pub fn with_payloads(mut self, payloads: Vec<Payload>) -> Result<Self> {
         if payloads.is_empty() {
             return Err(Error::invalid(
-                "arm.optimise.payloads_kg",
+                format!("{}.optimise.payloads_kg", A::FILE_SECTION),
                 "must list at least one payload",
             ));
         }
@@ -541,6 +544,8 @@ fn chained(
 }
 
 impl DesignableArm for Arm {
+    const FILE_SECTION: &'static str = "arm";
+
     /// Area ratios; a size bound r on the design value x bounds v at A(r x)/A(x).
     fn design_layout(&self, lower_ratio: f64, upper_ratio: f64) -> Result<DesignLayout> {
         self.validate()?;
@@ -636,6 +641,8 @@ impl DesignableArm for Arm {
 }
 
 impl DesignableArm for SpatialArm {
+    const FILE_SECTION: &'static str = "spatial_arm";
+
     /// Section scales: the linear size goes as √s, so a size bound r bounds v at r².
     fn design_layout(&self, lower_ratio: f64, upper_ratio: f64) -> Result<DesignLayout> {
         self.validate()?;

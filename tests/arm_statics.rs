@@ -254,41 +254,52 @@ fn gradient_errors(
 
 #[test]
 fn deflection_limit_gradients_match_central_differences() {
-    let force = vec![0.0, -49.05];
-    let configurations = vec![vec![0.0, 0.0], vec![0.0, 1.2]];
-    let arm = two_link_planar();
-    let mut p = ArmDesignProblem::new(arm, configurations, 1.0, 0.2, 3.0)
-        .unwrap()
-        .with_deflection_limit(StaticLoad::tip_force(force), 0.05)
-        .unwrap();
-    let x0 = p.start_point().unwrap();
-    // The deflection rows are the last two of seven.
-    assert_eq!(p.constraint_kinds().len(), 1 + 2 * 2 + 2);
-    let (others, deflections) = gradient_errors(&mut p, &x0, 12, 2);
-    assert!(
-        others <= 1e-5 && deflections <= 1e-6,
-        "{others:e}, {deflections:e}"
-    );
-
-    let spatial = two_link_spatial();
-    let mut p = ArmDesignProblem::new(
-        spatial,
-        vec![vec![0.0, 0.4], vec![0.9, -0.3]],
-        1.0,
-        0.5,
-        2.0,
-    )
-    .unwrap()
-    .with_frequency_floor(20.0)
-    .unwrap()
-    .with_deflection_limit(StaticLoad::tip_force(vec![0.0, -20.0, -30.0]), 1e-3)
-    .unwrap();
-    let x0 = p.start_point().unwrap();
-    let (others, deflections) = gradient_errors(&mut p, &x0, 8, 2);
-    assert!(
-        others <= 1e-5 && deflections <= 1e-6,
-        "{others:e}, {deflections:e}"
-    );
+    // Under a tip force and under gravity (whose load grows with the sections: the
+    // gradient's mass term), planar and spatial.
+    let planar_loads = [
+        StaticLoad::tip_force(vec![0.0, -49.05]),
+        StaticLoad {
+            tip_force_n: vec![0.0, 0.0],
+            gravity_m_s2: vec![0.0, -9.81],
+        },
+    ];
+    for load in planar_loads {
+        let configurations = vec![vec![0.0, 0.0], vec![0.0, 1.2]];
+        let mut p = ArmDesignProblem::new(two_link_planar(), configurations, 1.0, 0.2, 3.0)
+            .unwrap()
+            .with_deflection_limit(load, 0.05)
+            .unwrap();
+        // The deflection rows are the last two of seven.
+        assert_eq!(p.constraint_kinds().len(), 1 + 2 * 2 + 2);
+        let x0 = p.start_point().unwrap();
+        let (others, deflections) = gradient_errors(&mut p, &x0, 12, 2);
+        assert!(
+            others <= 1e-5 && deflections <= 1e-6,
+            "{others:e}, {deflections:e}"
+        );
+    }
+    let spatial_loads = [
+        StaticLoad::tip_force(vec![0.0, -20.0, -30.0]),
+        StaticLoad {
+            tip_force_n: vec![10.0, 0.0, 0.0],
+            gravity_m_s2: vec![0.0, -3.0, -9.0],
+        },
+    ];
+    for load in spatial_loads {
+        let configurations = vec![vec![0.0, 0.4], vec![0.9, -0.3]];
+        let mut p = ArmDesignProblem::new(two_link_spatial(), configurations, 1.0, 0.5, 2.0)
+            .unwrap()
+            .with_frequency_floor(20.0)
+            .unwrap()
+            .with_deflection_limit(load, 1e-3)
+            .unwrap();
+        let x0 = p.start_point().unwrap();
+        let (others, deflections) = gradient_errors(&mut p, &x0, 8, 2);
+        assert!(
+            others <= 1e-5 && deflections <= 1e-6,
+            "{others:e}, {deflections:e}"
+        );
+    }
 }
 
 #[test]
@@ -578,47 +589,4 @@ fn gravity_sags_a_cantilever_by_its_weight_and_its_payloads() {
         q * l.powi(4) / (8.0 * e * s.iy_m4) + 0.5 * 9.81 * l.powi(3) / (3.0 * e * s.iy_m4);
     println!("spatial self-weight and payload: {:.1e}", rel(d, expected));
     assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
-}
-
-#[test]
-fn gravity_deflection_gradients_match_central_differences() {
-    // The load grows with the sections (self-weight): the gradient's mass term.
-    let configurations = vec![vec![0.0, 0.0], vec![0.0, 1.2]];
-    let load = StaticLoad {
-        tip_force_n: vec![0.0, 0.0],
-        gravity_m_s2: vec![0.0, -9.81],
-    };
-    let mut p = ArmDesignProblem::new(two_link_planar(), configurations, 1.0, 0.2, 3.0)
-        .unwrap()
-        .with_deflection_limit(load, 0.05)
-        .unwrap();
-    let x0 = p.start_point().unwrap();
-    let (others, deflections) = gradient_errors(&mut p, &x0, 12, 2);
-    assert!(
-        others <= 1e-5 && deflections <= 1e-6,
-        "{others:e}, {deflections:e}"
-    );
-
-    let load = StaticLoad {
-        tip_force_n: vec![10.0, 0.0, 0.0],
-        gravity_m_s2: vec![0.0, -3.0, -9.0],
-    };
-    let mut p = ArmDesignProblem::new(
-        two_link_spatial(),
-        vec![vec![0.0, 0.4], vec![0.9, -0.3]],
-        1.0,
-        0.5,
-        2.0,
-    )
-    .unwrap()
-    .with_frequency_floor(20.0)
-    .unwrap()
-    .with_deflection_limit(load, 1e-3)
-    .unwrap();
-    let x0 = p.start_point().unwrap();
-    let (others, deflections) = gradient_errors(&mut p, &x0, 8, 2);
-    assert!(
-        others <= 1e-5 && deflections <= 1e-6,
-        "{others:e}, {deflections:e}"
-    );
 }

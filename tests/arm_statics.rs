@@ -418,6 +418,23 @@ fn the_committed_deflection_limited_arm_is_what_the_code_produces() {
         String::from_utf8(fresh).unwrap(),
         String::from_utf8(saved).unwrap()
     );
+    // tip_deflections.csv: every case, the optimised sag within the limit, the straight
+    // arm's on it, the values those of the run (12 significant digits).
+    let table =
+        std::fs::read_to_string("results/arm/two-link-arm-deflection-limit/tip_deflections.csv")
+            .unwrap();
+    let rows: Vec<Vec<f64>> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), design.case_deflections.len());
+    for (row, (angles, payload, before, after)) in rows.iter().zip(&design.case_deflections) {
+        assert!(rel(row[1], angles[1]) < 1e-9 || angles[1] == 0.0);
+        assert!(rel(row[2], *payload) < 1e-12 && rel(row[3], *before) < 1e-11);
+        assert!(rel(row[4], *after) < 1e-11 && row[4] <= row[5] * (1.0 + 1e-9));
+    }
+    assert!(rel(rows[0][4], limit) < 1e-8);
     let summary =
         std::fs::read_to_string("results/arm/two-link-arm-deflection-limit/summary.json").unwrap();
     for key in [

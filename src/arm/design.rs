@@ -184,17 +184,29 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
 
     /// The largest static tip deflection over the cases at v (m), where a limit is set.
     pub fn worst_tip_deflection_m(&mut self, v: &[f64]) -> Result<Option<f64>> {
+        Ok(self
+            .case_tip_deflections_m(v)?
+            .map(|d| d.into_iter().fold(f64::NEG_INFINITY, f64::max)))
+    }
+
+    /// The static tip deflection of every case at v (m), in the order of
+    /// [`ArmDesignProblem::case_list`], where a limit is set.
+    pub fn case_tip_deflections_m(&mut self, v: &[f64]) -> Result<Option<Vec<f64>>> {
         if self.deflection_limit.is_none() {
             return Ok(None);
         }
         self.analyse(v)?;
         let a = self.analysed.as_ref().expect("analysed");
-        Ok(Some(
-            a.deflections
-                .iter()
-                .map(|d| d.0)
-                .fold(f64::NEG_INFINITY, f64::max),
-        ))
+        Ok(Some(a.deflections.iter().map(|d| d.0).collect()))
+    }
+
+    /// The cases (joint angles in rad, payload mass in kg): every configuration with every
+    /// payload, in the order of the constraint rows.
+    pub fn case_list(&self) -> Vec<(Vec<f64>, f64)> {
+        self.cases()
+            .into_iter()
+            .map(|(c, p)| (c.clone(), p.mass_kg))
+            .collect()
     }
 
     /// The design's mass at ratios v, kg.

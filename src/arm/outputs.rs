@@ -112,6 +112,9 @@ pub struct ArmDesignRun<A = Arm> {
     /// With a deflection limit: the limit (m) and the largest static tip deflection over
     /// the cases, reference and optimised arm (m).
     pub tip_deflection_m: Option<[f64; 3]>,
+    /// With a deflection limit, every case (joint angles in degrees, payload in kg) with
+    /// its tip deflection, reference and optimised arm (m).
+    pub case_deflections: Vec<(Vec<f64>, f64, f64, f64)>,
     /// The optimised arm over the file's configurations (as `frequencies.csv`).
     pub sweep: ArmRun,
 }
@@ -166,6 +169,7 @@ fn optimise_arm<A: DesignableArm>(
     let n = nlp.n_design();
     let reference_worst_f1_hz = nlp.worst_f1_hz(&vec![1.0; n])?;
     let reference_deflection = nlp.worst_tip_deflection_m(&vec![1.0; n])?;
+    let reference_cases = nlp.case_tip_deflections_m(&vec![1.0; n])?;
     let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {})?;
     let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
     let tip_deflection_m = match (&o.deflection_limit, reference_deflection) {
@@ -177,12 +181,29 @@ fn optimise_arm<A: DesignableArm>(
         }
         _ => None,
     };
+    let case_deflections = match (reference_cases, nlp.case_tip_deflections_m(&result.x[..n])?) {
+        (Some(before), Some(after)) => nlp
+            .case_list()
+            .into_iter()
+            .zip(before.into_iter().zip(after))
+            .map(|((angles, payload), (b, a))| {
+                (
+                    angles.iter().map(|x| x.to_degrees()).collect(),
+                    payload,
+                    b,
+                    a,
+                )
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
     let arm = nlp.arm_at(&result.x[..n])?;
     Ok(ArmDesignRun {
         result,
         reference_mass_kg: reference.mass_kg(),
         min_f1_hz: o.min_f1_hz,
         tip_deflection_m,
+        case_deflections,
         sweep: sweep(&arm)?,
         arm,
         reference_worst_f1_hz,
@@ -280,8 +301,40 @@ pub fn arm_files<A: DesignableArm>(
     if let Some(d) = design {
         files.push(("design.csv", design_csv(d)?));
         files.push(("optimised_frequencies.csv", frequencies_csv(&d.sweep)?));
+        if let Some([limit, _, _]) = d.tip_deflection_m {
+            files.push(("tip_deflections.csv", tip_deflections_csv(d, limit)?));
+        }
     }
     Ok(files)
+}
+
+/// `tip_deflections.csv` (with a deflection limit): per case angle_1_deg … angle_n_deg,
+/// payload_kg, reference_tip_deflection_m, tip_deflection_m, max_tip_deflection_m.
+fn tip_deflections_csv<A>(d: &ArmDesignRun<A>, limit: f64) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let angles = d.case_deflections.first().map_or(0, |c| c.0.len());
+    let header: Vec<String> = (1..=angles)
+        .map(|i| format!("angle_{i}_deg"))
+        .chain(
+            [
+                "payload_kg",
+                "reference_tip_deflection_m",
+                "tip_deflection_m",
+                "max_tip_deflection_m",
+            ]
+            .map(String::from),
+        )
+        .collect();
+    w.write_record(&header).map_err(csv_error)?;
+    for (angles, payload, before, after) in &d.case_deflections {
+        let row: Vec<String> = angles
+            .iter()
+            .map(|a| format!("{a:.9}"))
+            .chain([payload, before, after, &limit].map(|v| format!("{v:.12e}")))
+            .collect();
+        w.write_record(&row).map_err(csv_error)?;
+    }
+    w.into_inner().map_err(csv_error)
 }
 
 /// `frequencies.csv`: angle_1_deg … angle_n_deg, f1_hz … fm_hz per configuration.

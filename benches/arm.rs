@@ -2,7 +2,8 @@
 //! (lowest 4 modes each) against one configuration, and the optimisation of both links for
 //! the worst of 8 elbow angles against that for one, in the same run; seed 004's spatial
 //! R-R-R arm (2 × 10 Timoshenko frame elements, three sprung joints): one configuration and
-//! its sweep of 73 elbow angles.
+//! its sweep of 73 elbow angles. Also the two-link arm's static tip deflection under gravity
+//! in one configuration (beside its modes).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use linkopt::spec::ArmProblem;
@@ -23,6 +24,20 @@ fn arm(c: &mut Criterion) {
     });
     group.bench_function("sweep of 100 configurations", |b| {
         b.iter(|| black_box(p.arm.configuration_sweep(&configurations, 4).unwrap()))
+    });
+    let gravity = linkopt::arm::StaticLoad {
+        tip_force_n: vec![0.0, 0.0],
+        gravity_m_s2: vec![0.0, -9.81],
+    };
+    group.bench_function("tip deflection under gravity, one configuration", |b| {
+        use linkopt::arm::design::DesignableArm;
+        b.iter(|| {
+            black_box(
+                p.arm
+                    .tip_deflection(&p.arm, &configurations[30], &gravity)
+                    .unwrap(),
+            )
+        })
     });
     // Optimising both links for the worst of 8 elbow angles against for one angle.
     let optimise = |configurations: &[Vec<f64>]| {

@@ -44,25 +44,45 @@ pub trait DesignableArm: Clone + Send + Sync {
     fn with_payload(&self, payload: Payload) -> Self;
     /// The mass of the links the design sizes (a planar arm's rigid links excluded), kg.
     fn mass_kg(&self) -> f64;
-    /// The lowest `count` eigenvalues of this arm at `angles_rad`, each with its gradient
-    /// over the ratios to `reference`.
+    /// From one assembly at `angles_rad`: the lowest `count` eigenvalues (none for 0),
+    /// each with its gradient over the ratios to `reference`, and under `load` the static
+    /// tip deflection δ = cᵀu (K u = f, c the tip's direction of measurement) with its
+    /// gradient ∂δ/∂x_e = w_eᵀ(∂M_e/∂x_e a_e − ∂K_e/∂x_e u_e), K w = c (the mass term
+    /// from gravity's self-weight).
+    fn case_responses(
+        &self,
+        reference: &Self,
+        angles_rad: &[f64],
+        count: usize,
+        load: Option<&StaticLoad>,
+    ) -> Result<CaseResponses>;
+
+    /// The lowest `count` eigenvalues with their gradients (see [`Self::case_responses`]).
     fn eigenpairs(
         &self,
         reference: &Self,
         angles_rad: &[f64],
         count: usize,
-    ) -> Result<Vec<(f64, Vec<f64>)>>;
-    /// The static tip deflection δ = cᵀu under `load` at `angles_rad` (K u = f, c the
-    /// tip's direction of measurement), with its gradient over the ratios to `reference`:
-    /// ∂δ/∂x_e = w_eᵀ(∂M_e/∂x_e a_e − ∂K_e/∂x_e u_e) with K w = c (the mass term from
-    /// gravity's self-weight).
+    ) -> Result<Vec<(f64, Vec<f64>)>> {
+        Ok(self.case_responses(reference, angles_rad, count, None)?.0)
+    }
+
+    /// The static tip deflection under `load` with its gradient (see
+    /// [`Self::case_responses`]).
     fn tip_deflection(
         &self,
         reference: &Self,
         angles_rad: &[f64],
         load: &StaticLoad,
-    ) -> Result<(f64, Vec<f64>)>;
+    ) -> Result<(f64, Vec<f64>)> {
+        let (_, deflection) = self.case_responses(reference, angles_rad, 0, Some(load))?;
+        Ok(deflection.expect("a load was given"))
+    }
 }
+
+/// Eigenvalues with their gradients, and the tip deflection with its gradient where a load
+/// was given, over the design ratios.
+pub type CaseResponses = (Vec<(f64, Vec<f64>)>, Option<(f64, Vec<f64>)>);
 
 /// The arm design problem.
 pub struct ArmDesignProblem<A: DesignableArm = Arm> {
@@ -274,12 +294,10 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             .par_iter()
             .map(|(c, payload)| -> Result<Case> {
                 let loaded = arm.with_payload(*payload);
-                let mut pairs = loaded.eigenpairs(reference, c, 2)?;
+                let (mut pairs, deflection) =
+                    loaded.case_responses(reference, c, 2, limit.map(|(load, _)| load))?;
                 let second = pairs.pop().expect("two modes");
                 let first = pairs.pop().expect("two modes");
-                let deflection = limit
-                    .map(|(load, _)| loaded.tip_deflection(reference, c, load))
-                    .transpose()?;
                 Ok(([first, second], deflection))
             })
             .collect::<Result<_>>()?;
@@ -624,31 +642,33 @@ impl DesignableArm for Arm {
         }
     }
 
-    /// ∂λ/∂v_e = ∂λ/∂x_e · A_ref,e / (dA/dx)(x_e).
-    fn eigenpairs(
+    /// ∂/∂v_e = ∂/∂x_e · A_ref,e / (dA/dx)(x_e).
+    fn case_responses(
         &self,
         reference: &Arm,
         angles_rad: &[f64],
         count: usize,
-    ) -> Result<Vec<(f64, Vec<f64>)>> {
+        load: Option<&StaticLoad>,
+    ) -> Result<CaseResponses> {
         let dx_dv = self.dx_dv(reference);
         let system = self.assemble(angles_rad)?;
-        let modes = system.lowest_modes(count)?;
-        Ok(chained(&modes, &dx_dv, |l, phi| {
-            system.eigenvalue_gradient(self, l, phi)
-        }))
-    }
-
-    fn tip_deflection(
-        &self,
-        reference: &Arm,
-        angles_rad: &[f64],
-        load: &StaticLoad,
-    ) -> Result<(f64, Vec<f64>)> {
-        let system = self.assemble(angles_rad)?;
-        let r = system.tip_deflection(self, load)?;
-        let g = system.deflection_gradient(self, load, &r);
-        Ok((r.deflection_m, chain(&g, &self.dx_dv(reference))))
+        let eigenpairs = if count == 0 {
+            Vec::new()
+        } else {
+            let modes = system.lowest_modes(count)?;
+            chained(&modes, &dx_dv, |l, phi| {
+                system.eigenvalue_gradient(self, l, phi)
+            })
+        };
+        let deflection = match load {
+            Some(load) => {
+                let r = system.tip_deflection(self, load)?;
+                let g = system.deflection_gradient(self, load, &r);
+                Some((r.deflection_m, chain(&g, &dx_dv)))
+            }
+            None => None,
+        };
+        Ok((eigenpairs, deflection))
     }
 }
 
@@ -709,31 +729,33 @@ impl DesignableArm for SpatialArm {
         }
     }
 
-    /// ∂λ/∂v_e = ∂λ/∂s_e · s_ref,e.
-    fn eigenpairs(
+    /// ∂/∂v_e = ∂/∂s_e · s_ref,e.
+    fn case_responses(
         &self,
         reference: &SpatialArm,
         angles_rad: &[f64],
         count: usize,
-    ) -> Result<Vec<(f64, Vec<f64>)>> {
+        load: Option<&StaticLoad>,
+    ) -> Result<CaseResponses> {
         let ds_dv = scale_chain(reference);
         let system = self.assemble(angles_rad)?;
-        let modes = system.lowest_modes(count)?;
-        Ok(chained(&modes, &ds_dv, |l, phi| {
-            system.eigenvalue_gradient(self, l, phi)
-        }))
-    }
-
-    fn tip_deflection(
-        &self,
-        reference: &SpatialArm,
-        angles_rad: &[f64],
-        load: &StaticLoad,
-    ) -> Result<(f64, Vec<f64>)> {
-        let system = self.assemble(angles_rad)?;
-        let r = system.tip_deflection(self, load)?;
-        let g = system.deflection_gradient(self, load, &r);
-        Ok((r.deflection_m, chain(&g, &scale_chain(reference))))
+        let eigenpairs = if count == 0 {
+            Vec::new()
+        } else {
+            let modes = system.lowest_modes(count)?;
+            chained(&modes, &ds_dv, |l, phi| {
+                system.eigenvalue_gradient(self, l, phi)
+            })
+        };
+        let deflection = match load {
+            Some(load) => {
+                let r = system.tip_deflection(self, load)?;
+                let g = system.deflection_gradient(self, load, &r);
+                Some((r.deflection_m, chain(&g, &ds_dv)))
+            }
+            None => None,
+        };
+        Ok((eigenpairs, deflection))
     }
 }
 

@@ -18,7 +18,12 @@ pub(crate) struct Pencil {
     /// zero, and the mode over all DOFs.
     /// mode over all DOFs.
     pub rigid_modes: Vec<(usize, Vec<f64>)>,
+    /// The factor of K (see [`Pencil::stiffness_factor`]), computed once for the modes
+    /// and the static solves of the same configuration.
+    factor: std::sync::OnceLock<StiffnessFactor>,
 }
+
+type StiffnessFactor = faer::sparse::linalg::solvers::Llt<usize, f64>;
 
 impl Pencil {
     /// The pencil of assembled entries (duplicates summed, see [`merged`]) and rigid
@@ -45,6 +50,7 @@ impl Pencil {
             stiffness: merged(stiffness),
             mass: merged(mass),
             rigid_modes,
+            factor: std::sync::OnceLock::new(),
         }
     }
 
@@ -79,7 +85,15 @@ impl Pencil {
     /// along their rigid modes R: each mode's held DOF is replaced by an identity row and
     /// column, so that the solves give a particular solution of K y = b for b ⊥ R with
     /// that DOF at zero.
-    fn stiffness_factor(&self) -> Result<faer::sparse::linalg::solvers::Llt<usize, f64>> {
+    fn stiffness_factor(&self) -> Result<&StiffnessFactor> {
+        if let Some(f) = self.factor.get() {
+            return Ok(f);
+        }
+        let factor = self.factorise_stiffness()?;
+        Ok(self.factor.get_or_init(|| factor))
+    }
+
+    fn factorise_stiffness(&self) -> Result<StiffnessFactor> {
         use faer::sparse::{SparseColMat, Triplet};
         let n = self.n;
         let mut is_held = vec![false; n];

@@ -38,7 +38,7 @@ fn one_link_equals_the_single_link_model() {
         let arm = clamped_arm(vec![link.clone()], vec![], payload);
         let f = arm.modes(&[angle], 4).unwrap().frequencies_hz();
         for (a, b) in f.iter().zip(&expected) {
-            assert!(rel(*a, *b) < 1e-10, "angle {angle}: {a} vs {b}");
+            assert!(rel(*a, *b) < 1e-14, "angle {angle}: {a} vs {b}");
         }
     }
     // On a hub held by a joint spring (seed 001's flexible joint, the hub's radius and
@@ -67,7 +67,7 @@ fn one_link_equals_the_single_link_model() {
     };
     let f = arm.modes(&[0.4], 4).unwrap().frequencies_hz();
     for (a, b) in f.iter().zip(&expected) {
-        assert!(rel(*a, *b) < 1e-10, "hub: {a} vs {b}");
+        assert!(rel(*a, *b) < 1e-14, "hub: {a} vs {b}");
     }
 }
 
@@ -95,7 +95,7 @@ fn collinear_links_joined_rigidly_are_one_link() {
         .unwrap()
         .frequencies_hz();
     for (a, b) in one.iter().zip(&two) {
-        assert!(rel(*a, *b) < 1e-10, "{a} vs {b}");
+        assert!(rel(*a, *b) < 1e-14, "{a} vs {b}");
     }
 }
 
@@ -183,18 +183,16 @@ fn frequencies_depend_on_the_joint_angles_only() {
     let turned = arm.modes(&[1.3, 0.8], 4).unwrap().frequencies_hz();
     // The mirror configuration has the same frequencies.
     let mirrored = arm.modes(&[0.0, -0.8], 4).unwrap().frequencies_hz();
-    // Global coordinates mix the axial stiffness (EA/h, 1e6 times the bending terms of
-    // the soft-jointed lowest mode here) into X and Y: rounding of that size limits the
-    // invariance and the mirror symmetry (measured 1.6e-10 and 1.3e-10).
+    // In chain coordinates the base angle enters only through M: both hold to rounding.
     for m in 0..4 {
         assert!(
-            rel(turned[m], base[m]) < 1e-9,
+            rel(turned[m], base[m]) < 1e-14,
             "{} vs {}",
             turned[m],
             base[m]
         );
         assert!(
-            rel(mirrored[m], base[m]) < 1e-9,
+            rel(mirrored[m], base[m]) < 1e-14,
             "{} vs {}",
             mirrored[m],
             base[m]
@@ -253,8 +251,7 @@ fn bad_arms_are_refused_by_name() {
 #[test]
 fn a_straight_two_link_arm_equals_the_single_link_of_its_length() {
     // Seed 002's arm at zero elbow angle: 2 × 50 welded elements against the 100-element
-    // link of 2 m in chain coordinates, to the arm's global-coordinate rounding (measured:
-    // 4e-10 … 7e-10 in f1, 2e-11 in f2, below 2e-12 in f3 and f4).
+    // link of 2 m, to rounding (the chain coordinates of both, see src/arm).
     let p = linkopt::spec::ArmProblem::from_path(std::path::Path::new(
         "problems/two-link-arm-square-20mm.toml",
     ))
@@ -264,7 +261,7 @@ fn a_straight_two_link_arm_equals_the_single_link_of_its_length() {
     let link = Link::uniform(2.0, first.material, first.section, 100, 0.02).unwrap();
     let expected = single_link(link, Support::Clamped, p.arm.payload, 4);
     for (a, b) in arm.iter().zip(&expected) {
-        assert!(rel(*a, *b) < 2e-9, "{a} vs {b}");
+        assert!(rel(*a, *b) < 1e-14, "{a} vs {b}");
     }
 }
 
@@ -393,10 +390,12 @@ fn arm_design_gradients_match_central_differences() {
     }
     let g = p.gradients(&x).unwrap();
     let m = g.jacobian.len();
-    // Steps of 1e-4: the eigenvalues carry rounding of about 1e-9 relative (global
-    // coordinates, see src/arm), which a 1e-6 step would amplify to 1e-3.
+    // Steps of 1e-5: the eigenvalues carry rounding of about 1e-15 relative (chain
+    // coordinates, see src/arm), which the step amplifies to 1e-10; the truncation error
+    // is of the order of the step squared.
+    let mut worst: f64 = 0.0;
     for j in 0..16 {
-        let h = 1e-4 * x[j];
+        let h = 1e-5 * x[j];
         let mut xp = x.clone();
         xp[j] += h;
         let plus = p.values(&xp).unwrap();
@@ -405,13 +404,15 @@ fn arm_design_gradients_match_central_differences() {
         for i in 0..m {
             let fd = (plus.constraints[i] - minus.constraints[i]) / (2.0 * h);
             let scale = g.jacobian[i].iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+            worst = worst.max((fd - g.jacobian[i][j]).abs() / scale);
             assert!(
-                (fd - g.jacobian[i][j]).abs() <= 1e-5 * scale,
+                (fd - g.jacobian[i][j]).abs() <= 1e-8 * scale,
                 "row {i}, variable {j}: {} vs {fd}",
                 g.jacobian[i][j]
             );
         }
     }
+    println!("largest gradient error {worst:.1e} of each row's largest entry");
 }
 
 #[test]
@@ -519,7 +520,7 @@ fn one_link_on_a_free_hub_has_the_system_frequencies() {
     for angle in [0.0, 0.9] {
         let f = arm.modes(&[angle], 4).unwrap().frequencies_hz();
         for (a, b) in f.iter().zip(&expected) {
-            assert!(rel(*a, *b) < 1e-9, "angle {angle}: {a} vs {b}");
+            assert!(rel(*a, *b) < 1e-14, "angle {angle}: {a} vs {b}");
         }
     }
     // Two links on a free hub, elbow bent: still no zero frequency among the reported.
@@ -649,4 +650,40 @@ fn the_worst_case_covers_payloads_too() {
     assert!(p.worst_f1_hz(&result.x[..16]).unwrap() > 1.2 * heavy);
     // 2 configurations × 2 payloads × 2 modes bound rows, after the mass row.
     assert_eq!(result.constraints.len(), 1 + 8);
+}
+
+#[test]
+fn a_2000_element_arm_keeps_the_single_links_accuracy() {
+    // The chain-coordinate accuracy at a fine mesh: a one-link arm of 2000 elements
+    // pointing anywhere against the single-link model (its own chain coordinates), and its
+    // static tip deflection under a tip force across it against P L³/3EI (Hermite elements
+    // are exact at the nodes), both to 1e-12 (measured: 2.2e-15 and 6.1e-14).
+    let link = thesis_link(2000);
+    let payload = Payload {
+        mass_kg: 0.2 * link.mass_kg(),
+        ..Payload::default()
+    };
+    let expected = single_link(link.clone(), Support::Clamped, payload, 3);
+    let arm = clamped_arm(vec![link.clone()], vec![], payload);
+    let p = link.element_properties(0);
+    let ei = p.youngs_modulus_pa * p.section.inertia_m4;
+    let cantilever = 1.5 * link.length_m().powi(3) / (3.0 * ei);
+    for angle in [0.0, 0.7, -2.3] {
+        let f = arm.modes(&[angle], 3).unwrap().frequencies_hz();
+        for (a, b) in f.iter().zip(&expected) {
+            assert!(rel(*a, *b) < 1e-12, "angle {angle}: {a} vs {b}");
+        }
+        let (s, c) = f64::sin_cos(angle);
+        let load = linkopt::arm::StaticLoad::tip_force(vec![-1.5 * s, 1.5 * c]);
+        let d = arm
+            .assemble(&[angle])
+            .unwrap()
+            .tip_deflection(&arm, &load)
+            .unwrap()
+            .deflection_m;
+        assert!(
+            rel(d, cantilever) < 1e-12,
+            "angle {angle}: {d} vs {cantilever}"
+        );
+    }
 }

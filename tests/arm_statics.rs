@@ -51,12 +51,12 @@ fn a_one_link_arm_deflects_as_a_cantilever_whichever_way_it_points() {
         // P L/EA.
         let across = deflection(&arm, &[angle], &[-p * s, p * c]);
         assert!(
-            rel(across, p * length.powi(3) / (3.0 * ei)) < 1e-9,
+            rel(across, p * length.powi(3) / (3.0 * ei)) < 1e-14,
             "{across} vs {}",
             p * length.powi(3) / (3.0 * ei)
         );
         let along = deflection(&arm, &[angle], &[p * c, p * s]);
-        assert!(rel(along, p * length / ea) < 1e-10, "{along}");
+        assert!(rel(along, p * length / ea) < 1e-14, "{along}");
         println!(
             "angle {angle}: across {:.1e}, along {:.1e}",
             rel(across, p * length.powi(3) / (3.0 * ei)),
@@ -80,7 +80,7 @@ fn two_links_welded_in_line_deflect_as_one_and_a_joint_spring_adds_in_series() {
     let welded = clamped(vec![half.clone(), half.clone()], vec![ArmJoint::Rigid]);
     let d = deflection(&welded, &[0.0, 0.0], &[0.0, p]);
     println!("welded {:.1e}", rel(d, p / (3.0 * ei)));
-    assert!(rel(d, p / (3.0 * ei)) < 1e-10, "{d}");
+    assert!(rel(d, p / (3.0 * ei)) < 1e-14, "{d}");
     // A revolute spring k at mid-length turns the outer half by P (L/2)/k: the tip moves
     // P (L/2)²/k more.
     let k = 40.0;
@@ -95,7 +95,7 @@ fn two_links_welded_in_line_deflect_as_one_and_a_joint_spring_adds_in_series() {
     let d = deflection(&sprung, &[0.0, 0.0], &[0.0, p]);
     let expected = p / (3.0 * ei) + p * 0.25 / k;
     println!("sprung {:.1e}", rel(d, expected));
-    assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
+    assert!(rel(d, expected) < 1e-14, "{d} vs {expected}");
     // Bent at the joint by 90°: a force along the first link's axis bends only the
     // second link, and the spring turns it; the first link carries it axially.
     let d = deflection(&sprung, &[0.0, std::f64::consts::FRAC_PI_2], &[-p, 0.0]);
@@ -104,7 +104,7 @@ fn two_links_welded_in_line_deflect_as_one_and_a_joint_spring_adds_in_series() {
     // by P (L/2)(L/2)/EI, carrying the second link round by that angle.
     let expected = p * 0.125 / (3.0 * ei) + p * 0.25 / k + p * 0.5 / ea + p * 0.125 / ei;
     println!("bent {:.1e}", rel(d, expected));
-    assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
+    assert!(rel(d, expected) < 1e-14, "{d} vs {expected}");
 }
 
 fn spatial_link(n: usize, direction: [f64; 3]) -> SpatialLink {
@@ -564,7 +564,7 @@ fn gravity_sags_a_cantilever_by_its_weight_and_its_payloads() {
         let expected = q * cos * cos * length.powi(4) / (8.0 * ei)
             + q * sin * sin * length * length / (2.0 * ea);
         println!("self-weight at {angle}: {:.1e}", rel(d, expected));
-        assert!(rel(d, expected) < 1e-9, "{d} vs {expected}");
+        assert!(rel(d, expected) < 1e-14, "{d} vs {expected}");
     }
     arm.payload.mass_kg = 0.3;
     let load = StaticLoad {
@@ -578,7 +578,7 @@ fn gravity_sags_a_cantilever_by_its_weight_and_its_payloads() {
         "self-weight, payload and tip force: {:.1e}",
         rel(d, expected)
     );
-    assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
+    assert!(rel(d, expected) < 1e-14, "{d} vs {expected}");
 
     // The spatial cantilever under gravity along −Z: q L⁴/8EI_y.
     let link = spatial_link(16, [1.0, 0.0, 0.0]);
@@ -606,4 +606,67 @@ fn gravity_sags_a_cantilever_by_its_weight_and_its_payloads() {
         q * l.powi(4) / (8.0 * e * s.iy_m4) + 0.5 * 9.81 * l.powi(3) / (3.0 * e * s.iy_m4);
     println!("spatial self-weight and payload: {:.1e}", rel(d, expected));
     assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
+}
+
+/// Seed 002's arm (the shipped deflection-limited file) with its `[arm.optimise]` section
+/// replaced: eight elbow angles 0 … 140°, sag under gravity at most `limit_m`, and the
+/// given objective lines.
+fn eight_angle_sag_problem(objective: &str, limit_m: f64) -> linkopt::spec::ArmProblem {
+    let file = "problems/two-link-arm-deflection-limit.toml";
+    let text = std::fs::read_to_string(file).unwrap();
+    let head = &text[..text.find("[arm.optimise]").unwrap()];
+    let text = format!(
+        "{head}[arm.optimise]\n{objective}\nmax_tip_deflection_m = {limit_m}\n\
+         gravity_m_s2 = [0.0, -9.81]\nconfigurations_deg = [[0.0, 0.0], [0.0, 20.0], \
+         [0.0, 40.0], [0.0, 60.0], [0.0, 80.0], [0.0, 100.0], [0.0, 120.0], [0.0, 140.0]]\n\
+         lower_bound_ratio = 0.2\nupper_bound_ratio = 3.0\n"
+    );
+    linkopt::spec::ArmProblem::from_toml(&text, file).unwrap()
+}
+
+#[test]
+fn a_sag_limit_at_a_fixed_mass_is_kept_where_it_can_be_and_called_infeasible_where_not() {
+    use linkopt::arm::outputs::optimise;
+    // Inactive at the optimum (the best f1 design sags 89.0 mm): converged, to the
+    // design without a limit.
+    let loose = optimise(&eight_angle_sag_problem(
+        "objective = \"max-worst-f1\"",
+        0.1,
+    ))
+    .unwrap()
+    .unwrap();
+    assert_eq!(
+        loose.result.status,
+        Status::Converged,
+        "{:?}",
+        loose.result.kkt
+    );
+    assert!(
+        loose.result.kkt.error() < 1e-8,
+        "{:e}",
+        loose.result.kkt.error()
+    );
+    let [_, _, sag] = loose.tip_deflection_m.unwrap();
+    assert!(sag > 0.0885 && sag < 0.0895, "{sag}");
+    // The lightest links that sag at most 80 mm weigh more than the arm (2.252 against
+    // 2.172 kg): at the arm's mass no design sags that little, and the fixed-mass run
+    // says so, ending where the sag is least (88.97 mm).
+    let light = optimise(&eight_angle_sag_problem(
+        "objective = \"min-mass\"\nmin_f1_hz = 0.5",
+        0.08,
+    ))
+    .unwrap()
+    .unwrap();
+    assert_eq!(light.result.status, Status::Converged);
+    let mass = light.arm.links.iter().map(|l| l.mass_kg()).sum::<f64>();
+    assert!(mass > 1.03 * light.reference_mass_kg, "{mass}");
+    let tight = optimise(&eight_angle_sag_problem(
+        "objective = \"max-worst-f1\"",
+        0.08,
+    ))
+    .unwrap()
+    .unwrap();
+    assert_eq!(tight.result.status, Status::Infeasible);
+    let [_, _, least] = tight.tip_deflection_m.unwrap();
+    assert!(least > 0.0885 && least < sag, "{least} vs {sag}");
 }

@@ -69,7 +69,7 @@ fn a_welded_elbow_makes_the_rigid_link_part_of_the_hub() {
         .unwrap()
         .elastic_frequencies_hz();
     for (x, e) in f.iter().zip(&expected) {
-        assert!(rel(*x, *e) < 1e-9, "{x} vs {e}");
+        assert!(rel(*x, *e) < 1e-14, "{x} vs {e}");
     }
 }
 

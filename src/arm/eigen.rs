@@ -1,10 +1,12 @@
 //! The lowest modes of an arm's pencil (K, M), both given as entry lists.
 //!
-//! Subspace iteration on K⁻¹M with one sparse Cholesky factorisation of K (faer),
-//! Rayleigh-Ritz in the trial space, each eigenvalue the Rayleigh quotient of its vector;
-//! the dense inverse form for the smallest models. Rigid-body modes (a free hub's, a free
+//! Subspace iteration on K⁻¹M, Rayleigh-Ritz in the trial space, each eigenvalue the
+//! Rayleigh quotient of its vector; the dense inverse form for the smallest models. The
+//! solves with K work in the arm's chain coordinates where the pencil has them (see
+//! [`super::chain`]), else by one sparse Cholesky factorisation of K (faer). Rigid-body modes (a free hub's, a free
 //! joint's) are kept out of the iteration (see [`Pencil::rigid_modes`]).
 
+use super::chain::Chain;
 use super::ArmModes;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
@@ -21,6 +23,9 @@ pub(crate) struct Pencil {
     /// The factor of K (see [`Pencil::stiffness_factor`]), computed once for the modes
     /// and the static solves of the same configuration.
     factor: std::sync::OnceLock<StiffnessFactor>,
+    /// Chain coordinates (see [`super::chain`]): where given, the solves and the modes
+    /// work in them instead of factorising K.
+    chain: Option<Chain>,
 }
 
 type StiffnessFactor = faer::sparse::linalg::solvers::Llt<usize, f64>;
@@ -51,6 +56,77 @@ impl Pencil {
             mass: merged(mass),
             rigid_modes,
             factor: std::sync::OnceLock::new(),
+            chain: None,
+        }
+    }
+
+    /// The pencil solved in the chain coordinates of `chain` (whose held coordinates are
+    /// the rigid modes' held DOFs).
+    pub fn with_chain(mut self, chain: Chain) -> Pencil {
+        self.chain = Some(chain);
+        self
+    }
+
+    /// M X in the working coordinates (Tᵀ M T X in chain coordinates).
+    fn mass_times(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        match &self.chain {
+            None => entries_times(&self.mass, x),
+            Some(chain) => {
+                let q = Chain::columns(x, |c| chain.to_nodal(c));
+                let mq = entries_times(&self.mass, &q);
+                Chain::columns(&mq, |g| chain.to_chain_forces(g))
+            }
+        }
+    }
+
+    /// K X in the working coordinates.
+    fn stiffness_times(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        match &self.chain {
+            None => entries_times(&self.stiffness, x),
+            Some(chain) => Chain::columns(x, |c| chain.stiffness_times(c)),
+        }
+    }
+
+    /// K⁻¹ b in place in the working coordinates, the rigid modes' held DOFs at zero.
+    fn solve_in_place(&self, b: &mut [f64]) -> Result<()> {
+        use faer::linalg::solvers::SolveCore;
+        match &self.chain {
+            Some(chain) => chain.solve_in_place(b),
+            None => {
+                for (h, _) in &self.rigid_modes {
+                    b[*h] = 0.0;
+                }
+                self.stiffness_factor()?.solve_in_place_with_conj(
+                    faer::Conj::No,
+                    faer::MatMut::from_column_major_slice_mut(b, self.n, 1),
+                );
+            }
+        }
+        Ok(())
+    }
+
+    /// The rigid modes in the working coordinates: in chain coordinates each is its held
+    /// coordinate's unit vector (the free joint turning, nothing else deforming).
+    fn working_rigid_modes(&self) -> Vec<Vec<f64>> {
+        match &self.chain {
+            None => self.rigid_modes.iter().map(|(_, r)| r.clone()).collect(),
+            Some(_) => self
+                .rigid_modes
+                .iter()
+                .map(|(h, _)| {
+                    let mut e = vec![0.0; self.n];
+                    e[*h] = 1.0;
+                    e
+                })
+                .collect(),
+        }
+    }
+
+    /// A working-coordinate vector as nodal DOFs.
+    fn to_nodal(&self, x: &[f64]) -> Vec<f64> {
+        match &self.chain {
+            None => x.to_vec(),
+            Some(chain) => chain.to_nodal(x),
         }
     }
 
@@ -128,7 +204,6 @@ impl Pencil {
     /// factorisation. Refused where the arm is a mechanism (a free hub or joint): it has
     /// no static equilibrium under a general load.
     pub fn static_displacements(&self, loads: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
-        use faer::linalg::solvers::SolveCore;
         if !self.rigid_modes.is_empty() {
             return Err(Error::Singular {
                 reason: format!(
@@ -144,39 +219,32 @@ impl Pencil {
                 format!("has {} entries for {} DOFs", f.len(), self.n),
             ));
         }
-        let llt = self.stiffness_factor()?;
-        Ok(loads
+        loads
             .iter()
-            .map(|f| {
-                let mut u = f.clone();
-                llt.solve_in_place_with_conj(
-                    faer::Conj::No,
-                    faer::MatMut::from_column_major_slice_mut(&mut u, self.n, 1),
-                );
-                u
+            .map(|f| match &self.chain {
+                // u = T K_c⁻¹ Tᵀ f.
+                Some(chain) => {
+                    let mut g = chain.to_chain_forces(f);
+                    chain.solve_in_place(&mut g);
+                    Ok(chain.to_nodal(&g))
+                }
+                None => {
+                    let mut u = f.clone();
+                    self.solve_in_place(&mut u)?;
+                    Ok(u)
+                }
             })
-            .collect())
+            .collect()
     }
 
     fn lowest_modes_subspace(&self, count: usize, width: usize) -> Result<ArmModes> {
-        use faer::linalg::solvers::SolveCore;
         let n = self.n;
         let failure = |reason: String| Error::Numerical {
             routine: "arm eigensolver",
             reason,
         };
-        let k_entries = &self.stiffness;
-        let m_entries = &self.mass;
-        let llt = self.stiffness_factor()?;
-        let mul = |entries: &[(usize, usize, f64)], x: &DMatrix<f64>| -> DMatrix<f64> {
-            let mut y = DMatrix::<f64>::zeros(n, x.ncols());
-            for &(r, c, v) in entries {
-                for j in 0..x.ncols() {
-                    y[(r, j)] += v * x[(c, j)];
-                }
-            }
-            y
-        };
+        let mul_m = |x: &DMatrix<f64>| self.mass_times(x);
+        let mul_k = |x: &DMatrix<f64>| self.stiffness_times(x);
         // Deterministic, well-spread start vectors.
         let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
         let mut next = || {
@@ -188,15 +256,15 @@ impl Pencil {
         let mut x = DMatrix::<f64>::from_fn(n, width, |_, _| next());
         // The rigid modes M-orthonormalised (Gram-Schmidt): q_k with M q_k.
         let mut rigid: Vec<(DVector<f64>, DVector<f64>)> = Vec::new();
-        for (_, r) in &self.rigid_modes {
-            let mut q = DVector::from_column_slice(r);
-            let mr = mul(m_entries, &DMatrix::from_column_slice(n, 1, q.as_slice()));
+        for r in self.working_rigid_modes() {
+            let mut q = DVector::from_column_slice(&r);
+            let mr = mul_m(&DMatrix::from_column_slice(n, 1, q.as_slice()));
             let own = q.dot(&DVector::from_column_slice(mr.as_slice()));
             for (p, mp) in &rigid {
                 let a = mp.dot(&q);
                 q.axpy(-a, p, 1.0);
             }
-            let mq = mul(m_entries, &DMatrix::from_column_slice(n, 1, q.as_slice()));
+            let mq = mul_m(&DMatrix::from_column_slice(n, 1, q.as_slice()));
             let mq = DVector::from_column_slice(mq.as_slice());
             let norm = q.dot(&mq);
             if norm.is_nan() || norm <= 1e-12 * own {
@@ -224,23 +292,15 @@ impl Pencil {
         let mut settled = 0;
         let mut residuals: Vec<f64> = Vec::new();
         // M X, carried from one iteration to the next as (M Y) Z.
-        let mut mx = mul(m_entries, &x);
+        let mut mx = mul_m(&x);
         for _ in 0..500 {
             let mut y = mx.clone();
             for j in 0..width {
-                let mut col = y.column_mut(j);
-                for (h, _) in &self.rigid_modes {
-                    col[*h] = 0.0;
-                }
-                let slice = col.as_mut_slice();
-                llt.solve_in_place_with_conj(
-                    faer::Conj::No,
-                    faer::MatMut::from_column_major_slice_mut(slice, n, 1),
-                );
+                self.solve_in_place(y.column_mut(j).as_mut_slice())?;
             }
             deflate(&mut y);
             // Rayleigh-Ritz: Yᵀ K Y = Yᵀ M X, Yᵀ M Y.
-            let my = mul(m_entries, &y);
+            let my = mul_m(&y);
             let kr = y.transpose() * &mx;
             let mr = y.transpose() * &my;
             let kr = (&kr + kr.transpose()) * 0.5;
@@ -259,8 +319,8 @@ impl Pencil {
                     // components to their own relative accuracy), then Rayleigh-Ritz on
                     // (QᵀKQ, QᵀMQ) with K applied to Q.
                     let q = y.clone().qr().q();
-                    let mq = mul(m_entries, &q);
-                    let kq = mul(k_entries, &q);
+                    let mq = mul_m(&q);
+                    let kq = mul_k(&q);
                     let kr = q.transpose() * kq;
                     let mr = q.transpose() * &mq;
                     let kr = (&kr + kr.transpose()) * 0.5;
@@ -279,7 +339,7 @@ impl Pencil {
                 let kept = z.ncols();
                 let mut fresh = DMatrix::<f64>::from_fn(n, width - kept, |_, _| next());
                 deflate(&mut fresh);
-                let m_fresh = mul(m_entries, &fresh);
+                let m_fresh = mul_m(&fresh);
                 x = DMatrix::from_fn(n, width, |r, c| {
                     if c < kept {
                         x[(r, c)]
@@ -307,8 +367,8 @@ impl Pencil {
             // decides: below 1e-10 the Rayleigh quotients are exact to rounding; Ritz values
             // that stop moving (three iterations below 1e-11), or a residual that stops
             // falling (five iterations without halving, below 1e-6), are at the floor of
-            // the global coordinates' rounding (see the module notes).
-            let kx = mul(k_entries, &x);
+            // the working coordinates' rounding (global ones lose digits: see src/arm).
+            let kx = mul_k(&x);
             let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(count);
             let mut residual: f64 = 0.0;
             for c in 0..count {
@@ -317,7 +377,7 @@ impl Pencil {
                 let r = (kx.column(c) - mx.column(c) * lambda).norm() / kx.column(c).norm();
                 residual = residual.max(r);
                 let phi: Vec<f64> = x.column(c).iter().map(|v| v / m.sqrt()).collect();
-                pairs.push((lambda, phi));
+                pairs.push((lambda, self.to_nodal(&phi)));
             }
             residuals.push(residual);
             let k = residuals.len();
@@ -343,8 +403,13 @@ impl Pencil {
             routine: "arm eigensolver",
             reason: reason.to_string(),
         };
-        let stiffness = dense(n, &self.stiffness);
-        let mass = dense(n, &self.mass);
+        let (stiffness, mass) = match &self.chain {
+            None => (dense(n, &self.stiffness), dense(n, &self.mass)),
+            Some(_) => {
+                let identity = DMatrix::<f64>::identity(n, n);
+                (self.stiffness_times(&identity), self.mass_times(&identity))
+            }
+        };
         let k = (&stiffness + stiffness.transpose()) * 0.5;
         let chol = nalgebra::Cholesky::new(k.clone()).ok_or_else(|| Error::Singular {
             reason: "the arm's stiffness is not positive definite: a mechanism (a joint or \
@@ -371,7 +436,7 @@ impl Pencil {
             }
             let phi = phi / m.sqrt();
             let lambda = (phi.transpose() * &k * &phi)[(0, 0)];
-            pairs.push((lambda, phi.iter().copied().collect()));
+            pairs.push((lambda, self.to_nodal(phi.as_slice())));
         }
         pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
         Ok(ArmModes {
@@ -395,6 +460,17 @@ pub(crate) fn merged(mut entries: Vec<(usize, usize, f64)>) -> Vec<(usize, usize
     }
     out.retain(|e| e.2 != 0.0);
     out
+}
+
+/// The product of an entry list with the columns of `x`.
+fn entries_times(entries: &[(usize, usize, f64)], x: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut y = DMatrix::<f64>::zeros(x.nrows(), x.ncols());
+    for &(r, c, v) in entries {
+        for j in 0..x.ncols() {
+            y[(r, j)] += v * x[(c, j)];
+        }
+    }
+    y
 }
 
 /// The dense matrix of an entry list.

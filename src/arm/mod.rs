@@ -13,21 +13,25 @@
 //! the first node: clamped, or on a hub of inertia J_h and radius a held by a spring k to
 //! the ground, whose rotation θ_h moves the root node rigidly by θ_h × (a e_φ).
 //!
-//! The lowest modes come from subspace iteration on K⁻¹M with one sparse Cholesky
-//! factorisation of K (the dense inverse form for tiny models), each eigenvalue the
+//! The solves work in chain coordinates (see [`chain`]): each node's motion relative to the
+//! rigid extension of the node before it, in its element's axes, and each joint's own
+//! rotation. There K is block diagonal (one 3 × 3 block per flexible element, one spring
+//! per joint or hub), so a static solve is two recursions along the arm and independent
+//! 3 × 3 solves. The lowest modes come from subspace iteration on K⁻¹M in those
+//! coordinates (M applied as Tᵀ M T), the dense form for tiny models, each eigenvalue the
 //! Rayleigh quotient of its vector. Straight arms reproduce the single-link model of
 //! [`crate::fem::System`] (the axial DOFs decouple).
 //!
 //! # Accuracy
-//! K is assembled in global coordinates, where the axial stiffness EA/h of every element
-//! (10⁶ times the bending terms of a soft arm's lowest mode) is mixed into X and Y: its
-//! rounding bounds the frequencies' relative accuracy at about 1e-9 (measured: the straight
-//! 2 × 50-element arm of seed 002 against the single link in chain coordinates, 4e-10 to
-//! 7e-10 in f1; two arithmetically equivalent versions of the iteration, up to 1.9e-9 over
-//! its elbow sweep and 5.6e-9 on its optimised design; 1.6e-10 under a rigid rotation of a
-//! two-link arm), where the single link's chain coordinates reach 1e-13. Chain coordinates for arms (relative
-//! motions along the links) are the way to lift that floor.
+//! In global coordinates the axial stiffness EA/h of every element (10⁶ times the bending
+//! terms of a soft arm's lowest mode) is mixed into X and Y, and a factorisation of the
+//! assembled K loses about nine digits to it (4e-10 … 7e-10 in f1 of seed 002's straight
+//! arm, measured with such a factorisation). In chain coordinates no such cancellation
+//! occurs: the straight 2 × 50-element arm matches the 100-element single link to 6e-16 at
+//! any base angle, a one-link arm of 2000 elements to 2.2e-15, static tip deflections
+//! PL³/3EI to 9e-16 (tests).
 
+pub(crate) mod chain;
 pub mod design;
 pub(crate) mod eigen;
 pub mod frame3d;
@@ -344,6 +348,8 @@ impl Arm {
         // Lumped terms value·(Σ c q)² of the kinetic energy: joint masses and inertias.
         let mut point_masses: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
         let mut position = [0.0_f64, 0.0];
+        // The same arm in chain coordinates (see [`chain`]).
+        let mut chain = chain::Chain::default();
         let mut node: NodeDofs = match self.base {
             ArmBase::Clamped => [vec![], vec![], vec![]],
             ArmBase::Hub {
@@ -351,6 +357,14 @@ impl Arm {
                 stiffness_nm_per_rad,
             } => {
                 let h = hub_dof.expect("hub DOF");
+                chain.steps.push(chain::Step::Rotation {
+                    before: vec![],
+                    dof: h,
+                });
+                chain.blocks.push(chain::Block::Spring {
+                    dof: h,
+                    stiffness: stiffness_nm_per_rad,
+                });
                 let phi = angles_rad[0];
                 let (rx, ry) = (hub.radius_m * phi.cos(), hub.radius_m * phi.sin());
                 position = [rx, ry];
@@ -367,6 +381,8 @@ impl Arm {
         };
         let mut tip_node: NodeDofs = [vec![], vec![], vec![]];
         let mut rigid_elements: Vec<bool> = Vec::new();
+        // The flexible elements' end-node DOFs, in order.
+        let mut end_dofs: Vec<[usize; 3]> = Vec::new();
         // Point masses on translations (joints, payload), for loads: (X, Y) DOFs, kg.
         let mut carried: Vec<CarriedMass> = Vec::new();
         // Every element's direction (cos, sin) in the base frame.
@@ -400,6 +416,14 @@ impl Arm {
                         for m in &mut mechanisms {
                             m.mode.push((after, 1.0));
                         }
+                        chain.steps.push(chain::Step::Rotation {
+                            before: before.clone(),
+                            dof: after,
+                        });
+                        chain.blocks.push(chain::Block::Spring {
+                            dof: after,
+                            stiffness: stiffness_nm_per_rad,
+                        });
                         if stiffness_nm_per_rad > 0.0 {
                             springs.push((own, after, stiffness_nm_per_rad));
                         } else {
@@ -434,6 +458,13 @@ impl Arm {
                     ]
                 } else {
                     let end = [fresh(), fresh(), fresh()];
+                    chain.steps.push(chain::Step::Node {
+                        root: node.clone(),
+                        span: [h * c, h * s],
+                        axis: [c, s],
+                        dofs: end,
+                    });
+                    end_dofs.push(end);
                     for m in &mut mechanisms {
                         m.mode.push((end[0], -(position[1] - m.pivot[1])));
                         m.mode.push((end[1], position[0] - m.pivot[0]));
@@ -476,6 +507,7 @@ impl Arm {
         let mut stiffness: Vec<(usize, usize, f64)> = Vec::new();
         let mut mass: Vec<(usize, usize, f64)> = Vec::new();
         let mut e_global = 0;
+        let mut flexible_ends = end_dofs.into_iter();
         for link in &self.links {
             let element = link.element()?;
             for e in 0..link.n_elements() {
@@ -483,6 +515,15 @@ impl Arm {
                 let (ke, me) = frame_matrices(element.as_ref(), &p);
                 if !rigid_elements[e_global] {
                     scatter(&mut stiffness, &maps[e_global], &ke);
+                    let end = flexible_ends.next().expect("one end per flexible element");
+                    chain
+                        .push_element(end, &ke)
+                        .ok_or_else(|| Error::Singular {
+                            reason: format!(
+                                "element {} of a link has no positive-definite stiffness",
+                                e + 1
+                            ),
+                        })?;
                 }
                 scatter(&mut mass, &maps[e_global], &me);
                 e_global += 1;
@@ -525,7 +566,7 @@ impl Arm {
         }
         let modes = mechanisms.into_iter().map(|m| (m.held, m.mode)).collect();
         Ok(ArmSystem {
-            pencil: eigen::Pencil::new(n, stiffness, mass, modes),
+            pencil: eigen::Pencil::new(n, stiffness, mass, modes).with_chain(chain),
             maps,
             tip: [tip_node[0].clone(), tip_node[1].clone()],
             directions,

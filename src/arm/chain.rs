@@ -1,0 +1,201 @@
+//! Chain coordinates of a planar arm: the coordinates its solves work in.
+//!
+//! A chain vector `c` has one entry per nodal DOF of the arm, with another meaning: where
+//! the nodal vector `q` holds a node's global (X, Y, θ), `c` holds the node's motion
+//! relative to the rigid extension of the node before it, in the element's own axes
+//! (δu along, δw across, δθ); where `q` holds a joint's outgoing rotation or the hub's,
+//! `c` holds the joint's (or hub's) own rotation. The kinematics q = T c is a recursion
+//! from the base outwards: for an element of length h at direction (cos φ, sin φ) from a
+//! node (X₁, Y₁, θ₁),
+//!
+//! ```text
+//!   X₂ = X₁ − h sin φ θ₁ + cos φ δu − sin φ δw
+//!   Y₂ = Y₁ + h cos φ θ₁ + sin φ δu + cos φ δw
+//!   θ₂ = θ₁ + δθ
+//! ```
+//!
+//! and θ₊ = θ₋ + δθ_j across a revolute joint. An element's strain energy depends only on
+//! its own (δu, δw, δθ): those are its end node's local displacements with the root
+//! clamped, so `K_c = Tᵀ K T` is block diagonal, each block the lower-right 3 × 3 block of
+//! the frame element's stiffness (the inverse of a cantilever of length h's flexibility),
+//! each joint or hub spring a 1 × 1 block. A solve with K is then T K_c⁻¹ Tᵀ: two
+//! recursions and independent small solves, with none of the cancellation that the
+//! axial stiffness mixed into global X and Y brings to a factorisation of K. M is applied
+//! as Tᵀ M T.
+
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+/// A linear combination Σ a·q[d] of nodal DOFs.
+pub(crate) type Combination = Vec<(usize, f64)>;
+
+/// One step of the recursion q = T c: nodal DOFs set from earlier ones.
+#[derive(Clone, Debug)]
+pub(crate) enum Step {
+    /// A flexible element's end node, `dofs` = (X, Y, θ), from its root node (X, Y, θ as
+    /// combinations), the element's vector `span` = h (cos φ, sin φ) and direction
+    /// `axis` = (cos φ, sin φ).
+    Node {
+        root: [Combination; 3],
+        span: [f64; 2],
+        axis: [f64; 2],
+        dofs: [usize; 3],
+    },
+    /// A rotation: `dof` = the rotation before it (a combination, empty at the base) plus
+    /// its own chain coordinate.
+    Rotation { before: Combination, dof: usize },
+}
+
+/// A block of `K_c`.
+#[derive(Clone, Debug)]
+pub(crate) enum Block {
+    /// An element: its end node's chain coordinates and the stiffness on them, with its
+    /// inverse.
+    Element {
+        dofs: [usize; 3],
+        stiffness: Matrix3<f64>,
+        flexibility: Matrix3<f64>,
+    },
+    /// A spring on one chain coordinate (k = 0: a mechanism, held at zero by the solves).
+    Spring { dof: usize, stiffness: f64 },
+}
+
+/// The kinematic recursion of a planar arm with its block-diagonal stiffness.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Chain {
+    pub steps: Vec<Step>,
+    pub blocks: Vec<Block>,
+}
+
+fn combine(q: &[f64], c: &Combination) -> f64 {
+    c.iter().map(|&(d, a)| a * q[d]).sum()
+}
+
+impl Chain {
+    /// Add an element block from the 6 × 6 frame stiffness in local (u₁, w₁, θ₁, u₂, w₂,
+    /// θ₂): its end-node block. None if that block is singular.
+    pub fn push_element(&mut self, dofs: [usize; 3], k: &nalgebra::Matrix6<f64>) -> Option<()> {
+        let stiffness: Matrix3<f64> = k.fixed_view::<3, 3>(3, 3).into_owned();
+        let flexibility = stiffness.cholesky()?.inverse();
+        self.blocks.push(Block::Element {
+            dofs,
+            stiffness,
+            flexibility,
+        });
+        Some(())
+    }
+
+    /// q = T c for one vector.
+    pub fn to_nodal(&self, c: &[f64]) -> Vec<f64> {
+        let mut q = vec![0.0; c.len()];
+        for step in &self.steps {
+            match step {
+                Step::Node {
+                    root,
+                    span,
+                    axis,
+                    dofs: [x, y, t],
+                } => {
+                    let (x1, y1, t1) = (
+                        combine(&q, &root[0]),
+                        combine(&q, &root[1]),
+                        combine(&q, &root[2]),
+                    );
+                    let (du, dw) = (c[*x], c[*y]);
+                    q[*x] = x1 - span[1] * t1 + (axis[0] * du - axis[1] * dw);
+                    q[*y] = y1 + span[0] * t1 + (axis[1] * du + axis[0] * dw);
+                    q[*t] = t1 + c[*t];
+                }
+                Step::Rotation { before, dof } => q[*dof] = combine(&q, before) + c[*dof],
+            }
+        }
+        q
+    }
+
+    /// g_c = Tᵀ g: the generalised forces on the chain coordinates of nodal forces g (a
+    /// recursion from the tip inwards, each node passing its load to its root).
+    pub fn to_chain_forces(&self, g: &[f64]) -> Vec<f64> {
+        let mut work = g.to_vec();
+        let mut out = vec![0.0; g.len()];
+        for step in self.steps.iter().rev() {
+            match step {
+                Step::Node {
+                    root,
+                    span,
+                    axis,
+                    dofs: [x, y, t],
+                } => {
+                    let (gx, gy, gt) = (work[*x], work[*y], work[*t]);
+                    out[*x] = axis[0] * gx + axis[1] * gy;
+                    out[*y] = -axis[1] * gx + axis[0] * gy;
+                    out[*t] = gt;
+                    let moment = gt - span[1] * gx + span[0] * gy;
+                    for (combination, load) in root.iter().zip([gx, gy, moment]) {
+                        for &(d, a) in combination {
+                            work[d] += a * load;
+                        }
+                    }
+                }
+                Step::Rotation { before, dof } => {
+                    let load = work[*dof];
+                    out[*dof] = load;
+                    for &(d, a) in before {
+                        work[d] += a * load;
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// K_c c.
+    pub fn stiffness_times(&self, c: &[f64]) -> Vec<f64> {
+        let mut out = vec![0.0; c.len()];
+        for block in &self.blocks {
+            match block {
+                Block::Element {
+                    dofs, stiffness, ..
+                } => {
+                    let v = stiffness * Vector3::new(c[dofs[0]], c[dofs[1]], c[dofs[2]]);
+                    for (d, f) in dofs.iter().zip(v.iter()) {
+                        out[*d] += f;
+                    }
+                }
+                Block::Spring { dof, stiffness } => out[*dof] += stiffness * c[*dof],
+            }
+        }
+        out
+    }
+
+    /// K_c⁻¹ g in place, mechanisms' coordinates (springs of stiffness 0) held at zero.
+    pub fn solve_in_place(&self, g: &mut [f64]) {
+        for block in &self.blocks {
+            match block {
+                Block::Element {
+                    dofs, flexibility, ..
+                } => {
+                    let v = flexibility * Vector3::new(g[dofs[0]], g[dofs[1]], g[dofs[2]]);
+                    for (d, u) in dofs.iter().zip(v.iter()) {
+                        g[*d] = *u;
+                    }
+                }
+                Block::Spring { dof, stiffness } => {
+                    g[*dof] = if *stiffness > 0.0 {
+                        g[*dof] / stiffness
+                    } else {
+                        0.0
+                    }
+                }
+            }
+        }
+    }
+
+    /// Column by column: `f` applied to every column of `x`.
+    pub fn columns(x: &DMatrix<f64>, f: impl Fn(&[f64]) -> Vec<f64>) -> DMatrix<f64> {
+        let mut out = DMatrix::<f64>::zeros(x.nrows(), x.ncols());
+        for j in 0..x.ncols() {
+            out.column_mut(j)
+                .copy_from_slice(&f(x.column(j).as_slice()));
+        }
+        out
+    }
+}

@@ -139,17 +139,17 @@ fn a_spatial_cantilever_deflects_in_both_planes_as_in_closed_form() {
     let p = 3.0;
     let along_y = deflection(&arm, &[], &[0.0, p, 0.0]);
     assert!(
-        rel(along_y, p * l.powi(3) / (3.0 * e * s.iz_m4)) < 1e-10,
+        rel(along_y, p * l.powi(3) / (3.0 * e * s.iz_m4)) < 1e-14,
         "{along_y} vs {}",
         p * l.powi(3) / (3.0 * e * s.iz_m4)
     );
     let along_z = deflection(&arm, &[], &[0.0, 0.0, -p]);
     assert!(
-        rel(along_z, p * l.powi(3) / (3.0 * e * s.iy_m4)) < 1e-10,
+        rel(along_z, p * l.powi(3) / (3.0 * e * s.iy_m4)) < 1e-14,
         "{along_z}"
     );
     let axial = deflection(&arm, &[], &[p, 0.0, 0.0]);
-    assert!(rel(axial, p * l / (e * s.area_m2)) < 1e-10, "{axial}");
+    assert!(rel(axial, p * l / (e * s.area_m2)) < 1e-14, "{axial}");
     println!(
         "spatial: y {:.1e}, z {:.1e}, axial {:.1e}",
         rel(along_y, p * l.powi(3) / (3.0 * e * s.iz_m4)),
@@ -605,7 +605,7 @@ fn gravity_sags_a_cantilever_by_its_weight_and_its_payloads() {
     let expected =
         q * l.powi(4) / (8.0 * e * s.iy_m4) + 0.5 * 9.81 * l.powi(3) / (3.0 * e * s.iy_m4);
     println!("spatial self-weight and payload: {:.1e}", rel(d, expected));
-    assert!(rel(d, expected) < 1e-10, "{d} vs {expected}");
+    assert!(rel(d, expected) < 1e-14, "{d} vs {expected}");
 }
 
 /// Seed 002's arm (the shipped deflection-limited file) with its `[arm.optimise]` section

@@ -80,8 +80,10 @@ fn a_cantilever_bends_in_both_planes_and_twists_as_in_closed_form() {
     expected.sort_by(f64::total_cmp);
     assert!(expected.iter().position(|&e| e == torsion) == Some(7));
     for (a, e) in f.iter().zip(&expected) {
-        // Bending converges as h⁴, the linear torsion element as h².
-        assert!(rel(*a, *e) < 2e-6, "{a} vs {e}");
+        // Bending converges as h⁴ (measured 3.4e-13 … 4.0e-10 here), the linear torsion
+        // element as h² (6.4e-7).
+        let bound = if *e == torsion { 2e-6 } else { 1e-9 };
+        assert!(rel(*a, *e) < bound, "{a} vs {e}");
     }
 }
 
@@ -148,7 +150,7 @@ fn a_planar_configuration_has_the_planar_arms_modes() {
                 .frequencies_hz();
             for e in &expected {
                 let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
-                assert!(nearest < 1e-9, "{theory:?} at {angle}: {e} not in {f:?}");
+                assert!(nearest < 1e-14, "{theory:?} at {angle}: {e} not in {f:?}");
             }
         }
     }
@@ -215,15 +217,15 @@ fn frequencies_do_not_depend_on_where_the_arm_points() {
     let r = Rotation3::from_euler_angles(0.3, -1.2, 2.0);
     let g = turned(&arm, &r).modes(&angles, 6).unwrap().frequencies_hz();
     for (a, b) in f.iter().zip(&g) {
-        assert!(rel(*a, *b) < 1e-9, "{a} vs {b}");
+        assert!(rel(*a, *b) < 1e-14, "{a} vs {b}");
     }
     // The waist turns the whole arm: no change; the elbow's mirror image: no change.
     let waist = arm.modes(&[2.0, -0.3, 1.1], 6).unwrap().frequencies_hz();
     // Mirrored in the plane normal to the waist's axis: the shoulder and elbow turn back.
     let mirror = arm.modes(&[0.4, 0.3, -1.1], 6).unwrap().frequencies_hz();
     for ((a, b), c) in f.iter().zip(&waist).zip(&mirror) {
-        assert!(rel(*a, *b) < 1e-9, "waist: {a} vs {b}");
-        assert!(rel(*a, *c) < 1e-9, "mirror: {a} vs {c}");
+        assert!(rel(*a, *b) < 1e-14, "waist: {a} vs {b}");
+        assert!(rel(*a, *c) < 1e-14, "mirror: {a} vs {c}");
     }
     // The elbow does change them.
     let bent = arm.modes(&[0.4, -0.3, 0.0], 6).unwrap().frequencies_hz();
@@ -304,7 +306,7 @@ fn section_scale_gradients_match_central_differences() {
             let fd = (at(step) - at(-step)) / (2.0 * step);
             worst = worst.max((g[e] - fd).abs() / modes.eigenvalues[mode]);
         }
-        assert!(worst < 1e-6, "mode {mode}: {worst}");
+        assert!(worst < 1e-9, "mode {mode}: {worst}");
     }
 }
 
@@ -377,7 +379,7 @@ fn the_committed_rrr_arm_results_are_what_the_code_produces() {
     assert!((70.0..90.0).contains(&f1[0]), "{}", f1[0]);
     let n = f1.len();
     for i in 0..n {
-        assert!(rel(f1[i], f1[n - 1 - i]) < 1e-9);
+        assert!(rel(f1[i], f1[n - 1 - i]) < 1e-14);
     }
     assert!(f1[n / 2] > 2.0 * f1[0]);
 }
@@ -463,13 +465,16 @@ fn bad_spatial_arm_files_are_refused_by_field() {
 
 #[test]
 fn free_joints_turn_without_stiffness() {
+    // Springs of 1e16 N/m and 1e14 N·m/rad stand in for the planar models' rigid
+    // connections (harmless in chain coordinates); their flexibility, not rounding, leaves
+    // the differences of up to 1.7e-11 below (1e-9 with 1e13 and 1e11).
     let free = |link, axis| SpatialJoint {
         link,
         axis,
         kind: SpatialJointKind::Sprung {
-            translational_n_per_m: 1e13,
+            translational_n_per_m: 1e16,
             drive_nm_per_rad: 0.0,
-            tilt_nm_per_rad: 1e11,
+            tilt_nm_per_rad: 1e14,
             mass_kg: 0.0,
             inertia_kg_m2: 0.0,
         },
@@ -512,7 +517,7 @@ fn free_joints_turn_without_stiffness() {
         let f = bent.modes(&[angle], 6).unwrap().frequencies_hz();
         for e in &expected {
             let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
-            assert!(nearest < 1e-6, "at {angle}: {e} not in {f:?}");
+            assert!(nearest < 1e-10, "at {angle}: {e} not in {f:?}");
         }
     }
 }
@@ -556,13 +561,14 @@ fn the_lightest_rrr_arm_keeps_100_hz() {
 
 #[test]
 fn joint_masses_and_a_hub_match_the_planar_models() {
+    // Stiff springs for rigid connections, as in `free_joints_turn_without_stiffness`.
     let sprung = |link, drive: f64, mass_kg: f64, inertia_kg_m2: f64| SpatialJoint {
         link,
         axis: [0.0, 0.0, 1.0],
         kind: SpatialJointKind::Sprung {
-            translational_n_per_m: 1e13,
+            translational_n_per_m: 1e16,
             drive_nm_per_rad: drive,
-            tilt_nm_per_rad: 1e11,
+            tilt_nm_per_rad: 1e14,
             mass_kg,
             inertia_kg_m2,
         },
@@ -580,7 +586,7 @@ fn joint_masses_and_a_hub_match_the_planar_models() {
     let f = bent.modes(&[0.6], 6).unwrap().frequencies_hz();
     for e in &expected {
         let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
-        assert!(nearest < 1e-6, "{e} not in {f:?}");
+        assert!(nearest < 1e-10, "{e} not in {f:?}");
     }
     // A free waist with inertia is a hub: the link's system frequencies in its plane.
     let thesis = thesis_link(100);
@@ -619,6 +625,60 @@ fn joint_masses_and_a_hub_match_the_planar_models() {
         .elastic_frequencies_hz();
     for e in &expected {
         let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
-        assert!(nearest < 1e-6, "{e} not in {f:?}");
+        assert!(nearest < 1e-10, "{e} not in {f:?}");
     }
+}
+
+#[test]
+fn a_2000_element_spatial_link_keeps_the_single_links_accuracy() {
+    // The thesis link (circular, 2000 elements) pointing along a skew direction: its
+    // bending frequencies come in pairs equal to the single-link model's, and a tip force
+    // across it deflects it by P L³/3EI, both to 1e-12 (measured 2.5e-15 and 1.4e-14 in
+    // chain coordinates; solved in global ones, the 400-element cantilever lost 4.5e-8).
+    let thesis = thesis_link(2000);
+    let p = thesis.element_properties(0);
+    let d = 0.01_f64;
+    let circle = FrameSection {
+        area_m2: p.section.area_m2,
+        iy_m4: p.section.inertia_m4,
+        iz_m4: p.section.inertia_m4,
+        torsion_m4: std::f64::consts::PI * d.powi(4) / 32.0,
+    };
+    let direction = [1.0, 2.0, -0.5];
+    let mut l = link(0.75, 2000, circle, direction);
+    l.youngs_modulus_pa = p.youngs_modulus_pa;
+    l.density_kg_m3 = p.density_kg_m3;
+    let arm = SpatialArm {
+        links: vec![l],
+        joints: vec![],
+        payload: Payload::default(),
+    };
+    let f = arm.modes(&[], 4).unwrap().frequencies_hz();
+    let system =
+        System::new(&Model::new(thesis.clone(), Support::Clamped, Payload::default()).unwrap())
+            .unwrap();
+    let expected = linkopt::analysis::solve_modes(&system, 2, &Default::default())
+        .unwrap()
+        .elastic_frequencies_hz();
+    for (k, e) in expected.iter().enumerate() {
+        for a in &f[2 * k..2 * k + 2] {
+            assert!(rel(*a, *e) < 1e-12, "{a} vs {e}");
+        }
+    }
+    // A force across the link: along Z minus its component along the link.
+    let axis = nalgebra::Vector3::from(direction).normalize();
+    let across = (nalgebra::Vector3::z() - axis * axis.z).normalize() * 2.0;
+    let load = linkopt::arm::StaticLoad::tip_force(across.as_slice().to_vec());
+    let deflection = arm
+        .assemble(&[])
+        .unwrap()
+        .tip_deflection(&arm, &load)
+        .unwrap()
+        .deflection_m;
+    let ei = p.youngs_modulus_pa * p.section.inertia_m4;
+    let cantilever = 2.0 * 0.75_f64.powi(3) / (3.0 * ei);
+    assert!(
+        rel(deflection, cantilever) < 1e-12,
+        "{deflection} vs {cantilever}"
+    );
 }

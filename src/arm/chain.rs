@@ -22,8 +22,16 @@
 //! recursions and independent small solves, with none of the cancellation that the
 //! axial stiffness mixed into global X and Y brings to a factorisation of K. M is applied
 //! as Tᵀ M T.
+//!
+//! Spatial arms have the same structure with six DOFs a node (X, Y, Z, θx, θy, θz): an
+//! element's end node is X₂ = X₁ + θ₁ × d + Rᵀ δt, θ₂ = θ₁ + Rᵀ δr, with d the element's
+//! vector and R its rotation (local = R global), its block the end-node 6 × 6 block of the
+//! frame element's stiffness; a sprung joint's outboard node is the same with d = 0 and R
+//! a frame whose row k is the joint's axis, so that its springs (translations, drive
+//! about the axis, tilt across it) are six 1 × 1 blocks and a free joint's turning is one
+//! coordinate.
 
-use nalgebra::{DMatrix, Matrix3, Vector3};
+use nalgebra::{DMatrix, Matrix3, Matrix6, Vector3, Vector6};
 
 /// A linear combination Σ a·q[d] of nodal DOFs.
 pub(crate) type Combination = Vec<(usize, f64)>;
@@ -43,6 +51,15 @@ pub(crate) enum Step {
     /// A rotation: `dof` = the rotation before it (a combination, empty at the base) plus
     /// its own chain coordinate.
     Rotation { before: Combination, dof: usize },
+    /// A spatial node (DOFs 6 node … 6 node + 5) from its root node (None: the ground),
+    /// the vector `span` between them and the rotation R of the chain coordinates' axes
+    /// (local = R global).
+    Body {
+        root: Option<usize>,
+        span: Vector3<f64>,
+        rotation: Matrix3<f64>,
+        node: usize,
+    },
 }
 
 /// A block of `K_c`.
@@ -54,6 +71,13 @@ pub(crate) enum Block {
         dofs: [usize; 3],
         stiffness: Matrix3<f64>,
         flexibility: Matrix3<f64>,
+    },
+    /// A spatial element: its end node's six chain coordinates and the stiffness on them,
+    /// with its inverse (boxed: the other blocks are small).
+    Element6 {
+        dofs: [usize; 6],
+        stiffness: Box<Matrix6<f64>>,
+        flexibility: Box<Matrix6<f64>>,
     },
     /// A spring on one chain coordinate (k = 0: a mechanism, held at zero by the solves).
     Spring { dof: usize, stiffness: f64 },
@@ -70,6 +94,10 @@ fn combine(q: &[f64], c: &Combination) -> f64 {
     c.iter().map(|&(d, a)| a * q[d]).sum()
 }
 
+fn triple(v: &[f64], at: usize) -> Vector3<f64> {
+    Vector3::new(v[at], v[at + 1], v[at + 2])
+}
+
 impl Chain {
     /// Add an element block from the 6 × 6 frame stiffness in local (u₁, w₁, θ₁, u₂, w₂,
     /// θ₂): its end-node block. None if that block is singular.
@@ -80,6 +108,19 @@ impl Chain {
             dofs,
             stiffness,
             flexibility,
+        });
+        Some(())
+    }
+
+    /// Add a spatial element block from the 12 × 12 frame stiffness in local (node 1's
+    /// six DOFs, node 2's six): its end-node block. None if that block is singular.
+    pub fn push_element6(&mut self, node: usize, k: &super::frame3d::Matrix12) -> Option<()> {
+        let stiffness: Matrix6<f64> = k.fixed_view::<6, 6>(6, 6).into_owned();
+        let flexibility = stiffness.cholesky()?.inverse();
+        self.blocks.push(Block::Element6 {
+            dofs: std::array::from_fn(|i| 6 * node + i),
+            stiffness: Box::new(stiffness),
+            flexibility: Box::new(flexibility),
         });
         Some(())
     }
@@ -106,6 +147,21 @@ impl Chain {
                     q[*t] = t1 + c[*t];
                 }
                 Step::Rotation { before, dof } => q[*dof] = combine(&q, before) + c[*dof],
+                Step::Body {
+                    root,
+                    span,
+                    rotation,
+                    node,
+                } => {
+                    let (t1, r1) = match root {
+                        Some(r) => (triple(&q, 6 * r), triple(&q, 6 * r + 3)),
+                        None => (Vector3::zeros(), Vector3::zeros()),
+                    };
+                    let t = t1 + r1.cross(span) + rotation.tr_mul(&triple(c, 6 * node));
+                    let r = r1 + rotation.tr_mul(&triple(c, 6 * node + 3));
+                    q[6 * node..6 * node + 3].copy_from_slice(t.as_slice());
+                    q[6 * node + 3..6 * node + 6].copy_from_slice(r.as_slice());
+                }
             }
         }
         q
@@ -142,6 +198,25 @@ impl Chain {
                         work[d] += a * load;
                     }
                 }
+                Step::Body {
+                    root,
+                    span,
+                    rotation,
+                    node,
+                } => {
+                    let (force, moment) = (triple(&work, 6 * node), triple(&work, 6 * node + 3));
+                    out[6 * node..6 * node + 3].copy_from_slice((rotation * force).as_slice());
+                    out[6 * node + 3..6 * node + 6].copy_from_slice((rotation * moment).as_slice());
+                    if let Some(r) = root {
+                        // The force moves the root's translations; about the root it also
+                        // has the moment d × F.
+                        let moment = moment + span.cross(&force);
+                        for i in 0..3 {
+                            work[6 * r + i] += force[i];
+                            work[6 * r + 3 + i] += moment[i];
+                        }
+                    }
+                }
             }
         }
         out
@@ -160,6 +235,14 @@ impl Chain {
                         out[*d] += f;
                     }
                 }
+                Block::Element6 {
+                    dofs, stiffness, ..
+                } => {
+                    let v = **stiffness * Vector6::from_fn(|i, _| c[dofs[i]]);
+                    for (d, f) in dofs.iter().zip(v.iter()) {
+                        out[*d] += f;
+                    }
+                }
                 Block::Spring { dof, stiffness } => out[*dof] += stiffness * c[*dof],
             }
         }
@@ -174,6 +257,14 @@ impl Chain {
                     dofs, flexibility, ..
                 } => {
                     let v = flexibility * Vector3::new(g[dofs[0]], g[dofs[1]], g[dofs[2]]);
+                    for (d, u) in dofs.iter().zip(v.iter()) {
+                        g[*d] = *u;
+                    }
+                }
+                Block::Element6 {
+                    dofs, flexibility, ..
+                } => {
+                    let v = **flexibility * Vector6::from_fn(|i, _| g[dofs[i]]);
                     for (d, u) in dofs.iter().zip(v.iter()) {
                         g[*d] = *u;
                     }

@@ -20,14 +20,22 @@
 //! clamped to the ground.
 //!
 //! # Accuracy
-//! As for the planar arm, K is assembled in global coordinates, so the stiff axial and
-//! joint terms bound the lowest eigenvalues' relative rounding (measured in the tests).
+//! As for the planar arm, the solves work in chain coordinates (see [`super::chain`]): an
+//! element's end node relative to the rigid extension of its root in the element's axes,
+//! a sprung joint's outboard node relative to its inboard one in a frame along the joint's
+//! axis. K is then block diagonal (a 6 × 6 block per element, six springs per joint), and
+//! neither the axial stiffness nor stiff joint springs cost digits: a 2000-element link
+//! pointing along a skew direction has the single link's frequencies to 2.5e-15 and
+//! PL³/3EI to 1.4e-14 (tests; 4.5e-8 at 400 elements when K was factorised in global
+//! coordinates).
 //!
 //! # Free joints
 //! A sprung joint without drive stiffness turns freely: everything outboard of it turning
 //! about its axis is a rigid-body mode, which the eigensolver holds and deflates (as for
-//! the planar arm), so only elastic modes are reported.
+//! the planar arm), so only elastic modes are reported. In chain coordinates that mode is
+//! the joint's own turning, one coordinate.
 
+use super::chain::{Block, Chain, Step};
 use super::eigen::Pencil;
 use super::frame3d::{self, FrameElementData, FrameSection, Matrix12};
 use super::ArmModes;
@@ -236,6 +244,28 @@ fn vector(v: [f64; 3]) -> Vector3<f64> {
     Vector3::new(v[0], v[1], v[2])
 }
 
+/// An orthonormal frame (as rows) whose row `k` is the unit vector `axis`: a joint's chain
+/// coordinates, in which its springs are diagonal. Exactly the identity for an axis along
+/// a base axis k.
+fn joint_frame(axis: &Vector3<f64>, k: usize) -> Matrix3<f64> {
+    let j = axis.iamin();
+    let mut across = -axis * axis[j];
+    across[j] += 1.0;
+    let across = across.normalize();
+    let third = axis.cross(&across);
+    let mut others = [across, third].into_iter();
+    let mut frame = Matrix3::zeros();
+    for r in 0..3 {
+        let row = if r == k {
+            *axis
+        } else {
+            others.next().expect("two rows across the axis")
+        };
+        frame.set_row(r, &row.transpose());
+    }
+    frame
+}
+
 fn rotation(axis: Vector3<f64>, angle: f64) -> Matrix3<f64> {
     Rotation3::from_axis_angle(&Unit::new_normalize(axis), angle).into_inner()
 }
@@ -401,6 +431,8 @@ impl SpatialArm {
         let mut next_joint = 0;
         // Point masses on translations, for loads: node, kg.
         let mut carried: Vec<(usize, f64)> = Vec::new();
+        // The same arm in chain coordinates (see [`super::chain`]).
+        let mut chain = Chain::default();
         let dofs_of = |n: Option<usize>| -> [Option<usize>; 6] {
             std::array::from_fn(|c| n.map(|n| 6 * n + c))
         };
@@ -425,9 +457,28 @@ impl SpatialArm {
                             mass.push((6 * outboard + c, 6 * outboard + c, value));
                         }
                     }
+                    // The outboard rotation most nearly along the axis: the one a free
+                    // joint's solves hold, and the joint's own turning in chain
+                    // coordinates.
+                    let k = axis.iamax();
+                    chain.steps.push(Step::Body {
+                        root: node,
+                        span: Vector3::zeros(),
+                        rotation: joint_frame(&axis, k),
+                        node: outboard,
+                    });
+                    for i in 0..6 {
+                        let stiffness = match i {
+                            0..=2 => translational_n_per_m,
+                            _ if i == 3 + k => drive_nm_per_rad,
+                            _ => tilt_nm_per_rad,
+                        };
+                        chain.blocks.push(Block::Spring {
+                            dof: 6 * outboard + i,
+                            stiffness,
+                        });
+                    }
                     if drive_nm_per_rad == 0.0 {
-                        // Hold the outboard rotation most nearly along the axis.
-                        let k = axis.iamax();
                         mechanisms.push(Mechanism {
                             held: 6 * outboard + 3 + k,
                             pivot: position,
@@ -475,6 +526,12 @@ impl SpatialArm {
             for e in 0..link.n_elements() {
                 let end = nodes;
                 nodes += 1;
+                chain.steps.push(Step::Body {
+                    root: node,
+                    span: ex * link.element_length_m(),
+                    rotation,
+                    node: end,
+                });
                 position += ex * link.element_length_m();
                 for m in &mut mechanisms {
                     m.add_node(end, &position);
@@ -486,6 +543,15 @@ impl SpatialArm {
                 };
                 let t = place.transformation();
                 let (ke, me) = frame3d::matrices(element.as_ref(), &link.element_data(e));
+                chain
+                    .push_element6(end, &ke)
+                    .ok_or_else(|| Error::Singular {
+                        reason: format!(
+                            "element {} of link {} has no positive-definite stiffness",
+                            e + 1,
+                            i + 1
+                        ),
+                    })?;
                 let kg = t.transpose() * ke * t;
                 let mg = t.transpose() * me * t;
                 for r in 0..12 {
@@ -522,7 +588,8 @@ impl SpatialArm {
                 stiffness,
                 mass,
                 mechanisms.into_iter().map(|m| (m.held, m.mode)).collect(),
-            ),
+            )
+            .with_chain(chain),
             places,
             tip,
             carried,

@@ -687,3 +687,23 @@ fn a_2000_element_arm_keeps_the_single_links_accuracy() {
         );
     }
 }
+
+#[test]
+fn the_chain_coordinates_diagonalise_the_nodal_stiffness() {
+    // Tᵀ K T = K_c: the chain map's kinematics (rigid extension, element axes, joints)
+    // against the stiffness assembled in nodal X, Y, θ, on a sprung elbow bent in a
+    // turned arm.
+    let system = two_link(Some(50.0)).assemble(&[0.3, 0.8]).unwrap();
+    let (t, kc) = system.dense_chain();
+    let mismatch = chain_mismatch(&t, &system.dense_stiffness(), &kc);
+    assert!(mismatch < 1e-12, "{mismatch:e}");
+    // K_c is block diagonal: each element's end node couples only with itself (3 × 3
+    // blocks along the diagonal after the joint's single coordinate).
+    for r in 0..kc.nrows() {
+        for c in 0..kc.ncols() {
+            if kc[(r, c)] != 0.0 {
+                assert!(r.abs_diff(c) <= 2, "K_c[{r}, {c}] = {}", kc[(r, c)]);
+            }
+        }
+    }
+}

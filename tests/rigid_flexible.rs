@@ -167,3 +167,15 @@ fn the_committed_double_link_results_are_what_the_code_produces() {
     assert_eq!(design.arm.links[0], p.arm.links[0]);
     assert!(design.worst_f1_hz > 1.2 * design.reference_worst_f1_hz);
 }
+
+#[test]
+fn the_chain_coordinates_diagonalise_the_nodal_stiffness() {
+    // A free hub, a rigid link and a free elbow: T carries the rigid link's nodes along
+    // and K_c has zeros on the two mechanisms' own rotations.
+    let system = double_link(0.003, FREE, 8, Payload::default())
+        .assemble(&[0.4, -1.1])
+        .unwrap();
+    let (t, kc) = system.dense_chain();
+    let mismatch = chain_mismatch(&t, &system.dense_stiffness(), &kc);
+    assert!(mismatch < 1e-12, "{mismatch:e}");
+}

@@ -682,3 +682,19 @@ fn a_2000_element_spatial_link_keeps_the_single_links_accuracy() {
         "{deflection} vs {cantilever}"
     );
 }
+
+#[test]
+fn the_chain_coordinates_diagonalise_the_nodal_stiffness() {
+    // Seed 004's arm layout (waist and shoulder in series, an elbow), bent and turned.
+    let arm = rrr(
+        4,
+        BeamTheory::Timoshenko {
+            shear_coefficient: 5.0 / 6.0,
+        },
+    );
+    let system = arm.assemble(&[0.4, -0.3, 1.1]).unwrap();
+    let (t, kc) = system.dense_chain();
+    let (k, _) = system.dense_pencil();
+    let mismatch = chain_mismatch(&t, &k, &kc);
+    assert!(mismatch < 1e-12, "{mismatch:e}");
+}

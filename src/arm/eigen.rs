@@ -1,138 +1,88 @@
-//! The lowest modes of an arm's pencil (K, M), both given as entry lists.
+//! The lowest modes of an arm's pencil (K, M), in the arm's chain coordinates.
 //!
 //! Subspace iteration on K⁻¹M, Rayleigh-Ritz in the trial space, each eigenvalue the
-//! Rayleigh quotient of its vector; the dense inverse form for the smallest models. The
-//! solves with K work in the arm's chain coordinates where the pencil has them (see
-//! [`super::chain`]), else by one sparse Cholesky factorisation of K (faer). Rigid-body modes (a free hub's, a free
-//! joint's) are kept out of the iteration (see [`Pencil::rigid_modes`]).
+//! Rayleigh quotient of its vector; the dense inverse form for the smallest models. Solves
+//! with K are those of the block-diagonal chain stiffness K_c, and M acts as Tᵀ M T (see
+//! [`super::chain`]). Rigid-body modes (a free hub's, a free joint's) are each one chain
+//! coordinate, which the solves hold at zero and the iteration keeps the trial vectors
+//! M-orthogonal to.
 
 use super::chain::Chain;
 use super::ArmModes;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 
-/// K and M as (row, column, value) entries (duplicates are summed), over `n` DOFs.
+/// An arm's K and M as nodal (row, column, value) entries (duplicates summed) over `n`
+/// DOFs, with the chain coordinates its solves work in.
 pub(crate) struct Pencil {
     pub n: usize,
+    /// K in nodal coordinates: not used by the solves, kept for exports and tests.
     pub stiffness: Vec<(usize, usize, f64)>,
     pub mass: Vec<(usize, usize, f64)>,
-    /// The rigid modes along which K is singular: for each, the DOF the solves hold at
-    /// zero, and the mode over all DOFs.
-    /// mode over all DOFs.
-    pub rigid_modes: Vec<(usize, Vec<f64>)>,
-    /// The factor of K (see [`Pencil::stiffness_factor`]), computed once for the modes
-    /// and the static solves of the same configuration.
-    factor: std::sync::OnceLock<StiffnessFactor>,
-    /// Chain coordinates (see [`super::chain`]): where given, the solves and the modes
-    /// work in them instead of factorising K.
-    chain: Option<Chain>,
+    /// The chain coordinates of the rigid modes (free hubs and joints), along which K is
+    /// singular: held at zero by the solves.
+    pub held: Vec<usize>,
+    pub chain: Chain,
 }
 
-type StiffnessFactor = faer::sparse::linalg::solvers::Llt<usize, f64>;
-
 impl Pencil {
-    /// The pencil of assembled entries (duplicates summed, see [`merged`]) and rigid
-    /// modes given sparsely: for each, the DOF the solves hold and its (DOF, value)
-    /// entries.
+    /// The pencil of assembled entries (duplicates summed, see [`merged`]), the rigid
+    /// modes' chain coordinates and the chain.
     pub fn new(
         n: usize,
         stiffness: Vec<(usize, usize, f64)>,
         mass: Vec<(usize, usize, f64)>,
-        rigid_modes: Vec<(usize, Vec<(usize, f64)>)>,
+        held: Vec<usize>,
+        chain: Chain,
     ) -> Pencil {
-        let rigid_modes = rigid_modes
-            .into_iter()
-            .map(|(held, entries)| {
-                let mut r = vec![0.0; n];
-                for (d, v) in entries {
-                    r[d] = v;
-                }
-                (held, r)
-            })
-            .collect();
         Pencil {
             n,
             stiffness: merged(stiffness),
             mass: merged(mass),
-            rigid_modes,
-            factor: std::sync::OnceLock::new(),
-            chain: None,
+            held,
+            chain,
         }
     }
 
-    /// The pencil solved in the chain coordinates of `chain` (whose held coordinates are
-    /// the rigid modes' held DOFs).
-    pub fn with_chain(mut self, chain: Chain) -> Pencil {
-        self.chain = Some(chain);
-        self
-    }
-
-    /// M X in the working coordinates (Tᵀ M T X in chain coordinates).
+    /// Tᵀ M T X: M on chain vectors.
     fn mass_times(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
-        match &self.chain {
-            None => entries_times(&self.mass, x),
-            Some(chain) => {
-                let q = Chain::columns(x, |c| chain.to_nodal(c));
-                let mq = entries_times(&self.mass, &q);
-                Chain::columns(&mq, |g| chain.to_chain_forces(g))
-            }
-        }
+        let q = Chain::columns(x, |c| self.chain.to_nodal(c));
+        let mq = entries_times(&self.mass, &q);
+        Chain::columns(&mq, |g| self.chain.to_chain_forces(g))
     }
 
-    /// K X in the working coordinates.
+    /// K_c X.
     fn stiffness_times(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
-        match &self.chain {
-            None => entries_times(&self.stiffness, x),
-            Some(chain) => Chain::columns(x, |c| chain.stiffness_times(c)),
-        }
+        Chain::columns(x, |c| self.chain.stiffness_times(c))
     }
 
-    /// K⁻¹ b in place in the working coordinates, the rigid modes' held DOFs at zero.
-    fn solve_in_place(&self, b: &mut [f64]) -> Result<()> {
-        use faer::linalg::solvers::SolveCore;
-        match &self.chain {
-            Some(chain) => chain.solve_in_place(b),
-            None => {
-                for (h, _) in &self.rigid_modes {
-                    b[*h] = 0.0;
-                }
-                self.stiffness_factor()?.solve_in_place_with_conj(
-                    faer::Conj::No,
-                    faer::MatMut::from_column_major_slice_mut(b, self.n, 1),
-                );
-            }
-        }
-        Ok(())
+    /// T as a dense matrix (column j: the nodal motion of chain coordinate j alone).
+    pub fn dense_chain_map(&self) -> DMatrix<f64> {
+        Chain::columns(&DMatrix::identity(self.n, self.n), |c| {
+            self.chain.to_nodal(c)
+        })
     }
 
-    /// The rigid modes in the working coordinates: in chain coordinates each is its held
-    /// coordinate's unit vector (the free joint turning, nothing else deforming).
-    fn working_rigid_modes(&self) -> Vec<Vec<f64>> {
-        match &self.chain {
-            None => self.rigid_modes.iter().map(|(_, r)| r.clone()).collect(),
-            Some(_) => self
-                .rigid_modes
-                .iter()
-                .map(|(h, _)| {
-                    let mut e = vec![0.0; self.n];
-                    e[*h] = 1.0;
-                    e
-                })
-                .collect(),
-        }
+    /// K_c as a dense matrix.
+    pub fn dense_chain_stiffness(&self) -> DMatrix<f64> {
+        self.stiffness_times(&DMatrix::identity(self.n, self.n))
     }
 
-    /// A working-coordinate vector as nodal DOFs.
-    fn to_nodal(&self, x: &[f64]) -> Vec<f64> {
-        match &self.chain {
-            None => x.to_vec(),
-            Some(chain) => chain.to_nodal(x),
-        }
+    /// The rigid modes in chain coordinates: each its held coordinate's unit vector (the
+    /// free joint turning, nothing else deforming).
+    fn rigid_modes(&self) -> Vec<Vec<f64>> {
+        self.held
+            .iter()
+            .map(|h| {
+                let mut e = vec![0.0; self.n];
+                e[*h] = 1.0;
+                e
+            })
+            .collect()
     }
 
-    /// The lowest `count` modes: subspace iteration on K⁻¹M with one sparse Cholesky
-    /// factorisation of K (faer), Rayleigh-Ritz in the trial space, for all but the
-    /// smallest models, which the dense inverse form solves directly.
+    /// The lowest `count` modes: subspace iteration on K⁻¹M for all but the smallest
+    /// models, which the dense inverse form solves directly; shapes in nodal DOFs.
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
         let n = self.n;
         if count == 0 || count > n {
@@ -142,74 +92,31 @@ impl Pencil {
             ));
         }
         let width = (2 * count).max(count + 4);
-        if self.rigid_modes.is_empty() && 3 * width >= n {
+        if self.held.is_empty() && 3 * width >= n {
             return self.lowest_modes_dense(count);
         }
-        if width + self.rigid_modes.len() > n {
+        if width + self.held.len() > n {
             return Err(Error::invalid(
                 "modes",
                 format!(
                     "asks for {count} modes of an arm with {n} DOFs and {} rigid-body modes",
-                    self.rigid_modes.len()
+                    self.held.len()
                 ),
             ));
         }
         self.lowest_modes_subspace(count, width)
     }
 
-    /// The sparse Cholesky factor of K (faer). With free hubs or joints, K is singular
-    /// along their rigid modes R: each mode's held DOF is replaced by an identity row and
-    /// column, so that the solves give a particular solution of K y = b for b ⊥ R with
-    /// that DOF at zero.
-    fn stiffness_factor(&self) -> Result<&StiffnessFactor> {
-        if let Some(f) = self.factor.get() {
-            return Ok(f);
-        }
-        let factor = self.factorise_stiffness()?;
-        Ok(self.factor.get_or_init(|| factor))
-    }
-
-    fn factorise_stiffness(&self) -> Result<StiffnessFactor> {
-        use faer::sparse::{SparseColMat, Triplet};
-        let n = self.n;
-        let mut is_held = vec![false; n];
-        for (h, _) in &self.rigid_modes {
-            is_held[*h] = true;
-        }
-        let mut triplets: Vec<Triplet<usize, usize, f64>> = self
-            .stiffness
-            .iter()
-            .filter(|&&(r, c, _)| !is_held[r] && !is_held[c])
-            .map(|&(r, c, v)| Triplet::new(r, c, v))
-            .collect();
-        for (h, _) in &self.rigid_modes {
-            triplets.push(Triplet::new(*h, *h, 1.0));
-        }
-        let k =
-            SparseColMat::<usize, f64>::try_new_from_triplets(n, n, &triplets).map_err(|e| {
-                Error::Numerical {
-                    routine: "arm stiffness",
-                    reason: format!("{e:?}"),
-                }
-            })?;
-        k.sp_cholesky(faer::Side::Lower)
-            .map_err(|_| Error::Singular {
-                reason: "the arm's stiffness is not positive definite: a mechanism (a joint or \
-                     base without stiffness) is not modelled"
-                    .to_string(),
-            })
-    }
-
-    /// The static displacements u of K u = f for each right-hand side f, from one
-    /// factorisation. Refused where the arm is a mechanism (a free hub or joint): it has
-    /// no static equilibrium under a general load.
+    /// The static displacements u = T K_c⁻¹ Tᵀ f of K u = f for each right-hand side f.
+    /// Refused where the arm is a mechanism (a free hub or joint): it has no static
+    /// equilibrium under a general load.
     pub fn static_displacements(&self, loads: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
-        if !self.rigid_modes.is_empty() {
+        if !self.held.is_empty() {
             return Err(Error::Singular {
                 reason: format!(
                     "a static response needs every hub and joint sprung: this arm has {} \
                      free (a mechanism, in equilibrium under no general load)",
-                    self.rigid_modes.len()
+                    self.held.len()
                 ),
             });
         }
@@ -219,22 +126,14 @@ impl Pencil {
                 format!("has {} entries for {} DOFs", f.len(), self.n),
             ));
         }
-        loads
+        Ok(loads
             .iter()
-            .map(|f| match &self.chain {
-                // u = T K_c⁻¹ Tᵀ f.
-                Some(chain) => {
-                    let mut g = chain.to_chain_forces(f);
-                    chain.solve_in_place(&mut g);
-                    Ok(chain.to_nodal(&g))
-                }
-                None => {
-                    let mut u = f.clone();
-                    self.solve_in_place(&mut u)?;
-                    Ok(u)
-                }
+            .map(|f| {
+                let mut g = self.chain.to_chain_forces(f);
+                self.chain.solve_in_place(&mut g);
+                self.chain.to_nodal(&g)
             })
-            .collect()
+            .collect())
     }
 
     fn lowest_modes_subspace(&self, count: usize, width: usize) -> Result<ArmModes> {
@@ -256,7 +155,7 @@ impl Pencil {
         let mut x = DMatrix::<f64>::from_fn(n, width, |_, _| next());
         // The rigid modes M-orthonormalised (Gram-Schmidt): q_k with M q_k.
         let mut rigid: Vec<(DVector<f64>, DVector<f64>)> = Vec::new();
-        for r in self.working_rigid_modes() {
+        for r in self.rigid_modes() {
             let mut q = DVector::from_column_slice(&r);
             let mr = mul_m(&DMatrix::from_column_slice(n, 1, q.as_slice()));
             let own = q.dot(&DVector::from_column_slice(mr.as_slice()));
@@ -296,7 +195,7 @@ impl Pencil {
         for _ in 0..500 {
             let mut y = mx.clone();
             for j in 0..width {
-                self.solve_in_place(y.column_mut(j).as_mut_slice())?;
+                self.chain.solve_in_place(y.column_mut(j).as_mut_slice());
             }
             deflate(&mut y);
             // Rayleigh-Ritz: Yᵀ K Y = Yᵀ M X, Yᵀ M Y.
@@ -377,7 +276,7 @@ impl Pencil {
                 let r = (kx.column(c) - mx.column(c) * lambda).norm() / kx.column(c).norm();
                 residual = residual.max(r);
                 let phi: Vec<f64> = x.column(c).iter().map(|v| v / m.sqrt()).collect();
-                pairs.push((lambda, self.to_nodal(&phi)));
+                pairs.push((lambda, self.chain.to_nodal(&phi)));
             }
             residuals.push(residual);
             let k = residuals.len();
@@ -403,13 +302,8 @@ impl Pencil {
             routine: "arm eigensolver",
             reason: reason.to_string(),
         };
-        let (stiffness, mass) = match &self.chain {
-            None => (dense(n, &self.stiffness), dense(n, &self.mass)),
-            Some(_) => {
-                let identity = DMatrix::<f64>::identity(n, n);
-                (self.stiffness_times(&identity), self.mass_times(&identity))
-            }
-        };
+        let identity = DMatrix::<f64>::identity(n, n);
+        let (stiffness, mass) = (self.stiffness_times(&identity), self.mass_times(&identity));
         let k = (&stiffness + stiffness.transpose()) * 0.5;
         let chol = nalgebra::Cholesky::new(k.clone()).ok_or_else(|| Error::Singular {
             reason: "the arm's stiffness is not positive definite: a mechanism (a joint or \
@@ -436,7 +330,7 @@ impl Pencil {
             }
             let phi = phi / m.sqrt();
             let lambda = (phi.transpose() * &k * &phi)[(0, 0)];
-            pairs.push((lambda, self.to_nodal(phi.as_slice())));
+            pairs.push((lambda, self.chain.to_nodal(phi.as_slice())));
         }
         pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
         Ok(ArmModes {

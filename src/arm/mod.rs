@@ -239,16 +239,6 @@ fn sweep(
         .collect()
 }
 
-/// A free hub or free joint: everything outboard of `pivot` turning rigidly about it.
-struct Mechanism {
-    /// The DOF that the solves hold to ground the mechanism (the hub's, or the joint's
-    /// outgoing rotation).
-    held: usize,
-    pivot: [f64; 2],
-    /// The mode's entries: X by −(y − y_p), Y by (x − x_p), every rotation by 1, per radian.
-    mode: Vec<(usize, f64)>,
-}
-
 impl Arm {
     /// The links that deform (the design's), in order.
     pub fn flexible_links(&self) -> impl Iterator<Item = &Link> {
@@ -343,11 +333,11 @@ impl Arm {
         // the node is held).
         type NodeDofs = [Vec<(usize, f64)>; 3];
         // The mechanisms: a free hub, and every free joint, turn everything outboard
-        // rigidly about their pivot; K is singular along each (see `Mechanism`).
-        let mut mechanisms: Vec<Mechanism> = Vec::new();
+        // rigidly about their pivot; K is singular along each. In chain coordinates each
+        // is its own rotation, which the solves hold.
+        let mut held: Vec<usize> = Vec::new();
         // Lumped terms value·(Σ c q)² of the kinetic energy: joint masses and inertias.
         let mut point_masses: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
-        let mut position = [0.0_f64, 0.0];
         // The same arm in chain coordinates (see [`chain`]).
         let mut chain = chain::Chain::default();
         let mut node: NodeDofs = match self.base {
@@ -367,13 +357,8 @@ impl Arm {
                 });
                 let phi = angles_rad[0];
                 let (rx, ry) = (hub.radius_m * phi.cos(), hub.radius_m * phi.sin());
-                position = [rx, ry];
                 if stiffness_nm_per_rad == 0.0 {
-                    mechanisms.push(Mechanism {
-                        held: h,
-                        pivot: [0.0, 0.0],
-                        mode: vec![(h, 1.0)],
-                    });
+                    held.push(h);
                 }
                 // θ_h × r = θ_h (−r_y, r_x).
                 [vec![(h, -ry)], vec![(h, rx)], vec![(h, 1.0)]]
@@ -413,9 +398,6 @@ impl Arm {
                                 ))
                             }
                         };
-                        for m in &mut mechanisms {
-                            m.mode.push((after, 1.0));
-                        }
                         chain.steps.push(chain::Step::Rotation {
                             before: before.clone(),
                             dof: after,
@@ -427,11 +409,7 @@ impl Arm {
                         if stiffness_nm_per_rad > 0.0 {
                             springs.push((own, after, stiffness_nm_per_rad));
                         } else {
-                            mechanisms.push(Mechanism {
-                                held: after,
-                                pivot: position,
-                                mode: vec![(after, 1.0)],
-                            });
+                            held.push(after);
                         }
                         point_masses.push((vec![(after, 1.0)], inertia_kg_m2));
                         node[2] = vec![(after, 1.0)];
@@ -442,7 +420,6 @@ impl Arm {
             let rigid = link.is_rigid();
             for &h in &link.element_lengths_m {
                 directions.push([c, s]);
-                position = [position[0] + h * c, position[1] + h * s];
                 let end: NodeDofs = if rigid {
                     // u_end = u + θ × d with d = h (c, s): (X − h s θ, Y + h c θ, θ).
                     let shifted = |base: &[(usize, f64)], by: f64| -> Vec<(usize, f64)> {
@@ -465,11 +442,6 @@ impl Arm {
                         dofs: end,
                     });
                     end_dofs.push(end);
-                    for m in &mut mechanisms {
-                        m.mode.push((end[0], -(position[1] - m.pivot[1])));
-                        m.mode.push((end[1], position[0] - m.pivot[0]));
-                        m.mode.push((end[2], 1.0));
-                    }
                     [
                         vec![(end[0], 1.0)],
                         vec![(end[1], 1.0)],
@@ -564,9 +536,8 @@ impl Arm {
                 }
             }
         }
-        let modes = mechanisms.into_iter().map(|m| (m.held, m.mode)).collect();
         Ok(ArmSystem {
-            pencil: eigen::Pencil::new(n, stiffness, mass, modes).with_chain(chain),
+            pencil: eigen::Pencil::new(n, stiffness, mass, held, chain),
             maps,
             tip: [tip_node[0].clone(), tip_node[1].clone()],
             directions,
@@ -787,5 +758,14 @@ impl ArmSystem {
     /// M as a dense matrix.
     pub fn dense_mass(&self) -> DMatrix<f64> {
         eigen::dense(self.pencil.n, &self.pencil.mass)
+    }
+
+    /// The chain map T (nodal q = T c) and the block-diagonal chain stiffness K_c =
+    /// Tᵀ K T, dense (for tests: see [`chain`]).
+    pub fn dense_chain(&self) -> (DMatrix<f64>, DMatrix<f64>) {
+        (
+            self.pencil.dense_chain_map(),
+            self.pencil.dense_chain_stiffness(),
+        )
     }
 }

@@ -204,27 +204,6 @@ impl ElementPlace {
     }
 }
 
-/// A free joint (no drive stiffness): everything outboard turning about its axis through
-/// its pivot, along which K is singular.
-struct Mechanism {
-    /// The DOF the solves hold to ground it.
-    held: usize,
-    pivot: Vector3<f64>,
-    axis: Vector3<f64>,
-    /// Per radian: translations a × (p − p_j), rotations a.
-    mode: Vec<(usize, f64)>,
-}
-
-impl Mechanism {
-    fn add_node(&mut self, node: usize, at: &Vector3<f64>) {
-        let t = self.axis.cross(&(at - self.pivot));
-        for c in 0..3 {
-            self.mode.push((6 * node + c, t[c]));
-            self.mode.push((6 * node + 3 + c, self.axis[c]));
-        }
-    }
-}
-
 /// The assembled spatial arm in one configuration.
 pub struct SpatialSystem {
     pub(crate) pencil: Pencil,
@@ -425,9 +404,9 @@ impl SpatialArm {
         // The orientation so far (joints passed), and the current node (None: the ground).
         let mut q = Matrix3::<f64>::identity();
         let mut node: Option<usize> = None;
-        // Where the current node is, and the free joints passed (see `Mechanism`).
-        let mut position = Vector3::<f64>::zeros();
-        let mut mechanisms: Vec<Mechanism> = Vec::new();
+        // The free joints' own turning (everything outboard rigidly about the axis, along
+        // which K is singular): the chain coordinates the solves hold.
+        let mut held: Vec<usize> = Vec::new();
         let mut next_joint = 0;
         // Point masses on translations, for loads: node, kg.
         let mut carried: Vec<(usize, f64)> = Vec::new();
@@ -457,9 +436,9 @@ impl SpatialArm {
                             mass.push((6 * outboard + c, 6 * outboard + c, value));
                         }
                     }
-                    // The outboard rotation most nearly along the axis: the one a free
-                    // joint's solves hold, and the joint's own turning in chain
-                    // coordinates.
+                    // The joint's own turning takes the outboard rotation slot k most
+                    // nearly along the axis (its frame is then the identity for an axis
+                    // along a base axis); a free joint's solves hold it.
                     let k = axis.iamax();
                     chain.steps.push(Step::Body {
                         root: node,
@@ -479,15 +458,7 @@ impl SpatialArm {
                         });
                     }
                     if drive_nm_per_rad == 0.0 {
-                        mechanisms.push(Mechanism {
-                            held: 6 * outboard + 3 + k,
-                            pivot: position,
-                            axis,
-                            mode: Vec::new(),
-                        });
-                    }
-                    for m in &mut mechanisms {
-                        m.add_node(outboard, &position);
+                        held.push(6 * outboard + 3 + k);
                     }
                     let rot = Matrix3::identity() * tilt_nm_per_rad
                         + axis * axis.transpose() * (drive_nm_per_rad - tilt_nm_per_rad);
@@ -532,10 +503,6 @@ impl SpatialArm {
                     rotation,
                     node: end,
                 });
-                position += ex * link.element_length_m();
-                for m in &mut mechanisms {
-                    m.add_node(end, &position);
-                }
                 let (a, b) = (dofs_of(node), dofs_of(Some(end)));
                 let place = ElementPlace {
                     dofs: std::array::from_fn(|k| if k < 6 { a[k] } else { b[k - 6] }),
@@ -583,13 +550,7 @@ impl SpatialArm {
             }
         }
         Ok(SpatialSystem {
-            pencil: Pencil::new(
-                6 * nodes,
-                stiffness,
-                mass,
-                mechanisms.into_iter().map(|m| (m.held, m.mode)).collect(),
-            )
-            .with_chain(chain),
+            pencil: Pencil::new(6 * nodes, stiffness, mass, held, chain),
             places,
             tip,
             carried,
@@ -620,6 +581,23 @@ impl SpatialSystem {
     /// The lowest `count` modes (see [`Pencil::lowest_modes`]).
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
         self.pencil.lowest_modes(count)
+    }
+
+    /// K and M in nodal DOFs, dense (for tests and small exports).
+    pub fn dense_pencil(&self) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+        (
+            super::eigen::dense(self.pencil.n, &self.pencil.stiffness),
+            super::eigen::dense(self.pencil.n, &self.pencil.mass),
+        )
+    }
+
+    /// The chain map T (nodal q = T c) and the block-diagonal chain stiffness K_c =
+    /// Tᵀ K T, dense (for tests: see [`super::chain`]).
+    pub fn dense_chain(&self) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+        (
+            self.pencil.dense_chain_map(),
+            self.pencil.dense_chain_stiffness(),
+        )
     }
 
     /// The static tip deflection under `load` (see [`super::StaticLoad`]): δ = cᵀu with

@@ -90,3 +90,15 @@ pub fn scan_roots(
     }
     out
 }
+
+/// How far the chain coordinates of an arm are from its nodal assembly: the largest entry
+/// of Tᵀ K T − K_c relative to the largest of K_c (T the chain map, K the nodal stiffness,
+/// K_c the block-diagonal chain stiffness).
+pub fn chain_mismatch(
+    t: &nalgebra::DMatrix<f64>,
+    k: &nalgebra::DMatrix<f64>,
+    kc: &nalgebra::DMatrix<f64>,
+) -> f64 {
+    let diff = t.transpose() * k * t - kc;
+    diff.amax() / kc.amax()
+}

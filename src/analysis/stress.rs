@@ -101,7 +101,7 @@ fn end_stresses(
 
 /// log Σ (e^{ρ s} + e^{−ρ s}) with the largest exponent factored out, and the weights
 /// ∂/∂s_j of (1/ρ) times it.
-fn ks(s: &[f64], rho: f64) -> (f64, Vec<f64>) {
+pub(crate) fn ks(s: &[f64], rho: f64) -> (f64, Vec<f64>) {
     let top = s.iter().fold(0.0f64, |m, v| m.max(v.abs())) * rho;
     let terms: Vec<(f64, f64)> = s
         .iter()

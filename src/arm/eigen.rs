@@ -107,10 +107,10 @@ impl Pencil {
         self.lowest_modes_subspace(count, width)
     }
 
-    /// The static displacements u = T K_c⁻¹ Tᵀ f of K u = f for each right-hand side f.
-    /// Refused where the arm is a mechanism (a free hub or joint): it has no static
-    /// equilibrium under a general load.
-    pub fn static_displacements(&self, loads: &[Vec<f64>]) -> Result<Vec<Vec<f64>>> {
+    /// The static displacements u = T K_c⁻¹ Tᵀ f of K u = f for each right-hand side f,
+    /// in chain coordinates and in nodal DOFs. Refused where the arm is a mechanism (a free
+    /// hub or joint): it has no static equilibrium under a general load.
+    pub fn static_displacements(&self, loads: &[Vec<f64>]) -> Result<Vec<(Vec<f64>, Vec<f64>)>> {
         if !self.held.is_empty() {
             return Err(Error::Singular {
                 reason: format!(
@@ -131,7 +131,8 @@ impl Pencil {
             .map(|f| {
                 let mut g = self.chain.to_chain_forces(f);
                 self.chain.solve_in_place(&mut g);
-                self.chain.to_nodal(&g)
+                let u = self.chain.to_nodal(&g);
+                (g, u)
             })
             .collect())
     }

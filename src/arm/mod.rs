@@ -37,6 +37,7 @@ pub(crate) mod eigen;
 pub mod frame3d;
 pub mod outputs;
 pub mod spatial;
+pub mod stress;
 
 use crate::error::{Error, Result};
 use crate::fem::{BeamElement, Hub, Link, Payload};
@@ -139,6 +140,9 @@ pub struct ArmSystem {
     pub(crate) tip: [Vec<(usize, f64)>; 2],
     /// Every element's direction (cos, sin) in the base frame, links in order.
     pub(crate) directions: Vec<[f64; 2]>,
+    /// Every element's end-node chain coordinates (δu, δw, δθ), links in order (None for
+    /// a rigid link's elements).
+    pub(crate) element_ends: Vec<Option<[usize; 3]>>,
     /// Point masses on translations (joint masses, the payload): their (X, Y) DOFs, kg.
     pub(crate) carried: Vec<CarriedMass>,
 }
@@ -224,6 +228,9 @@ pub struct StaticResponse {
     pub deflection_m: f64,
     /// u of K u = f.
     pub displacements: Vec<f64>,
+    /// u in chain coordinates (see [`chain`]): every element's deformation, free of the
+    /// rigid motion of its root.
+    pub chain_displacements: Vec<f64>,
     /// w of K w = c.
     pub adjoint: Vec<f64>,
 }
@@ -368,6 +375,7 @@ impl Arm {
         let mut rigid_elements: Vec<bool> = Vec::new();
         // The flexible elements' end-node DOFs, in order.
         let mut end_dofs: Vec<[usize; 3]> = Vec::new();
+        let mut element_ends: Vec<Option<[usize; 3]>> = Vec::new();
         // Point masses on translations (joints, payload), for loads: (X, Y) DOFs, kg.
         let mut carried: Vec<CarriedMass> = Vec::new();
         // Every element's direction (cos, sin) in the base frame.
@@ -421,6 +429,7 @@ impl Arm {
             for &h in &link.element_lengths_m {
                 directions.push([c, s]);
                 let end: NodeDofs = if rigid {
+                    element_ends.push(None);
                     // u_end = u + θ × d with d = h (c, s): (X − h s θ, Y + h c θ, θ).
                     let shifted = |base: &[(usize, f64)], by: f64| -> Vec<(usize, f64)> {
                         base.iter()
@@ -442,6 +451,7 @@ impl Arm {
                         dofs: end,
                     });
                     end_dofs.push(end);
+                    element_ends.push(Some(end));
                     [
                         vec![(end[0], 1.0)],
                         vec![(end[1], 1.0)],
@@ -541,6 +551,7 @@ impl Arm {
             maps,
             tip: [tip_node[0].clone(), tip_node[1].clone()],
             directions,
+            element_ends,
             carried,
         })
     }
@@ -671,8 +682,8 @@ impl ArmSystem {
             }
         }
         let mut solved = self.pencil.static_displacements(&[f, c])?;
-        let w = solved.pop().expect("two solves");
-        let u = solved.pop().expect("two solves");
+        let (_, w) = solved.pop().expect("two solves");
+        let (chain_u, u) = solved.pop().expect("two solves");
         let c_u: f64 = self
             .tip
             .iter()
@@ -682,6 +693,7 @@ impl ArmSystem {
         Ok(StaticResponse {
             deflection_m: c_u,
             displacements: u,
+            chain_displacements: chain_u,
             adjoint: w,
         })
     }

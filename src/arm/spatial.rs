@@ -632,12 +632,13 @@ impl SpatialSystem {
             }
         }
         let mut solved = self.pencil.static_displacements(&[f, c])?;
-        let w = solved.pop().expect("two solves");
-        let u = solved.pop().expect("two solves");
+        let (_, w) = solved.pop().expect("two solves");
+        let (chain_u, u) = solved.pop().expect("two solves");
         let deflection_m = (0..3).map(|i| direction[i] * u[6 * self.tip + i]).sum();
         Ok(StaticResponse {
             deflection_m,
             displacements: u,
+            chain_displacements: chain_u,
             adjoint: w,
         })
     }

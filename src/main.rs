@@ -881,8 +881,17 @@ fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
             ),
             None => String::new(),
         };
+        let stress = match d.stress_pa {
+            Some(([limit, before, after], _)) => format!(
+                "; largest stress {:.3} -> {:.3} MPa (limit {:.3} MPa)",
+                before * 1e-6,
+                after * 1e-6,
+                limit * 1e-6
+            ),
+            None => String::new(),
+        };
         println!(
-            "{}: optimised {} after {} iterations: {gain}{sag}",
+            "{}: optimised {} after {} iterations: {gain}{sag}{stress}",
             file.display(),
             d.result.status.as_str(),
             d.result.effort.iterations,

@@ -212,3 +212,163 @@ fn the_stress_gradient_matches_central_differences() {
         assert!(worst < 1e-6, "{worst:e}");
     }
 }
+
+#[test]
+fn the_stress_rows_of_the_design_problem_match_central_differences() {
+    use linkopt::arm::design::ArmDesignProblem;
+    use linkopt::optim::NlpProblem;
+    // A coarse two-link arm (6 elements a link, sprung elbow), two configurations, the
+    // stress under gravity and a tip force: every row against central differences over
+    // the area ratios.
+    let link = Link::uniform(
+        1.0,
+        Material::thesis_aluminium(),
+        Section::Rectangular { width_m: 0.02 },
+        6,
+        0.02,
+    )
+    .unwrap();
+    let mut arm = clamped(
+        vec![link.clone(), link],
+        vec![ArmJoint::Revolute {
+            stiffness_nm_per_rad: 2e4,
+            mass_kg: 0.5,
+            inertia_kg_m2: 1e-3,
+        }],
+    );
+    arm.payload.mass_kg = 5.0;
+    let load = StaticLoad {
+        tip_force_n: vec![0.0, -10.0],
+        gravity_m_s2: vec![0.0, -9.81],
+    };
+    for floor in [None, Some(1.0)] {
+        let mut p = ArmDesignProblem::new(
+            arm.clone(),
+            vec![vec![0.0, 0.0], vec![0.4, 1.2]],
+            1.0,
+            0.2,
+            3.0,
+        )
+        .unwrap()
+        .with_stress_limit(load.clone(), 60e6, 50.0)
+        .unwrap();
+        if let Some(f) = floor {
+            p = p.with_frequency_floor(f).unwrap();
+        }
+        let mut x = p.start_point().unwrap();
+        for (i, v) in x.iter_mut().enumerate().take(12) {
+            *v *= 1.0 + 0.15 * ((i * 7 % 5) as f64 - 2.0) / 2.0;
+        }
+        let g = p.gradients(&x).unwrap();
+        let rows = g.jacobian.len();
+        let mut worst: f64 = 0.0;
+        for j in 0..12 {
+            let h = 1e-6 * x[j];
+            let mut xp = x.clone();
+            xp[j] += h;
+            let plus = p.values(&xp).unwrap();
+            xp[j] -= 2.0 * h;
+            let minus = p.values(&xp).unwrap();
+            // The last two rows are the stress rows.
+            for i in rows - 2..rows {
+                let fd = (plus.constraints[i] - minus.constraints[i]) / (2.0 * h);
+                let scale = g.jacobian[i].iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+                worst = worst.max((fd - g.jacobian[i][j]).abs() / scale);
+            }
+        }
+        println!("floor {floor:?}: stress rows against central differences {worst:.1e}");
+        assert!(worst < 1e-6, "{worst:e}");
+    }
+}
+
+#[test]
+fn the_committed_stress_limited_arm_is_what_the_code_produces() {
+    let file = "problems/two-link-arm-stress-limit.toml";
+    let p = linkopt::spec::ArmProblem::from_path(std::path::Path::new(file)).unwrap();
+    let design = linkopt::arm::outputs::optimise(&p).unwrap().unwrap();
+    assert_eq!(design.result.status, linkopt::optim::Status::Converged);
+    assert!(design.result.kkt.error() < 1e-8);
+    let ([limit, before, after], rho) = design.stress_pa.unwrap();
+    // The uniform arm's root stress when straight: (m g L + ρ A g L²/2) c/I.
+    let (area, inertia, c) = section(&p.arm.links[0]);
+    let density = p.arm.links[0].element_properties(0).density_kg_m3;
+    let root = (5.0 * 9.81 * 2.0 + density * area * 9.81 * 2.0) * c / inertia;
+    assert!(rel(before, root) < 1e-12, "{before} vs {root}");
+    // The KS row binds: the largest stress lies below the limit by less than the KS
+    // bound σ_max ln(8n)/ρ.
+    assert!(after <= limit && after >= limit * (1.0 - (8.0 * 100.0_f64).ln() / rho));
+    let mass = |a: &Arm| a.links.iter().map(Link::mass_kg).sum::<f64>();
+    assert!(mass(&design.arm) < 0.9 * mass(&p.arm));
+    let dir = std::path::Path::new("results/arm/two-link-arm-stress-limit");
+    let saved = std::fs::read_to_string(dir.join("design.csv")).unwrap();
+    let fresh = linkopt::arm::outputs::design_csv(&design).unwrap();
+    assert_eq!(String::from_utf8(fresh).unwrap(), saved);
+    let view = p.view();
+    let files = linkopt::arm::outputs::arm_files(
+        &view,
+        &design.sweep,
+        Some(&design),
+        linkopt::arm::outputs::design_csv,
+    )
+    .unwrap();
+    let (_, stresses) = files
+        .iter()
+        .find(|(name, _)| *name == "stresses.csv")
+        .unwrap();
+    assert_eq!(
+        String::from_utf8(stresses.clone()).unwrap(),
+        std::fs::read_to_string(dir.join("stresses.csv")).unwrap()
+    );
+}
+
+#[test]
+fn bad_stress_limits_are_refused_by_field() {
+    let text = std::fs::read_to_string("problems/two-link-arm-stress-limit.toml").unwrap();
+    for (from, to, field) in [
+        (
+            "max_stress_pa = 60.0e6",
+            "max_stress_pa = -60.0e6",
+            "arm.optimise.max_stress_pa",
+        ),
+        (
+            "max_stress_pa = 60.0e6",
+            "max_stress_pa = nan",
+            "arm.optimise.max_stress_pa",
+        ),
+        (
+            "gravity_m_s2 = [0.0, -9.81]\n",
+            "",
+            "arm.optimise.tip_force_n",
+        ),
+        (
+            "stress_ks_parameter = 200.0",
+            "stress_ks_parameter = 0.5",
+            "arm.optimise.stress_ks_parameter",
+        ),
+        (
+            "max_stress_pa = 60.0e6\n",
+            "",
+            "arm.optimise.stress_ks_parameter",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("bad.toml") && err.contains(field),
+            "{field}: {err}"
+        );
+    }
+    // Spatial arms do not have stress limits yet: refused by the field.
+    let text = std::fs::read_to_string("problems/rrr-spatial-arm-min-mass.toml").unwrap();
+    let text = text.replacen(
+        "[spatial_arm.optimise]",
+        "[spatial_arm.optimise]\nmax_stress_pa = 1.0e8\ntip_force_n = [0.0, 0.0, -100.0]",
+        1,
+    );
+    let err = linkopt::spec::SpatialArmProblem::from_toml(&text, "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("spatial_arm.optimise.max_stress_pa"), "{err}");
+}

@@ -45,16 +45,17 @@ pub trait DesignableArm: Clone + Send + Sync {
     /// The mass of the links the design sizes (a planar arm's rigid links excluded), kg.
     fn mass_kg(&self) -> f64;
     /// From one assembly at `angles_rad`: the lowest `count` eigenvalues (none for 0),
-    /// each with its gradient over the ratios to `reference`, and under `load` the static
-    /// tip deflection δ = cᵀu (K u = f, c the tip's direction of measurement) with its
-    /// gradient ∂δ/∂x_e = w_eᵀ(∂M_e/∂x_e a_e − ∂K_e/∂x_e u_e), K w = c (the mass term
-    /// from gravity's self-weight).
+    /// each with its gradient over the ratios to `reference`, and under the load of
+    /// `statics` what it asks for: the static tip deflection δ = cᵀu (K u = f, c the tip's
+    /// direction of measurement) with its gradient ∂δ/∂x_e = w_eᵀ(∂M_e/∂x_e a_e −
+    /// ∂K_e/∂x_e u_e), K w = c (the mass term from gravity's self-weight), and the KS
+    /// stress with its gradient (planar arms, see [`super::stress`]).
     fn case_responses(
         &self,
         reference: &Self,
         angles_rad: &[f64],
         count: usize,
-        load: Option<&StaticLoad>,
+        statics: Option<&StaticRequest>,
     ) -> Result<CaseResponses>;
 
     /// The lowest `count` eigenvalues with their gradients (see [`Self::case_responses`]).
@@ -64,7 +65,9 @@ pub trait DesignableArm: Clone + Send + Sync {
         angles_rad: &[f64],
         count: usize,
     ) -> Result<Vec<(f64, Vec<f64>)>> {
-        Ok(self.case_responses(reference, angles_rad, count, None)?.0)
+        Ok(self
+            .case_responses(reference, angles_rad, count, None)?
+            .eigenpairs)
     }
 
     /// The static tip deflection under `load` with its gradient (see
@@ -75,14 +78,50 @@ pub trait DesignableArm: Clone + Send + Sync {
         angles_rad: &[f64],
         load: &StaticLoad,
     ) -> Result<(f64, Vec<f64>)> {
-        let (_, deflection) = self.case_responses(reference, angles_rad, 0, Some(load))?;
-        Ok(deflection.expect("a load was given"))
+        let request = StaticRequest {
+            load: load.clone(),
+            deflection: true,
+            stress: None,
+        };
+        let r = self.case_responses(reference, angles_rad, 0, Some(&request))?;
+        Ok(r.deflection.expect("a deflection was asked for"))
     }
 }
 
-/// Eigenvalues with their gradients, and the tip deflection with its gradient where a load
-/// was given, over the design ratios.
-pub type CaseResponses = (Vec<(f64, Vec<f64>)>, Option<(f64, Vec<f64>)>);
+/// What a case's static analysis is asked for: under `load`, the tip deflection and the
+/// stress, each with its gradient.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StaticRequest {
+    pub load: StaticLoad,
+    pub deflection: bool,
+    pub stress: Option<StressAggregate>,
+}
+
+/// How the stresses of a case are aggregated: σ_KS of parameter ρ over s_j = σ_j/σ_ref.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StressAggregate {
+    pub ks_parameter: f64,
+    pub reference_pa: f64,
+}
+
+/// One case's responses over the design ratios.
+#[derive(Clone, Debug, Default)]
+pub struct CaseResponses {
+    /// Eigenvalues with their gradients.
+    pub eigenpairs: Vec<(f64, Vec<f64>)>,
+    /// The static tip deflection (m) with its gradient, where asked for.
+    pub deflection: Option<(f64, Vec<f64>)>,
+    /// The stress, where asked for.
+    pub stress: Option<CaseStress>,
+}
+
+/// σ_KS (Pa) with its gradient over the design ratios, and the exact largest stress.
+#[derive(Clone, Debug)]
+pub struct CaseStress {
+    pub ks_pa: f64,
+    pub maximum_pa: f64,
+    pub gradient: Vec<f64>,
+}
 
 /// The arm design problem.
 pub struct ArmDesignProblem<A: DesignableArm = Arm> {
@@ -103,6 +142,9 @@ pub struct ArmDesignProblem<A: DesignableArm = Arm> {
     /// A static tip deflection limit in every case: the tip force (N, base frame) and
     /// the largest deflection along it (m).
     deflection_limit: Option<(StaticLoad, f64)>,
+    /// A stress limit in every case: the load, the largest stress (Pa) and the KS
+    /// parameter (σ_ref is the limit).
+    stress_limit: Option<(StaticLoad, f64, f64)>,
     /// The last analysed ratios and, per case, λ₁ and λ₂ with their gradients over the
     /// ratios, and the tip deflection with its gradient where a limit is set.
     analysed: Option<Analysis>,
@@ -113,6 +155,7 @@ struct Analysis {
     at: Vec<f64>,
     modes: Vec<ModePair>,
     deflections: Vec<(f64, Vec<f64>)>,
+    stresses: Vec<CaseStress>,
 }
 
 impl<A: DesignableArm> ArmDesignProblem<A> {
@@ -156,6 +199,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             scale: 1.0,
             frequency_floor: None,
             deflection_limit: None,
+            stress_limit: None,
             analysed: None,
         };
         problem.set_scale()?;
@@ -200,6 +244,99 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
         self.deflection_limit = Some((load, max_m));
         self.analysed = None;
         Ok(self)
+    }
+
+    /// Keep the largest stress in the links under `load` at or below `max_pa` in every
+    /// case: rows σ_KS(c)/σ_max − 1 ≤ 0, σ_KS of KS parameter `ks_parameter` over the
+    /// fibre stresses relative to the limit (an upper bound within σ_max ln(8n)/ρ of the
+    /// largest, n the design elements). Planar arms; with a deflection limit, the same load.
+    pub fn with_stress_limit(
+        mut self,
+        load: StaticLoad,
+        max_pa: f64,
+        ks_parameter: f64,
+    ) -> Result<Self> {
+        let field = |name: &str| format!("{}.optimise.{name}", A::FILE_SECTION);
+        if !(max_pa.is_finite() && max_pa > 0.0) {
+            return Err(Error::invalid(
+                field("max_stress_pa"),
+                format!("must be positive and finite, got {max_pa}"),
+            ));
+        }
+        if !(ks_parameter.is_finite() && (1.0..=1e4).contains(&ks_parameter)) {
+            return Err(Error::invalid(
+                field("stress_ks_parameter"),
+                format!("must lie in 1 … 1e4, got {ks_parameter}"),
+            ));
+        }
+        if self
+            .deflection_limit
+            .as_ref()
+            .is_some_and(|(l, _)| *l != load)
+        {
+            return Err(Error::invalid(
+                field("max_stress_pa"),
+                "a stress limit and a deflection limit share one static load",
+            ));
+        }
+        let request = StaticRequest {
+            load: load.clone(),
+            deflection: false,
+            stress: Some(StressAggregate {
+                ks_parameter,
+                reference_pa: max_pa,
+            }),
+        };
+        let straight = vec![0.0; self.configurations[0].len()];
+        self.reference
+            .case_responses(&self.reference, &straight, 0, Some(&request))
+            .map_err(|e| match e {
+                Error::Singular { reason } => {
+                    Error::invalid(field("max_stress_pa"), format!("cannot be kept: {reason}"))
+                }
+                other => other,
+            })?;
+        self.stress_limit = Some((load, max_pa, ks_parameter));
+        self.analysed = None;
+        Ok(self)
+    }
+
+    /// The largest stress (exact, Pa) of every case at v, in the order of
+    /// [`ArmDesignProblem::case_list`], where a stress limit is set.
+    pub fn case_stresses_pa(&mut self, v: &[f64]) -> Result<Option<Vec<f64>>> {
+        if self.stress_limit.is_none() {
+            return Ok(None);
+        }
+        self.analyse(v)?;
+        let a = self.analysed.as_ref().expect("analysed");
+        Ok(Some(a.stresses.iter().map(|s| s.maximum_pa).collect()))
+    }
+
+    /// The largest stress over the cases at v (Pa), where a stress limit is set.
+    pub fn worst_stress_pa(&mut self, v: &[f64]) -> Result<Option<f64>> {
+        Ok(self
+            .case_stresses_pa(v)?
+            .map(|d| d.into_iter().fold(f64::NEG_INFINITY, f64::max)))
+    }
+
+    /// What every case's static analysis is asked for (None: no static limit).
+    fn static_request(&self) -> Option<StaticRequest> {
+        let load = self
+            .deflection_limit
+            .as_ref()
+            .map(|(l, _)| l)
+            .or(self.stress_limit.as_ref().map(|(l, _, _)| l))?;
+        Some(StaticRequest {
+            load: load.clone(),
+            deflection: self.deflection_limit.is_some(),
+            stress: self
+                .stress_limit
+                .as_ref()
+                .map(|&(_, max_pa, ks_parameter)| StressAggregate {
+                    ks_parameter,
+                    reference_pa: max_pa,
+                }),
+        })
     }
 
     /// The largest static tip deflection over the cases at v (m), where a limit is set.
@@ -287,26 +424,29 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
         }
         let arm = self.arm_at(v)?;
         let reference = &self.reference;
-        let limit = self.deflection_limit.as_ref();
-        type Case = (ModePair, Option<(f64, Vec<f64>)>);
-        let cases: Vec<Case> = self
+        let request = self.static_request();
+        let cases: Vec<CaseResponses> = self
             .cases()
             .par_iter()
-            .map(|(c, payload)| -> Result<Case> {
-                let loaded = arm.with_payload(*payload);
-                let (mut pairs, deflection) =
-                    loaded.case_responses(reference, c, 2, limit.map(|(load, _)| load))?;
-                let second = pairs.pop().expect("two modes");
-                let first = pairs.pop().expect("two modes");
-                Ok(([first, second], deflection))
+            .map(|(c, payload)| {
+                arm.with_payload(*payload)
+                    .case_responses(reference, c, 2, request.as_ref())
             })
             .collect::<Result<_>>()?;
-        let (modes, deflections): (Vec<ModePair>, Vec<_>) = cases.into_iter().unzip();
-        self.analysed = Some(Analysis {
+        let mut analysis = Analysis {
             at: v.to_vec(),
-            modes,
-            deflections: deflections.into_iter().flatten().collect(),
-        });
+            modes: Vec::with_capacity(cases.len()),
+            deflections: Vec::new(),
+            stresses: Vec::new(),
+        };
+        for mut case in cases {
+            let second = case.eigenpairs.pop().expect("two modes");
+            let first = case.eigenpairs.pop().expect("two modes");
+            analysis.modes.push([first, second]);
+            analysis.deflections.extend(case.deflection);
+            analysis.stresses.extend(case.stress);
+        }
+        self.analysed = Some(analysis);
         Ok(())
     }
 
@@ -379,7 +519,9 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
             k.push(ConstraintKind::Equality);
         }
         let cases = self.configurations.len() * self.payloads.len();
-        let per_case = 2 + usize::from(self.deflection_limit.is_some());
+        let per_case = 2
+            + usize::from(self.deflection_limit.is_some())
+            + usize::from(self.stress_limit.is_some());
         k.extend(std::iter::repeat_n(
             ConstraintKind::Inequality,
             per_case * cases,
@@ -420,6 +562,11 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
                 .collect(),
             None => Vec::new(),
         };
+        let mut deflection_rows = deflection_rows;
+        if let Some((_, max_pa, _)) = &self.stress_limit {
+            let a = self.analysed.as_ref().expect("analysed");
+            deflection_rows.extend(a.stresses.iter().map(|s| s.ks_pa / max_pa - 1.0));
+        }
         if let Some(floor) = self.frequency_floor {
             let modes = &self.analysed.as_ref().expect("analysed").modes;
             let mut constraints: Vec<f64> = modes
@@ -474,6 +621,17 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
                 .collect(),
             None => Vec::new(),
         };
+        let mut deflection_rows = deflection_rows;
+        if let Some((_, max_pa, _)) = &self.stress_limit {
+            let a = self.analysed.as_ref().expect("analysed");
+            deflection_rows.extend(a.stresses.iter().map(|s| {
+                let mut row: Vec<f64> = s.gradient.iter().map(|g| g / max_pa).collect();
+                if with_beta {
+                    row.push(0.0);
+                }
+                row
+            }));
+        }
         if let Some(floor) = self.frequency_floor {
             let modes = &self.analysed.as_ref().expect("analysed").modes;
             let mut jacobian: Vec<Vec<f64>> = modes
@@ -648,7 +806,7 @@ impl DesignableArm for Arm {
         reference: &Arm,
         angles_rad: &[f64],
         count: usize,
-        load: Option<&StaticLoad>,
+        statics: Option<&StaticRequest>,
     ) -> Result<CaseResponses> {
         let dx_dv = self.dx_dv(reference);
         let system = self.assemble(angles_rad)?;
@@ -660,15 +818,34 @@ impl DesignableArm for Arm {
                 system.eigenvalue_gradient(self, l, phi)
             })
         };
-        let deflection = match load {
-            Some(load) => {
-                let r = system.tip_deflection(self, load)?;
-                let g = system.deflection_gradient(self, load, &r);
-                Some((r.deflection_m, chain(&g, &dx_dv)))
+        let Some(request) = statics else {
+            return Ok(CaseResponses {
+                eigenpairs,
+                ..CaseResponses::default()
+            });
+        };
+        let load = &request.load;
+        let r = system.tip_deflection(self, load)?;
+        let deflection = request.deflection.then(|| {
+            let g = system.deflection_gradient(self, load, &r);
+            (r.deflection_m, chain(&g, &dx_dv))
+        });
+        let stress = match request.stress {
+            Some(agg) => {
+                let s = system.stress(self, load, &r, agg.ks_parameter, agg.reference_pa, true)?;
+                Some(CaseStress {
+                    ks_pa: s.ks_pa,
+                    maximum_pa: s.maximum_pa,
+                    gradient: chain(&s.gradient, &dx_dv),
+                })
             }
             None => None,
         };
-        Ok((eigenpairs, deflection))
+        Ok(CaseResponses {
+            eigenpairs,
+            deflection,
+            stress,
+        })
     }
 }
 
@@ -735,7 +912,7 @@ impl DesignableArm for SpatialArm {
         reference: &SpatialArm,
         angles_rad: &[f64],
         count: usize,
-        load: Option<&StaticLoad>,
+        statics: Option<&StaticRequest>,
     ) -> Result<CaseResponses> {
         let ds_dv = scale_chain(reference);
         let system = self.assemble(angles_rad)?;
@@ -747,15 +924,26 @@ impl DesignableArm for SpatialArm {
                 system.eigenvalue_gradient(self, l, phi)
             })
         };
-        let deflection = match load {
-            Some(load) => {
+        if statics.is_some_and(|r| r.stress.is_some()) {
+            return Err(Error::invalid(
+                "spatial_arm.optimise.max_stress_pa",
+                "stress limits are not available for spatial arms yet (planar arms have them)",
+            ));
+        }
+        let deflection = match statics.filter(|r| r.deflection) {
+            Some(request) => {
+                let load = &request.load;
                 let r = system.tip_deflection(self, load)?;
                 let g = system.deflection_gradient(self, load, &r);
                 Some((r.deflection_m, chain(&g, &ds_dv)))
             }
             None => None,
         };
-        Ok((eigenpairs, deflection))
+        Ok(CaseResponses {
+            eigenpairs,
+            deflection,
+            stress: None,
+        })
     }
 }
 

@@ -115,6 +115,12 @@ pub struct ArmDesignRun<A = Arm> {
     /// With a deflection limit, every case (joint angles in degrees, payload in kg) with
     /// its tip deflection, reference and optimised arm (m).
     pub case_deflections: Vec<(Vec<f64>, f64, f64, f64)>,
+    /// With a stress limit: the limit and the largest stress over the cases, reference and
+    /// optimised arm (Pa), and the KS parameter of its aggregate.
+    pub stress_pa: Option<([f64; 3], f64)>,
+    /// With a stress limit, every case with its largest stress, reference and optimised
+    /// arm (Pa).
+    pub case_stresses: Vec<(Vec<f64>, f64, f64, f64)>,
     /// The optimised arm over the file's configurations (as `frequencies.csv`).
     pub sweep: ArmRun,
 }
@@ -152,6 +158,11 @@ pub fn arm_program<A: DesignableArm>(
             .with_deflection_limit(load.clone(), *max)
             .map_err(|e| e.in_file(file))?;
     }
+    if let Some((load, max, rho)) = &o.stress_limit {
+        nlp = nlp
+            .with_stress_limit(load.clone(), *max, *rho)
+            .map_err(|e| e.in_file(file))?;
+    }
     Ok(nlp)
 }
 
@@ -170,7 +181,34 @@ fn optimise_arm<A: DesignableArm>(
     let reference_worst_f1_hz = nlp.worst_f1_hz(&vec![1.0; n])?;
     let reference_deflection = nlp.worst_tip_deflection_m(&vec![1.0; n])?;
     let reference_cases = nlp.case_tip_deflections_m(&vec![1.0; n])?;
+    let reference_stresses = nlp.case_stresses_pa(&vec![1.0; n])?;
     let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {})?;
+    let per_case = |nlp: &ArmDesignProblem<A>, before: Vec<f64>, after: Vec<f64>| {
+        nlp.case_list()
+            .into_iter()
+            .zip(before.into_iter().zip(after))
+            .map(|((angles, payload), (b, a))| {
+                (
+                    angles.iter().map(|x| x.to_degrees()).collect(),
+                    payload,
+                    b,
+                    a,
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let worst = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (stress_pa, case_stresses) = match (
+        &o.stress_limit,
+        reference_stresses,
+        nlp.case_stresses_pa(&result.x[..n])?,
+    ) {
+        (Some((_, max, rho)), Some(before), Some(after)) => (
+            Some(([*max, worst(&before), worst(&after)], *rho)),
+            per_case(&nlp, before, after),
+        ),
+        _ => (None, Vec::new()),
+    };
     let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
     let tip_deflection_m = match (&o.deflection_limit, reference_deflection) {
         (Some((_, max)), Some(before)) => {
@@ -182,19 +220,7 @@ fn optimise_arm<A: DesignableArm>(
         _ => None,
     };
     let case_deflections = match (reference_cases, nlp.case_tip_deflections_m(&result.x[..n])?) {
-        (Some(before), Some(after)) => nlp
-            .case_list()
-            .into_iter()
-            .zip(before.into_iter().zip(after))
-            .map(|((angles, payload), (b, a))| {
-                (
-                    angles.iter().map(|x| x.to_degrees()).collect(),
-                    payload,
-                    b,
-                    a,
-                )
-            })
-            .collect(),
+        (Some(before), Some(after)) => per_case(&nlp, before, after),
         _ => Vec::new(),
     };
     let arm = nlp.arm_at(&result.x[..n])?;
@@ -204,6 +230,8 @@ fn optimise_arm<A: DesignableArm>(
         min_f1_hz: o.min_f1_hz,
         tip_deflection_m,
         case_deflections,
+        stress_pa,
+        case_stresses,
         sweep: sweep(&arm)?,
         arm,
         reference_worst_f1_hz,
@@ -302,31 +330,38 @@ pub fn arm_files<A: DesignableArm>(
         files.push(("design.csv", design_csv(d)?));
         files.push(("optimised_frequencies.csv", frequencies_csv(&d.sweep)?));
         if let Some([limit, _, _]) = d.tip_deflection_m {
-            files.push(("tip_deflections.csv", tip_deflections_csv(d, limit)?));
+            files.push((
+                "tip_deflections.csv",
+                case_table(&d.case_deflections, "tip_deflection_m", limit)?,
+            ));
+        }
+        if let Some(([limit, _, _], _)) = d.stress_pa {
+            files.push((
+                "stresses.csv",
+                case_table(&d.case_stresses, "stress_pa", limit)?,
+            ));
         }
     }
     Ok(files)
 }
 
-/// `tip_deflections.csv` (with a deflection limit): per case angle_1_deg … angle_n_deg,
-/// payload_kg, reference_tip_deflection_m, tip_deflection_m, max_tip_deflection_m.
-fn tip_deflections_csv<A>(d: &ArmDesignRun<A>, limit: f64) -> Result<Vec<u8>> {
+/// A per-case table of a limited response `name` (`tip_deflections.csv`,
+/// `stresses.csv`): angle_1_deg … angle_n_deg, payload_kg, reference_{name}, {name},
+/// max_{name}.
+fn case_table(cases: &[(Vec<f64>, f64, f64, f64)], name: &str, limit: f64) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    let angles = d.case_deflections.first().map_or(0, |c| c.0.len());
+    let angles = cases.first().map_or(0, |c| c.0.len());
     let header: Vec<String> = (1..=angles)
         .map(|i| format!("angle_{i}_deg"))
-        .chain(
-            [
-                "payload_kg",
-                "reference_tip_deflection_m",
-                "tip_deflection_m",
-                "max_tip_deflection_m",
-            ]
-            .map(String::from),
-        )
+        .chain([
+            "payload_kg".to_string(),
+            format!("reference_{name}"),
+            name.to_string(),
+            format!("max_{name}"),
+        ])
         .collect();
     w.write_record(&header).map_err(csv_error)?;
-    for (angles, payload, before, after) in &d.case_deflections {
+    for (angles, payload, before, after) in cases {
         let row: Vec<String> = angles
             .iter()
             .map(|a| format!("{a:.9}"))
@@ -471,6 +506,16 @@ struct DesignSummary {
     reference_worst_tip_deflection_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     worst_tip_deflection_m: Option<f64>,
+    /// With a stress limit: the limit, the KS parameter, and the largest stress over the
+    /// cases, reference and optimised arm, Pa.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_stress_pa: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stress_ks_parameter: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    reference_worst_stress_pa: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    worst_stress_pa: Option<f64>,
     reference_mass_kg: f64,
     mass_kg: f64,
     /// The lowest f1 over `[arm.optimise]`'s configurations: reference arm, optimised arm.
@@ -522,6 +567,10 @@ pub fn summary_json<A: DesignableArm>(
             max_tip_deflection_m: d.tip_deflection_m.map(|t| t[0]),
             reference_worst_tip_deflection_m: d.tip_deflection_m.map(|t| t[1]),
             worst_tip_deflection_m: d.tip_deflection_m.map(|t| t[2]),
+            max_stress_pa: d.stress_pa.map(|s| s.0[0]),
+            stress_ks_parameter: d.stress_pa.map(|s| s.1),
+            reference_worst_stress_pa: d.stress_pa.map(|s| s.0[1]),
+            worst_stress_pa: d.stress_pa.map(|s| s.0[2]),
             reference_mass_kg: d.reference_mass_kg,
             mass_kg: d.arm.mass_kg(),
             reference_worst_f1_hz: d.reference_worst_f1_hz,

@@ -33,6 +33,8 @@
 //! max_tip_deflection_m = 0.01    # optional: the static tip deflection in every case under
 //! tip_force_n = [0.0, -49.05]    #   a tip force (N, base frame), gravity on every mass
 //! gravity_m_s2 = [0.0, -9.81]    #   (m/s², the deflection then measured along it), or both
+//! max_stress_pa = 1.0e8          # optional: the largest stress N/A ± Mc/I in the links under
+//! stress_ks_parameter = 50.0     #   the same load in every case (KS-smoothed; planar arms)
 //! [arm.sweep]                    # frequencies against one joint angle
 //! joint = 2
 //! from_deg = -150.0
@@ -92,6 +94,10 @@ pub(super) struct ArmOptimiseSpec {
     /// Gravity on every mass of the arm (links, joints, payload), m/s², in the base frame:
     /// the deflection is then measured along it.
     gravity_m_s2: Option<Vec<f64>>,
+    /// A stress limit in every case (Pa), under the same load (planar arms).
+    max_stress_pa: Option<f64>,
+    /// The KS parameter of the stress limit (default 50).
+    stress_ks_parameter: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -117,6 +123,9 @@ pub struct ArmOptimise {
     /// The static load (tip force, gravity) and the largest tip deflection under it (m)
     /// in every case.
     pub deflection_limit: Option<(crate::arm::StaticLoad, f64)>,
+    /// The static load, the largest stress in the links under it (Pa) in every case and
+    /// the KS parameter of its aggregate.
+    pub stress_limit: Option<(crate::arm::StaticLoad, f64, f64)>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -524,38 +533,76 @@ pub(super) fn optimise_of(
     };
     let force = vector_of("tip_force_n", &o.tip_force_n)?;
     let gravity = vector_of("gravity_m_s2", &o.gravity_m_s2)?;
-    let deflection_limit =
-        match (o.max_tip_deflection_m, force.is_some() || gravity.is_some()) {
-            (None, false) => None,
-            (Some(_), false) => return Err(invalid(
-                &format!("{prefix}.optimise.tip_force_n"),
-                "missing: max_tip_deflection_m needs a load (tip_force_n, gravity_m_s2 or both)",
-            )),
-            (None, true) => {
-                return Err(invalid(
-                    &format!("{prefix}.optimise.max_tip_deflection_m"),
-                    "missing: tip_force_n and gravity_m_s2 are the load of a tip deflection limit",
-                ))
-            }
-            (Some(max), true) => {
-                let field = format!("{prefix}.optimise.max_tip_deflection_m");
-                if finite(&field, max)? <= 0.0 {
-                    return Err(invalid(&field, format!("must be positive, got {max}")));
-                }
-                let zero = vec![0.0; dimension];
-                let load = crate::arm::StaticLoad {
-                    tip_force_n: force.unwrap_or_else(|| zero.clone()),
-                    gravity_m_s2: gravity.unwrap_or(zero),
-                };
-                load.check(dimension).map_err(|e| match e {
-                    Error::Invalid { field, reason, .. } => {
-                        invalid(&format!("{prefix}.optimise.{field}"), reason)
-                    }
-                    other => other,
-                })?;
-                Some((load, max))
-            }
+    if o.stress_ks_parameter.is_some() && o.max_stress_pa.is_none() {
+        return Err(invalid(
+            &format!("{prefix}.optimise.stress_ks_parameter"),
+            "belongs to max_stress_pa",
+        ));
+    }
+    let has_load = force.is_some() || gravity.is_some();
+    let limits = o.max_tip_deflection_m.is_some() || o.max_stress_pa.is_some();
+    if limits && !has_load {
+        let limit = if o.max_tip_deflection_m.is_some() {
+            "max_tip_deflection_m"
+        } else {
+            "max_stress_pa"
         };
+        return Err(invalid(
+            &format!("{prefix}.optimise.tip_force_n"),
+            format!("missing: {limit} needs a load (tip_force_n, gravity_m_s2 or both)"),
+        ));
+    }
+    if has_load && !limits {
+        return Err(invalid(
+            &format!("{prefix}.optimise.max_tip_deflection_m"),
+            "missing: tip_force_n and gravity_m_s2 are the load of a tip deflection limit \
+             (or of max_stress_pa)",
+        ));
+    }
+    let load = if has_load {
+        let zero = vec![0.0; dimension];
+        let load = crate::arm::StaticLoad {
+            tip_force_n: force.unwrap_or_else(|| zero.clone()),
+            gravity_m_s2: gravity.unwrap_or(zero),
+        };
+        load.check(dimension).map_err(|e| match e {
+            Error::Invalid { field, reason, .. } => {
+                invalid(&format!("{prefix}.optimise.{field}"), reason)
+            }
+            other => other,
+        })?;
+        Some(load)
+    } else {
+        None
+    };
+    let positive = |name: &str, v: f64| -> Result<f64> {
+        let field = format!("{prefix}.optimise.{name}");
+        if finite(&field, v)? <= 0.0 {
+            return Err(invalid(&field, format!("must be positive, got {v}")));
+        }
+        Ok(v)
+    };
+    let deflection_limit = match (o.max_tip_deflection_m, &load) {
+        (Some(max), Some(load)) => Some((load.clone(), positive("max_tip_deflection_m", max)?)),
+        _ => None,
+    };
+    let stress_limit = match (o.max_stress_pa, &load) {
+        (Some(_), _) if dimension == 3 => {
+            return Err(invalid(
+                &format!("{prefix}.optimise.max_stress_pa"),
+                "stress limits are not available for spatial arms yet (planar arms have them)",
+            ))
+        }
+        (Some(max), Some(load)) => {
+            let rho = o.stress_ks_parameter.unwrap_or(50.0);
+            let field = format!("{prefix}.optimise.stress_ks_parameter");
+            if !(finite(&field, rho)? >= 1.0 && rho <= 1e4) {
+                return Err(invalid(&field, format!("must lie in 1 … 1e4, got {rho}")));
+            }
+            Some((load.clone(), positive("max_stress_pa", max)?, rho))
+        }
+        _ => None,
+    };
     Ok(ArmOptimise {
         configurations_rad,
         payloads_kg,
@@ -564,6 +611,7 @@ pub(super) fn optimise_of(
         lower_bound_ratio: lo,
         upper_bound_ratio: hi,
         deflection_limit,
+        stress_limit,
     })
 }
 

@@ -32,6 +32,7 @@
 //! PL³/3EI to 9e-16 (tests).
 
 pub(crate) mod chain;
+pub mod damping;
 pub mod design;
 pub(crate) mod eigen;
 pub mod frame3d;
@@ -145,6 +146,11 @@ pub struct ArmSystem {
     pub(crate) element_ends: Vec<Option<[usize; 3]>>,
     /// Point masses on translations (joint masses, the payload): their (X, Y) DOFs, kg.
     pub(crate) carried: Vec<CarriedMass>,
+    /// Every joint's rotation DOFs (before it, where that end can turn, and after it); None
+    /// for a rigid joint.
+    pub(crate) joint_rotations: Vec<Option<(Option<usize>, usize)>>,
+    /// The hub's rotation DOF.
+    pub(crate) hub_rotation: Option<usize>,
 }
 
 /// A configuration of `count` finite joint angles (one per `what`).
@@ -376,6 +382,7 @@ impl Arm {
         // The flexible elements' end-node DOFs, in order.
         let mut end_dofs: Vec<[usize; 3]> = Vec::new();
         let mut element_ends: Vec<Option<[usize; 3]>> = Vec::new();
+        let mut joint_rotations: Vec<Option<(Option<usize>, usize)>> = Vec::new();
         // Point masses on translations (joints, payload), for loads: (X, Y) DOFs, kg.
         let mut carried: Vec<CarriedMass> = Vec::new();
         // Every element's direction (cos, sin) in the base frame.
@@ -384,7 +391,7 @@ impl Arm {
             absolute += angles_rad[i];
             if i > 0 {
                 match self.joints[i - 1] {
-                    ArmJoint::Rigid => {}
+                    ArmJoint::Rigid => joint_rotations.push(None),
                     ArmJoint::Revolute {
                         stiffness_nm_per_rad,
                         mass_kg,
@@ -414,6 +421,7 @@ impl Arm {
                             dof: after,
                             stiffness: stiffness_nm_per_rad,
                         });
+                        joint_rotations.push(Some((own, after)));
                         if stiffness_nm_per_rad > 0.0 {
                             springs.push((own, after, stiffness_nm_per_rad));
                         } else {
@@ -552,6 +560,8 @@ impl Arm {
             tip: [tip_node[0].clone(), tip_node[1].clone()],
             directions,
             element_ends,
+            joint_rotations,
+            hub_rotation: hub_dof,
             carried,
         })
     }

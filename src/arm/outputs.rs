@@ -54,6 +54,8 @@ pub struct ArmRun {
     pub configurations_deg: Vec<Vec<f64>>,
     /// The lowest frequencies of each configuration, Hz.
     pub frequencies_hz: Vec<Vec<f64>>,
+    /// With dampers: the damped modes of each configuration.
+    pub damped: Option<Vec<crate::arm::damping::DampedModes>>,
 }
 
 impl ArmRun {
@@ -64,18 +66,33 @@ impl ArmRun {
                 .map(|c| c.iter().map(|a| a.to_degrees()).collect())
                 .collect(),
             frequencies_hz,
+            damped: None,
         }
     }
 }
 
 /// Analyse every configuration of `problem` (in parallel, in order).
 pub fn run(problem: &ArmProblem) -> Result<ArmRun> {
+    use rayon::prelude::*;
     let configurations = problem.configurations();
     let frequencies_hz = problem
         .arm
         .configuration_sweep(&configurations, problem.modes)
         .map_err(|e| e.in_file(&problem.file))?;
-    Ok(ArmRun::new(&configurations, frequencies_hz))
+    let mut run = ArmRun::new(&configurations, frequencies_hz);
+    if !problem.damping.is_none() {
+        let damped = configurations
+            .par_iter()
+            .map(|angles| {
+                problem
+                    .arm
+                    .damped_modes(&problem.damping, angles, problem.modes)
+            })
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| e.in_file(&problem.file))?;
+        run.damped = Some(damped);
+    }
+    Ok(run)
 }
 
 /// Analyse every configuration of a spatial arm file with `arm` (in parallel, in order).
@@ -326,8 +343,14 @@ pub fn arm_files<A: DesignableArm>(
         ("frequencies.svg", frequencies_svg(view, run)?),
         ("summary.json", summary_json(view, run, design).into_bytes()),
     ];
+    if let Some(damped) = &run.damped {
+        files.push(("damping.csv", damping_csv(run, damped)?));
+    }
     if let Some(d) = design {
         files.push(("design.csv", design_csv(d)?));
+        if let Some(damped) = &d.sweep.damped {
+            files.push(("optimised_damping.csv", damping_csv(&d.sweep, damped)?));
+        }
         files.push(("optimised_frequencies.csv", frequencies_csv(&d.sweep)?));
         if let Some([limit, _, _]) = d.tip_deflection_m {
             files.push((
@@ -412,6 +435,36 @@ fn frequency_table(runs: &[(Option<usize>, &ArmRun)]) -> Result<Vec<u8>> {
     w.into_inner().map_err(csv_error)
 }
 
+/// `damping.csv`: angle_1_deg … angle_n_deg, then per mode k zeta_k, fd_k_hz (the damped
+/// frequency) and fn_k_hz (the natural frequency of the damped mode) per configuration.
+fn damping_csv(run: &ArmRun, damped: &[crate::arm::damping::DampedModes]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let angles = run.configurations_deg.first().map_or(0, |c| c.len());
+    let modes = damped.first().map_or(0, |d| d.natural_hz.len());
+    let header: Vec<String> = (1..=angles)
+        .map(|i| format!("angle_{i}_deg"))
+        .chain((1..=modes).flat_map(|k| {
+            [
+                format!("zeta_{k}"),
+                format!("fd_{k}_hz"),
+                format!("fn_{k}_hz"),
+            ]
+        }))
+        .collect();
+    w.write_record(&header).map_err(csv_error)?;
+    for (c, d) in run.configurations_deg.iter().zip(damped) {
+        let row: Vec<String> = c
+            .iter()
+            .map(|a| format!("{a:.9}"))
+            .chain((0..d.natural_hz.len()).flat_map(|k| {
+                [d.damping_ratios[k], d.damped_hz[k], d.natural_hz[k]].map(|v| format!("{v:.12e}"))
+            }))
+            .collect();
+        w.write_record(&row).map_err(csv_error)?;
+    }
+    w.into_inner().map_err(csv_error)
+}
+
 /// `frequencies.svg`: every mode's frequency against the swept joint angle.
 pub fn frequencies_svg(problem: &FileView, run: &ArmRun) -> Result<Vec<u8>> {
     let joint = problem.sweep_joint;
@@ -482,6 +535,14 @@ struct Summary<'a> {
     lowest_f1_angles_deg: &'a [f64],
     highest_f1_hz: f64,
     highest_f1_angles_deg: &'a [f64],
+    /// With dampers: the least damping ratio over the configurations and modes, and
+    /// where (the configuration and the mode, 1-based).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    least_damping_ratio: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    least_damping_ratio_angles_deg: Option<&'a [f64]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    least_damping_ratio_mode: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     optimised: Option<DesignSummary>,
 }
@@ -541,6 +602,18 @@ pub fn summary_json<A: DesignableArm>(
         best
     };
     let (lo, hi) = (arg(|a, b| a < b), arg(|a, b| a > b));
+    // (ζ, configuration, mode) of the least damped mode, the first where several tie.
+    let least = run.damped.as_ref().and_then(|damped| {
+        let mut best: Option<(f64, usize, usize)> = None;
+        for (c, d) in damped.iter().enumerate() {
+            for (k, &z) in d.damping_ratios.iter().enumerate() {
+                if best.is_none_or(|b| z < b.0) {
+                    best = Some((z, c, k));
+                }
+            }
+        }
+        best
+    });
     to_json(&Summary {
         problem: problem.file,
         title: problem.title,
@@ -551,6 +624,9 @@ pub fn summary_json<A: DesignableArm>(
         lowest_f1_angles_deg: &run.configurations_deg[lo],
         highest_f1_hz: f1[hi],
         highest_f1_angles_deg: &run.configurations_deg[hi],
+        least_damping_ratio: least.map(|l| l.0),
+        least_damping_ratio_angles_deg: least.map(|l| run.configurations_deg[l.1].as_slice()),
+        least_damping_ratio_mode: least.map(|l| l.2 + 1),
         optimised: design.map(|d| DesignSummary {
             status: d.result.status.as_str(),
             iterations: d.result.effort.iterations,

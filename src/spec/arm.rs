@@ -6,7 +6,8 @@
 //! [arm]
 //! modes = 3
 //! base = "clamped"               # or "hub", with [arm.hub] (inertia_kg_m2, radius_m,
-//!                                #  stiffness_nm_per_rad: 0 for a free hub)
+//!                                #  stiffness_nm_per_rad: 0 for a free hub,
+//!                                #  damping_nms_per_rad: an optional damper)
 //! angles_deg = [0.0, 0.0]        # joint angles: link i to link i − 1 (link 1 to the X axis)
 //! [arm.payload]
 //! mass_kg = 5.0
@@ -26,6 +27,7 @@
 //! stiffness_nm_per_rad = 1.0e4    # 0: a free joint (a rigid-body mode, left out)
 //! mass_kg = 0.5                  # optional: the joint's mass and rotary inertia
 //! inertia_kg_m2 = 1.0e-4
+//! damping_nms_per_rad = 2.0      # optional: a viscous damper on the joint's rotation
 //! [arm.optimise]                 # the links for the worst case (optional)
 //! objective = "max-worst-f1"     # at mass_factor x the mass; or "min-mass" with min_f1_hz
 //! configurations_deg = [[0.0, 0.0], [0.0, 90.0]]
@@ -142,6 +144,8 @@ struct ArmHubSpec {
     #[serde(default)]
     radius_m: f64,
     stiffness_nm_per_rad: f64,
+    /// A viscous damper on the hub's rotation, N·m·s/rad.
+    damping_nms_per_rad: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -168,6 +172,8 @@ struct ArmJointSpec {
     /// The joint's mass (kg) and rotary inertia (kg·m²), revolute joints only.
     mass_kg: Option<f64>,
     inertia_kg_m2: Option<f64>,
+    /// A viscous damper on the joint's relative rotation, N·m·s/rad (revolute joints).
+    damping_nms_per_rad: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -198,6 +204,9 @@ pub struct ArmProblem {
     pub angles_deg: Vec<f64>,
     pub sweep: Option<AngleSweep>,
     pub optimise: Option<ArmOptimise>,
+    /// Dampers at the joints and the hub (none by default): the sweep then also gives
+    /// the damped modes.
+    pub damping: crate::arm::damping::ArmDamping,
 }
 
 impl ArmProblem {
@@ -267,7 +276,29 @@ impl ArmFile {
             ));
         }
         let mut joints = Vec::with_capacity(a.joints.len());
+        let mut damping = crate::arm::damping::ArmDamping::default();
+        let damper = |field: &str, v: Option<f64>| -> Result<f64> {
+            let v = finite(field, v.unwrap_or(0.0))?;
+            if v < 0.0 {
+                return Err(invalid(field, format!("must not be negative, got {v}")));
+            }
+            Ok(v)
+        };
         for (i, j) in a.joints.iter().enumerate() {
+            let field = format!("arm.joints[{i}].damping_nms_per_rad");
+            if j.kind == JointKind::Rigid && j.damping_nms_per_rad.is_some() {
+                return Err(invalid(&field, "a rigid joint takes no damper"));
+            }
+            if j.damping_nms_per_rad.is_some_and(|c| c > 0.0) && j.stiffness_nm_per_rad == Some(0.0)
+            {
+                return Err(invalid(
+                    &field,
+                    "dampers on a free joint are not modelled (its rigid-body mode is left out)",
+                ));
+            }
+            damping
+                .joints_nms_per_rad
+                .push(damper(&field, j.damping_nms_per_rad)?);
             let field = format!("arm.joints[{i}].stiffness_nm_per_rad");
             if j.kind == JointKind::Rigid && (j.mass_kg.is_some() || j.inertia_kg_m2.is_some()) {
                 return Err(invalid(
@@ -340,6 +371,14 @@ impl ArmFile {
                         format!("must not be negative (0: a free hub), got {k}"),
                     ));
                 }
+                damping.hub_nms_per_rad =
+                    damper("arm.hub.damping_nms_per_rad", h.damping_nms_per_rad)?;
+                if damping.hub_nms_per_rad > 0.0 && k == 0.0 {
+                    return Err(invalid(
+                        "arm.hub.damping_nms_per_rad",
+                        "a damper on a free hub is not modelled (its rigid-body mode is left out)",
+                    ));
+                }
                 ArmBase::Hub {
                     hub: Hub {
                         inertia_kg_m2: h.inertia_kg_m2,
@@ -383,6 +422,7 @@ impl ArmFile {
             angles_deg,
             sweep,
             optimise,
+            damping,
         })
     }
 }

@@ -305,53 +305,46 @@ fn the_committed_arm_sweep_is_what_the_code_produces() {
 
 #[test]
 fn bad_arm_files_are_refused_by_field() {
-    let text = std::fs::read_to_string("problems/two-link-arm-square-20mm.toml").unwrap();
-    for (from, to, field) in [
-        (
-            "kind = \"rigid\"",
-            "kind = \"revolute\"",
-            "arm.joints[0].stiffness_nm_per_rad",
-        ),
-        ("joint = 2", "joint = 3", "arm.sweep.joint"),
-        ("samples = 101", "samples = 1", "arm.sweep.samples"),
-        (
-            "angles_deg = [0.0, 0.0]",
-            "angles_deg = [0.0]",
-            "arm.angles_deg",
-        ),
-        ("base = \"clamped\"", "base = \"hub\"", "arm.hub"),
-        (
-            "length_m = 1.0\nelements = 50",
-            "length_m = -1.0\nelements = 50",
-            "arm.links[0].length_m",
-        ),
-        ("mass_kg = 5.0", "mass_kg = -5.0", "arm.payload.mass_kg"),
-        ("modes = 4", "modes = 4\nmodez = 3", "modez"),
-        (
-            "mass_factor = 1.0",
-            "mass_factor = 1.0\npayloads_kg = [1.0, -2.0]",
-            "arm.optimise.payloads_kg[1]",
-        ),
-        (
-            "mass_factor = 1.0",
-            "mass_factor = 1.0\npayloads_kg = []",
-            "arm.optimise.payloads_kg",
-        ),
-        (
-            "[0.0, 135.0]]",
-            "[0.0]]",
-            "arm.optimise.configurations_deg[3]",
-        ),
-    ] {
-        assert!(text.contains(from), "{from}");
-        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.starts_with("bad.toml") && err.contains(field),
-            "{field}: {err}"
-        );
-    }
+    assert_arm_edits_refused(
+        "problems/two-link-arm-square-20mm.toml",
+        &[
+            (
+                "kind = \"rigid\"",
+                "kind = \"revolute\"",
+                "arm.joints[0].stiffness_nm_per_rad",
+            ),
+            ("joint = 2", "joint = 3", "arm.sweep.joint"),
+            ("samples = 101", "samples = 1", "arm.sweep.samples"),
+            (
+                "angles_deg = [0.0, 0.0]",
+                "angles_deg = [0.0]",
+                "arm.angles_deg",
+            ),
+            ("base = \"clamped\"", "base = \"hub\"", "arm.hub"),
+            (
+                "length_m = 1.0\nelements = 50",
+                "length_m = -1.0\nelements = 50",
+                "arm.links[0].length_m",
+            ),
+            ("mass_kg = 5.0", "mass_kg = -5.0", "arm.payload.mass_kg"),
+            ("modes = 4", "modes = 4\nmodez = 3", "modez"),
+            (
+                "mass_factor = 1.0",
+                "mass_factor = 1.0\npayloads_kg = [1.0, -2.0]",
+                "arm.optimise.payloads_kg[1]",
+            ),
+            (
+                "mass_factor = 1.0",
+                "mass_factor = 1.0\npayloads_kg = []",
+                "arm.optimise.payloads_kg",
+            ),
+            (
+                "[0.0, 135.0]]",
+                "[0.0]]",
+                "arm.optimise.configurations_deg[3]",
+            ),
+        ],
+    );
 }
 
 /// A coarse version of seed 002's arm for the design tests (2 × 8 elements).

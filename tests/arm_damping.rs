@@ -227,29 +227,24 @@ fn a_damped_arm_file_writes_its_damping_table_and_refuses_bad_dampers() {
         .unwrap();
     let summary = String::from_utf8(summary.clone()).unwrap();
     assert!(summary.contains("\"least_damping_ratio\""), "{summary}");
-    for (from, to, field) in [
-        (
-            "kind = \"rigid\"",
-            "kind = \"rigid\"\ndamping_nms_per_rad = 1.0",
-            "arm.joints[0].damping_nms_per_rad",
-        ),
-        (
-            "kind = \"rigid\"",
-            "kind = \"revolute\"\nstiffness_nm_per_rad = 1.0\ndamping_nms_per_rad = -1.0",
-            "arm.joints[0].damping_nms_per_rad",
-        ),
-        (
-            "kind = \"rigid\"",
-            "kind = \"revolute\"\nstiffness_nm_per_rad = 0.0\ndamping_nms_per_rad = 1.0",
-            "arm.joints[0].damping_nms_per_rad",
-        ),
-    ] {
-        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.starts_with("bad.toml") && err.contains(field),
-            "{field}: {err}"
-        );
-    }
+    assert_arm_edits_refused(
+        "problems/two-link-arm-square-20mm.toml",
+        &[
+            (
+                "kind = \"rigid\"",
+                "kind = \"rigid\"\ndamping_nms_per_rad = 1.0",
+                "arm.joints[0].damping_nms_per_rad",
+            ),
+            (
+                "kind = \"rigid\"",
+                "kind = \"revolute\"\nstiffness_nm_per_rad = 1.0\ndamping_nms_per_rad = -1.0",
+                "arm.joints[0].damping_nms_per_rad",
+            ),
+            (
+                "kind = \"rigid\"",
+                "kind = \"revolute\"\nstiffness_nm_per_rad = 0.0\ndamping_nms_per_rad = 1.0",
+                "arm.joints[0].damping_nms_per_rad",
+            ),
+        ],
+    );
 }

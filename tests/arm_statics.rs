@@ -448,54 +448,46 @@ fn the_committed_deflection_limited_arm_is_what_the_code_produces() {
 
 #[test]
 fn bad_deflection_limits_are_refused_by_field() {
-    let text = std::fs::read_to_string("problems/two-link-arm-deflection-limit.toml").unwrap();
-    for (from, to, field) in [
-        (
-            "gravity_m_s2 = [0.0, -9.81]\n",
-            "",
-            "arm.optimise.tip_force_n",
-        ),
-        (
-            "max_tip_deflection_m = 0.1\n",
-            "",
-            "arm.optimise.max_tip_deflection_m",
-        ),
-        (
-            "gravity_m_s2 = [0.0, -9.81]",
-            "gravity_m_s2 = [0.0, -9.81, 1.0]",
-            "arm.optimise.gravity_m_s2",
-        ),
-        (
-            "gravity_m_s2 = [0.0, -9.81]",
-            "gravity_m_s2 = [0.0, 0.0]",
-            "arm.optimise.tip_force_n",
-        ),
-        (
-            "gravity_m_s2 = [0.0, -9.81]",
-            "gravity_m_s2 = [0.0, -9.81]\ntip_force_n = [1.0, nan]",
-            "arm.optimise.tip_force_n",
-        ),
-        (
-            "max_tip_deflection_m = 0.1",
-            "max_tip_deflection_m = -0.1",
-            "arm.optimise.max_tip_deflection_m",
-        ),
-        (
-            "kind = \"rigid\"",
-            "kind = \"revolute\"\nstiffness_nm_per_rad = 0.0",
-            "arm.optimise.max_tip_deflection_m",
-        ),
-    ] {
-        assert!(text.contains(from), "{from}");
-        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
-            .and_then(|p| linkopt::arm::outputs::optimise(&p).map(|_| ()))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.starts_with("bad.toml") && err.contains(field),
-            "{field}: {err}"
-        );
-    }
+    assert_arm_edits_refused(
+        "problems/two-link-arm-deflection-limit.toml",
+        &[
+            (
+                "gravity_m_s2 = [0.0, -9.81]\n",
+                "",
+                "arm.optimise.tip_force_n",
+            ),
+            (
+                "max_tip_deflection_m = 0.1\n",
+                "",
+                "arm.optimise.max_tip_deflection_m",
+            ),
+            (
+                "gravity_m_s2 = [0.0, -9.81]",
+                "gravity_m_s2 = [0.0, -9.81, 1.0]",
+                "arm.optimise.gravity_m_s2",
+            ),
+            (
+                "gravity_m_s2 = [0.0, -9.81]",
+                "gravity_m_s2 = [0.0, 0.0]",
+                "arm.optimise.tip_force_n",
+            ),
+            (
+                "gravity_m_s2 = [0.0, -9.81]",
+                "gravity_m_s2 = [0.0, -9.81]\ntip_force_n = [1.0, nan]",
+                "arm.optimise.tip_force_n",
+            ),
+            (
+                "max_tip_deflection_m = 0.1",
+                "max_tip_deflection_m = -0.1",
+                "arm.optimise.max_tip_deflection_m",
+            ),
+            (
+                "kind = \"rigid\"",
+                "kind = \"revolute\"\nstiffness_nm_per_rad = 0.0",
+                "arm.optimise.max_tip_deflection_m",
+            ),
+        ],
+    );
 }
 
 #[test]

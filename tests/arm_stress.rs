@@ -323,43 +323,36 @@ fn the_committed_stress_limited_arm_is_what_the_code_produces() {
 
 #[test]
 fn bad_stress_limits_are_refused_by_field() {
-    let text = std::fs::read_to_string("problems/two-link-arm-stress-limit.toml").unwrap();
-    for (from, to, field) in [
-        (
-            "max_stress_pa = 60.0e6",
-            "max_stress_pa = -60.0e6",
-            "arm.optimise.max_stress_pa",
-        ),
-        (
-            "max_stress_pa = 60.0e6",
-            "max_stress_pa = nan",
-            "arm.optimise.max_stress_pa",
-        ),
-        (
-            "gravity_m_s2 = [0.0, -9.81]\n",
-            "",
-            "arm.optimise.tip_force_n",
-        ),
-        (
-            "stress_ks_parameter = 200.0",
-            "stress_ks_parameter = 0.5",
-            "arm.optimise.stress_ks_parameter",
-        ),
-        (
-            "max_stress_pa = 60.0e6\n",
-            "",
-            "arm.optimise.stress_ks_parameter",
-        ),
-    ] {
-        assert!(text.contains(from), "{from}");
-        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.starts_with("bad.toml") && err.contains(field),
-            "{field}: {err}"
-        );
-    }
+    assert_arm_edits_refused(
+        "problems/two-link-arm-stress-limit.toml",
+        &[
+            (
+                "max_stress_pa = 60.0e6",
+                "max_stress_pa = -60.0e6",
+                "arm.optimise.max_stress_pa",
+            ),
+            (
+                "max_stress_pa = 60.0e6",
+                "max_stress_pa = nan",
+                "arm.optimise.max_stress_pa",
+            ),
+            (
+                "gravity_m_s2 = [0.0, -9.81]\n",
+                "",
+                "arm.optimise.tip_force_n",
+            ),
+            (
+                "stress_ks_parameter = 200.0",
+                "stress_ks_parameter = 0.5",
+                "arm.optimise.stress_ks_parameter",
+            ),
+            (
+                "max_stress_pa = 60.0e6\n",
+                "",
+                "arm.optimise.stress_ks_parameter",
+            ),
+        ],
+    );
     // Spatial arms do not have stress limits yet: refused by the field.
     let text = std::fs::read_to_string("problems/rrr-spatial-arm-min-mass.toml").unwrap();
     let text = text.replacen(

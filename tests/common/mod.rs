@@ -102,3 +102,21 @@ pub fn chain_mismatch(
     let diff = t.transpose() * k * t - kc;
     diff.amax() / kc.amax()
 }
+
+/// Every edit (`from` → `to`, the first occurrence) of the arm file `file` is refused
+/// when read or, failing that, when its `[arm.optimise]` is set up, with an error that
+/// names the file (read as `bad.toml`) and `field`.
+pub fn assert_arm_edits_refused(file: &str, edits: &[(&str, &str, &str)]) {
+    let text = std::fs::read_to_string(file).unwrap();
+    for (from, to, field) in edits {
+        assert!(text.contains(from), "{file} has no {from}");
+        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
+            .and_then(|p| linkopt::arm::outputs::optimise(&p).map(|_| ()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("bad.toml") && err.contains(field),
+            "{field}: {err}"
+        );
+    }
+}

@@ -905,6 +905,18 @@ fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
         file.display(),
         result.frequencies_hz.len()
     );
+    if let Some(r) = &result.response {
+        let (all, residual) = r.tip_maxima_m();
+        println!(
+            "{}: {:.3} s of motion: largest tip displacement {:.4} mm, {:.4} mm after the \
+             torque ends at {:.3} s",
+            file.display(),
+            r.time_s.last().map_or(0.0, |t| *t),
+            all * 1e3,
+            residual * 1e3,
+            r.torque_end_s
+        );
+    }
     println!("  wrote {}", out.display());
     Ok(Exit::Success)
 }

@@ -52,14 +52,56 @@ pub struct DampedModes {
     pub damped_hz: Vec<f64>,
 }
 
+/// The arm in one configuration reduced to a basis V (the lowest undamped modes and
+/// static responses, M-orthonormal): z̈ + D ż + K_V z = Vᵀ f for q = V z.
+pub(crate) struct ReducedArm {
+    pub system: super::ArmSystem,
+    /// The basis vectors (nodal DOFs).
+    pub basis: Vec<Vec<f64>>,
+    /// K_V = Vᵀ K V and D = Vᵀ C V.
+    pub stiffness: DMatrix<f64>,
+    pub damping: DMatrix<f64>,
+    /// The driven joint's moment pair (DOF, ±1), where one was asked for.
+    pub actuator: Vec<(usize, f64)>,
+}
+
+/// A moment pair on a rotation and its counterpart: +1 on `after`, −1 on `own`.
+fn moment_pair(own: Option<usize>, after: usize) -> Vec<(usize, f64)> {
+    let mut b = vec![(after, 1.0)];
+    b.extend(own.map(|o| (o, -1.0)));
+    b
+}
+
 impl Arm {
-    /// The lowest `count` damped modes at `angles_rad` with the dampers `damping`.
-    pub fn damped_modes(
+    /// The moment pair (DOF, ±1) that actuator `at` applies: 0 the hub, j the j-th joint
+    /// (1-based), `field` naming it in errors.
+    fn actuator(system: &super::ArmSystem, at: usize, field: &str) -> Result<Vec<(usize, f64)>> {
+        if at == 0 {
+            let hub = system
+                .hub_rotation
+                .ok_or_else(|| Error::invalid(field, "a clamped base has no hub to drive"))?;
+            return Ok(vec![(hub, 1.0)]);
+        }
+        match system.joint_rotations.get(at - 1) {
+            Some(Some((own, after))) => Ok(moment_pair(*own, *after)),
+            Some(None) => Err(Error::invalid(field, format!("joint {at} is rigid"))),
+            None => Err(Error::invalid(
+                field,
+                format!("the arm has {} joints", system.joint_rotations.len()),
+            )),
+        }
+    }
+
+    /// The arm at `angles_rad` with the dampers `damping`, reduced to the lowest `count` + 4
+    /// undamped modes and the static responses to each damper's moment pair and to the
+    /// moment pair of `actuator` (0 the hub, j the j-th joint; with the field that names it).
+    pub(crate) fn reduced(
         &self,
         damping: &ArmDamping,
         angles_rad: &[f64],
         count: usize,
-    ) -> Result<DampedModes> {
+        actuator: Option<(usize, &str)>,
+    ) -> Result<ReducedArm> {
         if damping.joints_nms_per_rad.len() != self.joints.len() {
             return Err(Error::invalid(
                 "arm.joints",
@@ -71,6 +113,14 @@ impl Arm {
             ));
         }
         let system = self.assemble(angles_rad)?;
+        let actuator = match actuator {
+            Some((at, field)) => Arm::actuator(&system, at, field)?,
+            None => Vec::new(),
+        };
+        let loads: Vec<Vec<(usize, f64)>> = (!actuator.is_empty())
+            .then(|| actuator.clone())
+            .into_iter()
+            .collect();
         // Each damper: its value and its relative rotation as (DOF, ±1) entries.
         let mut dampers: Vec<(f64, Vec<(usize, f64)>)> = Vec::new();
         if damping.hub_nms_per_rad > 0.0 {
@@ -89,15 +139,14 @@ impl Arm {
                     "a rigid joint takes no damper",
                 ));
             };
-            let mut b = vec![(after, 1.0)];
-            b.extend(own.map(|o| (o, -1.0)));
-            dampers.push((c, b));
+            dampers.push((c, moment_pair(own, after)));
         }
-        if !dampers.is_empty() && !system.pencil.held.is_empty() {
+        let driven = !(dampers.is_empty() && loads.is_empty());
+        if driven && !system.pencil.held.is_empty() {
             return Err(Error::invalid(
                 "arm.joints",
-                "dampers on an arm with a free hub or joint are not modelled (its rigid-body \
-                 modes are left out of the modal basis)",
+                "dampers and loads on an arm with a free hub or joint are not modelled (its \
+                 rigid-body modes are left out of the modal basis)",
             ));
         }
         let n = system.n_dofs();
@@ -110,7 +159,6 @@ impl Arm {
             }
             out
         };
-        let dot = |a: &[f64], b: &[f64]| -> f64 { a.iter().zip(b).map(|(x, y)| x * y).sum() };
         // The basis, M-orthonormal, each vector with its image under K.
         let mut basis: Vec<(Vec<f64>, Vec<f64>)> = modes
             .shapes
@@ -118,19 +166,22 @@ impl Arm {
             .zip(&modes.eigenvalues)
             .map(|(phi, l)| (phi.clone(), m_times(phi).iter().map(|x| l * x).collect()))
             .collect();
-        let moments: Vec<Vec<f64>> = dampers
+        let dense = |b: &[(usize, f64)]| {
+            let mut f = vec![0.0; n];
+            for &(d, s) in b {
+                f[d] += s;
+            }
+            f
+        };
+        let moments: Vec<Vec<f64>> = dampers.iter().map(|(_, b)| dense(b)).collect();
+        let patterns: Vec<Vec<f64>> = moments
             .iter()
-            .map(|(_, b)| {
-                let mut f = vec![0.0; n];
-                for &(d, s) in b {
-                    f[d] += s;
-                }
-                f
-            })
+            .cloned()
+            .chain(loads.iter().map(|b| dense(b)))
             .collect();
-        if !moments.is_empty() {
-            let statics = system.pencil.static_displacements(&moments)?;
-            for ((_, mut u), b) in statics.into_iter().zip(&moments) {
+        if !patterns.is_empty() {
+            let statics = system.pencil.static_displacements(&patterns)?;
+            for ((_, mut u), b) in statics.into_iter().zip(&patterns) {
                 let mut ku = b.clone();
                 let original = dot(&u, &m_times(&u)).sqrt();
                 for _ in 0..2 {
@@ -141,7 +192,7 @@ impl Arm {
                     }
                 }
                 let norm = dot(&u, &m_times(&u)).sqrt();
-                // A static response the modes already span adds nothing.
+                // A static response the basis already spans adds nothing.
                 if norm > 1e-8 * original {
                     u.iter_mut().for_each(|x| *x /= norm);
                     ku.iter_mut().for_each(|x| *x /= norm);
@@ -155,20 +206,35 @@ impl Arm {
             .iter()
             .map(|b| basis.iter().map(|(v, _)| dot(b, v)).collect())
             .collect();
-        let mut a = DMatrix::<f64>::zeros(2 * m, 2 * m);
-        for i in 0..m {
-            a[(i, m + i)] = 1.0;
-            for j in 0..m {
-                let k = 0.5 * (dot(&basis[i].0, &basis[j].1) + dot(&basis[j].0, &basis[i].1));
-                a[(m + i, j)] = -k;
-                let d: f64 = dampers
-                    .iter()
-                    .zip(&relative)
-                    .map(|((c, _), r)| c * r[i] * r[j])
-                    .sum();
-                a[(m + i, m + j)] = -d;
-            }
-        }
+        let stiffness = DMatrix::from_fn(m, m, |i, j| {
+            0.5 * (dot(&basis[i].0, &basis[j].1) + dot(&basis[j].0, &basis[i].1))
+        });
+        let damping = DMatrix::from_fn(m, m, |i, j| {
+            dampers
+                .iter()
+                .zip(&relative)
+                .map(|((c, _), r)| c * r[i] * r[j])
+                .sum()
+        });
+        Ok(ReducedArm {
+            system,
+            basis: basis.into_iter().map(|(v, _)| v).collect(),
+            stiffness,
+            damping,
+            actuator,
+        })
+    }
+
+    /// The lowest `count` damped modes at `angles_rad` with the dampers `damping`.
+    pub fn damped_modes(
+        &self,
+        damping: &ArmDamping,
+        angles_rad: &[f64],
+        count: usize,
+    ) -> Result<DampedModes> {
+        let reduced = self.reduced(damping, angles_rad, count, None)?;
+        let a = reduced.state_matrix();
+        let m = reduced.basis.len();
         let roots = nalgebra::Schur::new(a).complex_eigenvalues();
         let mut pairs: Vec<(f64, f64, f64)> = Vec::with_capacity(m);
         let mut real: Vec<f64> = Vec::new();
@@ -197,4 +263,24 @@ impl Arm {
             damped_hz: pairs.iter().map(|p| hz(p.2)).collect(),
         })
     }
+}
+
+impl ReducedArm {
+    /// The state matrix [[0, I], [−K_V, −D]] of (z, ż).
+    pub fn state_matrix(&self) -> DMatrix<f64> {
+        let m = self.basis.len();
+        let mut a = DMatrix::<f64>::zeros(2 * m, 2 * m);
+        for i in 0..m {
+            a[(i, m + i)] = 1.0;
+            for j in 0..m {
+                a[(m + i, j)] = -self.stiffness[(i, j)];
+                a[(m + i, m + j)] = -self.damping[(i, j)];
+            }
+        }
+        a
+    }
+}
+
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

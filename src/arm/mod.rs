@@ -37,6 +37,7 @@ pub mod design;
 pub(crate) mod eigen;
 pub mod frame3d;
 pub mod outputs;
+pub mod response;
 pub mod spatial;
 pub mod stress;
 
@@ -770,6 +771,26 @@ impl ArmSystem {
             }
         }
         out
+    }
+
+    /// The rotation of joint `joint` (numbered as the joint angles: 1 the base's hub, k ≥ 2
+    /// the joint between links k − 1 and k) in the displacements `q`: a revolute joint's
+    /// relative rotation, the hub's own.
+    pub fn joint_relative_rotation(&self, joint: usize, q: &[f64]) -> Result<f64> {
+        let field = "joint";
+        let (own, after) = match joint {
+            0 => return Err(Error::invalid(field, "joints count from 1 (1: the base)")),
+            1 => (
+                None,
+                self.hub_rotation
+                    .ok_or_else(|| Error::invalid(field, "a clamped base has no hub"))?,
+            ),
+            j => match self.joint_rotations.get(j - 2) {
+                Some(Some(pair)) => *pair,
+                _ => return Err(Error::invalid(field, format!("joint {j} is not revolute"))),
+            },
+        };
+        Ok(q[after] - own.map_or(0.0, |o| q[o]))
     }
 
     /// K as a dense matrix (for tests and small exports).

@@ -56,6 +56,8 @@ pub struct ArmRun {
     pub frequencies_hz: Vec<Vec<f64>>,
     /// With dampers: the damped modes of each configuration.
     pub damped: Option<Vec<crate::arm::damping::DampedModes>>,
+    /// With an `[arm.simulation]`: the motion about the file's configuration.
+    pub response: Option<crate::arm::response::ArmResponse>,
 }
 
 impl ArmRun {
@@ -67,6 +69,7 @@ impl ArmRun {
                 .collect(),
             frequencies_hz,
             damped: None,
+            response: None,
         }
     }
 }
@@ -91,6 +94,14 @@ pub fn run(problem: &ArmProblem) -> Result<ArmRun> {
             .collect::<Result<Vec<_>>>()
             .map_err(|e| e.in_file(&problem.file))?;
         run.damped = Some(damped);
+    }
+    if let Some(sim) = &problem.simulation {
+        let angles: Vec<f64> = problem.angles_deg.iter().map(|a| a.to_radians()).collect();
+        let response = problem
+            .arm
+            .simulate(&problem.damping, &angles, problem.modes, sim)
+            .map_err(|e| e.in_file(&problem.file))?;
+        run.response = Some(response);
     }
     Ok(run)
 }
@@ -346,10 +357,17 @@ pub fn arm_files<A: DesignableArm>(
     if let Some(damped) = &run.damped {
         files.push(("damping.csv", damping_csv(run, damped)?));
     }
+    if let Some(response) = &run.response {
+        files.push(("response.csv", response_csv(response)?));
+        files.push(("response.svg", response_svg(view, response)?));
+    }
     if let Some(d) = design {
         files.push(("design.csv", design_csv(d)?));
         if let Some(damped) = &d.sweep.damped {
             files.push(("optimised_damping.csv", damping_csv(&d.sweep, damped)?));
+        }
+        if let Some(response) = &d.sweep.response {
+            files.push(("optimised_response.csv", response_csv(response)?));
         }
         files.push(("optimised_frequencies.csv", frequencies_csv(&d.sweep)?));
         if let Some([limit, _, _]) = d.tip_deflection_m {
@@ -465,6 +483,63 @@ fn damping_csv(run: &ArmRun, damped: &[crate::arm::damping::DampedModes]) -> Res
     w.into_inner().map_err(csv_error)
 }
 
+/// `response.csv`: time_s, torque_nm, tip_x_m, tip_y_m (the tip's displacement in the
+/// base frame) and joint_rotation_rad (the driven joint's).
+fn response_csv(r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    w.write_record([
+        "time_s",
+        "torque_nm",
+        "tip_x_m",
+        "tip_y_m",
+        "joint_rotation_rad",
+    ])
+    .map_err(csv_error)?;
+    for i in 0..r.time_s.len() {
+        let row = [
+            format!("{:.9e}", r.time_s[i]),
+            format!("{:.12e}", r.torque_nm[i]),
+            format!("{:.12e}", r.tip_m[i][0]),
+            format!("{:.12e}", r.tip_m[i][1]),
+            format!("{:.12e}", r.joint_rotation_rad[i]),
+        ];
+        w.write_record(&row).map_err(csv_error)?;
+    }
+    w.into_inner().map_err(csv_error)
+}
+
+/// `response.svg`: the torque, the tip's displacement and the joint's rotation in time.
+fn response_svg(problem: &FileView, r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
+    let series = |label: &str, values: Vec<f64>| Series {
+        label: label.to_string(),
+        points: r.time_s.iter().copied().zip(values).collect(),
+    };
+    let tip = |axis: usize| r.tip_m.iter().map(|t| 1e3 * t[axis]).collect();
+    panels_svg(
+        &plot_title(problem),
+        &[
+            Panel {
+                x_desc: "time (s)".to_string(),
+                y_desc: "torque (N·m)".to_string(),
+                series: vec![series("torque", r.torque_nm.clone())],
+            },
+            Panel {
+                x_desc: "time (s)".to_string(),
+                y_desc: "tip displacement (mm)".to_string(),
+                series: vec![series("X", tip(0)), series("Y", tip(1))],
+            },
+            Panel {
+                x_desc: "time (s)".to_string(),
+                y_desc: "joint rotation (mrad)".to_string(),
+                series: vec![series(
+                    "rotation",
+                    r.joint_rotation_rad.iter().map(|v| 1e3 * v).collect(),
+                )],
+            },
+        ],
+    )
+}
+
 /// `frequencies.svg`: every mode's frequency against the swept joint angle.
 pub fn frequencies_svg(problem: &FileView, run: &ArmRun) -> Result<Vec<u8>> {
     let joint = problem.sweep_joint;
@@ -543,6 +618,14 @@ struct Summary<'a> {
     least_damping_ratio_angles_deg: Option<&'a [f64]>,
     #[serde(skip_serializing_if = "Option::is_none")]
     least_damping_ratio_mode: Option<usize>,
+    /// With an `[arm.simulation]`: the largest tip displacement over the run and after the
+    /// torque ends (the residual vibration), m, and the largest joint rotation, rad.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_tip_displacement_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    residual_tip_displacement_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_joint_rotation_rad: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     optimised: Option<DesignSummary>,
 }
@@ -627,6 +710,13 @@ pub fn summary_json<A: DesignableArm>(
         least_damping_ratio: least.map(|l| l.0),
         least_damping_ratio_angles_deg: least.map(|l| run.configurations_deg[l.1].as_slice()),
         least_damping_ratio_mode: least.map(|l| l.2 + 1),
+        max_tip_displacement_m: run.response.as_ref().map(|r| r.tip_maxima_m().0),
+        residual_tip_displacement_m: run.response.as_ref().map(|r| r.tip_maxima_m().1),
+        max_joint_rotation_rad: run.response.as_ref().map(|r| {
+            r.joint_rotation_rad
+                .iter()
+                .fold(0.0_f64, |m, v| m.max(v.abs()))
+        }),
         optimised: design.map(|d| DesignSummary {
             status: d.result.status.as_str(),
             iterations: d.result.effort.iterations,

@@ -37,6 +37,14 @@
 //! gravity_m_s2 = [0.0, -9.81]    #   (m/s², the deflection then measured along it), or both
 //! max_stress_pa = 1.0e8          # optional: the largest stress N/A ± Mc/I in the links under
 //! stress_ks_parameter = 50.0     #   the same load in every case (KS-smoothed; planar arms)
+//! [arm.simulation]               # optional: the arm's motion about `angles_deg` under a
+//! duration_s = 2.0               #   torque at one joint (numbered as the angles: 1 the
+//! time_step_s = 1.0e-3           #   hub, k the joint between links k − 1 and k)
+//! joint = 2
+//! [arm.simulation.torque]        # as [simulation.torque] of a link file
+//! kind = "trapezoidal"
+//! amplitude_nm = 5.0
+//! duration_s = 0.5
 //! [arm.sweep]                    # frequencies against one joint angle
 //! joint = 2
 //! from_deg = -150.0
@@ -72,6 +80,19 @@ struct ArmSpec {
     joints: Vec<ArmJointSpec>,
     sweep: Option<SweepSpec>,
     optimise: Option<ArmOptimiseSpec>,
+    simulation: Option<ArmSimulationSpec>,
+}
+
+/// `[arm.simulation]`: the arm's motion under a torque at one joint.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ArmSimulationSpec {
+    duration_s: f64,
+    time_step_s: Option<f64>,
+    /// The driven joint, numbered as the joint angles (1: the hub).
+    joint: usize,
+    output_interval_s: Option<f64>,
+    torque: crate::spec::simulation::TorqueSpec,
 }
 
 /// `[arm.optimise]`: maximise the lowest f1 over the configurations at the arm's mass.
@@ -207,6 +228,8 @@ pub struct ArmProblem {
     /// Dampers at the joints and the hub (none by default): the sweep then also gives
     /// the damped modes.
     pub damping: crate::arm::damping::ArmDamping,
+    /// The arm's motion under a joint torque about `angles_deg`.
+    pub simulation: Option<crate::arm::response::ArmSimulation>,
 }
 
 impl ArmProblem {
@@ -400,6 +423,11 @@ impl ArmFile {
             .as_ref()
             .map(|o| optimise_of(o, "arm", links.len(), "links"))
             .transpose()?;
+        let simulation = a
+            .simulation
+            .as_ref()
+            .map(|sim| simulation_of(sim, file, links.len()))
+            .transpose()?;
         let arm = Arm {
             base,
             links,
@@ -423,8 +451,70 @@ impl ArmFile {
             sweep,
             optimise,
             damping,
+            simulation,
         })
     }
+}
+
+/// A validated `[arm.simulation]` of an arm of `links` links (a table torque's file is
+/// read relative to `file`'s folder).
+fn simulation_of(
+    sim: &ArmSimulationSpec,
+    file: &str,
+    links: usize,
+) -> Result<crate::arm::response::ArmSimulation> {
+    let positive = |field: &str, v: f64| -> Result<f64> {
+        if finite(field, v)? <= 0.0 {
+            return Err(invalid(field, format!("must be positive, got {v}")));
+        }
+        Ok(v)
+    };
+    let duration = positive("arm.simulation.duration_s", sim.duration_s)?;
+    let h = positive(
+        "arm.simulation.time_step_s",
+        sim.time_step_s.unwrap_or(1e-3),
+    )?;
+    let steps = (duration / h).round();
+    if !(1.0..=crate::spec::simulation::MAX_STEPS as f64).contains(&steps) {
+        return Err(invalid(
+            "arm.simulation.time_step_s",
+            format!(
+                "{steps} steps over {duration} s: between 1 and {} are run",
+                crate::spec::simulation::MAX_STEPS
+            ),
+        ));
+    }
+    if !(1..=links).contains(&sim.joint) {
+        return Err(invalid(
+            "arm.simulation.joint",
+            format!(
+                "must name a joint 1 … {links} (1: the base's hub), got {}",
+                sim.joint
+            ),
+        ));
+    }
+    let output_every = match sim.output_interval_s {
+        None => ((steps / 2000.0).round() as usize).max(1),
+        Some(dt) => {
+            let every = (positive("arm.simulation.output_interval_s", dt)? / h).round();
+            if every < 1.0 {
+                return Err(invalid(
+                    "arm.simulation.output_interval_s",
+                    format!("{dt} s is shorter than the time step {h} s"),
+                ));
+            }
+            every as usize
+        }
+    };
+    let base = Path::new(file).parent();
+    let torque = sim.torque.validate_as(base, "arm.simulation.torque")?;
+    Ok(crate::arm::response::ArmSimulation {
+        duration_s: duration,
+        time_step_s: h,
+        output_every,
+        joint: sim.joint,
+        torque,
+    })
 }
 
 /// A validated `[<prefix>.sweep]` over one of `angles` joint angles.

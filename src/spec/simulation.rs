@@ -146,11 +146,16 @@ fn positive(field: &str, v: f64) -> Result<f64> {
 
 impl TorqueSpec {
     fn validate(&self, base: Option<&Path>) -> Result<TorqueInput> {
+        self.validate_as(base, "simulation.torque")
+    }
+
+    /// The torque of this table, its fields named under `table` in errors.
+    pub(crate) fn validate_as(&self, base: Option<&Path>, table: &str) -> Result<TorqueInput> {
         let kind = self.kind;
         let refuse_key = |present: bool, key: &str| -> Result<()> {
             if present {
                 Err(invalid(
-                    &format!("simulation.torque.{key}"),
+                    &format!("{table}.{key}"),
                     format!("does not apply to a {} torque", kind.name()),
                 ))
             } else {
@@ -164,7 +169,7 @@ impl TorqueSpec {
             refuse_key(self.rise_fraction.is_some(), "rise_fraction")?;
             let file = self.file.as_ref().ok_or_else(|| {
                 invalid(
-                    "simulation.torque.file",
+                    &format!("{table}.file"),
                     "missing: a table torque reads a CSV file",
                 )
             })?;
@@ -172,17 +177,17 @@ impl TorqueSpec {
                 Some(dir) if Path::new(file).is_relative() => dir.join(file),
                 _ => Path::new(file).to_path_buf(),
             };
-            return TorqueInput::table_from_csv(&path, "simulation.torque.file");
+            return TorqueInput::table_from_csv(&path, &format!("{table}.file"));
         }
         refuse_key(self.file.is_some(), "file")?;
         if kind != TorqueKind::Trapezoidal {
             refuse_key(self.rise_fraction.is_some(), "rise_fraction")?;
         }
         let duration = positive(
-            "simulation.torque.duration_s",
+            &format!("{table}.duration_s"),
             self.duration_s.ok_or_else(|| {
                 invalid(
-                    "simulation.torque.duration_s",
+                    &format!("{table}.duration_s"),
                     "missing: how long the torque acts",
                 )
             })?,
@@ -190,9 +195,9 @@ impl TorqueSpec {
         let rise = match self.rise_fraction {
             None => 0.25,
             Some(r) => {
-                if !(finite("simulation.torque.rise_fraction", r)? > 0.0 && r <= 0.5) {
+                if !(finite(&format!("{table}.rise_fraction"), r)? > 0.0 && r <= 0.5) {
                     return Err(invalid(
-                        "simulation.torque.rise_fraction",
+                        &format!("{table}.rise_fraction"),
                         format!("must be in (0, 0.5] (rise and fall share each half), got {r}"),
                     ));
                 }
@@ -200,16 +205,16 @@ impl TorqueSpec {
             }
         };
         let amplitude = match (self.amplitude_nm, self.half_impulse_ns) {
-            (Some(a), None) => finite("simulation.torque.amplitude_nm", a)?,
+            (Some(a), None) => finite(&format!("{table}.amplitude_nm"), a)?,
             (None, Some(i)) => TorqueInput::amplitude_for_half_impulse(
                 kind.name(),
-                finite("simulation.torque.half_impulse_ns", i)?,
+                finite(&format!("{table}.half_impulse_ns"), i)?,
                 duration,
                 rise,
             ),
             _ => {
                 return Err(invalid(
-                    "simulation.torque.amplitude_nm",
+                    &format!("{table}.amplitude_nm"),
                     "give exactly one of `amplitude_nm` and `half_impulse_ns`",
                 ))
             }

@@ -1,0 +1,136 @@
+//! A planar arm's motion in time under a torque at one actuator (the hub or a sprung
+//! joint), about the configuration of the file, with the arm's dampers.
+//!
+//! The arm is reduced as for its damped modes (see [`super::damping`]) to the lowest
+//! undamped modes and the static responses to each damper and to the actuator's moment
+//! pair b, so that a slow torque gives the static deflection K⁻¹b T exactly. In the state
+//! x = (z, ż) of q = V z,
+//!
+//! ```text
+//!   ẋ = A x + B T(t),   A = [[0, I], [−K_V, −D]],   B = [0; Vᵀ b],
+//! ```
+//!
+//! stepped exactly for a torque linear over each step (first-order hold): with
+//! N = [[A, B, 0], [0, 0, 1], [0, 0, 0]], e^{N h} = [[Φ, Γ₁, Γ₂], …] and
+//! x_{k+1} = Φ x_k + Γ₁ T_k + Γ₂ (T_{k+1} − T_k)/h (nalgebra's matrix exponential). The
+//! response is exact at the steps for every piecewise-linear torque whose corners fall on
+//! them (the trapezoidal, triangular and bang-bang moves and tables on the step grid), and
+//! second order in h otherwise. Tip displacements are in the base frame.
+
+use super::damping::{dot, ArmDamping};
+use super::Arm;
+use crate::dynamics::TorqueInput;
+use crate::error::{Error, Result};
+use nalgebra::{DMatrix, DVector};
+
+/// A simulation of an arm.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmSimulation {
+    pub duration_s: f64,
+    pub time_step_s: f64,
+    /// Rows of the output every this many steps.
+    pub output_every: usize,
+    /// The driven joint, numbered as the joint angles: 1 the base (hub), k ≥ 2 the joint
+    /// between links k − 1 and k.
+    pub joint: usize,
+    pub torque: TorqueInput,
+}
+
+/// The sampled response.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArmResponse {
+    pub time_s: Vec<f64>,
+    pub torque_nm: Vec<f64>,
+    /// The tip's displacement (X, Y) in the base frame, m.
+    pub tip_m: Vec<[f64; 2]>,
+    /// The driven joint's rotation (its relative rotation; the hub's own), rad.
+    pub joint_rotation_rad: Vec<f64>,
+    /// When the torque ends, s.
+    pub torque_end_s: f64,
+}
+
+impl ArmResponse {
+    /// The largest tip displacement over the run and after the torque ends, m.
+    pub fn tip_maxima_m(&self) -> (f64, f64) {
+        let mut all: f64 = 0.0;
+        let mut residual: f64 = 0.0;
+        for (t, [x, y]) in self.time_s.iter().zip(&self.tip_m) {
+            let r = x.hypot(*y);
+            all = all.max(r);
+            if *t > self.torque_end_s {
+                residual = residual.max(r);
+            }
+        }
+        (all, residual)
+    }
+}
+
+impl Arm {
+    /// The response at `angles_rad` to `sim`'s torque, with the dampers `damping`, in the
+    /// basis of the lowest `modes` + 4 undamped modes and the static responses.
+    pub fn simulate(
+        &self,
+        damping: &ArmDamping,
+        angles_rad: &[f64],
+        modes: usize,
+        sim: &ArmSimulation,
+    ) -> Result<ArmResponse> {
+        let field = "arm.simulation.joint";
+        if sim.joint == 0 {
+            return Err(Error::invalid(field, "joints count from 1 (1: the base)"));
+        }
+        let reduced = self.reduced(damping, angles_rad, modes, Some((sim.joint - 1, field)))?;
+        let actuator = &reduced.actuator;
+        let m = reduced.basis.len();
+        let h = sim.time_step_s;
+        let steps = (sim.duration_s / h).round() as usize;
+        // N h and its exponential.
+        let mut big = DMatrix::<f64>::zeros(2 * m + 2, 2 * m + 2);
+        big.view_mut((0, 0), (2 * m, 2 * m))
+            .copy_from(&(reduced.state_matrix() * h));
+        for (i, v) in reduced.basis.iter().enumerate() {
+            big[(m + i, 2 * m)] = h * actuator.iter().map(|&(d, s)| s * v[d]).sum::<f64>();
+        }
+        big[(2 * m, 2 * m + 1)] = h;
+        let e = big.exp();
+        let phi = e.view((0, 0), (2 * m, 2 * m)).into_owned();
+        let gamma1: DVector<f64> = e.view((0, 2 * m), (2 * m, 1)).column(0).into_owned();
+        let gamma2: DVector<f64> = e.view((0, 2 * m + 1), (2 * m, 1)).column(0) / h;
+        // Outputs as rows over z: the tip's X and Y and the joint's rotation.
+        let tip = &reduced.system.tip;
+        let row = |combination: &[(usize, f64)]| -> Vec<f64> {
+            reduced
+                .basis
+                .iter()
+                .map(|v| combination.iter().map(|&(d, a)| a * v[d]).sum())
+                .collect()
+        };
+        let (tip_x, tip_y, rotation) = (row(&tip[0]), row(&tip[1]), row(actuator));
+        let mut out = ArmResponse {
+            time_s: Vec::new(),
+            torque_nm: Vec::new(),
+            tip_m: Vec::new(),
+            joint_rotation_rad: Vec::new(),
+            torque_end_s: sim.torque.end_s(),
+        };
+        let mut x = DVector::<f64>::zeros(2 * m);
+        let mut record = |k: usize, x: &DVector<f64>, torque: f64| {
+            let z = &x.as_slice()[..m];
+            out.time_s.push(k as f64 * h);
+            out.torque_nm.push(torque);
+            out.tip_m.push([dot(&tip_x, z), dot(&tip_y, z)]);
+            out.joint_rotation_rad.push(dot(&rotation, z));
+        };
+        let mut torque = sim.torque.value(0.0);
+        record(0, &x, torque);
+        for k in 1..=steps {
+            let next = sim.torque.value(k as f64 * h);
+            x = &phi * &x + &gamma1 * torque + &gamma2 * (next - torque);
+            torque = next;
+            if k % sim.output_every == 0 || k == steps {
+                record(k, &x, torque);
+            }
+        }
+        Ok(out)
+    }
+}

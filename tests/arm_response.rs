@@ -1,0 +1,298 @@
+//! Arm motion in time under a joint torque: a rigid link on a damped sprung hub against
+//! the closed-form response of its oscillator, a flexible arm settling on its static
+//! deflection, and second-order convergence in the time step for a smooth torque.
+
+mod common;
+use common::*;
+use linkopt::arm::damping::ArmDamping;
+use linkopt::arm::response::{ArmResponse, ArmSimulation};
+use linkopt::arm::{Arm, ArmBase, ArmJoint, StaticLoad};
+use linkopt::dynamics::TorqueInput;
+use linkopt::fem::*;
+
+fn rigid_on_hub(k: f64) -> Arm {
+    let mut link = thesis_link(4);
+    link.theory = BeamTheory::Rigid;
+    Arm {
+        base: ArmBase::Hub {
+            hub: Hub {
+                inertia_kg_m2: 0.002,
+                radius_m: 0.0,
+            },
+            stiffness_nm_per_rad: k,
+        },
+        links: vec![link],
+        joints: vec![],
+        payload: Payload {
+            mass_kg: 0.2,
+            ..Payload::default()
+        },
+    }
+}
+
+/// J θ̈ + c θ̇ + k θ = t from rest: (1/k)[t − 2ζ/ω + e^{−ζωt}((2ζ/ω) cos ω_d t +
+/// ((2ζ² − 1)/ω_d) sin ω_d t)].
+fn ramp_response(t: f64, k: f64, zeta: f64, w: f64) -> f64 {
+    if t <= 0.0 {
+        return 0.0;
+    }
+    let wd = w * (1.0 - zeta * zeta).sqrt();
+    (t - 2.0 * zeta / w
+        + (-zeta * w * t).exp()
+            * ((2.0 * zeta / w) * (wd * t).cos()
+                + ((2.0 * zeta * zeta - 1.0) / wd) * (wd * t).sin()))
+        / k
+}
+
+#[test]
+fn a_rigid_link_on_a_damped_hub_moves_as_its_oscillator() {
+    // A trapezoidal move (corners on the step grid): the response is exact at the steps.
+    let (k, c) = (50.0, 0.3);
+    let arm = rigid_on_hub(k);
+    let link = &arm.links[0];
+    let l = link.length_m();
+    let j = 0.002 + link.mass_kg() * l * l / 3.0 + 0.2 * l * l;
+    let (w, zeta) = ((k / j).sqrt(), c / (2.0 * (k * j).sqrt()));
+    let torque = TorqueInput::Trapezoidal {
+        amplitude_nm: 0.8,
+        duration_s: 0.4,
+        rise_fraction: 0.25,
+    };
+    let sim = ArmSimulation {
+        duration_s: 1.5,
+        time_step_s: 1e-3,
+        output_every: 1,
+        joint: 1,
+        torque: torque.clone(),
+    };
+    let damping = ArmDamping {
+        joints_nms_per_rad: vec![],
+        hub_nms_per_rad: c,
+    };
+    let r = arm.simulate(&damping, &[0.3], 1, &sim).unwrap();
+    // The torque as a sum of ramps: slope changes at its corners.
+    let corners: [f64; 7] = [0.0, 0.05, 0.15, 0.25, 0.35, 0.4, 10.0];
+    let mut slopes = Vec::new();
+    let mut last = 0.0;
+    for w in corners.windows(2) {
+        let slope = (torque.value(w[1]) - torque.value(w[0])) / (w[1] - w[0]);
+        slopes.push((w[0], slope - last));
+        last = slope;
+    }
+    let exact = |t: f64| -> f64 {
+        slopes
+            .iter()
+            .map(|&(ti, ds)| ds * ramp_response(t - ti, k, zeta, w))
+            .sum()
+    };
+    let peak = r
+        .joint_rotation_rad
+        .iter()
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    let mut worst: f64 = 0.0;
+    for (t, theta) in r.time_s.iter().zip(&r.joint_rotation_rad) {
+        worst = worst.max((theta - exact(*t)).abs());
+    }
+    println!(
+        "rigid hub: worst error {:.1e} of the peak {peak:.3e} rad",
+        worst / peak
+    );
+    assert!(worst < 1e-10 * peak, "{worst:e} vs {peak:e}");
+    // The tip moves with the hub: |tip| = L |θ| (the link along 0.3 rad).
+    let (s, co) = f64::sin_cos(0.3);
+    for (theta, tip) in r.joint_rotation_rad.iter().zip(&r.tip_m) {
+        assert!((tip[0] + l * s * theta).abs() < 1e-12 && (tip[1] - l * co * theta).abs() < 1e-12);
+    }
+}
+
+fn two_link() -> Arm {
+    let link = Link::uniform(
+        0.5,
+        Material::thesis_aluminium(),
+        Section::SolidCircular,
+        8,
+        0.012,
+    )
+    .unwrap();
+    Arm {
+        base: ArmBase::Clamped,
+        links: vec![link.clone(), link],
+        joints: vec![ArmJoint::Revolute {
+            stiffness_nm_per_rad: 80.0,
+            mass_kg: 0.1,
+            inertia_kg_m2: 1e-4,
+        }],
+        payload: Payload {
+            mass_kg: 0.1,
+            ..Payload::default()
+        },
+    }
+}
+
+fn elbow_run(arm: &Arm, torque: TorqueInput, h: f64, duration: f64) -> ArmResponse {
+    let damping = ArmDamping {
+        joints_nms_per_rad: vec![0.4],
+        hub_nms_per_rad: 0.0,
+    };
+    let sim = ArmSimulation {
+        duration_s: duration,
+        time_step_s: h,
+        output_every: (1e-2 / h).round() as usize,
+        joint: 2,
+        torque,
+    };
+    arm.simulate(&damping, &[0.2, 0.9], 4, &sim).unwrap()
+}
+
+#[test]
+fn a_held_elbow_torque_settles_on_the_static_deflection() {
+    // A torque ramped up and held: the elbow's damper brings the arm to rest on K⁻¹ b T.
+    let arm = two_link();
+    let t0 = 0.5;
+    let torque = TorqueInput::Table {
+        points: vec![(0.0, 0.0), (0.1, t0), (100.0, t0)],
+    };
+    let r = elbow_run(&arm, torque, 1e-3, 60.0);
+    let last = *r.tip_m.last().unwrap();
+    let expected = static_tip_under_elbow_moment(&arm, t0);
+    println!("settled: {:?} vs {:?}", last, expected);
+    let scale = expected[0].hypot(expected[1]);
+    assert!(
+        (last[0] - expected[0]).abs() < 1e-12 * scale
+            && (last[1] - expected[1]).abs() < 1e-12 * scale
+    );
+}
+
+/// The static tip displacement under a moment pair `t` on the elbow, by the reciprocal
+/// theorem: along e it is t times the elbow's relative rotation under a unit tip force
+/// along e.
+fn static_tip_under_elbow_moment(arm: &Arm, t: f64) -> [f64; 2] {
+    let system = arm.assemble(&[0.2, 0.9]).unwrap();
+    let mut out = [0.0; 2];
+    for (axis, e) in [[1.0, 0.0], [0.0, 1.0]].iter().enumerate() {
+        let r = system
+            .tip_deflection(arm, &StaticLoad::tip_force(e.to_vec()))
+            .unwrap();
+        out[axis] = t * system.joint_relative_rotation(2, &r.displacements).unwrap();
+    }
+    out
+}
+
+#[test]
+fn a_smooth_torque_converges_at_second_order_in_the_time_step() {
+    let arm = two_link();
+    let torque = TorqueInput::Sine {
+        amplitude_nm: 0.5,
+        duration_s: 0.3,
+    };
+    let reference = elbow_run(&arm, torque.clone(), 2.5e-5, 0.6);
+    let errors: Vec<f64> = [4e-4, 2e-4, 1e-4]
+        .iter()
+        .map(|&h| {
+            let r = elbow_run(&arm, torque.clone(), h, 0.6);
+            r.tip_m
+                .iter()
+                .zip(&reference.tip_m)
+                .map(|(a, b)| (a[0] - b[0]).hypot(a[1] - b[1]))
+                .fold(0.0, f64::max)
+        })
+        .collect();
+    println!("errors {errors:?}");
+    for pair in errors.windows(2) {
+        let order = (pair[0] / pair[1]).log2();
+        assert!(order > 1.8 && order < 2.2, "order {order}: {errors:?}");
+    }
+}
+
+/// Seed 002's arm with a sprung, damped elbow driven through a trapezoidal move.
+fn elbow_move_file() -> String {
+    let text = std::fs::read_to_string("problems/two-link-arm-square-20mm.toml").unwrap();
+    let text = text.replacen(
+        "kind = \"rigid\"",
+        "kind = \"revolute\"\nstiffness_nm_per_rad = 2.0e4\ndamping_nms_per_rad = 20.0",
+        1,
+    );
+    let head = &text[..text.find("[arm.sweep]").unwrap()];
+    format!(
+        "{head}[arm.simulation]\nduration_s = 3.0\ntime_step_s = 1.0e-3\njoint = 2\n\
+         [arm.simulation.torque]\nkind = \"trapezoidal\"\namplitude_nm = 20.0\nduration_s = 0.8\n"
+    )
+}
+
+#[test]
+fn an_arm_file_with_a_simulation_writes_its_response() {
+    let p = linkopt::spec::ArmProblem::from_toml(&elbow_move_file(), "move.toml").unwrap();
+    let run = linkopt::arm::outputs::run(&p).unwrap();
+    let files =
+        linkopt::arm::outputs::arm_files::<Arm>(&p.view(), &run, None, |_| unreachable!()).unwrap();
+    let table = |name: &str| {
+        let (_, bytes) = files.iter().find(|(n, _)| *n == name).unwrap();
+        String::from_utf8(bytes.clone()).unwrap()
+    };
+    let csv = table("response.csv");
+    assert!(csv.starts_with("time_s,torque_nm,tip_x_m,tip_y_m,joint_rotation_rad\n"));
+    // 3000 steps, a row every second one (about 2000 rows by default), and the first.
+    assert_eq!(csv.lines().count(), 1 + 1501);
+    assert!(table("response.svg").starts_with("<svg"));
+    let summary = table("summary.json");
+    for key in [
+        "\"max_tip_displacement_m\"",
+        "\"residual_tip_displacement_m\"",
+        "\"max_joint_rotation_rad\"",
+    ] {
+        assert!(summary.contains(key), "{key}");
+    }
+    // The same bytes on a second run.
+    let again = linkopt::arm::outputs::run(&p).unwrap();
+    let files_again =
+        linkopt::arm::outputs::arm_files::<Arm>(&p.view(), &again, None, |_| unreachable!())
+            .unwrap();
+    assert_eq!(files, files_again);
+}
+
+#[test]
+fn bad_simulations_are_refused_by_field() {
+    let text = elbow_move_file();
+    for (from, to, field) in [
+        ("joint = 2", "joint = 0", "arm.simulation.joint"),
+        ("joint = 2", "joint = 3", "arm.simulation.joint"),
+        (
+            "duration_s = 3.0",
+            "duration_s = -3.0",
+            "arm.simulation.duration_s",
+        ),
+        (
+            "time_step_s = 1.0e-3",
+            "time_step_s = 1.0e-3\noutput_interval_s = 1.0e-4",
+            "arm.simulation.output_interval_s",
+        ),
+        (
+            "amplitude_nm = 20.0",
+            "amplitude_nm = 20.0\nrise_fraction = 0.9",
+            "arm.simulation.torque.rise_fraction",
+        ),
+        (
+            "duration_s = 3.0",
+            "duration_s = 3.0\nduration = 1",
+            "duration",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
+            .and_then(|p| linkopt::arm::outputs::run(&p).map(|_| ()))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("bad.toml") && err.contains(field),
+            "{field}: {err}"
+        );
+    }
+    // Driving the base of a clamped arm: no hub to drive.
+    let clamped = text.replacen("joint = 2", "joint = 1", 1);
+    let p = linkopt::spec::ArmProblem::from_toml(&clamped, "bad.toml").unwrap();
+    let err = linkopt::arm::outputs::run(&p).unwrap_err().to_string();
+    assert!(
+        err.contains("arm.simulation.joint") && err.contains("hub"),
+        "{err}"
+    );
+}

@@ -296,3 +296,35 @@ fn bad_simulations_are_refused_by_field() {
         "{err}"
     );
 }
+
+#[test]
+fn the_committed_elbow_move_is_what_the_code_produces() {
+    let file = "problems/two-link-arm-elbow-move.toml";
+    let p = linkopt::spec::ArmProblem::from_path(std::path::Path::new(file)).unwrap();
+    let run = linkopt::arm::outputs::run(&p).unwrap();
+    let design = linkopt::arm::outputs::optimise(&p).unwrap().unwrap();
+    assert_eq!(design.result.status, linkopt::optim::Status::Converged);
+    let files = linkopt::arm::outputs::arm_files(
+        &p.view(),
+        &run,
+        Some(&design),
+        linkopt::arm::outputs::design_csv,
+    )
+    .unwrap();
+    let dir = std::path::Path::new("results/arm/two-link-arm-elbow-move");
+    for name in [
+        "response.csv",
+        "damping.csv",
+        "optimised_response.csv",
+        "optimised_damping.csv",
+        "design.csv",
+    ] {
+        let (_, fresh) = files.iter().find(|(n, _)| *n == name).unwrap();
+        let saved = std::fs::read(dir.join(name)).unwrap();
+        assert!(fresh == &saved, "{name} differs from the committed file");
+    }
+    // The design optimised for the worst f1 rings less after the move.
+    let (_, before) = run.response.as_ref().unwrap().tip_maxima_m();
+    let (_, after) = design.sweep.response.as_ref().unwrap().tip_maxima_m();
+    assert!(after < before, "{after} vs {before}");
+}

@@ -660,6 +660,12 @@ struct DesignSummary {
     reference_worst_stress_pa: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     worst_stress_pa: Option<f64>,
+    /// With an `[arm.simulation]`: the optimised arm's largest tip displacement over the
+    /// run and after the torque ends, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_tip_displacement_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    residual_tip_displacement_m: Option<f64>,
     reference_mass_kg: f64,
     mass_kg: f64,
     /// The lowest f1 over `[arm.optimise]`'s configurations: reference arm, optimised arm.
@@ -737,6 +743,8 @@ pub fn summary_json<A: DesignableArm>(
             stress_ks_parameter: d.stress_pa.map(|s| s.1),
             reference_worst_stress_pa: d.stress_pa.map(|s| s.0[1]),
             worst_stress_pa: d.stress_pa.map(|s| s.0[2]),
+            max_tip_displacement_m: d.sweep.response.as_ref().map(|r| r.tip_maxima_m().0),
+            residual_tip_displacement_m: d.sweep.response.as_ref().map(|r| r.tip_maxima_m().1),
             reference_mass_kg: d.reference_mass_kg,
             mass_kg: d.arm.mass_kg(),
             reference_worst_f1_hz: d.reference_worst_f1_hz,

@@ -3,7 +3,8 @@
 //! the worst of 8 elbow angles against that for one, in the same run; seed 004's spatial
 //! R-R-R arm (2 × 10 Timoshenko frame elements, three sprung joints): one configuration and
 //! its sweep of 73 elbow angles. Also the two-link arm's static tip deflection under gravity
-//! in one configuration (beside its modes).
+//! in one configuration (beside its modes), and with a sprung, damped elbow its damped modes
+//! in one configuration and 3 s of an elbow move.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use linkopt::spec::ArmProblem;
@@ -58,6 +59,33 @@ fn arm(c: &mut Criterion) {
     });
     group.bench_function("optimise for the worst of 8 configurations", |b| {
         b.iter(|| black_box(optimise(&eight)))
+    });
+    // The arm with its servo elbow and damper: damped modes of one configuration (beside
+    // its undamped modes above) and 3 s of an elbow move at 1 ms steps.
+    let damped = ArmProblem::from_path(std::path::Path::new(
+        "problems/two-link-arm-elbow-move.toml",
+    ))
+    .expect("the shipped elbow-move file");
+    group.bench_function("damped modes, one configuration", |b| {
+        b.iter(|| {
+            black_box(
+                damped
+                    .arm
+                    .damped_modes(&damped.damping, &configurations[30], 4)
+                    .unwrap(),
+            )
+        })
+    });
+    let sim = damped.simulation.clone().expect("a simulation");
+    group.bench_function("elbow move, 3000 steps", |b| {
+        b.iter(|| {
+            black_box(
+                damped
+                    .arm
+                    .simulate(&damped.damping, &[0.0, 0.0], 4, &sim)
+                    .unwrap(),
+            )
+        })
     });
     group.finish();
 }

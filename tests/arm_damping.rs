@@ -156,7 +156,7 @@ fn the_modal_solution_matches_the_full_state_space_eigenproblem() {
             rel(wn, full[i].0),
             rel(d.damping_ratios[i], full[i].1)
         );
-        // Measured: 5.6e-12 … 2.0e-9 and 2.0e-10 … 4.9e-9 (1.9e-6 and 2.6e-6 in the
+        // Measured: 1.9e-13 … 2.0e-9 and 3.2e-12 … 5.0e-9 (1.9e-6 and 2.6e-6 in the
         // lowest mode without the static correction).
         assert!(rel(wn, full[i].0) < 1e-8, "mode {i}: {wn} vs {}", full[i].0);
         assert!(rel(d.damping_ratios[i], full[i].1) < 1e-7, "mode {i}");

@@ -698,3 +698,94 @@ fn the_chain_coordinates_diagonalise_the_nodal_stiffness() {
     let mismatch = chain_mismatch(&t, &k, &kc);
     assert!(mismatch < 1e-12, "{mismatch:e}");
 }
+
+#[test]
+fn a_damped_drive_in_the_plane_damps_as_the_planar_arms_elbow() {
+    // The spatial arm in its plane with a sprung elbow about Z and a drive damper against
+    // the planar arm with the same elbow spring and damper: every in-plane damped mode
+    // (stiff springs stand in for the planar rigid connections, as above).
+    let elbow = SpatialJoint {
+        link: 1,
+        axis: [0.0, 0.0, 1.0],
+        kind: SpatialJointKind::Sprung {
+            translational_n_per_m: 1e16,
+            drive_nm_per_rad: 300.0,
+            tilt_nm_per_rad: 1e14,
+            mass_kg: 0.0,
+            inertia_kg_m2: 0.0,
+        },
+    };
+    let mut bent = spatial(BeamTheory::EulerBernoulli, 16);
+    bent.joints = vec![elbow];
+    let mut flat = planar(BeamTheory::EulerBernoulli, 16);
+    flat.joints = vec![ArmJoint::Revolute {
+        stiffness_nm_per_rad: 300.0,
+        mass_kg: 0.0,
+        inertia_kg_m2: 0.0,
+    }];
+    let damping = linkopt::arm::damping::ArmDamping {
+        joints_nms_per_rad: vec![0.2],
+        hub_nms_per_rad: 0.0,
+    };
+    // Both bases hold the in-plane modes well beyond the three compared (the spatial one
+    // also the out-of-plane modes between them), so that the truncation of the basis
+    // (1e-8 … 5e-7 in the third mode's ζ with the lowest 7 to 10) does not hide the
+    // comparison.
+    let mut expected = flat.damped_modes(&damping, &[0.0, 0.6], 12).unwrap();
+    expected.natural_hz.truncate(3);
+    let f = bent.damped_modes(&[0.2], &[0.6], 24).unwrap();
+    let mut worst: (f64, f64) = (0.0, 0.0);
+    for (fe, ze) in expected.natural_hz.iter().zip(&expected.damping_ratios) {
+        let k = (0..f.natural_hz.len())
+            .min_by(|&a, &b| rel(f.natural_hz[a], *fe).total_cmp(&rel(f.natural_hz[b], *fe)))
+            .unwrap();
+        worst.0 = worst.0.max(rel(f.natural_hz[k], *fe));
+        worst.1 = worst.1.max(rel(f.damping_ratios[k], *ze));
+    }
+    println!("damped drive: f_n {:.1e}, ζ {:.1e}", worst.0, worst.1);
+    // Measured: 1.1e-11 and 9.6e-10.
+    assert!(worst.0 < 1e-10 && worst.1 < 1e-8, "{worst:?}");
+    assert!(expected.damping_ratios[..3].iter().all(|&z| z > 1e-4));
+}
+
+#[test]
+fn a_spatial_file_with_drive_dampers_writes_its_damping_table() {
+    let text = std::fs::read_to_string("problems/rrr-spatial-arm.toml").unwrap();
+    let damped = text.replacen(
+        "drive_stiffness_nm_per_rad = 1.0e10",
+        "drive_stiffness_nm_per_rad = 1.0e10\ndrive_damping_nms_per_rad = 2.0e6",
+        1,
+    );
+    let p = linkopt::spec::SpatialArmProblem::from_toml(&damped, "damped.toml").unwrap();
+    let run = linkopt::arm::outputs::run_spatial(&p, &p.arm).unwrap();
+    let damped_modes = run.damped.as_ref().unwrap();
+    assert_eq!(damped_modes.len(), run.frequencies_hz.len());
+    // The damped modes' natural frequencies stay near the undamped ones; modes the elbow
+    // does not turn in stay undamped (to rounding), the one it turns in is damped.
+    for (d, f) in damped_modes.iter().zip(&run.frequencies_hz) {
+        assert!(
+            rel(d.natural_hz[0], f[0]) < 1e-2,
+            "{} vs {}",
+            d.natural_hz[0],
+            f[0]
+        );
+        assert!(
+            d.damping_ratios.iter().all(|&z| z >= -1e-12),
+            "{:?}",
+            d.damping_ratios
+        );
+    }
+    assert!(damped_modes
+        .iter()
+        .any(|d| d.damping_ratios.iter().any(|&z| z > 1e-6)));
+    for (to, field) in [(
+        "kind = \"sprung\"\ndrive_damping_nms_per_rad = -1.0",
+        "drive_damping_nms_per_rad",
+    )] {
+        let bad = text.replacen("kind = \"sprung\"", to, 1);
+        let err = linkopt::spec::SpatialArmProblem::from_toml(&bad, "bad.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(field) && err.starts_with("bad.toml"), "{err}");
+    }
+}

@@ -7,16 +7,17 @@
 //! and the static responses K⁻¹ b_d to each damper's moment pair, which carry what the
 //! left-out modes contribute at low frequency (a static correction: on a sprung two-link
 //! arm it takes the lowest mode from 1.9e-6 off the full state-space solution in ω_n and
-//! 2.6e-6 in ζ to 5.6e-12 and 2.0e-10). V is made
-//! M-orthonormal (Gram-Schmidt, twice), and K V is carried along exactly (K φ = λ M φ,
-//! K K⁻¹b = b) rather than taken from the nodal K. With q = V z,
+//! 2.6e-6 in ζ to 1.2e-11 and 4.4e-12). The reduction works in chain coordinates: V is
+//! made M-orthonormal there (Gram-Schmidt, twice, M as Tᵀ M T) and K_V = Vᵀ K_c V is a sum
+//! of the exact block forms, whatever the accuracy of the higher eigenvectors. With
+//! q = V z,
 //!
 //! ```text
 //!   z̈ + D ż + K_V z = 0,   D = Vᵀ C V,   K_V = Vᵀ K V,
 //! ```
 //!
-//! whose state matrix [[0, I], [−K_V, −D]] has the eigenvalues s = −ζ ω_n ± i ω_n √(1 − ζ²)
-//! (nalgebra's real Schur form). Each complex pair gives a mode's natural frequency
+//! whose state matrix [[0, I], [−K_V, −D]] has the eigenvalues s = −ζ ω_n ± i ω_n √(1 − ζ²),
+//! found as the reciprocals of the inverse state matrix's (nalgebra's real Schur form). Each complex pair gives a mode's natural frequency
 //! ω_n = |s|, damping ratio ζ = −Re s/|s| and damped frequency Im s; an overdamped mode's
 //! two real roots s₁, s₂ (taken in pairs by magnitude) give ω_n = √(s₁ s₂), ζ = −(s₁ + s₂)
 //! /(2 ω_n) and no damped frequency. Free joints and a free hub (rigid-body modes, left out
@@ -149,76 +150,14 @@ impl Arm {
                  rigid-body modes are left out of the modal basis)",
             ));
         }
-        let n = system.n_dofs();
-        let modes = system.lowest_modes((count + 4).min(n))?;
-        let mass = &system.pencil.mass;
-        let m_times = |v: &[f64]| -> Vec<f64> {
-            let mut out = vec![0.0; v.len()];
-            for &(r, c, x) in mass {
-                out[r] += x * v[c];
-            }
-            out
-        };
-        // The basis, M-orthonormal, each vector with its image under K.
-        let mut basis: Vec<(Vec<f64>, Vec<f64>)> = modes
-            .shapes
-            .iter()
-            .zip(&modes.eigenvalues)
-            .map(|(phi, l)| (phi.clone(), m_times(phi).iter().map(|x| l * x).collect()))
-            .collect();
-        let dense = |b: &[(usize, f64)]| {
-            let mut f = vec![0.0; n];
-            for &(d, s) in b {
-                f[d] += s;
-            }
-            f
-        };
-        let moments: Vec<Vec<f64>> = dampers.iter().map(|(_, b)| dense(b)).collect();
-        let patterns: Vec<Vec<f64>> = moments
-            .iter()
-            .cloned()
-            .chain(loads.iter().map(|b| dense(b)))
-            .collect();
-        if !patterns.is_empty() {
-            let statics = system.pencil.static_displacements(&patterns)?;
-            for ((_, mut u), b) in statics.into_iter().zip(&patterns) {
-                let mut ku = b.clone();
-                let original = dot(&u, &m_times(&u)).sqrt();
-                for _ in 0..2 {
-                    for (v, kv) in &basis {
-                        let a = dot(v, &m_times(&u));
-                        u.iter_mut().zip(v).for_each(|(x, y)| *x -= a * y);
-                        ku.iter_mut().zip(kv).for_each(|(x, y)| *x -= a * y);
-                    }
-                }
-                let norm = dot(&u, &m_times(&u)).sqrt();
-                // A static response the basis already spans adds nothing.
-                if norm > 1e-8 * original {
-                    u.iter_mut().for_each(|x| *x /= norm);
-                    ku.iter_mut().for_each(|x| *x /= norm);
-                    basis.push((u, ku));
-                }
-            }
-        }
-        let m = basis.len();
-        // Each damper's relative rotation in every basis vector.
-        let relative: Vec<Vec<f64>> = moments
-            .iter()
-            .map(|b| basis.iter().map(|(v, _)| dot(b, v)).collect())
-            .collect();
-        let stiffness = DMatrix::from_fn(m, m, |i, j| {
-            0.5 * (dot(&basis[i].0, &basis[j].1) + dot(&basis[j].0, &basis[i].1))
-        });
-        let damping = DMatrix::from_fn(m, m, |i, j| {
-            dampers
-                .iter()
-                .zip(&relative)
-                .map(|((c, _), r)| c * r[i] * r[j])
-                .sum()
-        });
+        let Reduction {
+            basis,
+            stiffness,
+            damping,
+        } = reduce(&system.pencil, count, &dampers, &loads)?;
         Ok(ReducedArm {
             system,
-            basis: basis.into_iter().map(|(v, _)| v).collect(),
+            basis,
             stiffness,
             damping,
             actuator,
@@ -233,52 +172,174 @@ impl Arm {
         count: usize,
     ) -> Result<DampedModes> {
         let reduced = self.reduced(damping, angles_rad, count, None)?;
-        let a = reduced.state_matrix();
-        let m = reduced.basis.len();
-        let roots = nalgebra::Schur::new(a).complex_eigenvalues();
-        let mut pairs: Vec<(f64, f64, f64)> = Vec::with_capacity(m);
-        let mut real: Vec<f64> = Vec::new();
-        let scale = roots.iter().fold(0.0_f64, |s, r| s.max(r.norm()));
-        for s in roots.iter() {
-            if s.im.abs() <= 1e-12 * scale {
-                real.push(s.re);
-            } else if s.im > 0.0 {
-                let wn = s.norm();
-                pairs.push((wn, -s.re / wn, s.im));
-            }
-        }
-        real.sort_by(|a, b| b.total_cmp(a));
-        for r in real.chunks(2) {
-            if let [s1, s2] = r {
-                let wn = (s1 * s2).sqrt();
-                pairs.push((wn, -(s1 + s2) / (2.0 * wn), 0.0));
-            }
-        }
-        pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
-        pairs.truncate(count);
-        let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
-        Ok(DampedModes {
-            natural_hz: pairs.iter().map(|p| hz(p.0)).collect(),
-            damping_ratios: pairs.iter().map(|p| p.1).collect(),
-            damped_hz: pairs.iter().map(|p| hz(p.2)).collect(),
-        })
+        damped_modes_of(&reduced.stiffness, &reduced.damping, count)
     }
 }
 
-impl ReducedArm {
-    /// The state matrix [[0, I], [−K_V, −D]] of (z, ż).
-    pub fn state_matrix(&self) -> DMatrix<f64> {
-        let m = self.basis.len();
-        let mut a = DMatrix::<f64>::zeros(2 * m, 2 * m);
-        for i in 0..m {
-            a[(i, m + i)] = 1.0;
-            for j in 0..m {
-                a[(m + i, j)] = -self.stiffness[(i, j)];
-                a[(m + i, m + j)] = -self.damping[(i, j)];
+/// The lowest `count` damped modes (by natural frequency) of z̈ + D ż + K_V z = 0, from
+/// the eigenvalues μ = 1/s of the inverse state matrix [[−K_V⁻¹D, −K_V⁻¹], [I, 0]]: the
+/// lowest modes are its largest eigenvalues, resolved to their own relative accuracy
+/// (the state matrix itself would resolve them only to its norm, the basis' highest ω²,
+/// times the rounding: 2.7e-7 in the third frequency of a 44-vector basis).
+pub(crate) fn damped_modes_of(
+    stiffness: &DMatrix<f64>,
+    damping: &DMatrix<f64>,
+    count: usize,
+) -> Result<DampedModes> {
+    let m = stiffness.nrows();
+    let k = stiffness
+        .clone()
+        .cholesky()
+        .ok_or_else(|| Error::Singular {
+            reason: "the arm's reduced stiffness is not positive definite".to_string(),
+        })?;
+    let mut inverse = DMatrix::<f64>::zeros(2 * m, 2 * m);
+    inverse
+        .view_mut((0, 0), (m, m))
+        .copy_from(&(-k.solve(damping)));
+    inverse.view_mut((0, m), (m, m)).copy_from(&(-k.inverse()));
+    inverse
+        .view_mut((m, 0), (m, m))
+        .copy_from(&DMatrix::identity(m, m));
+    let roots: Vec<nalgebra::Complex<f64>> = nalgebra::Schur::new(inverse)
+        .complex_eigenvalues()
+        .iter()
+        .map(|mu| mu.inv())
+        .collect();
+    let mut pairs: Vec<(f64, f64, f64)> = Vec::with_capacity(m);
+    let mut real: Vec<f64> = Vec::new();
+    for s in roots.iter() {
+        // A real root: exactly so in the Schur form, or within the rounding of its size.
+        if s.im.abs() <= 1e-12 * s.norm() {
+            real.push(s.re);
+        } else if s.im > 0.0 {
+            let wn = s.norm();
+            pairs.push((wn, -s.re / wn, s.im));
+        }
+    }
+    real.sort_by(|a, b| b.total_cmp(a));
+    for r in real.chunks(2) {
+        if let [s1, s2] = r {
+            let wn = (s1 * s2).sqrt();
+            pairs.push((wn, -(s1 + s2) / (2.0 * wn), 0.0));
+        }
+    }
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    pairs.truncate(count);
+    let hz = |w: f64| w / (2.0 * std::f64::consts::PI);
+    Ok(DampedModes {
+        natural_hz: pairs.iter().map(|p| hz(p.0)).collect(),
+        damping_ratios: pairs.iter().map(|p| p.1).collect(),
+        damped_hz: pairs.iter().map(|p| hz(p.2)).collect(),
+    })
+}
+
+/// The pencil reduced to its lowest `count` + 4 modes and the static responses to each
+/// damper's pattern and to each of `loads`, M-orthonormal (see the module notes): the
+/// basis (nodal DOFs), K_V and D. The reduction works in chain coordinates, where K_V =
+/// Vᵀ K_c V is a sum of the exact block forms and no eigenvector needs to be exact.
+pub(crate) fn reduce(
+    pencil: &super::eigen::Pencil,
+    count: usize,
+    dampers: &[(f64, Vec<(usize, f64)>)],
+    loads: &[Vec<(usize, f64)>],
+) -> Result<Reduction> {
+    let n = pencil.n;
+    let chain = &pencil.chain;
+    let modes = pencil.lowest_chain_modes((count + 4).min(n))?;
+    let m_times = |v: &[f64]| -> Vec<f64> {
+        pencil
+            .mass_times(&DMatrix::from_column_slice(n, 1, v))
+            .as_slice()
+            .to_vec()
+    };
+    // Each pattern's generalised forces on the chain coordinates, Tᵀ b.
+    let forces = |b: &[(usize, f64)]| {
+        let mut f = vec![0.0; n];
+        for &(d, s) in b {
+            f[d] += s;
+        }
+        chain.to_chain_forces(&f)
+    };
+    let moments: Vec<Vec<f64>> = dampers.iter().map(|(_, b)| forces(b)).collect();
+    let mut basis: Vec<Vec<f64>> = Vec::new();
+    let add = |mut u: Vec<f64>, basis: &mut Vec<Vec<f64>>| {
+        let original = dot(&u, &m_times(&u)).sqrt();
+        for _ in 0..2 {
+            for v in basis.iter() {
+                let a = dot(v, &m_times(&u));
+                u.iter_mut().zip(v).for_each(|(x, y)| *x -= a * y);
             }
         }
-        a
+        let norm = dot(&u, &m_times(&u)).sqrt();
+        // A vector the basis already spans adds nothing.
+        if norm > 1e-8 * original {
+            u.iter_mut().for_each(|x| *x /= norm);
+            basis.push(u);
+        }
+    };
+    for shape in modes.shapes {
+        add(shape, &mut basis);
     }
+    for f in moments
+        .iter()
+        .cloned()
+        .chain(loads.iter().map(|b| forces(b)))
+    {
+        let mut u = f;
+        chain.solve_in_place(&mut u);
+        add(u, &mut basis);
+    }
+    let m = basis.len();
+    let k_basis: Vec<Vec<f64>> = basis.iter().map(|v| chain.stiffness_times(v)).collect();
+    // Each damper's relative rotation in every basis vector: (Tᵀ b)·v.
+    let relative: Vec<Vec<f64>> = moments
+        .iter()
+        .map(|f| basis.iter().map(|v| dot(f, v)).collect())
+        .collect();
+    let stiffness = DMatrix::from_fn(m, m, |i, j| {
+        0.5 * (dot(&basis[i], &k_basis[j]) + dot(&basis[j], &k_basis[i]))
+    });
+    let damping = DMatrix::from_fn(m, m, |i, j| {
+        dampers
+            .iter()
+            .zip(&relative)
+            .map(|((c, _), r)| c * r[i] * r[j])
+            .sum()
+    });
+    Ok(Reduction {
+        basis: basis.iter().map(|v| chain.to_nodal(v)).collect(),
+        stiffness,
+        damping,
+    })
+}
+
+/// A reduction by [`reduce`]: the basis V (nodal DOFs), K_V and D.
+pub(crate) struct Reduction {
+    pub basis: Vec<Vec<f64>>,
+    pub stiffness: DMatrix<f64>,
+    pub damping: DMatrix<f64>,
+}
+
+impl ReducedArm {
+    /// The state matrix of (z, ż) (see [`state_matrix`]).
+    pub fn state_matrix(&self) -> DMatrix<f64> {
+        state_matrix(&self.stiffness, &self.damping)
+    }
+}
+
+/// The state matrix [[0, I], [−K_V, −D]] of (z, ż).
+pub(crate) fn state_matrix(stiffness: &DMatrix<f64>, damping: &DMatrix<f64>) -> DMatrix<f64> {
+    let m = stiffness.nrows();
+    let mut a = DMatrix::<f64>::zeros(2 * m, 2 * m);
+    for i in 0..m {
+        a[(i, m + i)] = 1.0;
+        for j in 0..m {
+            a[(m + i, j)] = -stiffness[(i, j)];
+            a[(m + i, m + j)] = -damping[(i, j)];
+        }
+    }
+    a
 }
 
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {

@@ -45,7 +45,7 @@ impl Pencil {
     }
 
     /// Tᵀ M T X: M on chain vectors.
-    fn mass_times(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+    pub(crate) fn mass_times(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
         let q = Chain::columns(x, |c| self.chain.to_nodal(c));
         let mq = entries_times(&self.mass, &q);
         Chain::columns(&mq, |g| self.chain.to_chain_forces(g))
@@ -84,6 +84,15 @@ impl Pencil {
     /// The lowest `count` modes: subspace iteration on K⁻¹M for all but the smallest
     /// models, which the dense inverse form solves directly; shapes in nodal DOFs.
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
+        let mut modes = self.lowest_chain_modes(count)?;
+        for shape in &mut modes.shapes {
+            *shape = self.chain.to_nodal(shape);
+        }
+        Ok(modes)
+    }
+
+    /// [`Pencil::lowest_modes`] with the shapes in chain coordinates.
+    pub fn lowest_chain_modes(&self, count: usize) -> Result<ArmModes> {
         let n = self.n;
         if count == 0 || count > n {
             return Err(Error::invalid(
@@ -277,7 +286,7 @@ impl Pencil {
                 let r = (kx.column(c) - mx.column(c) * lambda).norm() / kx.column(c).norm();
                 residual = residual.max(r);
                 let phi: Vec<f64> = x.column(c).iter().map(|v| v / m.sqrt()).collect();
-                pairs.push((lambda, self.chain.to_nodal(&phi)));
+                pairs.push((lambda, phi));
             }
             residuals.push(residual);
             let k = residuals.len();
@@ -331,7 +340,7 @@ impl Pencil {
             }
             let phi = phi / m.sqrt();
             let lambda = (phi.transpose() * &k * &phi)[(0, 0)];
-            pairs.push((lambda, self.chain.to_nodal(phi.as_slice())));
+            pairs.push((lambda, phi.iter().copied().collect()));
         }
         pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
         Ok(ArmModes {

@@ -108,11 +108,23 @@ pub fn run(problem: &ArmProblem) -> Result<ArmRun> {
 
 /// Analyse every configuration of a spatial arm file with `arm` (in parallel, in order).
 pub fn run_spatial(problem: &SpatialArmProblem, arm: &SpatialArm) -> Result<ArmRun> {
+    use rayon::prelude::*;
     let configurations = problem.configurations();
     let frequencies_hz = arm
         .configuration_sweep(&configurations, problem.modes)
         .map_err(|e| e.in_file(&problem.file))?;
-    Ok(ArmRun::new(&configurations, frequencies_hz))
+    let mut run = ArmRun::new(&configurations, frequencies_hz);
+    if problem.drive_damping_nms_per_rad.iter().any(|&c| c > 0.0) {
+        let damped = configurations
+            .par_iter()
+            .map(|angles| {
+                arm.damped_modes(&problem.drive_damping_nms_per_rad, angles, problem.modes)
+            })
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| e.in_file(&problem.file))?;
+        run.damped = Some(damped);
+    }
+    Ok(run)
 }
 
 /// The sweep of a spatial arm file at every element count of its convergence study.

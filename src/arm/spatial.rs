@@ -212,7 +212,14 @@ pub struct SpatialSystem {
     pub(crate) tip: usize,
     /// Point masses on translations (joint masses, the payload): node, kg.
     pub(crate) carried: Vec<(usize, f64)>,
+    /// Every joint's drive: the inboard node (None: the ground), the outboard node and the
+    /// axis in space; None for a welded joint.
+    pub(crate) joint_drives: Vec<Option<Drive>>,
 }
+
+/// A sprung joint's drive: the inboard node (None: the ground), the outboard node, the
+/// axis in space.
+pub(crate) type Drive = (Option<usize>, usize, Vector3<f64>);
 
 /// The load's gravity as a vector (three components, checked by `StaticLoad::check`).
 fn gravity_vector(load: &StaticLoad) -> Vector3<f64> {
@@ -407,6 +414,7 @@ impl SpatialArm {
         // The free joints' own turning (everything outboard rigidly about the axis, along
         // which K is singular): the chain coordinates the solves hold.
         let mut held: Vec<usize> = Vec::new();
+        let mut joint_drives: Vec<Option<Drive>> = Vec::new();
         let mut next_joint = 0;
         // Point masses on translations, for loads: node, kg.
         let mut carried: Vec<(usize, f64)> = Vec::new();
@@ -429,6 +437,7 @@ impl SpatialArm {
                 {
                     let outboard = nodes;
                     nodes += 1;
+                    joint_drives.push(Some((node, outboard, axis)));
                     carried.push((outboard, mass_kg));
                     for c in 0..6 {
                         let value = if c < 3 { mass_kg } else { inertia_kg_m2 };
@@ -484,6 +493,8 @@ impl SpatialArm {
                         }
                     }
                     node = Some(outboard);
+                } else {
+                    joint_drives.push(None);
                 }
                 q *= rotation(vector(joint.axis), angles_rad[next_joint]);
                 next_joint += 1;
@@ -554,7 +565,55 @@ impl SpatialArm {
             places,
             tip,
             carried,
+            joint_drives,
         })
+    }
+
+    /// The lowest `count` damped modes at `angles_rad` with a viscous damper c_j
+    /// (N·m·s/rad) on each joint's drive, its rotation about its axis â relative to the
+    /// inboard node, c_j (â·(θ̇₊ − θ̇₋))²/2 (see [`super::damping`]; 0 for none).
+    pub fn damped_modes(
+        &self,
+        drive_damping_nms_per_rad: &[f64],
+        angles_rad: &[f64],
+        count: usize,
+    ) -> Result<super::damping::DampedModes> {
+        if drive_damping_nms_per_rad.len() != self.joints.len() {
+            return Err(Error::invalid(
+                "spatial_arm.joints",
+                format!(
+                    "{} drive dampers for {} joints",
+                    drive_damping_nms_per_rad.len(),
+                    self.joints.len()
+                ),
+            ));
+        }
+        let system = self.assemble(angles_rad)?;
+        let mut dampers: Vec<(f64, Vec<(usize, f64)>)> = Vec::new();
+        for (j, &c) in drive_damping_nms_per_rad.iter().enumerate() {
+            if c == 0.0 {
+                continue;
+            }
+            let field = format!("spatial_arm.joints[{j}].drive_damping_nms_per_rad");
+            let Some((inboard, outboard, axis)) = system.joint_drives[j] else {
+                return Err(Error::invalid(field, "a welded joint takes no damper"));
+            };
+            let mut b: Vec<(usize, f64)> =
+                (0..3).map(|i| (6 * outboard + 3 + i, axis[i])).collect();
+            if let Some(n) = inboard {
+                b.extend((0..3).map(|i| (6 * n + 3 + i, -axis[i])));
+            }
+            dampers.push((c, b));
+        }
+        if !dampers.is_empty() && !system.pencil.held.is_empty() {
+            return Err(Error::invalid(
+                "spatial_arm.joints",
+                "dampers on an arm with a free joint are not modelled (its rigid-body modes \
+                 are left out of the modal basis)",
+            ));
+        }
+        let r = super::damping::reduce(&system.pencil, count, &dampers, &[])?;
+        super::damping::damped_modes_of(&r.stiffness, &r.damping, count)
     }
 
     /// The lowest `count` modes in the configuration `angles_rad`.

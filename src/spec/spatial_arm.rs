@@ -35,6 +35,8 @@
 //! tilt_stiffness_nm_per_rad = 3e11     # about the two directions across it
 //! mass_kg = 2.0                    # optional: the joint's mass and rotary inertia (a
 //! inertia_kg_m2 = 0.01             #  free joint with inertia at the base is a hub)
+//! drive_damping_nms_per_rad = 5.0  # optional: a viscous damper on the drive (the sweep
+//!                                  #  then also gives the damped modes)
 //! [spatial_arm.sweep]              # as [arm.sweep]; `joint` counts joints
 //! [spatial_arm.convergence]        # the sweep again with every link at these counts
 //! elements = [1, 2, 3, 6]
@@ -130,6 +132,8 @@ struct JointSpec {
     /// The joint's mass (kg) and rotary inertia (kg·m²), sprung joints only.
     mass_kg: Option<f64>,
     inertia_kg_m2: Option<f64>,
+    /// A viscous damper on the drive's rotation, N·m·s/rad (sprung joints with a drive).
+    drive_damping_nms_per_rad: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -151,6 +155,8 @@ pub struct SpatialArmProblem {
     /// Element counts per link for the convergence study (empty: none).
     pub convergence_elements: Vec<usize>,
     pub optimise: Option<ArmOptimise>,
+    /// A viscous damper on every joint's drive, N·m·s/rad (0: none).
+    pub drive_damping_nms_per_rad: Vec<f64>,
 }
 
 impl SpatialArmProblem {
@@ -280,6 +286,27 @@ impl LinkSpec {
 }
 
 impl JointSpec {
+    /// The drive damper (N·m·s/rad, 0 for none): on a sprung joint with a drive only.
+    fn drive_damping(&self, j: usize) -> Result<f64> {
+        let field = format!("spatial_arm.joints[{j}].drive_damping_nms_per_rad");
+        let Some(c) = self.drive_damping_nms_per_rad else {
+            return Ok(0.0);
+        };
+        if finite(&field, c)? < 0.0 {
+            return Err(invalid(&field, format!("must not be negative, got {c}")));
+        }
+        if self.kind == JointKind::Rigid {
+            return Err(invalid(&field, "a rigid joint takes no damper"));
+        }
+        if c > 0.0 && self.drive_stiffness_nm_per_rad == Some(0.0) {
+            return Err(invalid(
+                &field,
+                "a damper on a free joint is not modelled (its rigid-body mode is left out)",
+            ));
+        }
+        Ok(c)
+    }
+
     fn joint(&self, j: usize, links: usize) -> Result<SpatialJoint> {
         let f = |name: &str| format!("spatial_arm.joints[{j}].{name}");
         if self.link == 0 || self.link > links {
@@ -382,6 +409,12 @@ impl SpatialArmFile {
             .enumerate()
             .map(|(j, s)| s.joint(j, links.len()))
             .collect::<Result<Vec<_>>>()?;
+        let drive_damping_nms_per_rad = a
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(j, s)| s.drive_damping(j))
+            .collect::<Result<Vec<_>>>()?;
         let payload = payload_of(a.payload.as_ref(), "spatial_arm")?;
         let angles_deg = angles_of(a.angles_deg.as_ref(), "spatial_arm", joints.len(), "joints")?;
         let sweep = a
@@ -434,6 +467,7 @@ impl SpatialArmFile {
             sweep,
             convergence_elements,
             optimise,
+            drive_damping_nms_per_rad,
         })
     }
 }

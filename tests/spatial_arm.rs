@@ -778,11 +778,18 @@ fn a_spatial_file_with_drive_dampers_writes_its_damping_table() {
     assert!(damped_modes
         .iter()
         .any(|d| d.damping_ratios.iter().any(|&z| z > 1e-6)));
-    for (to, field) in [(
-        "kind = \"sprung\"\ndrive_damping_nms_per_rad = -1.0",
-        "drive_damping_nms_per_rad",
-    )] {
-        let bad = text.replacen("kind = \"sprung\"", to, 1);
+    for (from, to) in [
+        (
+            "kind = \"sprung\"",
+            "kind = \"sprung\"\ndrive_damping_nms_per_rad = -1.0",
+        ),
+        (
+            "drive_stiffness_nm_per_rad = 3.0e10",
+            "drive_stiffness_nm_per_rad = 0.0\ndrive_damping_nms_per_rad = 1.0",
+        ),
+    ] {
+        let field = "spatial_arm.joints[0].drive_damping_nms_per_rad";
+        let bad = text.replacen(from, to, 1);
         let err = linkopt::spec::SpatialArmProblem::from_toml(&bad, "bad.toml")
             .unwrap_err()
             .to_string();

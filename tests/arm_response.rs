@@ -153,7 +153,7 @@ fn a_held_elbow_torque_settles_on_the_static_deflection() {
         points: vec![(0.0, 0.0), (0.1, t0), (100.0, t0)],
     };
     let r = elbow_run(&arm, torque, 1e-3, 60.0);
-    let last = *r.tip_m.last().unwrap();
+    let last = r.tip_m.last().unwrap().clone();
     let expected = static_tip_under_elbow_moment(&arm, t0);
     println!("settled: {:?} vs {:?}", last, expected);
     let scale = expected[0].hypot(expected[1]);

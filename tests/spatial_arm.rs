@@ -796,3 +796,89 @@ fn a_spatial_file_with_drive_dampers_writes_its_damping_table() {
         assert!(err.contains(field) && err.starts_with("bad.toml"), "{err}");
     }
 }
+
+#[test]
+fn an_elbow_move_in_the_plane_moves_as_the_planar_arm() {
+    // The spatial arm in its plane, a sprung and damped elbow drive about Z, driven
+    // through a trapezoidal move, against the planar arm with the same elbow.
+    use linkopt::arm::response::ArmSimulation;
+    use linkopt::dynamics::TorqueInput;
+    let elbow = SpatialJoint {
+        link: 1,
+        axis: [0.0, 0.0, 1.0],
+        kind: SpatialJointKind::Sprung {
+            translational_n_per_m: 1e16,
+            drive_nm_per_rad: 300.0,
+            tilt_nm_per_rad: 1e14,
+            mass_kg: 0.0,
+            inertia_kg_m2: 0.0,
+        },
+    };
+    let mut bent = spatial(BeamTheory::EulerBernoulli, 16);
+    bent.joints = vec![elbow];
+    let mut flat = planar(BeamTheory::EulerBernoulli, 16);
+    flat.joints = vec![ArmJoint::Revolute {
+        stiffness_nm_per_rad: 300.0,
+        mass_kg: 0.0,
+        inertia_kg_m2: 0.0,
+    }];
+    let sim = |joint| ArmSimulation {
+        duration_s: 1.0,
+        time_step_s: 1e-3,
+        output_every: 10,
+        joint,
+        torque: TorqueInput::Trapezoidal {
+            amplitude_nm: 2.0,
+            duration_s: 0.4,
+            rise_fraction: 0.25,
+        },
+    };
+    let damping = linkopt::arm::damping::ArmDamping {
+        joints_nms_per_rad: vec![0.2],
+        hub_nms_per_rad: 0.0,
+    };
+    let planar_run = flat.simulate(&damping, &[0.0, 0.6], 12, &sim(2)).unwrap();
+    let spatial_run = bent.simulate(&[0.2], &[0.6], 24, &sim(1)).unwrap();
+    let peak = planar_run.tip_maxima_m().0;
+    let mut worst: f64 = 0.0;
+    for (a, b) in planar_run.tip_m.iter().zip(&spatial_run.tip_m) {
+        worst = worst
+            .max((a[0] - b[0]).abs())
+            .max((a[1] - b[1]).abs())
+            .max(b[2].abs());
+    }
+    println!(
+        "elbow move in the plane: {:.1e} of the peak {peak:.3e} m",
+        worst / peak
+    );
+    // Measured: 1.5e-12.
+    assert!(worst < 1e-10 * peak, "{worst:e}");
+}
+
+#[test]
+fn a_spatial_file_with_a_simulation_writes_its_response() {
+    let text = std::fs::read_to_string("problems/rrr-spatial-arm.toml").unwrap();
+    let head = &text[..text.find("[spatial_arm.sweep]").unwrap()];
+    let file = format!(
+        "{head}[spatial_arm.simulation]\nduration_s = 0.2\ntime_step_s = 1.0e-4\njoint = 3\n\
+         [spatial_arm.simulation.torque]\nkind = \"bang-bang\"\namplitude_nm = 50.0\nduration_s = 0.05\n"
+    );
+    let p = linkopt::spec::SpatialArmProblem::from_toml(&file, "move.toml").unwrap();
+    let run = linkopt::arm::outputs::run_spatial(&p, &p.arm).unwrap();
+    let files =
+        linkopt::arm::outputs::arm_files::<SpatialArm>(&p.view(), &run, None, |_| unreachable!())
+            .unwrap();
+    let (_, csv) = files.iter().find(|(n, _)| *n == "response.csv").unwrap();
+    let csv = String::from_utf8(csv.clone()).unwrap();
+    assert!(
+        csv.starts_with("time_s,torque_nm,tip_x_m,tip_y_m,tip_z_m,joint_rotation_rad\n"),
+        "{csv:.100}"
+    );
+    let (all, residual) = run.response.as_ref().unwrap().tip_maxima_m();
+    assert!(all > 0.0 && residual > 0.0 && residual <= all);
+    let bad = file.replacen("joint = 3", "joint = 4", 1);
+    let err = linkopt::spec::SpatialArmProblem::from_toml(&bad, "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("spatial_arm.simulation.joint"), "{err}");
+}

@@ -234,6 +234,10 @@ pub(crate) fn damped_modes_of(
     })
 }
 
+/// A viscous damper: its value and the (DOF, coefficient) entries of the rotation it
+/// damps.
+pub(crate) type Damper = (f64, Vec<(usize, f64)>);
+
 /// The pencil reduced to its lowest `count` + 4 modes and the static responses to each
 /// damper's pattern and to each of `loads`, M-orthonormal (see the module notes): the
 /// basis (nodal DOFs), K_V and D. The reduction works in chain coordinates, where K_V =
@@ -241,7 +245,7 @@ pub(crate) fn damped_modes_of(
 pub(crate) fn reduce(
     pencil: &super::eigen::Pencil,
     count: usize,
-    dampers: &[(f64, Vec<(usize, f64)>)],
+    dampers: &[Damper],
     loads: &[Vec<(usize, f64)>],
 ) -> Result<Reduction> {
     let n = pencil.n;

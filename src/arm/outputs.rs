@@ -124,6 +124,18 @@ pub fn run_spatial(problem: &SpatialArmProblem, arm: &SpatialArm) -> Result<ArmR
             .map_err(|e| e.in_file(&problem.file))?;
         run.damped = Some(damped);
     }
+    if let Some(sim) = &problem.simulation {
+        let angles: Vec<f64> = problem.angles_deg.iter().map(|a| a.to_radians()).collect();
+        let response = arm
+            .simulate(
+                &problem.drive_damping_nms_per_rad,
+                &angles,
+                problem.modes,
+                sim,
+            )
+            .map_err(|e| e.in_file(&problem.file))?;
+        run.response = Some(response);
+    }
     Ok(run)
 }
 
@@ -499,22 +511,21 @@ fn damping_csv(run: &ArmRun, damped: &[crate::arm::damping::DampedModes]) -> Res
 /// base frame) and joint_rotation_rad (the driven joint's).
 fn response_csv(r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
-    w.write_record([
-        "time_s",
-        "torque_nm",
-        "tip_x_m",
-        "tip_y_m",
-        "joint_rotation_rad",
-    ])
-    .map_err(csv_error)?;
+    let axes = ["tip_x_m", "tip_y_m", "tip_z_m"];
+    let components = r.tip_m.first().map_or(2, |t| t.len()).min(3);
+    let header: Vec<&str> = ["time_s", "torque_nm"]
+        .into_iter()
+        .chain(axes[..components].iter().copied())
+        .chain(["joint_rotation_rad"])
+        .collect();
+    w.write_record(&header).map_err(csv_error)?;
     for i in 0..r.time_s.len() {
-        let row = [
-            format!("{:.9e}", r.time_s[i]),
-            format!("{:.12e}", r.torque_nm[i]),
-            format!("{:.12e}", r.tip_m[i][0]),
-            format!("{:.12e}", r.tip_m[i][1]),
-            format!("{:.12e}", r.joint_rotation_rad[i]),
-        ];
+        let values = std::iter::once(r.torque_nm[i])
+            .chain(r.tip_m[i].iter().copied())
+            .chain([r.joint_rotation_rad[i]]);
+        let row: Vec<String> = std::iter::once(format!("{:.9e}", r.time_s[i]))
+            .chain(values.map(|v| format!("{v:.12e}")))
+            .collect();
         w.write_record(&row).map_err(csv_error)?;
     }
     w.into_inner().map_err(csv_error)
@@ -538,7 +549,12 @@ fn response_svg(problem: &FileView, r: &crate::arm::response::ArmResponse) -> Re
             Panel {
                 x_desc: "time (s)".to_string(),
                 y_desc: "tip displacement (mm)".to_string(),
-                series: vec![series("X", tip(0)), series("Y", tip(1))],
+                series: ["X", "Y", "Z"]
+                    .iter()
+                    .take(r.tip_m.first().map_or(2, |t| t.len()))
+                    .enumerate()
+                    .map(|(axis, label)| series(label, tip(axis)))
+                    .collect(),
             },
             Panel {
                 x_desc: "time (s)".to_string(),

@@ -41,8 +41,9 @@ pub struct ArmSimulation {
 pub struct ArmResponse {
     pub time_s: Vec<f64>,
     pub torque_nm: Vec<f64>,
-    /// The tip's displacement (X, Y) in the base frame, m.
-    pub tip_m: Vec<[f64; 2]>,
+    /// The tip's displacement in the base frame, m: (X, Y) for a planar arm, (X, Y, Z) for
+    /// a spatial one.
+    pub tip_m: Vec<Vec<f64>>,
     /// The driven joint's rotation (its relative rotation; the hub's own), rad.
     pub joint_rotation_rad: Vec<f64>,
     /// When the torque ends, s.
@@ -54,8 +55,8 @@ impl ArmResponse {
     pub fn tip_maxima_m(&self) -> (f64, f64) {
         let mut all: f64 = 0.0;
         let mut residual: f64 = 0.0;
-        for (t, [x, y]) in self.time_s.iter().zip(&self.tip_m) {
-            let r = x.hypot(*y);
+        for (t, tip) in self.time_s.iter().zip(&self.tip_m) {
+            let r = tip.iter().map(|v| v * v).sum::<f64>().sqrt();
             all = all.max(r);
             if *t > self.torque_end_s {
                 residual = residual.max(r);
@@ -80,57 +81,73 @@ impl Arm {
             return Err(Error::invalid(field, "joints count from 1 (1: the base)"));
         }
         let reduced = self.reduced(damping, angles_rad, modes, Some((sim.joint - 1, field)))?;
-        let actuator = &reduced.actuator;
-        let m = reduced.basis.len();
-        let h = sim.time_step_s;
-        let steps = (sim.duration_s / h).round() as usize;
-        // N h and its exponential.
-        let mut big = DMatrix::<f64>::zeros(2 * m + 2, 2 * m + 2);
-        big.view_mut((0, 0), (2 * m, 2 * m))
-            .copy_from(&(reduced.state_matrix() * h));
-        for (i, v) in reduced.basis.iter().enumerate() {
-            big[(m + i, 2 * m)] = h * actuator.iter().map(|&(d, s)| s * v[d]).sum::<f64>();
-        }
-        big[(2 * m, 2 * m + 1)] = h;
-        let e = big.exp();
-        let phi = e.view((0, 0), (2 * m, 2 * m)).into_owned();
-        let gamma1: DVector<f64> = e.view((0, 2 * m), (2 * m, 1)).column(0).into_owned();
-        let gamma2: DVector<f64> = e.view((0, 2 * m + 1), (2 * m, 1)).column(0) / h;
-        // Outputs as rows over z: the tip's X and Y and the joint's rotation.
-        let tip = &reduced.system.tip;
-        let row = |combination: &[(usize, f64)]| -> Vec<f64> {
-            reduced
-                .basis
-                .iter()
-                .map(|v| combination.iter().map(|&(d, a)| a * v[d]).sum())
-                .collect()
-        };
-        let (tip_x, tip_y, rotation) = (row(&tip[0]), row(&tip[1]), row(actuator));
-        let mut out = ArmResponse {
-            time_s: Vec::new(),
-            torque_nm: Vec::new(),
-            tip_m: Vec::new(),
-            joint_rotation_rad: Vec::new(),
-            torque_end_s: sim.torque.end_s(),
-        };
-        let mut x = DVector::<f64>::zeros(2 * m);
-        let mut record = |k: usize, x: &DVector<f64>, torque: f64| {
-            let z = &x.as_slice()[..m];
-            out.time_s.push(k as f64 * h);
-            out.torque_nm.push(torque);
-            out.tip_m.push([dot(&tip_x, z), dot(&tip_y, z)]);
-            out.joint_rotation_rad.push(dot(&rotation, z));
-        };
-        let mut torque = sim.torque.value(0.0);
-        record(0, &x, torque);
-        for k in 1..=steps {
-            let next = sim.torque.value(k as f64 * h);
-            x = &phi * &x + &gamma1 * torque + &gamma2 * (next - torque);
-            torque = next;
-            if k % sim.output_every == 0 || k == steps {
-                record(k, &x, torque);
-            }
-        }
-        Ok(out)
+        let tip: Vec<&[(usize, f64)]> = reduced.system.tip.iter().map(|t| t.as_slice()).collect();
+        Ok(step_response(
+            &reduced.basis,
+            &reduced.state_matrix(),
+            &reduced.actuator,
+            &tip,
+            sim,
+        ))
     }
+}
+
+/// The response of the reduced arm (basis, state matrix) to `sim`'s torque on the moment
+/// pair `actuator`, with the tip's components `tip` (nodal combinations) as outputs.
+pub(crate) fn step_response(
+    basis: &[Vec<f64>],
+    state: &DMatrix<f64>,
+    actuator: &[(usize, f64)],
+    tip: &[&[(usize, f64)]],
+    sim: &ArmSimulation,
+) -> ArmResponse {
+    let m = basis.len();
+    let h = sim.time_step_s;
+    let steps = (sim.duration_s / h).round() as usize;
+    // N h and its exponential.
+    let mut big = DMatrix::<f64>::zeros(2 * m + 2, 2 * m + 2);
+    big.view_mut((0, 0), (2 * m, 2 * m)).copy_from(&(state * h));
+    for (i, v) in basis.iter().enumerate() {
+        big[(m + i, 2 * m)] = h * actuator.iter().map(|&(d, s)| s * v[d]).sum::<f64>();
+    }
+    big[(2 * m, 2 * m + 1)] = h;
+    let e = big.exp();
+    let phi = e.view((0, 0), (2 * m, 2 * m)).into_owned();
+    let gamma1: DVector<f64> = e.view((0, 2 * m), (2 * m, 1)).column(0).into_owned();
+    let gamma2: DVector<f64> = e.view((0, 2 * m + 1), (2 * m, 1)).column(0) / h;
+    // Outputs as rows over z: the tip's components and the joint's rotation.
+    let row = |combination: &[(usize, f64)]| -> Vec<f64> {
+        basis
+            .iter()
+            .map(|v| combination.iter().map(|&(d, a)| a * v[d]).sum())
+            .collect()
+    };
+    let tip_rows: Vec<Vec<f64>> = tip.iter().map(|c| row(c)).collect();
+    let rotation = row(actuator);
+    let mut out = ArmResponse {
+        time_s: Vec::new(),
+        torque_nm: Vec::new(),
+        tip_m: Vec::new(),
+        joint_rotation_rad: Vec::new(),
+        torque_end_s: sim.torque.end_s(),
+    };
+    let mut x = DVector::<f64>::zeros(2 * m);
+    let mut record = |k: usize, x: &DVector<f64>, torque: f64| {
+        let z = &x.as_slice()[..m];
+        out.time_s.push(k as f64 * h);
+        out.torque_nm.push(torque);
+        out.tip_m.push(tip_rows.iter().map(|r| dot(r, z)).collect());
+        out.joint_rotation_rad.push(dot(&rotation, z));
+    };
+    let mut torque = sim.torque.value(0.0);
+    record(0, &x, torque);
+    for k in 1..=steps {
+        let next = sim.torque.value(k as f64 * h);
+        x = &phi * &x + &gamma1 * torque + &gamma2 * (next - torque);
+        torque = next;
+        if k % sim.output_every == 0 || k == steps {
+            record(k, &x, torque);
+        }
+    }
+    out
 }

@@ -578,42 +578,50 @@ impl SpatialArm {
         angles_rad: &[f64],
         count: usize,
     ) -> Result<super::damping::DampedModes> {
-        if drive_damping_nms_per_rad.len() != self.joints.len() {
-            return Err(Error::invalid(
-                "spatial_arm.joints",
-                format!(
-                    "{} drive dampers for {} joints",
-                    drive_damping_nms_per_rad.len(),
-                    self.joints.len()
-                ),
-            ));
-        }
         let system = self.assemble(angles_rad)?;
-        let mut dampers: Vec<(f64, Vec<(usize, f64)>)> = Vec::new();
-        for (j, &c) in drive_damping_nms_per_rad.iter().enumerate() {
-            if c == 0.0 {
-                continue;
-            }
-            let field = format!("spatial_arm.joints[{j}].drive_damping_nms_per_rad");
-            let Some((inboard, outboard, axis)) = system.joint_drives[j] else {
-                return Err(Error::invalid(field, "a welded joint takes no damper"));
-            };
-            let mut b: Vec<(usize, f64)> =
-                (0..3).map(|i| (6 * outboard + 3 + i, axis[i])).collect();
-            if let Some(n) = inboard {
-                b.extend((0..3).map(|i| (6 * n + 3 + i, -axis[i])));
-            }
-            dampers.push((c, b));
-        }
-        if !dampers.is_empty() && !system.pencil.held.is_empty() {
-            return Err(Error::invalid(
-                "spatial_arm.joints",
-                "dampers on an arm with a free joint are not modelled (its rigid-body modes \
-                 are left out of the modal basis)",
-            ));
-        }
+        let dampers = drive_dampers(&system, drive_damping_nms_per_rad, false)?;
         let r = super::damping::reduce(&system.pencil, count, &dampers, &[])?;
         super::damping::damped_modes_of(&r.stiffness, &r.damping, count)
+    }
+
+    /// The motion at `angles_rad` under `sim`'s torque on joint `sim.joint` (1-based)'s
+    /// drive, with the drive dampers (see [`super::response`]).
+    pub fn simulate(
+        &self,
+        drive_damping_nms_per_rad: &[f64],
+        angles_rad: &[f64],
+        modes: usize,
+        sim: &super::response::ArmSimulation,
+    ) -> Result<super::response::ArmResponse> {
+        let field = "spatial_arm.simulation.joint";
+        let system = self.assemble(angles_rad)?;
+        let actuator = sim
+            .joint
+            .checked_sub(1)
+            .and_then(|j| system.joint_drives.get(j).copied().flatten())
+            .map(drive_pattern)
+            .ok_or_else(|| {
+                Error::invalid(
+                    field,
+                    format!("joint {} is not a sprung joint of the arm", sim.joint),
+                )
+            })?;
+        let dampers = drive_dampers(&system, drive_damping_nms_per_rad, true)?;
+        let r = super::damping::reduce(
+            &system.pencil,
+            modes,
+            &dampers,
+            std::slice::from_ref(&actuator),
+        )?;
+        let tip: Vec<Vec<(usize, f64)>> = (0..3).map(|i| vec![(6 * system.tip + i, 1.0)]).collect();
+        let tip: Vec<&[(usize, f64)]> = tip.iter().map(|t| t.as_slice()).collect();
+        Ok(super::response::step_response(
+            &r.basis,
+            &super::damping::state_matrix(&r.stiffness, &r.damping),
+            &actuator,
+            &tip,
+            sim,
+        ))
     }
 
     /// The lowest `count` modes in the configuration `angles_rad`.
@@ -747,4 +755,55 @@ impl SpatialSystem {
         }
         out
     }
+}
+
+/// A drive's relative rotation about its axis as (DOF, coefficient) entries: â·θ of the
+/// outboard node less â·θ of the inboard one.
+fn drive_pattern((inboard, outboard, axis): Drive) -> Vec<(usize, f64)> {
+    let mut b: Vec<(usize, f64)> = (0..3).map(|i| (6 * outboard + 3 + i, axis[i])).collect();
+    if let Some(n) = inboard {
+        b.extend((0..3).map(|i| (6 * n + 3 + i, -axis[i])));
+    }
+    b
+}
+
+/// The drive dampers (value, pattern) of `system` for `c` per joint; refused on welded
+/// joints, and on an arm with a free joint (its rigid-body mode is left out of the modal
+/// basis) where there are dampers or, with `driven`, a drive torque.
+fn drive_dampers(
+    system: &SpatialSystem,
+    c: &[f64],
+    driven: bool,
+) -> Result<Vec<super::damping::Damper>> {
+    if c.len() != system.joint_drives.len() {
+        return Err(Error::invalid(
+            "spatial_arm.joints",
+            format!(
+                "{} drive dampers for {} joints",
+                c.len(),
+                system.joint_drives.len()
+            ),
+        ));
+    }
+    let mut dampers = Vec::new();
+    for (j, (&c, drive)) in c.iter().zip(&system.joint_drives).enumerate() {
+        if c == 0.0 {
+            continue;
+        }
+        let Some(drive) = drive else {
+            return Err(Error::invalid(
+                format!("spatial_arm.joints[{j}].drive_damping_nms_per_rad"),
+                "a welded joint takes no damper",
+            ));
+        };
+        dampers.push((c, drive_pattern(*drive)));
+    }
+    if (driven || !dampers.is_empty()) && !system.pencil.held.is_empty() {
+        return Err(Error::invalid(
+            "spatial_arm.joints",
+            "dampers and drive torques on an arm with a free joint are not modelled (its \
+             rigid-body modes are left out of the modal basis)",
+        ));
+    }
+    Ok(dampers)
 }

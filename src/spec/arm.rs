@@ -86,7 +86,7 @@ struct ArmSpec {
 /// `[arm.simulation]`: the arm's motion under a torque at one joint.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct ArmSimulationSpec {
+pub(super) struct ArmSimulationSpec {
     duration_s: f64,
     time_step_s: Option<f64>,
     /// The driven joint, numbered as the joint angles (1: the hub).
@@ -426,7 +426,7 @@ impl ArmFile {
         let simulation = a
             .simulation
             .as_ref()
-            .map(|sim| simulation_of(sim, file, links.len()))
+            .map(|sim| simulation_of(sim, "arm", file, links.len()))
             .transpose()?;
         let arm = Arm {
             base,
@@ -456,12 +456,13 @@ impl ArmFile {
     }
 }
 
-/// A validated `[arm.simulation]` of an arm of `links` links (a table torque's file is
-/// read relative to `file`'s folder).
-fn simulation_of(
+/// A validated `[<prefix>.simulation]` of an arm of `joints` joint angles (a table
+/// torque's file is read relative to `file`'s folder).
+pub(super) fn simulation_of(
     sim: &ArmSimulationSpec,
+    prefix: &str,
     file: &str,
-    links: usize,
+    joints: usize,
 ) -> Result<crate::arm::response::ArmSimulation> {
     let positive = |field: &str, v: f64| -> Result<f64> {
         if finite(field, v)? <= 0.0 {
@@ -469,37 +470,35 @@ fn simulation_of(
         }
         Ok(v)
     };
-    let duration = positive("arm.simulation.duration_s", sim.duration_s)?;
+    let duration = positive(&format!("{prefix}.simulation.duration_s"), sim.duration_s)?;
     let h = positive(
-        "arm.simulation.time_step_s",
+        &format!("{prefix}.simulation.time_step_s"),
         sim.time_step_s.unwrap_or(1e-3),
     )?;
     let steps = (duration / h).round();
     if !(1.0..=crate::spec::simulation::MAX_STEPS as f64).contains(&steps) {
         return Err(invalid(
-            "arm.simulation.time_step_s",
+            &format!("{prefix}.simulation.time_step_s"),
             format!(
                 "{steps} steps over {duration} s: between 1 and {} are run",
                 crate::spec::simulation::MAX_STEPS
             ),
         ));
     }
-    if !(1..=links).contains(&sim.joint) {
+    if !(1..=joints).contains(&sim.joint) {
         return Err(invalid(
-            "arm.simulation.joint",
-            format!(
-                "must name a joint 1 … {links} (1: the base's hub), got {}",
-                sim.joint
-            ),
+            &format!("{prefix}.simulation.joint"),
+            format!("must name a joint 1 … {joints}, got {}", sim.joint),
         ));
     }
     let output_every = match sim.output_interval_s {
         None => ((steps / 2000.0).round() as usize).max(1),
         Some(dt) => {
-            let every = (positive("arm.simulation.output_interval_s", dt)? / h).round();
+            let every =
+                (positive(&format!("{prefix}.simulation.output_interval_s"), dt)? / h).round();
             if every < 1.0 {
                 return Err(invalid(
-                    "arm.simulation.output_interval_s",
+                    &format!("{prefix}.simulation.output_interval_s"),
                     format!("{dt} s is shorter than the time step {h} s"),
                 ));
             }
@@ -507,7 +506,9 @@ fn simulation_of(
         }
     };
     let base = Path::new(file).parent();
-    let torque = sim.torque.validate_as(base, "arm.simulation.torque")?;
+    let torque = sim
+        .torque
+        .validate_as(base, &format!("{prefix}.simulation.torque"))?;
     Ok(crate::arm::response::ArmSimulation {
         duration_s: duration,
         time_step_s: h,

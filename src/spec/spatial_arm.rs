@@ -38,6 +38,8 @@
 //! drive_damping_nms_per_rad = 5.0  # optional: a viscous damper on the drive (the sweep
 //!                                  #  then also gives the damped modes)
 //! [spatial_arm.sweep]              # as [arm.sweep]; `joint` counts joints
+//! [spatial_arm.simulation]         # as [arm.simulation]; `joint` (1-based) names the
+//!                                  #  sprung joint whose drive the torque acts on
 //! [spatial_arm.convergence]        # the sweep again with every link at these counts
 //! elements = [1, 2, 3, 6]
 //! [spatial_arm.optimise]           # as [arm.optimise]; bounds on the linear size
@@ -74,6 +76,7 @@ struct SpatialArmSpec {
     sweep: Option<SweepSpec>,
     convergence: Option<ConvergenceSpec>,
     optimise: Option<ArmOptimiseSpec>,
+    simulation: Option<super::arm::ArmSimulationSpec>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -157,6 +160,8 @@ pub struct SpatialArmProblem {
     pub optimise: Option<ArmOptimise>,
     /// A viscous damper on every joint's drive, N·m·s/rad (0: none).
     pub drive_damping_nms_per_rad: Vec<f64>,
+    /// The arm's motion under a drive torque about `angles_deg`.
+    pub simulation: Option<crate::arm::response::ArmSimulation>,
 }
 
 impl SpatialArmProblem {
@@ -416,6 +421,11 @@ impl SpatialArmFile {
             .map(|(j, s)| s.drive_damping(j))
             .collect::<Result<Vec<_>>>()?;
         let payload = payload_of(a.payload.as_ref(), "spatial_arm")?;
+        let simulation = a
+            .simulation
+            .as_ref()
+            .map(|sim| super::arm::simulation_of(sim, "spatial_arm", file, joints.len()))
+            .transpose()?;
         let angles_deg = angles_of(a.angles_deg.as_ref(), "spatial_arm", joints.len(), "joints")?;
         let sweep = a
             .sweep
@@ -468,6 +478,7 @@ impl SpatialArmFile {
             convergence_elements,
             optimise,
             drive_damping_nms_per_rad,
+            simulation,
         })
     }
 }

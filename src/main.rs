@@ -900,10 +900,11 @@ fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
     linkopt::result_set::write_result_set(out, files)?;
     let f1 = result.frequencies_hz.iter().map(|f| f[0]);
     let (lo, hi) = f1.fold((f64::INFINITY, 0.0_f64), |(l, h), v| (l.min(v), h.max(v)));
+    let count = result.frequencies_hz.len();
     println!(
-        "{}: {} configurations in {elapsed:.3} s; f1 from {lo:.4} to {hi:.4} Hz",
+        "{}: {count} configuration{} in {elapsed:.3} s; f1 from {lo:.4} to {hi:.4} Hz",
         file.display(),
-        result.frequencies_hz.len()
+        if count == 1 { "" } else { "s" }
     );
     if let Some(r) = &result.response {
         let (all, residual) = r.tip_maxima_m();

@@ -287,6 +287,19 @@ fn bad_simulations_are_refused_by_field() {
             "{field}: {err}"
         );
     }
+    // Driving a welded elbow: nothing to drive.
+    let welded = std::fs::read_to_string("problems/two-link-arm-square-20mm.toml").unwrap();
+    let head = &welded[..welded.find("[arm.sweep]").unwrap()];
+    let welded = format!(
+        "{head}[arm.simulation]\nduration_s = 1.0\njoint = 2\n[arm.simulation.torque]\n\
+         kind = \"sine\"\namplitude_nm = 1.0\nduration_s = 0.5\n"
+    );
+    let p = linkopt::spec::ArmProblem::from_toml(&welded, "bad.toml").unwrap();
+    let err = linkopt::arm::outputs::run(&p).unwrap_err().to_string();
+    assert!(
+        err.contains("arm.simulation.joint") && err.contains("rigid"),
+        "{err}"
+    );
     // Driving the base of a clamped arm: no hub to drive.
     let clamped = text.replacen("joint = 2", "joint = 1", 1);
     let p = linkopt::spec::ArmProblem::from_toml(&clamped, "bad.toml").unwrap();

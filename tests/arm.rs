@@ -671,7 +671,7 @@ fn a_2000_element_arm_keeps_the_single_links_accuracy() {
         let d = arm
             .assemble(&[angle])
             .unwrap()
-            .tip_deflection(&arm, &load)
+            .tip_deflection(&load)
             .unwrap()
             .deflection_m;
         assert!(

@@ -171,7 +171,7 @@ fn static_tip_under_elbow_moment(arm: &Arm, t: f64) -> [f64; 2] {
     let mut out = [0.0; 2];
     for (axis, e) in [[1.0, 0.0], [0.0, 1.0]].iter().enumerate() {
         let r = system
-            .tip_deflection(arm, &StaticLoad::tip_force(e.to_vec()))
+            .tip_deflection(&StaticLoad::tip_force(e.to_vec()))
             .unwrap();
         out[axis] = t * system.joint_relative_rotation(2, &r.displacements).unwrap();
     }

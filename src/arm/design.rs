@@ -825,7 +825,7 @@ impl DesignableArm for Arm {
             });
         };
         let load = &request.load;
-        let r = system.tip_deflection(self, load)?;
+        let r = system.tip_deflection(load)?;
         let deflection = request.deflection.then(|| {
             let g = system.deflection_gradient(self, load, &r);
             (r.deflection_m, chain(&g, &dx_dv))

@@ -12,12 +12,10 @@ use super::ArmModes;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 
-/// An arm's K and M as nodal (row, column, value) entries (duplicates summed) over `n`
-/// DOFs, with the chain coordinates its solves work in.
+/// An arm's M as nodal (row, column, value) entries (duplicates summed) over `n` DOFs,
+/// with the chain coordinates its solves work in (K is the chain's block-diagonal K_c).
 pub(crate) struct Pencil {
     pub n: usize,
-    /// K in nodal coordinates: not used by the solves, kept for exports and tests.
-    pub stiffness: Vec<(usize, usize, f64)>,
     pub mass: Vec<(usize, usize, f64)>,
     /// The chain coordinates of the rigid modes (free hubs and joints), along which K is
     /// singular: held at zero by the solves.
@@ -26,18 +24,11 @@ pub(crate) struct Pencil {
 }
 
 impl Pencil {
-    /// The pencil of assembled entries (duplicates summed, see [`merged`]), the rigid
+    /// The pencil of assembled mass entries (duplicates summed, see [`merged`]), the rigid
     /// modes' chain coordinates and the chain.
-    pub fn new(
-        n: usize,
-        stiffness: Vec<(usize, usize, f64)>,
-        mass: Vec<(usize, usize, f64)>,
-        held: Vec<usize>,
-        chain: Chain,
-    ) -> Pencil {
+    pub fn new(n: usize, mass: Vec<(usize, usize, f64)>, held: Vec<usize>, chain: Chain) -> Pencil {
         Pencil {
             n,
-            stiffness: merged(stiffness),
             mass: merged(mass),
             held,
             chain,

@@ -137,6 +137,12 @@ pub struct ArmSystem {
     pub(crate) pencil: eigen::Pencil,
     /// Every element's DOF map, links in order.
     pub(crate) maps: Vec<ElementMap>,
+    /// Every element's K_e and M_e in its local (u, w, θ) order, links in order (a rigid
+    /// link's K_e is not part of the arm).
+    pub(crate) element_matrices: Vec<(Matrix6<f64>, Matrix6<f64>)>,
+    /// The joint and hub springs k (θ₊ − θ₋)²/2: (the rotation before, where it can turn;
+    /// the rotation after; k).
+    pub(crate) springs: Vec<(Option<usize>, usize, f64)>,
     /// The tip's X and Y translations in the DOFs (each a combination, as a node that
     /// moves with a rigid link's root is).
     pub(crate) tip: [Vec<(usize, f64)>; 2],
@@ -379,9 +385,6 @@ impl Arm {
             }
         };
         let mut tip_node: NodeDofs = [vec![], vec![], vec![]];
-        let mut rigid_elements: Vec<bool> = Vec::new();
-        // The flexible elements' end-node DOFs, in order.
-        let mut end_dofs: Vec<[usize; 3]> = Vec::new();
         let mut element_ends: Vec<Option<[usize; 3]>> = Vec::new();
         let mut joint_rotations: Vec<Option<(Option<usize>, usize)>> = Vec::new();
         // Point masses on translations (joints, payload), for loads: (X, Y) DOFs, kg.
@@ -459,7 +462,6 @@ impl Arm {
                         axis: [c, s],
                         dofs: end,
                     });
-                    end_dofs.push(end);
                     element_ends.push(Some(end));
                     [
                         vec![(end[0], 1.0)],
@@ -489,24 +491,23 @@ impl Arm {
                     }
                 }
                 maps.push(ElementMap { entries });
-                rigid_elements.push(rigid);
                 node = end;
             }
             tip_node = node.clone();
         }
         let n = next;
-        let mut stiffness: Vec<(usize, usize, f64)> = Vec::new();
         let mut mass: Vec<(usize, usize, f64)> = Vec::new();
+        // K_e and M_e of every element, kept for the statics, the stresses and the nodal K
+        // of `dense_stiffness` (the solves need only the chain's blocks).
+        let mut element_matrices: Vec<(Matrix6<f64>, Matrix6<f64>)> =
+            Vec::with_capacity(maps.len());
         let mut e_global = 0;
-        let mut flexible_ends = end_dofs.into_iter();
         for link in &self.links {
             let element = link.element()?;
             for e in 0..link.n_elements() {
                 let p = link.element_properties(e);
                 let (ke, me) = frame_matrices(element.as_ref(), &p);
-                if !rigid_elements[e_global] {
-                    scatter(&mut stiffness, &maps[e_global], &ke);
-                    let end = flexible_ends.next().expect("one end per flexible element");
+                if let Some(end) = element_ends[e_global] {
                     chain
                         .push_element(end, &ke)
                         .ok_or_else(|| Error::Singular {
@@ -517,13 +518,8 @@ impl Arm {
                         })?;
                 }
                 scatter(&mut mass, &maps[e_global], &me);
+                element_matrices.push((ke, me));
                 e_global += 1;
-            }
-        }
-        for (a, b, k) in springs {
-            stiffness.push((b, b, k));
-            if let Some(a) = a {
-                stiffness.extend([(a, a, k), (a, b, -k), (b, a, -k)]);
             }
         }
         if let ArmBase::Hub {
@@ -532,7 +528,7 @@ impl Arm {
         } = self.base
         {
             let h = hub_dof.expect("hub DOF");
-            stiffness.push((h, h, stiffness_nm_per_rad));
+            springs.push((None, h, stiffness_nm_per_rad));
             mass.push((h, h, hub.inertia_kg_m2));
         }
         // The payload: a point mass on both translations of the tip node, its rotary
@@ -556,8 +552,10 @@ impl Arm {
             }
         }
         Ok(ArmSystem {
-            pencil: eigen::Pencil::new(n, stiffness, mass, held, chain),
+            pencil: eigen::Pencil::new(n, mass, held, chain),
             maps,
+            element_matrices,
+            springs,
             tip: [tip_node[0].clone(), tip_node[1].clone()],
             directions,
             element_ends,
@@ -667,7 +665,7 @@ impl ArmSystem {
     /// The static tip deflection under `load`: the tip's displacement along the load's
     /// direction, δ = cᵀu with K u = f, m; with the displacements u and the adjoint w of
     /// K w = c, from which its gradient follows (see [`ArmSystem::deflection_gradient`]).
-    pub fn tip_deflection(&self, arm: &Arm, load: &StaticLoad) -> Result<StaticResponse> {
+    pub fn tip_deflection(&self, load: &StaticLoad) -> Result<StaticResponse> {
         load.check(2)?;
         let n = self.pencil.n;
         let mut f = vec![0.0; n];
@@ -681,7 +679,7 @@ impl ArmSystem {
         }
         if load.has_gravity() {
             let a = &load.gravity_m_s2;
-            for (e, me) in self.element_mass_matrices(arm)?.iter().enumerate() {
+            for (e, (_, me)) in self.element_matrices.iter().enumerate() {
                 self.maps[e].scatter_forces(&(me * self.local_acceleration(e, a)), &mut f);
             }
             for (dofs, m) in &self.carried {
@@ -714,17 +712,6 @@ impl ArmSystem {
         let [c, s] = self.directions[e];
         let (along, across) = (c * a[0] + s * a[1], -s * a[0] + c * a[1]);
         nalgebra::Vector6::new(along, across, 0.0, along, across, 0.0)
-    }
-
-    fn element_mass_matrices(&self, arm: &Arm) -> Result<Vec<Matrix6<f64>>> {
-        let mut out = Vec::with_capacity(self.maps.len());
-        for link in &arm.links {
-            let element = link.element()?;
-            for e in 0..link.n_elements() {
-                out.push(frame_matrices(element.as_ref(), &link.element_properties(e)).1);
-            }
-        }
-        Ok(out)
     }
 
     /// ∂δ/∂x_e = w_eᵀ(∂M_e/∂x_e a_e) − w_eᵀ(∂K_e/∂x_e)u_e over the flexible links'
@@ -793,9 +780,26 @@ impl ArmSystem {
         Ok(q[after] - own.map_or(0.0, |o| q[o]))
     }
 
-    /// K as a dense matrix (for tests and small exports).
+    /// K in nodal DOFs as a dense matrix, assembled from the elements and springs (for
+    /// tests and small exports: the solves work with the chain's blocks).
     pub fn dense_stiffness(&self) -> DMatrix<f64> {
-        eigen::dense(self.pencil.n, &self.pencil.stiffness)
+        let mut entries = Vec::new();
+        for ((ke, _), (map, end)) in self
+            .element_matrices
+            .iter()
+            .zip(self.maps.iter().zip(&self.element_ends))
+        {
+            if end.is_some() {
+                scatter(&mut entries, map, ke);
+            }
+        }
+        for &(a, b, k) in &self.springs {
+            entries.push((b, b, k));
+            if let Some(a) = a {
+                entries.extend([(a, a, k), (a, b, -k), (b, a, -k)]);
+            }
+        }
+        eigen::dense(self.pencil.n, &entries)
     }
 
     /// M as a dense matrix.

@@ -193,6 +193,21 @@ impl ElementPlace {
         }
     }
 
+    /// Add Tᵀ A_e T, the element matrix `ae` (local) in global DOFs, to `out`.
+    fn scatter(&self, ae: &Matrix12, out: &mut Vec<(usize, usize, f64)>) {
+        let t = self.transformation();
+        let ag = t.transpose() * ae * t;
+        for r in 0..12 {
+            let Some(gr) = self.dofs[r] else { continue };
+            for c in 0..12 {
+                let Some(gc) = self.dofs[c] else { continue };
+                if ag[(r, c)] != 0.0 {
+                    out.push((gr, gc, ag[(r, c)]));
+                }
+            }
+        }
+    }
+
     /// The 12 × 12 transformation T with u_local = T u_global.
     fn transformation(&self) -> Matrix12 {
         let mut t = Matrix12::zeros();
@@ -208,6 +223,9 @@ impl ElementPlace {
 pub struct SpatialSystem {
     pub(crate) pencil: Pencil,
     pub(crate) places: Vec<ElementPlace>,
+    /// Every element's K_e in its local DOFs, elements in order.
+    element_stiffness: Vec<Matrix12>,
+    joint_springs: Vec<JointSprings>,
     /// The tip node (its DOFs 6 tip … 6 tip + 5).
     pub(crate) tip: usize,
     /// Point masses on translations (joint masses, the payload): node, kg.
@@ -216,6 +234,10 @@ pub struct SpatialSystem {
     /// axis in space; None for a welded joint.
     pub(crate) joint_drives: Vec<Option<Drive>>,
 }
+
+/// A sprung joint's springs: the inboard and outboard nodes' DOFs (None where held) and
+/// the translational and rotational blocks (base frame) on their differences.
+type JointSprings = ([Option<usize>; 6], [Option<usize>; 6], [Matrix3<f64>; 2]);
 
 /// A sprung joint's drive: the inboard node (None: the ground), the outboard node, the
 /// axis in space.
@@ -405,7 +427,10 @@ impl SpatialArm {
         self.validate()?;
         super::check_configuration(angles_rad, self.joints.len(), "joints")?;
         let mut nodes = 0usize;
-        let mut stiffness: Vec<(usize, usize, f64)> = Vec::new();
+        // What the nodal K of `dense_pencil` is made of (the solves need only the chain's
+        // blocks): every element's local K_e, every sprung joint's DOFs and spring blocks.
+        let mut element_stiffness: Vec<Matrix12> = Vec::new();
+        let mut joint_springs: Vec<JointSprings> = Vec::new();
         let mut mass: Vec<(usize, usize, f64)> = Vec::new();
         let mut places = Vec::with_capacity(self.n_elements());
         // The orientation so far (joints passed), and the current node (None: the ground).
@@ -471,27 +496,11 @@ impl SpatialArm {
                     }
                     let rot = Matrix3::identity() * tilt_nm_per_rad
                         + axis * axis.transpose() * (drive_nm_per_rad - tilt_nm_per_rad);
-                    let blocks = [Matrix3::identity() * translational_n_per_m, rot];
-                    let (a, b) = (dofs_of(node), dofs_of(Some(outboard)));
-                    for (t, block) in blocks.iter().enumerate() {
-                        for r in 0..3 {
-                            for c in 0..3 {
-                                let v = block[(r, c)];
-                                if v == 0.0 {
-                                    continue;
-                                }
-                                let (ra, ca) = (a[3 * t + r], a[3 * t + c]);
-                                let (rb, cb) = (b[3 * t + r], b[3 * t + c]);
-                                for (x, y, sign) in
-                                    [(ra, ca, 1.0), (rb, cb, 1.0), (ra, cb, -1.0), (rb, ca, -1.0)]
-                                {
-                                    if let (Some(x), Some(y)) = (x, y) {
-                                        stiffness.push((x, y, sign * v));
-                                    }
-                                }
-                            }
-                        }
-                    }
+                    joint_springs.push((
+                        dofs_of(node),
+                        dofs_of(Some(outboard)),
+                        [Matrix3::identity() * translational_n_per_m, rot],
+                    ));
                     node = Some(outboard);
                 } else {
                     joint_drives.push(None);
@@ -519,7 +528,6 @@ impl SpatialArm {
                     dofs: std::array::from_fn(|k| if k < 6 { a[k] } else { b[k - 6] }),
                     rotation,
                 };
-                let t = place.transformation();
                 let (ke, me) = frame3d::matrices(element.as_ref(), &link.element_data(e));
                 chain
                     .push_element6(end, &ke)
@@ -530,20 +538,8 @@ impl SpatialArm {
                             i + 1
                         ),
                     })?;
-                let kg = t.transpose() * ke * t;
-                let mg = t.transpose() * me * t;
-                for r in 0..12 {
-                    let Some(gr) = place.dofs[r] else { continue };
-                    for c in 0..12 {
-                        let Some(gc) = place.dofs[c] else { continue };
-                        if kg[(r, c)] != 0.0 {
-                            stiffness.push((gr, gc, kg[(r, c)]));
-                        }
-                        if mg[(r, c)] != 0.0 {
-                            mass.push((gr, gc, mg[(r, c)]));
-                        }
-                    }
-                }
+                place.scatter(&me, &mut mass);
+                element_stiffness.push(ke);
                 places.push(place);
                 node = Some(end);
             }
@@ -561,7 +557,9 @@ impl SpatialArm {
             }
         }
         Ok(SpatialSystem {
-            pencil: Pencil::new(6 * nodes, stiffness, mass, held, chain),
+            pencil: Pencil::new(6 * nodes, mass, held, chain),
+            element_stiffness,
+            joint_springs,
             places,
             tip,
             carried,
@@ -650,10 +648,33 @@ impl SpatialSystem {
         self.pencil.lowest_modes(count)
     }
 
-    /// K and M in nodal DOFs, dense (for tests and small exports).
+    /// K and M in nodal DOFs, dense, K assembled from the elements and joint springs (for
+    /// tests and small exports: the solves work with the chain's blocks).
     pub fn dense_pencil(&self) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+        let mut stiffness = Vec::new();
+        for (place, ke) in self.places.iter().zip(&self.element_stiffness) {
+            place.scatter(ke, &mut stiffness);
+        }
+        for (a, b, blocks) in &self.joint_springs {
+            for (t, block) in blocks.iter().enumerate() {
+                for r in 0..3 {
+                    for c in 0..3 {
+                        let v = block[(r, c)];
+                        let (ra, ca) = (a[3 * t + r], a[3 * t + c]);
+                        let (rb, cb) = (b[3 * t + r], b[3 * t + c]);
+                        for (x, y, sign) in
+                            [(ra, ca, 1.0), (rb, cb, 1.0), (ra, cb, -1.0), (rb, ca, -1.0)]
+                        {
+                            if let (Some(x), Some(y)) = (x, y) {
+                                stiffness.push((x, y, sign * v));
+                            }
+                        }
+                    }
+                }
+            }
+        }
         (
-            super::eigen::dense(self.pencil.n, &self.pencil.stiffness),
+            super::eigen::dense(self.pencil.n, &stiffness),
             super::eigen::dense(self.pencil.n, &self.pencil.mass),
         )
     }

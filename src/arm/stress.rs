@@ -18,7 +18,7 @@
 //! and ∂f_q) and the adjoint of the static solve in chain coordinates, K_c ψ = ∂σ_KS/∂c:
 //! ψ_eᵀ(∂f_{q,e} − ∂K_e u_e) per element, the load term with the nodal ψ = T ψ_c.
 
-use super::{frame_derivatives, frame_matrices, Arm, ArmSystem, StaticLoad, StaticResponse};
+use super::{frame_derivatives, Arm, ArmSystem, StaticLoad, StaticResponse};
 use crate::error::Result;
 use nalgebra::{Matrix6, Vector6};
 
@@ -55,7 +55,7 @@ impl ArmSystem {
         reference_pa: f64,
         gradient: bool,
     ) -> Result<ArmStress> {
-        let fibres = self.fibres(arm, load, r, gradient)?;
+        let (fibres, derivatives) = self.fibres(arm, load, r, gradient)?;
         let s: Vec<f64> = fibres.iter().map(|f| f.stress / reference_pa).collect();
         let (value, weights) = crate::analysis::stress::ks(&s, rho);
         let maximum_pa = fibres.iter().fold(0.0_f64, |m, f| m.max(f.stress.abs()));
@@ -79,21 +79,17 @@ impl ArmSystem {
         self.pencil.chain.solve_in_place(&mut psi);
         let nodal = self.pencil.chain.to_nodal(&psi);
         let gravity = load.has_gravity().then_some(load.gravity_m_s2.as_slice());
-        let implicit = self.design_forms(arm, |k, dk, dm| {
-            let end = self.element_ends[k].expect("a design element has an end node");
+        for (gk, (k, dk, dm)) in g.iter_mut().zip(&derivatives) {
+            let end = self.element_ends[*k].expect("a design element has an end node");
             let (psi_e, u) = (
                 chain_deformation(&psi, end),
                 chain_deformation(&r.chain_displacements, end),
             );
-            let mut v = -(psi_e.transpose() * dk * u)[(0, 0)];
+            *gk -= (psi_e.transpose() * dk * u)[(0, 0)];
             if let Some(a) = gravity {
-                let w = self.maps[k].gather(&nodal);
-                v += (w.transpose() * dm * self.local_acceleration(k, a))[(0, 0)];
+                let w = self.maps[*k].gather(&nodal);
+                *gk += (w.transpose() * dm * self.local_acceleration(*k, a))[(0, 0)];
             }
-            v
-        });
-        for (a, b) in g.iter_mut().zip(implicit) {
-            *a += b;
         }
         Ok(ArmStress {
             ks_pa: reference_pa * value,
@@ -102,15 +98,18 @@ impl ArmSystem {
         })
     }
 
-    /// Both fibres of both ends of every design element.
+    /// Both fibres of both ends of every design element and, with `derivatives`, every
+    /// design element's index among all elements with its ∂K_e/∂x_e, ∂M_e/∂x_e (for the
+    /// adjoint term).
     fn fibres(
         &self,
         arm: &Arm,
         load: &StaticLoad,
         r: &StaticResponse,
         derivatives: bool,
-    ) -> Result<Vec<Fibre>> {
+    ) -> Result<(Vec<Fibre>, Vec<ElementDerivatives>)> {
         let mut out = Vec::new();
+        let mut forms = Vec::new();
         let (mut k, mut design) = (0, 0);
         for link in &arm.links {
             if link.is_rigid() {
@@ -120,7 +119,7 @@ impl ArmSystem {
             let element = link.element()?;
             for e in 0..link.n_elements() {
                 let p = link.element_properties(e);
-                let (ke, me) = frame_matrices(element.as_ref(), &p);
+                let (ke, me) = &self.element_matrices[k];
                 let (dk, dm) = if derivatives {
                     frame_derivatives(element.as_ref(), &p)
                 } else {
@@ -159,13 +158,19 @@ impl ArmSystem {
                         });
                     }
                 }
+                if derivatives {
+                    forms.push((k, dk, dm));
+                }
                 k += 1;
                 design += 1;
             }
         }
-        Ok(out)
+        Ok((out, forms))
     }
 }
+
+/// A design element's index among all the arm's elements with ∂K_e/∂x_e and ∂M_e/∂x_e.
+type ElementDerivatives = (usize, Matrix6<f64>, Matrix6<f64>);
 
 /// An element's local deformation (0, 0, 0, δu, δw, δθ) from chain coordinates.
 fn chain_deformation(c: &[f64], end: [usize; 3]) -> Vector6<f64> {

@@ -66,36 +66,11 @@ pub(crate) struct ReducedArm {
     pub actuator: Vec<(usize, f64)>,
 }
 
-/// A moment pair on a rotation and its counterpart: +1 on `after`, −1 on `own`.
-fn moment_pair(own: Option<usize>, after: usize) -> Vec<(usize, f64)> {
-    let mut b = vec![(after, 1.0)];
-    b.extend(own.map(|o| (o, -1.0)));
-    b
-}
-
 impl Arm {
-    /// The moment pair (DOF, ±1) that actuator `at` applies: 0 the hub, j the j-th joint
-    /// (1-based), `field` naming it in errors.
-    fn actuator(system: &super::ArmSystem, at: usize, field: &str) -> Result<Vec<(usize, f64)>> {
-        if at == 0 {
-            let hub = system
-                .hub_rotation
-                .ok_or_else(|| Error::invalid(field, "a clamped base has no hub to drive"))?;
-            return Ok(vec![(hub, 1.0)]);
-        }
-        match system.joint_rotations.get(at - 1) {
-            Some(Some((own, after))) => Ok(moment_pair(*own, *after)),
-            Some(None) => Err(Error::invalid(field, format!("joint {at} is rigid"))),
-            None => Err(Error::invalid(
-                field,
-                format!("the arm has {} joints", system.joint_rotations.len()),
-            )),
-        }
-    }
-
     /// The arm at `angles_rad` with the dampers `damping`, reduced to the lowest `count` + 4
     /// undamped modes and the static responses to each damper's moment pair and to the
-    /// moment pair of `actuator` (0 the hub, j the j-th joint; with the field that names it).
+    /// moment pair of the joint `actuator` (numbered as the joint angles, 1 the hub; with
+    /// the field that names it).
     pub(crate) fn reduced(
         &self,
         damping: &ArmDamping,
@@ -115,7 +90,7 @@ impl Arm {
         }
         let system = self.assemble(angles_rad)?;
         let actuator = match actuator {
-            Some((at, field)) => Arm::actuator(&system, at, field)?,
+            Some((joint, field)) => system.joint_pattern(joint, field)?,
             None => Vec::new(),
         };
         let loads: Vec<Vec<(usize, f64)>> = (!actuator.is_empty())
@@ -125,22 +100,14 @@ impl Arm {
         // Each damper: its value and its relative rotation as (DOF, ±1) entries.
         let mut dampers: Vec<(f64, Vec<(usize, f64)>)> = Vec::new();
         if damping.hub_nms_per_rad > 0.0 {
-            let hub = system.hub_rotation.ok_or_else(|| {
-                Error::invalid("arm.hub.damping_nms_per_rad", "a clamped base has no hub")
-            })?;
-            dampers.push((damping.hub_nms_per_rad, vec![(hub, 1.0)]));
+            let hub = system.joint_pattern(1, "arm.hub.damping_nms_per_rad")?;
+            dampers.push((damping.hub_nms_per_rad, hub));
         }
         for (j, &c) in damping.joints_nms_per_rad.iter().enumerate() {
-            if c == 0.0 {
-                continue;
+            if c > 0.0 {
+                let field = format!("arm.joints[{j}].damping_nms_per_rad");
+                dampers.push((c, system.joint_pattern(j + 2, &field)?));
             }
-            let Some((own, after)) = system.joint_rotations[j] else {
-                return Err(Error::invalid(
-                    format!("arm.joints[{j}].damping_nms_per_rad"),
-                    "a rigid joint takes no damper",
-                ));
-            };
-            dampers.push((c, moment_pair(own, after)));
         }
         let driven = !(dampers.is_empty() && loads.is_empty());
         if driven && !system.pencil.held.is_empty() {

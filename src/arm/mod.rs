@@ -764,20 +764,35 @@ impl ArmSystem {
     /// the joint between links k − 1 and k) in the displacements `q`: a revolute joint's
     /// relative rotation, the hub's own.
     pub fn joint_relative_rotation(&self, joint: usize, q: &[f64]) -> Result<f64> {
-        let field = "joint";
-        let (own, after) = match joint {
-            0 => return Err(Error::invalid(field, "joints count from 1 (1: the base)")),
-            1 => (
-                None,
-                self.hub_rotation
-                    .ok_or_else(|| Error::invalid(field, "a clamped base has no hub"))?,
-            ),
+        let pattern = self.joint_pattern(joint, "joint")?;
+        Ok(pattern.iter().map(|&(d, s)| s * q[d]).sum())
+    }
+
+    /// Joint `joint`'s rotation (numbered as [`ArmSystem::joint_relative_rotation`]) as
+    /// (DOF, ±1) entries: the moment pair a torque or a damper there acts through. Errors
+    /// name `field`.
+    pub(crate) fn joint_pattern(&self, joint: usize, field: &str) -> Result<Vec<(usize, f64)>> {
+        match joint {
+            0 => Err(Error::invalid(field, "joints count from 1 (1: the base)")),
+            1 => {
+                let hub = self
+                    .hub_rotation
+                    .ok_or_else(|| Error::invalid(field, "a clamped base has no hub"))?;
+                Ok(vec![(hub, 1.0)])
+            }
             j => match self.joint_rotations.get(j - 2) {
-                Some(Some(pair)) => *pair,
-                _ => return Err(Error::invalid(field, format!("joint {j} is not revolute"))),
+                Some(Some((own, after))) => {
+                    let mut b = vec![(*after, 1.0)];
+                    b.extend(own.map(|o| (o, -1.0)));
+                    Ok(b)
+                }
+                Some(None) => Err(Error::invalid(field, format!("joint {j} is rigid"))),
+                None => Err(Error::invalid(
+                    field,
+                    format!("joints run from 1 to {}", self.joint_rotations.len() + 1),
+                )),
             },
-        };
-        Ok(q[after] - own.map_or(0.0, |o| q[o]))
+        }
     }
 
     /// K in nodal DOFs as a dense matrix, assembled from the elements and springs (for

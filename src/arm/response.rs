@@ -20,7 +20,7 @@
 use super::damping::{dot, ArmDamping};
 use super::Arm;
 use crate::dynamics::TorqueInput;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use nalgebra::{DMatrix, DVector};
 
 /// A simulation of an arm.
@@ -76,11 +76,12 @@ impl Arm {
         modes: usize,
         sim: &ArmSimulation,
     ) -> Result<ArmResponse> {
-        let field = "arm.simulation.joint";
-        if sim.joint == 0 {
-            return Err(Error::invalid(field, "joints count from 1 (1: the base)"));
-        }
-        let reduced = self.reduced(damping, angles_rad, modes, Some((sim.joint - 1, field)))?;
+        let reduced = self.reduced(
+            damping,
+            angles_rad,
+            modes,
+            Some((sim.joint, "arm.simulation.joint")),
+        )?;
         let tip: Vec<&[(usize, f64)]> = reduced.system.tip.iter().map(|t| t.as_slice()).collect();
         Ok(step_response(
             &reduced.basis,

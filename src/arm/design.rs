@@ -139,12 +139,15 @@ pub struct ArmDesignProblem<A: DesignableArm = Arm> {
     /// frequencies stay above it in every case, instead of the highest worst f1 at the
     /// mass budget.
     frequency_floor: Option<f64>,
-    /// A static tip deflection limit in every case: the tip force (N, base frame) and
-    /// the largest deflection along it (m).
-    deflection_limit: Option<(StaticLoad, f64)>,
-    /// A stress limit in every case: the load, the largest stress (Pa) and the KS
-    /// parameter (σ_ref is the limit).
-    stress_limit: Option<(StaticLoad, f64, f64)>,
+    /// The static load (tip force and gravity, base frame) of the static limits: one for
+    /// both.
+    static_load: Option<StaticLoad>,
+    /// A static tip deflection limit in every case: the largest deflection along the
+    /// load (m).
+    max_deflection_m: Option<f64>,
+    /// A stress limit in every case: the largest stress (Pa) and the KS parameter (σ_ref
+    /// is the limit).
+    stress_limit: Option<(f64, f64)>,
     /// The last analysed ratios and, per case, λ₁ and λ₂ with their gradients over the
     /// ratios, and the tip deflection with its gradient where a limit is set.
     analysed: Option<Analysis>,
@@ -198,7 +201,8 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             upper: layout.upper,
             scale: 1.0,
             frequency_floor: None,
-            deflection_limit: None,
+            static_load: None,
+            max_deflection_m: None,
             stress_limit: None,
             analysed: None,
         };
@@ -231,6 +235,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
                 format!("must be positive and finite, got {max_m}"),
             ));
         }
+        self.check_one_load(&load, "max_tip_deflection_m")?;
         let straight = vec![0.0; self.configurations[0].len()];
         self.reference
             .tip_deflection(&self.reference, &straight, &load)
@@ -241,9 +246,21 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
                 ),
                 other => other,
             })?;
-        self.deflection_limit = Some((load, max_m));
+        self.static_load = Some(load);
+        self.max_deflection_m = Some(max_m);
         self.analysed = None;
         Ok(self)
+    }
+
+    /// The static limits share one load: refuse another under `field`.
+    fn check_one_load(&self, load: &StaticLoad, field: &str) -> Result<()> {
+        if self.static_load.as_ref().is_some_and(|l| l != load) {
+            return Err(Error::invalid(
+                format!("{}.optimise.{field}", A::FILE_SECTION),
+                "a stress limit and a deflection limit share one static load",
+            ));
+        }
+        Ok(())
     }
 
     /// Keep the largest stress in the links under `load` at or below `max_pa` in every
@@ -269,16 +286,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
                 format!("must lie in 1 … 1e4, got {ks_parameter}"),
             ));
         }
-        if self
-            .deflection_limit
-            .as_ref()
-            .is_some_and(|(l, _)| *l != load)
-        {
-            return Err(Error::invalid(
-                field("max_stress_pa"),
-                "a stress limit and a deflection limit share one static load",
-            ));
-        }
+        self.check_one_load(&load, "max_stress_pa")?;
         let request = StaticRequest {
             load: load.clone(),
             deflection: false,
@@ -296,7 +304,8 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
                 }
                 other => other,
             })?;
-        self.stress_limit = Some((load, max_pa, ks_parameter));
+        self.static_load = Some(load);
+        self.stress_limit = Some((max_pa, ks_parameter));
         self.analysed = None;
         Ok(self)
     }
@@ -321,22 +330,39 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
 
     /// What every case's static analysis is asked for (None: no static limit).
     fn static_request(&self) -> Option<StaticRequest> {
-        let load = self
-            .deflection_limit
-            .as_ref()
-            .map(|(l, _)| l)
-            .or(self.stress_limit.as_ref().map(|(l, _, _)| l))?;
         Some(StaticRequest {
-            load: load.clone(),
-            deflection: self.deflection_limit.is_some(),
+            load: self.static_load.clone()?,
+            deflection: self.max_deflection_m.is_some(),
             stress: self
                 .stress_limit
-                .as_ref()
-                .map(|&(_, max_pa, ks_parameter)| StressAggregate {
+                .map(|(max_pa, ks_parameter)| StressAggregate {
                     ks_parameter,
                     reference_pa: max_pa,
                 }),
         })
+    }
+
+    /// The static rows of the analysed design, deflection rows δ(c)/δ_max − 1 then stress
+    /// rows σ_KS(c)/σ_max − 1: each value with its gradient over the ratios and the
+    /// limit it is divided by.
+    fn static_rows(&self) -> Vec<(f64, &[f64], f64)> {
+        let a = self.analysed.as_ref().expect("analysed");
+        let mut rows = Vec::new();
+        if let Some(max) = self.max_deflection_m {
+            rows.extend(
+                a.deflections
+                    .iter()
+                    .map(|(d, g)| (d / max - 1.0, &g[..], max)),
+            );
+        }
+        if let Some((max, _)) = self.stress_limit {
+            rows.extend(
+                a.stresses
+                    .iter()
+                    .map(|s| (s.ks_pa / max - 1.0, &s.gradient[..], max)),
+            );
+        }
+        rows
     }
 
     /// The largest static tip deflection over the cases at v (m), where a limit is set.
@@ -349,7 +375,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
     /// The static tip deflection of every case at v (m), in the order of
     /// [`ArmDesignProblem::case_list`], where a limit is set.
     pub fn case_tip_deflections_m(&mut self, v: &[f64]) -> Result<Option<Vec<f64>>> {
-        if self.deflection_limit.is_none() {
+        if self.max_deflection_m.is_none() {
             return Ok(None);
         }
         self.analyse(v)?;
@@ -520,7 +546,7 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
         }
         let cases = self.configurations.len() * self.payloads.len();
         let per_case = 2
-            + usize::from(self.deflection_limit.is_some())
+            + usize::from(self.max_deflection_m.is_some())
             + usize::from(self.stress_limit.is_some());
         k.extend(std::iter::repeat_n(
             ConstraintKind::Inequality,
@@ -547,43 +573,24 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
 
     /// Minimise −β; the mass row, then β − √λ_k(c)/s ≤ 0 (scaled ω; f = ω/2π). With a
     /// frequency floor: minimise the mass over the reference mass subject to
-    /// 1 − √λ_k(c)/ω_min ≤ 0. With a deflection limit, the rows δ(c)/δ_max − 1 ≤ 0 last.
+    /// 1 − √λ_k(c)/ω_min ≤ 0. The static rows last (see [`Self::static_rows`]).
     fn values(&mut self, x: &[f64]) -> Result<Values> {
         let n = self.n_design();
         self.analyse(&x[..n])?;
-        let deflection_rows: Vec<f64> = match &self.deflection_limit {
-            Some((_, max)) => self
-                .analysed
-                .as_ref()
-                .expect("analysed")
-                .deflections
-                .iter()
-                .map(|(d, _)| d / max - 1.0)
-                .collect(),
-            None => Vec::new(),
-        };
-        let mut deflection_rows = deflection_rows;
-        if let Some((_, max_pa, _)) = &self.stress_limit {
-            let a = self.analysed.as_ref().expect("analysed");
-            deflection_rows.extend(a.stresses.iter().map(|s| s.ks_pa / max_pa - 1.0));
-        }
+        let static_rows: Vec<f64> = self.static_rows().iter().map(|r| r.0).collect();
         if let Some(floor) = self.frequency_floor {
             let modes = &self.analysed.as_ref().expect("analysed").modes;
             let mut constraints: Vec<f64> = modes
                 .iter()
                 .flat_map(|m| m.iter().map(|(l, _)| 1.0 - l.max(0.0).sqrt() / floor))
                 .collect();
-            constraints.extend(deflection_rows);
+            constraints.extend(static_rows);
             return Ok(Values {
                 objective: self.mass_kg(&x[..n]) / self.reference_mass,
                 constraints,
             });
         }
-        let mass: f64 = x[..n]
-            .iter()
-            .zip(&self.element_mass_per_ratio)
-            .map(|(a, b)| a * b)
-            .sum();
+        let mass = self.mass_kg(&x[..n]);
         let mut constraints =
             vec![(mass - self.mass_factor * self.reference_mass) / self.reference_mass];
         let modes = &self.analysed.as_ref().expect("analysed").modes;
@@ -592,7 +599,7 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
                 constraints.push(x[n] - lambda.max(0.0).sqrt() / self.scale);
             }
         }
-        constraints.extend(deflection_rows);
+        constraints.extend(static_rows);
         Ok(Values {
             objective: -x[n],
             constraints,
@@ -602,36 +609,19 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
     fn gradients(&mut self, x: &[f64]) -> Result<Gradients> {
         let n = self.n_design();
         self.analyse(&x[..n])?;
-        // ∂(δ/δ_max − 1)/∂v, with a zero for β where the problem has it.
+        // ∂(r/r_max − 1)/∂v of the static rows, with a zero for β where the problem has it.
         let with_beta = self.frequency_floor.is_none();
-        let deflection_rows: Vec<Vec<f64>> = match &self.deflection_limit {
-            Some((_, max)) => self
-                .analysed
-                .as_ref()
-                .expect("analysed")
-                .deflections
-                .iter()
-                .map(|(_, g)| {
-                    let mut row: Vec<f64> = g.iter().map(|v| v / max).collect();
-                    if with_beta {
-                        row.push(0.0);
-                    }
-                    row
-                })
-                .collect(),
-            None => Vec::new(),
-        };
-        let mut deflection_rows = deflection_rows;
-        if let Some((_, max_pa, _)) = &self.stress_limit {
-            let a = self.analysed.as_ref().expect("analysed");
-            deflection_rows.extend(a.stresses.iter().map(|s| {
-                let mut row: Vec<f64> = s.gradient.iter().map(|g| g / max_pa).collect();
+        let static_rows: Vec<Vec<f64>> = self
+            .static_rows()
+            .iter()
+            .map(|(_, g, max)| {
+                let mut row: Vec<f64> = g.iter().map(|v| v / max).collect();
                 if with_beta {
                     row.push(0.0);
                 }
                 row
-            }));
-        }
+            })
+            .collect();
         if let Some(floor) = self.frequency_floor {
             let modes = &self.analysed.as_ref().expect("analysed").modes;
             let mut jacobian: Vec<Vec<f64>> = modes
@@ -644,7 +634,7 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
                     })
                 })
                 .collect();
-            jacobian.extend(deflection_rows);
+            jacobian.extend(static_rows);
             return Ok(Gradients {
                 objective: self
                     .element_mass_per_ratio
@@ -671,7 +661,7 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
                 jacobian.push(row);
             }
         }
-        jacobian.extend(deflection_rows);
+        jacobian.extend(static_rows);
         let mut objective = vec![0.0; n + 1];
         objective[n] = -1.0;
         Ok(Gradients {

@@ -4,7 +4,9 @@
 //! optimised design and its frequencies; for a spatial arm with `[spatial_arm.convergence]`
 //! the sweep at every element count (`convergence.csv`, `convergence.svg`).
 
+use super::damping::DampedModes;
 use super::design::{ArmDesignProblem, DesignableArm};
+use super::response::{ArmResponse, ArmSimulation};
 use super::spatial::SpatialArm;
 use super::Arm;
 use crate::error::Result;
@@ -76,67 +78,87 @@ impl ArmRun {
 
 /// Analyse every configuration of `problem` (in parallel, in order).
 pub fn run(problem: &ArmProblem) -> Result<ArmRun> {
-    use rayon::prelude::*;
     let configurations = problem.configurations();
     let frequencies_hz = problem
         .arm
         .configuration_sweep(&configurations, problem.modes)
         .map_err(|e| e.in_file(&problem.file))?;
     let mut run = ArmRun::new(&configurations, frequencies_hz);
-    if !problem.damping.is_none() {
-        let damped = configurations
-            .par_iter()
-            .map(|angles| {
-                problem
-                    .arm
-                    .damped_modes(&problem.damping, angles, problem.modes)
-            })
-            .collect::<Result<Vec<_>>>()
-            .map_err(|e| e.in_file(&problem.file))?;
-        run.damped = Some(damped);
-    }
-    if let Some(sim) = &problem.simulation {
-        let angles: Vec<f64> = problem.angles_deg.iter().map(|a| a.to_radians()).collect();
-        let response = problem
-            .arm
-            .simulate(&problem.damping, &angles, problem.modes, sim)
-            .map_err(|e| e.in_file(&problem.file))?;
-        run.response = Some(response);
-    }
+    let (arm, damping, modes) = (&problem.arm, &problem.damping, problem.modes);
+    let damped = |angles: &[f64]| arm.damped_modes(damping, angles, modes);
+    let simulate = |angles: &[f64], sim: &ArmSimulation| arm.simulate(damping, angles, modes, sim);
+    add_dynamics(
+        &mut run,
+        (&configurations, &problem.angles_deg, &problem.file),
+        (!damping.is_none()).then_some(&damped),
+        problem
+            .simulation
+            .as_ref()
+            .map(|sim| (sim, &simulate as &Simulate)),
+    )?;
     Ok(run)
 }
 
 /// Analyse every configuration of a spatial arm file with `arm` (in parallel, in order).
 pub fn run_spatial(problem: &SpatialArmProblem, arm: &SpatialArm) -> Result<ArmRun> {
-    use rayon::prelude::*;
     let configurations = problem.configurations();
-    let frequencies_hz = arm
-        .configuration_sweep(&configurations, problem.modes)
-        .map_err(|e| e.in_file(&problem.file))?;
-    let mut run = ArmRun::new(&configurations, frequencies_hz);
-    if problem.drive_damping_nms_per_rad.iter().any(|&c| c > 0.0) {
-        let damped = configurations
-            .par_iter()
-            .map(|angles| {
-                arm.damped_modes(&problem.drive_damping_nms_per_rad, angles, problem.modes)
-            })
-            .collect::<Result<Vec<_>>>()
-            .map_err(|e| e.in_file(&problem.file))?;
-        run.damped = Some(damped);
-    }
-    if let Some(sim) = &problem.simulation {
-        let angles: Vec<f64> = problem.angles_deg.iter().map(|a| a.to_radians()).collect();
-        let response = arm
-            .simulate(
-                &problem.drive_damping_nms_per_rad,
-                &angles,
-                problem.modes,
-                sim,
-            )
-            .map_err(|e| e.in_file(&problem.file))?;
-        run.response = Some(response);
-    }
+    let mut run = spatial_sweep(problem, arm, &configurations)?;
+    let (damping, modes) = (&problem.drive_damping_nms_per_rad, problem.modes);
+    let damped = |angles: &[f64]| arm.damped_modes(damping, angles, modes);
+    let simulate = |angles: &[f64], sim: &ArmSimulation| arm.simulate(damping, angles, modes, sim);
+    add_dynamics(
+        &mut run,
+        (&configurations, &problem.angles_deg, &problem.file),
+        damping.iter().any(|&c| c > 0.0).then_some(&damped),
+        problem
+            .simulation
+            .as_ref()
+            .map(|sim| (sim, &simulate as &Simulate)),
+    )?;
     Ok(run)
+}
+
+/// The frequencies of a spatial arm file's configurations with `arm`.
+fn spatial_sweep(
+    problem: &SpatialArmProblem,
+    arm: &SpatialArm,
+    configurations: &[Vec<f64>],
+) -> Result<ArmRun> {
+    let frequencies_hz = arm
+        .configuration_sweep(configurations, problem.modes)
+        .map_err(|e| e.in_file(&problem.file))?;
+    Ok(ArmRun::new(configurations, frequencies_hz))
+}
+
+/// The damped modes of an arm kind at the angles (rad).
+type Damped<'a> = dyn Fn(&[f64]) -> Result<DampedModes> + Sync + 'a;
+
+/// A simulation of an arm kind: the motion about the angles (rad) under a simulation.
+type Simulate<'a> = dyn Fn(&[f64], &ArmSimulation) -> Result<ArmResponse> + 'a;
+
+/// Add to `run` the damped modes of every configuration (in parallel, in order) where
+/// `damped` is given, and the motion about the file's angles where a simulation is;
+/// `(configurations, angles_deg, file)` of the file, whose name the errors carry.
+fn add_dynamics(
+    run: &mut ArmRun,
+    (configurations, angles_deg, file): (&[Vec<f64>], &[f64], &str),
+    damped: Option<&Damped>,
+    simulation: Option<(&ArmSimulation, &Simulate)>,
+) -> Result<()> {
+    use rayon::prelude::*;
+    if let Some(damped) = damped {
+        let modes = configurations
+            .par_iter()
+            .map(|angles| damped(angles))
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| e.in_file(file))?;
+        run.damped = Some(modes);
+    }
+    if let Some((sim, simulate)) = simulation {
+        let angles: Vec<f64> = angles_deg.iter().map(|a| a.to_radians()).collect();
+        run.response = Some(simulate(&angles, sim).map_err(|e| e.in_file(file))?);
+    }
+    Ok(())
 }
 
 /// The sweep of a spatial arm file at every element count of its convergence study.
@@ -144,7 +166,10 @@ pub fn convergence(problem: &SpatialArmProblem) -> Result<Vec<(usize, ArmRun)>> 
     problem
         .convergence_elements
         .iter()
-        .map(|&n| Ok((n, run_spatial(problem, &problem.arm_with_elements(n))?)))
+        .map(|&n| {
+            let arm = problem.arm_with_elements(n);
+            Ok((n, spatial_sweep(problem, &arm, &problem.configurations())?))
+        })
         .collect()
 }
 
@@ -231,50 +256,44 @@ fn optimise_arm<A: DesignableArm>(
     let x0 = nlp.start_point()?;
     let n = nlp.n_design();
     let reference_worst_f1_hz = nlp.worst_f1_hz(&vec![1.0; n])?;
-    let reference_deflection = nlp.worst_tip_deflection_m(&vec![1.0; n])?;
     let reference_cases = nlp.case_tip_deflections_m(&vec![1.0; n])?;
     let reference_stresses = nlp.case_stresses_pa(&vec![1.0; n])?;
     let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {})?;
-    let per_case = |nlp: &ArmDesignProblem<A>, before: Vec<f64>, after: Vec<f64>| {
-        nlp.case_list()
-            .into_iter()
+    let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
+    // A limited response: [limit, worst before, worst after] and every case (angles in
+    // degrees, payload, before, after).
+    let cases = nlp.case_list();
+    let limited = |limit: Option<f64>, before: Option<Vec<f64>>, after: Option<Vec<f64>>| {
+        let (Some(limit), Some(before), Some(after)) = (limit, before, after) else {
+            return (None, Vec::new());
+        };
+        let worst = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let summary = [limit, worst(&before), worst(&after)];
+        let rows = cases
+            .iter()
             .zip(before.into_iter().zip(after))
             .map(|((angles, payload), (b, a))| {
                 (
                     angles.iter().map(|x| x.to_degrees()).collect(),
-                    payload,
+                    *payload,
                     b,
                     a,
                 )
             })
-            .collect::<Vec<_>>()
+            .collect();
+        (Some(summary), rows)
     };
-    let worst = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let (stress_pa, case_stresses) = match (
-        &o.stress_limit,
+    let (tip_deflection_m, case_deflections) = limited(
+        o.deflection_limit.as_ref().map(|(_, max)| *max),
+        reference_cases,
+        nlp.case_tip_deflections_m(&result.x[..n])?,
+    );
+    let (stress_summary, case_stresses) = limited(
+        o.stress_limit.as_ref().map(|(_, max, _)| *max),
         reference_stresses,
         nlp.case_stresses_pa(&result.x[..n])?,
-    ) {
-        (Some((_, max, rho)), Some(before), Some(after)) => (
-            Some(([*max, worst(&before), worst(&after)], *rho)),
-            per_case(&nlp, before, after),
-        ),
-        _ => (None, Vec::new()),
-    };
-    let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
-    let tip_deflection_m = match (&o.deflection_limit, reference_deflection) {
-        (Some((_, max)), Some(before)) => {
-            let after = nlp
-                .worst_tip_deflection_m(&result.x[..n])?
-                .expect("a limit is set");
-            Some([*max, before, after])
-        }
-        _ => None,
-    };
-    let case_deflections = match (reference_cases, nlp.case_tip_deflections_m(&result.x[..n])?) {
-        (Some(before), Some(after)) => per_case(&nlp, before, after),
-        _ => Vec::new(),
-    };
+    );
+    let stress_pa = stress_summary.zip(o.stress_limit.as_ref().map(|(_, _, rho)| *rho));
     let arm = nlp.arm_at(&result.x[..n])?;
     Ok(ArmDesignRun {
         result,

@@ -53,7 +53,7 @@
 //! ```
 
 use super::link::{link_of, rename};
-use super::{finite, invalid, LinkSpec};
+use super::{finite, invalid, non_negative, positive, LinkSpec};
 use crate::arm::{Arm, ArmBase, ArmJoint};
 use crate::error::{Error, Result};
 use crate::fem::{Hub, Payload};
@@ -300,13 +300,7 @@ impl ArmFile {
         }
         let mut joints = Vec::with_capacity(a.joints.len());
         let mut damping = crate::arm::damping::ArmDamping::default();
-        let damper = |field: &str, v: Option<f64>| -> Result<f64> {
-            let v = finite(field, v.unwrap_or(0.0))?;
-            if v < 0.0 {
-                return Err(invalid(field, format!("must not be negative, got {v}")));
-            }
-            Ok(v)
-        };
+        let damper = |field: &str, v: Option<f64>| non_negative(field, v.unwrap_or(0.0));
         for (i, j) in a.joints.iter().enumerate() {
             let field = format!("arm.joints[{i}].damping_nms_per_rad");
             if j.kind == JointKind::Rigid && j.damping_nms_per_rad.is_some() {
@@ -464,12 +458,6 @@ pub(super) fn simulation_of(
     file: &str,
     joints: usize,
 ) -> Result<crate::arm::response::ArmSimulation> {
-    let positive = |field: &str, v: f64| -> Result<f64> {
-        if finite(field, v)? <= 0.0 {
-            return Err(invalid(field, format!("must be positive, got {v}")));
-        }
-        Ok(v)
-    };
     let duration = positive(&format!("{prefix}.simulation.duration_s"), sim.duration_s)?;
     let h = positive(
         &format!("{prefix}.simulation.time_step_s"),
@@ -706,15 +694,12 @@ pub(super) fn optimise_of(
     } else {
         None
     };
-    let positive = |name: &str, v: f64| -> Result<f64> {
-        let field = format!("{prefix}.optimise.{name}");
-        if finite(&field, v)? <= 0.0 {
-            return Err(invalid(&field, format!("must be positive, got {v}")));
-        }
-        Ok(v)
-    };
+    let optimise_positive = |name: &str, v: f64| positive(&format!("{prefix}.optimise.{name}"), v);
     let deflection_limit = match (o.max_tip_deflection_m, &load) {
-        (Some(max), Some(load)) => Some((load.clone(), positive("max_tip_deflection_m", max)?)),
+        (Some(max), Some(load)) => Some((
+            load.clone(),
+            optimise_positive("max_tip_deflection_m", max)?,
+        )),
         _ => None,
     };
     let stress_limit = match (o.max_stress_pa, &load) {
@@ -730,7 +715,7 @@ pub(super) fn optimise_of(
             if !(finite(&field, rho)? >= 1.0 && rho <= 1e4) {
                 return Err(invalid(&field, format!("must lie in 1 … 1e4, got {rho}")));
             }
-            Some((load.clone(), positive("max_stress_pa", max)?, rho))
+            Some((load.clone(), optimise_positive("max_stress_pa", max)?, rho))
         }
         _ => None,
     };

@@ -355,6 +355,20 @@ pub(crate) fn finite(field: &str, v: f64) -> Result<f64> {
     }
 }
 
+pub(crate) fn non_negative(field: &str, v: f64) -> Result<f64> {
+    if finite(field, v)? < 0.0 {
+        return Err(invalid(field, format!("must not be negative, got {v}")));
+    }
+    Ok(v)
+}
+
+pub(crate) fn positive(field: &str, v: f64) -> Result<f64> {
+    if finite(field, v)? <= 0.0 {
+        return Err(invalid(field, format!("must be positive, got {v}")));
+    }
+    Ok(v)
+}
+
 impl ProblemFile {
     fn validate(self, base: Option<&Path>) -> Result<Problem> {
         let modes = self.analysis.as_ref().and_then(|a| a.modes).unwrap_or(4);

@@ -27,7 +27,7 @@
 //! Validation runs no analysis; the controller's rigid-system gains depend on the payload
 //! and are resolved per case by [`Problem::simulation_for`].
 
-use super::{finite, invalid, Problem};
+use super::{finite, invalid, non_negative, positive, Problem};
 use crate::dynamics::{Controller, Integrator, Simulation, TorqueInput};
 use crate::error::Result;
 use crate::fem::Link;
@@ -128,20 +128,6 @@ pub struct SimulationSettings {
     pub closed_loop_rad_s: Option<f64>,
     /// q of the p-norm over time steps in the dynamic responses.
     pub aggregation_exponent: f64,
-}
-
-fn non_negative(field: &str, v: f64) -> Result<f64> {
-    if finite(field, v)? < 0.0 {
-        return Err(invalid(field, format!("must not be negative, got {v}")));
-    }
-    Ok(v)
-}
-
-fn positive(field: &str, v: f64) -> Result<f64> {
-    if finite(field, v)? <= 0.0 {
-        return Err(invalid(field, format!("must be positive, got {v}")));
-    }
-    Ok(v)
 }
 
 impl TorqueSpec {

@@ -49,7 +49,7 @@ use super::arm::{
     angles_of, configurations_of, optimise_of, parse_toml, payload_of, read_file, sweep_of,
     ArmOptimiseSpec, ArmPayloadSpec, SweepSpec,
 };
-use super::{finite, invalid, AngleSweep, ArmOptimise};
+use super::{finite, invalid, non_negative, AngleSweep, ArmOptimise};
 use crate::arm::frame3d::FrameSection;
 use crate::arm::spatial::{SpatialArm, SpatialJoint, SpatialJointKind, SpatialLink};
 use crate::error::Result;
@@ -297,9 +297,7 @@ impl JointSpec {
         let Some(c) = self.drive_damping_nms_per_rad else {
             return Ok(0.0);
         };
-        if finite(&field, c)? < 0.0 {
-            return Err(invalid(&field, format!("must not be negative, got {c}")));
-        }
+        non_negative(&field, c)?;
         if self.kind == JointKind::Rigid {
             return Err(invalid(&field, "a rigid joint takes no damper"));
         }

@@ -8,27 +8,6 @@ use linkopt::arm::damping::ArmDamping;
 use linkopt::arm::{Arm, ArmBase, ArmJoint};
 use linkopt::fem::*;
 
-/// A rigid link of length 0.5 m (the thesis link's section) on a hub held by k.
-fn rigid_on_hub(k: f64) -> Arm {
-    let mut link = thesis_link(4);
-    link.theory = BeamTheory::Rigid;
-    Arm {
-        base: ArmBase::Hub {
-            hub: Hub {
-                inertia_kg_m2: 0.002,
-                radius_m: 0.0,
-            },
-            stiffness_nm_per_rad: k,
-        },
-        links: vec![link],
-        joints: vec![],
-        payload: Payload {
-            mass_kg: 0.2,
-            ..Payload::default()
-        },
-    }
-}
-
 #[test]
 fn a_damped_hub_with_a_rigid_link_is_a_single_oscillator() {
     // J θ̈ + c θ̇ + k θ = 0: ζ = c/(2√(kJ)), f_d = f_n √(1 − ζ²).

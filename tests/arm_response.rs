@@ -10,26 +10,6 @@ use linkopt::arm::{Arm, ArmBase, ArmJoint, StaticLoad};
 use linkopt::dynamics::TorqueInput;
 use linkopt::fem::*;
 
-fn rigid_on_hub(k: f64) -> Arm {
-    let mut link = thesis_link(4);
-    link.theory = BeamTheory::Rigid;
-    Arm {
-        base: ArmBase::Hub {
-            hub: Hub {
-                inertia_kg_m2: 0.002,
-                radius_m: 0.0,
-            },
-            stiffness_nm_per_rad: k,
-        },
-        links: vec![link],
-        joints: vec![],
-        payload: Payload {
-            mass_kg: 0.2,
-            ..Payload::default()
-        },
-    }
-}
-
 /// J θ̈ + c θ̇ + k θ = t from rest: (1/k)[t − 2ζ/ω + e^{−ζωt}((2ζ/ω) cos ω_d t +
 /// ((2ζ² − 1)/ω_d) sin ω_d t)].
 fn ramp_response(t: f64, k: f64, zeta: f64, w: f64) -> f64 {

@@ -699,11 +699,9 @@ fn the_chain_coordinates_diagonalise_the_nodal_stiffness() {
     assert!(mismatch < 1e-12, "{mismatch:e}");
 }
 
-#[test]
-fn a_damped_drive_in_the_plane_damps_as_the_planar_arms_elbow() {
-    // The spatial arm in its plane with a sprung elbow about Z and a drive damper against
-    // the planar arm with the same elbow spring and damper: every in-plane damped mode
-    // (stiff springs stand in for the planar rigid connections, as above).
+/// The spatial arm in its plane with a sprung elbow drive about Z (300 N·m/rad, stiff
+/// springs across it) and the planar arm with the same elbow spring.
+fn elbow_pair() -> (SpatialArm, Arm) {
     let elbow = SpatialJoint {
         link: 1,
         axis: [0.0, 0.0, 1.0],
@@ -723,6 +721,15 @@ fn a_damped_drive_in_the_plane_damps_as_the_planar_arms_elbow() {
         mass_kg: 0.0,
         inertia_kg_m2: 0.0,
     }];
+    (bent, flat)
+}
+
+#[test]
+fn a_damped_drive_in_the_plane_damps_as_the_planar_arms_elbow() {
+    // The spatial arm in its plane with a sprung elbow about Z and a drive damper against
+    // the planar arm with the same elbow spring and damper: every in-plane damped mode
+    // (stiff springs stand in for the planar rigid connections, as above).
+    let (bent, flat) = elbow_pair();
     let damping = linkopt::arm::damping::ArmDamping {
         joints_nms_per_rad: vec![0.2],
         hub_nms_per_rad: 0.0,
@@ -803,25 +810,7 @@ fn an_elbow_move_in_the_plane_moves_as_the_planar_arm() {
     // through a trapezoidal move, against the planar arm with the same elbow.
     use linkopt::arm::response::ArmSimulation;
     use linkopt::dynamics::TorqueInput;
-    let elbow = SpatialJoint {
-        link: 1,
-        axis: [0.0, 0.0, 1.0],
-        kind: SpatialJointKind::Sprung {
-            translational_n_per_m: 1e16,
-            drive_nm_per_rad: 300.0,
-            tilt_nm_per_rad: 1e14,
-            mass_kg: 0.0,
-            inertia_kg_m2: 0.0,
-        },
-    };
-    let mut bent = spatial(BeamTheory::EulerBernoulli, 16);
-    bent.joints = vec![elbow];
-    let mut flat = planar(BeamTheory::EulerBernoulli, 16);
-    flat.joints = vec![ArmJoint::Revolute {
-        stiffness_nm_per_rad: 300.0,
-        mass_kg: 0.0,
-        inertia_kg_m2: 0.0,
-    }];
+    let (bent, flat) = elbow_pair();
     let sim = |joint| ArmSimulation {
         duration_s: 1.0,
         time_step_s: 1e-3,

@@ -120,3 +120,26 @@ pub fn assert_arm_edits_refused(file: &str, edits: &[(&str, &str, &str)]) {
         );
     }
 }
+
+/// A one-degree-of-freedom arm: a rigid link of 0.75 m with the thesis link's section and
+/// a 0.2 kg payload on a hub of 0.002 kg·m² held by the spring k.
+pub fn rigid_on_hub(k: f64) -> linkopt::arm::Arm {
+    use linkopt::arm::{Arm, ArmBase};
+    let mut link = thesis_link(4);
+    link.theory = BeamTheory::Rigid;
+    Arm {
+        base: ArmBase::Hub {
+            hub: Hub {
+                inertia_kg_m2: 0.002,
+                radius_m: 0.0,
+            },
+            stiffness_nm_per_rad: k,
+        },
+        links: vec![link],
+        joints: vec![],
+        payload: Payload {
+            mass_kg: 0.2,
+            ..Payload::default()
+        },
+    }
+}

@@ -10,7 +10,10 @@
 //!              l − x ≤ d ≤ u − x,  p, q, w ≥ 0
 //! ```
 //!
-//! The clarabel problem is built once: the sparsity of P (dense upper triangle or
+//! The QP is first solved as it stands (no slacks); the elastic form serves only when that
+//! fails, as it does when the linearised constraints are incompatible.
+//!
+//! Each clarabel problem is built once: the sparsity of P (dense upper triangle or
 //! diagonal) and of A is fixed, and later iterations only refill values through
 //! `update_P/A/q/b` (presolve is off so that clarabel accepts updates). If a refilled solve
 //! fails, the subproblem is rebuilt from scratch once, since clarabel's equilibration is
@@ -55,25 +58,25 @@ pub struct QpSolution {
     pub route: &'static str,
 }
 
-/// A reusable QP subproblem of fixed dimensions.
-pub struct QpSubproblem {
-    n: usize,
-    m_eq: usize,
-    m_in: usize,
-    dense: bool,
+/// The sparsity of one form of the subproblem: with or without the elastic slacks.
+struct Layout {
+    elastic: bool,
+    /// Number of variables (d, then the slacks p, q, w).
+    columns: usize,
+    /// Number of rows of A.
+    rows: usize,
     p_pattern: (Vec<usize>, Vec<usize>),
     a_pattern: (Vec<usize>, Vec<usize>),
-    /// Reusable clarabel solvers: [loose, tight].
-    solvers: [Option<DefaultSolver<f64>>; 2],
 }
 
-impl QpSubproblem {
-    pub fn new(n: usize, m_eq: usize, m_in: usize, dense: bool) -> Self {
-        let nv = n + 2 * m_eq + m_in;
+impl Layout {
+    fn new(n: usize, m_eq: usize, m_in: usize, dense: bool, elastic: bool) -> Self {
+        let slacks = if elastic { 2 * m_eq + m_in } else { 0 };
+        let columns = n + slacks;
         // P: upper triangle of B in the d block.
         let mut colptr = vec![0];
         let mut rowval = Vec::new();
-        for j in 0..nv {
+        for j in 0..columns {
             if j < n {
                 if dense {
                     rowval.extend(0..=j);
@@ -84,7 +87,7 @@ impl QpSubproblem {
             colptr.push(rowval.len());
         }
         let p_pattern = (colptr, rowval);
-        // A: rows [eq (m_eq) | in (m_in) | upper (n) | lower (n) | slack ≥ 0 (2m_eq + m_in)].
+        // A: rows [eq (m_eq) | in (m_in) | upper (n) | lower (n) | slack ≥ 0 (slacks)].
         let (r_up, r_lo, r_sl) = (m_eq + m_in, m_eq + m_in + n, m_eq + m_in + 2 * n);
         let mut colptr = vec![0];
         let mut rowval = Vec::new();
@@ -94,51 +97,32 @@ impl QpSubproblem {
             rowval.push(r_lo + j);
             colptr.push(rowval.len());
         }
-        for k in 0..2 * m_eq {
-            rowval.push(k % m_eq.max(1));
-            rowval.push(r_sl + k);
-            colptr.push(rowval.len());
+        if elastic {
+            for k in 0..2 * m_eq {
+                rowval.push(k % m_eq.max(1));
+                rowval.push(r_sl + k);
+                colptr.push(rowval.len());
+            }
+            for k in 0..m_in {
+                rowval.push(m_eq + k);
+                rowval.push(r_sl + 2 * m_eq + k);
+                colptr.push(rowval.len());
+            }
         }
-        for k in 0..m_in {
-            rowval.push(m_eq + k);
-            rowval.push(r_sl + 2 * m_eq + k);
-            colptr.push(rowval.len());
-        }
-        QpSubproblem {
-            n,
-            m_eq,
-            m_in,
-            dense,
+        Layout {
+            elastic,
+            columns,
+            rows: r_sl + slacks,
             p_pattern,
             a_pattern: (colptr, rowval),
-            solvers: [None, None],
         }
     }
 
-    /// Loose settings only need to reveal the active set for [`super::polish`]; tight ones
-    /// serve when polishing fails. Near convergence the QP's optimal value is tiny (of the
-    /// order of the squared step), so the tight absolute gap tolerance is far below it.
-    fn settings(tight: bool) -> DefaultSettings<f64> {
-        let (gap_abs, rel) = if tight { (1e-15, 1e-11) } else { (1e-5, 1e-3) };
-        DefaultSettingsBuilder::default()
-            .verbose(false)
-            .presolve_enable(false)
-            .tol_gap_abs(gap_abs)
-            .tol_gap_rel(rel)
-            .tol_feas(rel)
-            .tol_ktratio(if tight { 1e-8 } else { 1e-2 })
-            .max_step_fraction(if tight { 0.99 } else { 0.999 })
-            .max_iter(100)
-            // Iterative refinement of the KKT solves buys accuracy the polish supplies
-            // anyway; without it a loose solve is about a quarter faster (measured on the
-            // thesis problems and at 2000 elements).
-            .iterative_refinement_enable(tight)
-            .build()
-            .expect("valid clarabel settings")
-    }
-
+    /// The values of P, q, A and b in this layout's patterns.
     fn values(&self, data: &QpData) -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
-        let (n, m_eq, m_in) = (self.n, self.m_eq, self.m_in);
+        let n = data.gradient.len();
+        let (m_eq, m_in) = (data.eq_values.len(), data.in_values.len());
+        let slacks = self.columns - n;
         let mut p = Vec::with_capacity(self.p_pattern.1.len());
         match data.curvature {
             Curvature::Dense(b) => {
@@ -151,7 +135,7 @@ impl QpSubproblem {
             Curvature::Diagonal(d) => p.extend_from_slice(d),
         }
         let mut q = data.gradient.to_vec();
-        q.extend(std::iter::repeat_n(data.elastic_penalty, 2 * m_eq + m_in));
+        q.extend(std::iter::repeat_n(data.elastic_penalty, slacks));
         let mut a = Vec::with_capacity(self.a_pattern.1.len());
         for j in 0..n {
             a.extend(data.eq_jacobian.iter().map(|row| row[j]));
@@ -159,44 +143,100 @@ impl QpSubproblem {
             a.push(1.0);
             a.push(-1.0);
         }
-        for k in 0..2 * m_eq {
-            a.push(if k < m_eq { -1.0 } else { 1.0 });
-            a.push(-1.0);
-        }
-        for _ in 0..m_in {
-            a.push(-1.0);
-            a.push(-1.0);
+        if self.elastic {
+            for k in 0..2 * m_eq {
+                a.push(if k < m_eq { -1.0 } else { 1.0 });
+                a.push(-1.0);
+            }
+            for _ in 0..m_in {
+                a.push(-1.0);
+                a.push(-1.0);
+            }
         }
         let mut b: Vec<f64> = data.eq_values.iter().map(|c| -c).collect();
         b.extend(data.in_values.iter().map(|c| -c));
         b.extend_from_slice(data.step_upper);
         b.extend(data.step_lower.iter().map(|l| -l));
-        b.extend(std::iter::repeat_n(0.0, 2 * m_eq + m_in));
+        b.extend(std::iter::repeat_n(0.0, slacks));
         (p, q, a, b)
+    }
+}
+
+/// A reusable QP subproblem of fixed dimensions.
+pub struct QpSubproblem {
+    n: usize,
+    m_eq: usize,
+    m_in: usize,
+    dense: bool,
+    /// [plain, elastic].
+    layouts: [Layout; 2],
+    /// Reusable clarabel solvers, by layout and then [loose, tight].
+    solvers: [[Option<DefaultSolver<f64>>; 2]; 2],
+}
+
+impl QpSubproblem {
+    pub fn new(n: usize, m_eq: usize, m_in: usize, dense: bool) -> Self {
+        QpSubproblem {
+            n,
+            m_eq,
+            m_in,
+            dense,
+            layouts: [
+                Layout::new(n, m_eq, m_in, dense, false),
+                Layout::new(n, m_eq, m_in, dense, true),
+            ],
+            solvers: [[None, None], [None, None]],
+        }
+    }
+
+    /// Loose settings only need to reveal the active set for [`super::polish`]; tight ones
+    /// serve when polishing fails. The loose gap tolerances (10⁻³ absolute, 10⁻¹ relative)
+    /// stop clarabel once the active set shows; on the eleven thesis problems they save
+    /// about one interior-point iteration per QP against 10⁻⁵ / 10⁻³ with the same
+    /// polished steps. Near convergence the QP's optimal value is tiny (of the
+    /// order of the squared step), so the tight absolute gap tolerance is far below it.
+    fn settings(tight: bool) -> DefaultSettings<f64> {
+        let (gap_abs, gap_rel, feas) = if tight {
+            (1e-15, 1e-11, 1e-11)
+        } else {
+            (1e-3, 1e-1, 1e-3)
+        };
+        DefaultSettingsBuilder::default()
+            .verbose(false)
+            .presolve_enable(false)
+            .tol_gap_abs(gap_abs)
+            .tol_gap_rel(gap_rel)
+            .tol_feas(feas)
+            .tol_ktratio(if tight { 1e-8 } else { 1e-2 })
+            .max_step_fraction(if tight { 0.99 } else { 0.999 })
+            .max_iter(100)
+            // Iterative refinement of the KKT solves buys accuracy the polish supplies
+            // anyway; without it a loose solve is about a quarter faster (measured on the
+            // thesis problems and at 2000 elements).
+            .iterative_refinement_enable(tight)
+            .build()
+            .expect("valid clarabel settings")
     }
 
     fn build(
         &self,
-        p: Vec<f64>,
-        q: &[f64],
-        a: Vec<f64>,
-        b: &[f64],
+        layout: &Layout,
+        (p, q, a, b): (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>),
         tight: bool,
     ) -> Result<DefaultSolver<f64>> {
-        let nv = self.n + 2 * self.m_eq + self.m_in;
-        let rows = self.m_eq + self.m_in + 2 * self.n + 2 * self.m_eq + self.m_in;
+        let (columns, rows) = (layout.columns, layout.rows);
         let pm = CscMatrix::new(
-            nv,
-            nv,
-            self.p_pattern.0.clone(),
-            self.p_pattern.1.clone(),
+            columns,
+            columns,
+            layout.p_pattern.0.clone(),
+            layout.p_pattern.1.clone(),
             p,
         );
         let am = CscMatrix::new(
             rows,
-            nv,
-            self.a_pattern.0.clone(),
-            self.a_pattern.1.clone(),
+            columns,
+            layout.a_pattern.0.clone(),
+            layout.a_pattern.1.clone(),
             a,
         );
         let mut cones = Vec::new();
@@ -204,7 +244,7 @@ impl QpSubproblem {
             cones.push(SupportedConeT::ZeroConeT(self.m_eq));
         }
         cones.push(SupportedConeT::NonnegativeConeT(rows - self.m_eq));
-        DefaultSolver::new(&pm, q, &am, b, &cones, Self::settings(tight)).map_err(|e| {
+        DefaultSolver::new(&pm, &q, &am, &b, &cones, Self::settings(tight)).map_err(|e| {
             Error::Numerical {
                 routine: "QP subproblem",
                 reason: format!("clarabel refused the problem: {e:?}"),
@@ -212,8 +252,16 @@ impl QpSubproblem {
         })
     }
 
-    /// Solve the subproblem for `data`: a loose interior-point solve polished on its active
-    /// set, or, if that polish is inconsistent, a tight solve (polished if possible).
+    /// Solve the subproblem for `data`: a loose interior-point solve of the QP as it
+    /// stands, polished on its active set; if that fails (the linearised constraints may
+    /// be incompatible), the elastic QP, loose and polished, then tight (polished if
+    /// possible).
+    ///
+    /// The slacks stay out of the first solve because their penalty ρ dominates an
+    /// interior-point method's starting point (costs of order ρ against a QP value that
+    /// shrinks with the squared step): on the thesis frequency problems the plain QP
+    /// takes fewer interior-point iterations for the same polished step, which is the
+    /// elastic QP's own solution whenever the multipliers are below ρ.
     pub fn solve(&mut self, data: &QpData) -> Result<QpSolution> {
         if data.curvature.is_dense() != self.dense {
             return Err(Error::invalid(
@@ -224,19 +272,30 @@ impl QpSubproblem {
         // A consistent polish is a certificate of optimality for the convex QP (primal
         // feasible, stationary on its active set, multipliers of the right sign), whatever
         // the interior-point status that suggested the active set.
-        let certified = |p: QpSolution, route| QpSolution {
+        let certified = |p: QpSolution, route, iterations| QpSolution {
             status: clarabel::solver::SolverStatus::Solved,
             route,
+            iterations,
             ..p
         };
-        let loose = self.solve_ipm(data, false)?;
-        if let Some(p) = super::polish::polish(data, &loose) {
-            return Ok(certified(p, "polished"));
+        let mut spent = 0;
+        if self.m_eq + self.m_in > 0 {
+            let plain = self.solve_ipm(data, false, false)?;
+            spent = plain.iterations;
+            if let Some(p) = super::polish::polish(data, &plain) {
+                return Ok(certified(p, "polished", spent));
+            }
         }
-        let mut tight = self.solve_ipm(data, true)?;
-        tight.iterations += loose.iterations;
+        let loose = self.solve_ipm(data, true, false)?;
+        spent += loose.iterations;
+        if let Some(p) = super::polish::polish(data, &loose) {
+            return Ok(certified(p, "elastic+polished", spent));
+        }
+        let mut tight = self.solve_ipm(data, true, true)?;
+        tight.iterations += spent;
+        let iterations = tight.iterations;
         Ok(match super::polish::polish(data, &tight) {
-            Some(p) => certified(p, "tight+polished"),
+            Some(p) => certified(p, "tight+polished", iterations),
             None => QpSolution {
                 route: "tight",
                 ..tight
@@ -244,15 +303,18 @@ impl QpSubproblem {
         })
     }
 
-    fn solve_ipm(&mut self, data: &QpData, tight: bool) -> Result<QpSolution> {
-        let slot = usize::from(tight);
-        let (p, q, a, b) = self.values(data);
-        let reused = match self.solvers[slot].as_mut() {
+    /// One interior-point solve in the plain or elastic layout.
+    fn solve_ipm(&mut self, data: &QpData, elastic: bool, tight: bool) -> Result<QpSolution> {
+        let layout = &self.layouts[usize::from(elastic)];
+        let values = layout.values(data);
+        let slot = &mut self.solvers[usize::from(elastic)][usize::from(tight)];
+        let reused = match slot.as_mut() {
             Some(solver) => {
-                let ok = solver.update_P(&p).is_ok()
-                    && solver.update_A(&a).is_ok()
-                    && solver.update_q(&q).is_ok()
-                    && solver.update_b(&b).is_ok();
+                let (p, q, a, b) = &values;
+                let ok = solver.update_P(p).is_ok()
+                    && solver.update_A(a).is_ok()
+                    && solver.update_q(q).is_ok()
+                    && solver.update_b(b).is_ok();
                 if ok {
                     solver.solve();
                     matches!(
@@ -266,18 +328,30 @@ impl QpSubproblem {
             None => false,
         };
         if !reused {
-            let mut solver = self.build(p, &q, a, &b, tight)?;
+            let mut solver = self.build(layout, values, tight)?;
             solver.solve();
-            self.solvers[slot] = Some(solver);
+            self.solvers[usize::from(elastic)][usize::from(tight)] = Some(solver);
         }
-        let sol = &self.solvers[slot]
+        let sol = &self.solvers[usize::from(elastic)][usize::from(tight)]
             .as_ref()
             .expect("solver just built")
             .solution;
         let (n, m_eq, m_in) = (self.n, self.m_eq, self.m_in);
         let z = &sol.z;
         let x = &sol.x;
-        let elastic_violation = x[n..].iter().map(|v| v.max(0.0)).sum();
+        let solved = matches!(
+            sol.status,
+            SolverStatus::Solved | SolverStatus::AlmostSolved
+        );
+        // Without slacks a QP that did not solve is taken as violating its linearised
+        // constraints (the polish refuses it and the elastic QP follows).
+        let elastic_violation = if elastic {
+            x[n..].iter().map(|v| v.max(0.0)).sum()
+        } else if solved {
+            0.0
+        } else {
+            f64::INFINITY
+        };
         Ok(QpSolution {
             step: x[..n].to_vec(),
             eq_multipliers: z[..m_eq].to_vec(),
@@ -289,5 +363,87 @@ impl QpSubproblem {
             iterations: sol.iterations,
             route: "interior-point",
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// min ½‖d‖² + gᵀd subject to d₀ + d₁ = c (one equality), d₀ ≤ c₀ (one inequality),
+    /// within the box: the data of a two-variable QP.
+    fn data<'a>(
+        curvature: &'a Curvature,
+        gradient: &'a [f64],
+        eq: (&'a [f64], &'a [Vec<f64>]),
+        ineq: (&'a [f64], &'a [Vec<f64>]),
+        bounds: (&'a [f64], &'a [f64]),
+    ) -> QpData<'a> {
+        QpData {
+            curvature,
+            gradient,
+            eq_values: eq.0,
+            eq_jacobian: eq.1,
+            in_values: ineq.0,
+            in_jacobian: ineq.1,
+            step_lower: bounds.0,
+            step_upper: bounds.1,
+            elastic_penalty: 100.0,
+        }
+    }
+
+    #[test]
+    fn a_compatible_qp_is_solved_without_slacks_to_its_closed_form() {
+        for dense in [true, false] {
+            let b = Curvature::identity(2, dense);
+            let g = [1.0, -2.0];
+            // d₀ + d₁ = 1 (c_E = −1) and d₀ ≤ 0.1 (c_I = −0.1): unconstrained by the
+            // inequality the equality-constrained minimiser is d = (−1, 2); the
+            // inequality is inactive there.
+            let (ce, je) = ([-1.0], vec![vec![1.0, 1.0]]);
+            let (ci, ji) = ([-0.1], vec![vec![1.0, 0.0]]);
+            let (lo, hi) = ([-5.0, -5.0], [5.0, 5.0]);
+            let qp_data = data(&b, &g, (&ce, &je), (&ci, &ji), (&lo, &hi));
+            let mut qp = QpSubproblem::new(2, 1, 1, dense);
+            let sol = qp.solve(&qp_data).unwrap();
+            assert_eq!(sol.route, "polished");
+            assert_eq!(sol.elastic_violation, 0.0);
+            assert!((sol.step[0] + 1.0).abs() < 1e-14, "{:?}", sol.step);
+            assert!((sol.step[1] - 2.0).abs() < 1e-14, "{:?}", sol.step);
+            // Stationarity: d + g + λ (1, 1) = 0 gives λ = 0.
+            assert!(sol.eq_multipliers[0].abs() < 1e-14);
+            // The same solver reused with other values: with g = 0 the minimiser on the
+            // equality, (½, ½), breaks d₀ ≤ 0.1, so d = (0.1, 0.9) with the inequality
+            // active: d + λ(1, 1) + ν(1, 0) = 0 gives λ = −0.9, ν = 0.8.
+            let g2 = [0.0, 0.0];
+            let sol = qp
+                .solve(&data(&b, &g2, (&ce, &je), (&ci, &ji), (&lo, &hi)))
+                .unwrap();
+            assert_eq!(sol.route, "polished");
+            assert!((sol.step[0] - 0.1).abs() < 1e-14, "{:?}", sol.step);
+            assert!((sol.step[1] - 0.9).abs() < 1e-14, "{:?}", sol.step);
+            assert!((sol.eq_multipliers[0] + 0.9).abs() < 1e-14);
+            assert!((sol.in_multipliers[0] - 0.8).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn incompatible_linearised_constraints_go_to_the_elastic_qp() {
+        // d₀ + d₁ = 10 cannot be met inside |d| ≤ 1: the elastic QP takes the step that
+        // violates it least (d = (1, 1)) and reports the violation 10 − 2 = 8.
+        let b = Curvature::identity(2, true);
+        let g = [0.0, 0.0];
+        let (ce, je) = ([-10.0], vec![vec![1.0, 1.0]]);
+        let (ci, ji): ([f64; 0], Vec<Vec<f64>>) = ([], vec![]);
+        let (lo, hi) = ([-1.0, -1.0], [1.0, 1.0]);
+        let mut qp = QpSubproblem::new(2, 1, 0, true);
+        let sol = qp
+            .solve(&data(&b, &g, (&ce, &je), (&ci, &ji), (&lo, &hi)))
+            .unwrap();
+        assert_ne!(sol.route, "polished");
+        assert!((sol.elastic_violation - 8.0).abs() < 1e-6, "{sol:?}");
+        for d in &sol.step {
+            assert!((d - 1.0).abs() < 1e-6, "{:?}", sol.step);
+        }
     }
 }

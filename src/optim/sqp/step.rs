@@ -11,7 +11,12 @@ use crate::optim::{dot, ConstraintKind, Effort};
 use std::time::Instant;
 
 /// Bounds on the step d: the variable bounds, and for curved variables the move limit
-/// (a fraction of the variable's magnitude, at least 1e-3 of its range).
+/// (a fraction of the variable's magnitude, at least 1e-3 of its range). A linear
+/// variable's step is kept within its magnitude (at least 1): the QP's model of it is
+/// exact, but the bounds of the bound formulation's auxiliary variables are wide
+/// placeholders ([0, 10³] for a goal of order 1), and the widest box sets an interior-point
+/// method's starting point (μ₀ of order 10⁴ against 10¹ without it: about 3 more clarabel
+/// iterations per QP on the thesis frequency problems, for the same polished steps).
 pub(super) fn step_box(
     x: &[f64],
     lower: &[f64],
@@ -21,13 +26,14 @@ pub(super) fn step_box(
 ) -> (Vec<f64>, Vec<f64>) {
     let n = x.len();
     let limit = |i: usize| move_limit * x[i].abs().max(1e-3 * (upper[i] - lower[i]));
+    let linear_limit = |i: usize| x[i].abs().max(1.0);
     let step_lower = (0..n)
         .map(|i| {
             let l = lower[i] - x[i];
             if curved[i] {
                 l.max(-limit(i))
             } else {
-                l
+                l.max(-linear_limit(i))
             }
         })
         .collect();
@@ -37,7 +43,7 @@ pub(super) fn step_box(
             if curved[i] {
                 u.min(limit(i))
             } else {
-                u
+                u.min(linear_limit(i))
             }
         })
         .collect();
@@ -168,4 +174,22 @@ pub(super) fn secant_pair(
         .map(|i| if curved[i] { g_new[i] - g_old[i] } else { 0.0 })
         .collect();
     (step, y)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::step_box;
+
+    #[test]
+    fn linear_variables_step_within_their_magnitude_and_bounds() {
+        // A curved variable at 2 with move limit ½ (box ±1), and a linear one with the
+        // bound formulation's wide bounds [0, 10³]: at 2 it may move by 2 either way, at
+        // 0.5 by 1 up but only 0.5 down (its bound).
+        let (lower, upper) = ([0.1, 0.0], [10.0, 1e3]);
+        let curved = [true, false];
+        let (lo, hi) = step_box(&[2.0, 2.0], &lower, &upper, &curved, 0.5);
+        assert_eq!((lo, hi), (vec![-1.0, -2.0], vec![1.0, 2.0]));
+        let (lo, hi) = step_box(&[2.0, 0.5], &lower, &upper, &curved, 0.5);
+        assert_eq!((lo, hi), (vec![-1.0, -0.5], vec![1.0, 1.0]));
+    }
 }

@@ -87,6 +87,14 @@ impl Curvature {
         }
     }
 
+    /// Whether variable i has no curvature at all (its row of B is zero).
+    pub fn is_zero_at(&self, i: usize) -> bool {
+        match self {
+            Curvature::Dense(b) => b.row(i).iter().all(|&v| v == 0.0),
+            Curvature::Diagonal(d) => d[i] == 0.0,
+        }
+    }
+
     pub fn is_dense(&self) -> bool {
         matches!(self, Curvature::Dense(_))
     }

@@ -99,7 +99,6 @@ fn solve_on(
             rows.push((&data.in_jacobian[k], data.in_values[k]));
         }
     }
-    let m = rows.len();
     let mut d = vec![0.0; n];
     for i in 0..n {
         d[i] = match fixed[i] {
@@ -108,7 +107,33 @@ fn solve_on(
             _ => 0.0,
         };
     }
-    let free: Vec<usize> = (0..n).filter(|&i| fixed[i] == 0).collect();
+    // A free variable without curvature, cost or active row (the auxiliary variables of
+    // payload cases that are not the worst) is undetermined by the QP: any value that keeps
+    // the inactive rows satisfied is optimal, and the equality system would be singular.
+    // It stays where the interior-point solution put it.
+    let parked: Vec<bool> = (0..n)
+        .map(|i| {
+            fixed[i] == 0
+                && data.gradient[i] == 0.0
+                && data.curvature.is_zero_at(i)
+                && rows.iter().all(|(row, _)| row[i] == 0.0)
+        })
+        .collect();
+    for i in 0..n {
+        if parked[i] {
+            d[i] = sol.step[i].clamp(data.step_lower[i], data.step_upper[i]);
+        }
+    }
+    let free: Vec<usize> = (0..n).filter(|&i| fixed[i] == 0 && !parked[i]).collect();
+    // An active row without entries on the free variables (a section row whose two
+    // variables both sit on bounds) constrains nothing the system solves for: it is left
+    // out with a zero multiplier, provided the fixed values satisfy it.
+    let active_rows = rows;
+    let kept: Vec<usize> = (0..active_rows.len())
+        .filter(|&r| free.iter().any(|&i| active_rows[r].0[i] != 0.0))
+        .collect();
+    let rows: Vec<(&[f64], f64)> = kept.iter().map(|&r| active_rows[r]).collect();
+    let m = rows.len();
     let bd_fixed = data.curvature.times(&d); // B d with free entries still zero
                                              // Right-hand sides with the fixed part moved over.
     let rhs_stat: Vec<f64> = free
@@ -190,10 +215,26 @@ fn solve_on(
     if d.iter().chain(&lambda).any(|v| !v.is_finite()) {
         return Err(Vec::new());
     }
+    let mut lambda_all = vec![0.0; active_rows.len()];
+    for (&r, l) in kept.iter().zip(&lambda) {
+        lambda_all[r] = *l;
+    }
+    let tol = 1e-9;
+    for (r, (row, c)) in active_rows.iter().enumerate() {
+        let value = c + dot(row, &d);
+        let violated = if r < m_eq {
+            value.abs() > tol
+        } else {
+            value > tol
+        };
+        if !kept.contains(&r) && violated {
+            return Err(Vec::new());
+        }
+    }
+    let lambda = lambda_all;
     let mut changes = Vec::new();
     // Consistency checks.
     let scale = 1.0 + data.gradient.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    let tol = 1e-9;
     for &i in &free {
         if d[i] < data.step_lower[i] - tol {
             changes.push(Change::Fix(i, -1));

@@ -428,6 +428,69 @@ mod tests {
     }
 
     #[test]
+    fn a_variable_the_qp_leaves_undetermined_does_not_stop_the_polish() {
+        // (d₀, t): curvature 1 on d₀ only, cost −d₀, and t only in the inactive row
+        // t ≤ 5: every t ≤ 5 in the box is optimal, d₀ = 1.
+        let mut b = nalgebra::DMatrix::zeros(2, 2);
+        b[(0, 0)] = 1.0;
+        let b = Curvature::Dense(b);
+        let g = [-1.0, 0.0];
+        let (ce, je) = ([-1.0], vec![vec![1.0, 0.0]]);
+        let (ci, ji) = ([-5.0], vec![vec![0.0, 1.0]]);
+        let (lo, hi) = ([-10.0, -10.0], [10.0, 10.0]);
+        // d₀ = 1 is also the equality d₀ − 1 = 0 (c_E = −1): the polish must solve
+        // for d₀ and λ with t out of the system.
+        let mut qp = QpSubproblem::new(2, 1, 1, true);
+        let sol = qp
+            .solve(&data(&b, &g, (&ce, &je), (&ci, &ji), (&lo, &hi)))
+            .unwrap();
+        assert_eq!(sol.route, "polished");
+        assert!((sol.step[0] - 1.0).abs() < 1e-14, "{:?}", sol.step);
+        assert!(
+            sol.step[1] <= 5.0 + 1e-9 && sol.step[1] >= -10.0,
+            "{:?}",
+            sol.step
+        );
+        // Stationarity in d₀: d₀ − 1 + λ = 0.
+        assert!(sol.eq_multipliers[0].abs() < 1e-14);
+    }
+
+    #[test]
+    fn a_row_on_fixed_variables_only_is_left_out_of_the_polish() {
+        // Both d₀ and d₁ pushed to their upper bounds 1, where d₀ + d₁ ≤ 2 is active as
+        // well (a degenerate corner: the row's multiplier and the bounds' are not
+        // unique); d₂ is free with d₂ = ½. The polish gives the row a zero multiplier and
+        // the bounds the rest: 1 − 10 + z_u = 0, z_u = 9.
+        let b = Curvature::identity(3, true);
+        let g = [-10.0, -10.0, -0.5];
+        let (ce, je): ([f64; 0], Vec<Vec<f64>>) = ([], vec![]);
+        let (ci, ji) = ([-2.0], vec![vec![1.0, 1.0, 0.0]]);
+        let (lo, hi) = ([-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]);
+        let qp_data = data(&b, &g, (&ce, &je), (&ci, &ji), (&lo, &hi));
+        // An interior-point answer that splits the multiplier between the row and the
+        // bounds, so that the polish sees the row as active.
+        let interior = QpSolution {
+            step: vec![1.0, 1.0, 0.5],
+            eq_multipliers: vec![],
+            in_multipliers: vec![5.0],
+            lower_multipliers: vec![0.0; 3],
+            upper_multipliers: vec![4.0, 4.0, 0.0],
+            elastic_violation: 0.0,
+            status: SolverStatus::Solved,
+            iterations: 5,
+            route: "interior-point",
+        };
+        let sol = super::super::polish::polish(&qp_data, &interior).expect("polished");
+        for (d, want) in sol.step.iter().zip([1.0, 1.0, 0.5]) {
+            assert!((d - want).abs() < 1e-14, "{:?}", sol.step);
+        }
+        assert_eq!(sol.in_multipliers[0], 0.0);
+        for z in &sol.upper_multipliers[..2] {
+            assert!((z - 9.0).abs() < 1e-12, "{:?}", sol.upper_multipliers);
+        }
+    }
+
+    #[test]
     fn incompatible_linearised_constraints_go_to_the_elastic_qp() {
         // d₀ + d₁ = 10 cannot be met inside |d| ≤ 1: the elastic QP takes the step that
         // violates it least (d = (1, 1)) and reports the violation 10 − 2 = 8.

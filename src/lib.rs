@@ -7,7 +7,8 @@
 //! * [`fem`] builds the finite-element system of a link on its supports (clamped, or on a
 //!   rotating hub with an optional flexible joint) with a tip payload;
 //! * [`analysis`] computes natural modes and static responses and holds the closed-form
-//!   characteristic equations; [`sensitivity`] their design gradients;
+//!   characteristic equations; [`sensitivity`] their design gradients and [`hessian`]
+//!   the second derivatives;
 //! * [`study`] states design studies: analysis cases, responses, the formulation as a
 //!   nonlinear program, multi-start and Pareto fronts;
 //! * [`optim`] solves nonlinear programs (linkopt's SQP on clarabel, and adapters of other
@@ -23,6 +24,7 @@ pub mod error;
 pub mod export;
 pub mod fem;
 pub mod gradcheck;
+pub mod hessian;
 pub mod io;
 pub mod optim;
 pub mod optimise;

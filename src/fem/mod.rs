@@ -15,4 +15,4 @@ pub use element::{BeamElement, ElementProperties, EulerBernoulli};
 pub use link::{BeamTheory, DesignVariable, Link, Material};
 pub use model::{EndSupports, Hub, Joint, Model, Payload, Rotor, Support, Tip};
 pub use section::{Section, SectionProperties, Wall};
-pub use system::System;
+pub use system::{DofMap, System};

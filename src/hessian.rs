@@ -1,0 +1,201 @@
+//! Second-order design sensitivities: Hessians of a simple eigenvalue and of the
+//! compliance with respect to the elements' design variables, for the SQP's exact
+//! curvature model (`hessian = "exact"`).
+//!
+//! Every element matrix depends on its own variable only, so ∂²K/∂x_i∂x_j = 0 for i ≠ j.
+//!
+//! * Simple eigenvalue λ with M-normalised mode φ, λ_j = ∂λ/∂x_j, m_j = φᵀ M_j φ and
+//!   r_j = −(K_j − λ M_j − λ_j M) φ:
+//!
+//!   ```text
+//!   ∂²λ/∂x_i∂x_j = δ_ij φᵀ(K_ii − λ M_ii)φ − λ_i m_j − λ_j m_i − 2 r_iᵀ ψ_j,
+//!   ```
+//!
+//!   where ψ_j, M-orthogonal to φ, solves (K − λM) ψ_j = r_j: the eigenvector derivative
+//!   is ψ_j − ½ m_j φ. The singular K − λM is bordered by Mφ, which makes the system
+//!   regular for a simple λ (Nelson's normalisation by a bordered solve).
+//! * Compliance c = fᵀu of K u = f with design-independent f, u_j = K⁻¹ K_j u:
+//!
+//!   ```text
+//!   ∂²c/∂x_i∂x_j = 2 (K_i u)ᵀ K⁻¹ (K_j u) − δ_ij uᵀ K_ii u.
+//!   ```
+//!
+//! The element second derivatives K_ii, M_ii are central differences of the element's
+//! analytic first derivatives (relative step 1e-4: truncation of order 1e-8 relative, far
+//! below what a curvature model needs). The solves are dense, in nodal coordinates: the
+//! SQP asks for Hessians only up to its dense limit (64 variables).
+
+use crate::analysis::{Modes, StaticResponse};
+use crate::error::{Error, Result};
+use crate::fem::{DesignVariable, DofMap, System};
+use crate::sensitivity::eigenvalue_gradient;
+use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
+
+/// Relative step of the element-level differences of ∂K_e/∂x_e and ∂M_e/∂x_e.
+const ELEMENT_STEP: f64 = 1e-4;
+
+/// Why a system has no Hessian here, or `None` when it has one.
+fn unsupported(system: &System) -> Option<&'static str> {
+    if system.derivative_variable() != DesignVariable::Primary {
+        Some("Hessians are taken with respect to the primary design variable only")
+    } else if system.held_tip_directions() > 0 {
+        Some("Hessians of a link whose tip is held (pinned or clamped) are not available")
+    } else {
+        None
+    }
+}
+
+fn refuse(reason: &'static str) -> Error {
+    Error::invalid("hessian", reason)
+}
+
+/// ∂²K_e/∂x_e² and ∂²M_e/∂x_e² by central differences of the analytic derivatives.
+fn element_second_derivatives(system: &System, e: usize) -> (Matrix4<f64>, Matrix4<f64>) {
+    let link = system.link();
+    let x = link.design[e];
+    let h = ELEMENT_STEP * x.abs().max(1e-12);
+    let element = system.element();
+    let plus = link.element_properties_at(e, x + h);
+    let minus = link.element_properties_at(e, x - h);
+    (
+        (element.stiffness_derivative(&plus) - element.stiffness_derivative(&minus)) / (2.0 * h),
+        (element.mass_derivative(&plus) - element.mass_derivative(&minus)) / (2.0 * h),
+    )
+}
+
+/// out += Sᵀ local for the element map S (u_local = S q).
+fn scatter(map: &DofMap, local: &Vector4<f64>, out: &mut [f64]) {
+    for (&d, c) in map.dofs.iter().zip(&map.columns) {
+        out[d] += c.dot(local);
+    }
+}
+
+fn dense(rows: Vec<Vec<f64>>) -> DMatrix<f64> {
+    let n = rows.len();
+    DMatrix::from_fn(n, n, |i, j| rows[i][j])
+}
+
+/// ∂²λ/∂x∂x (one row and column per element) of elastic mode `k` (0 = the first non-zero
+/// frequency) of `modes`, a simple eigenvalue.
+pub fn eigenvalue_hessian(system: &System, modes: &Modes, k: usize) -> Result<DMatrix<f64>> {
+    if let Some(reason) = unsupported(system) {
+        return Err(refuse(reason));
+    }
+    let i = modes.rigid_body_modes + k;
+    if i >= modes.eigenvalues.len() {
+        return Err(Error::invalid(
+            "mode",
+            format!("mode {} was not computed", k + 1),
+        ));
+    }
+    let n = system.n_dofs();
+    let lambda = modes.eigenvalues[i];
+    let phi = &modes.shapes[i];
+    let grad = eigenvalue_gradient(system, lambda, &modes.chain_shapes[i], phi);
+    let element = system.element();
+    let props = system.element_properties();
+    let ne = props.len();
+    let mut m_phi = vec![0.0; n];
+    system.mass_mul(phi, &mut m_phi);
+    let mut m_grad = vec![0.0; ne];
+    let mut diagonal = vec![0.0; ne];
+    let mut r = DMatrix::<f64>::zeros(n + 1, ne);
+    for (e, p) in props.iter().enumerate() {
+        let u = system.stiffness_maps()[e].gather(phi);
+        let ubar = system.mass_maps()[e].gather(phi);
+        let kd = element.stiffness_derivative(p);
+        let md = element.mass_derivative(p);
+        let (k2, m2) = element_second_derivatives(system, e);
+        m_grad[e] = ubar.dot(&(md * ubar));
+        diagonal[e] = u.dot(&(k2 * u)) - lambda * ubar.dot(&(m2 * ubar));
+        let mut col = vec![0.0; n];
+        scatter(&system.stiffness_maps()[e], &(-(kd * u)), &mut col);
+        scatter(&system.mass_maps()[e], &(lambda * (md * ubar)), &mut col);
+        for (row, (c, mp)) in col.iter().zip(&m_phi).enumerate() {
+            r[(row, e)] = c + grad[e] * mp;
+        }
+    }
+    // [[K − λM, Mφ], [φᵀM, 0]] [ψ; μ] = [r; 0].
+    let mut bordered = DMatrix::<f64>::zeros(n + 1, n + 1);
+    let stiffness = dense(system.dense_stiffness());
+    let mass = dense(system.dense_mass());
+    bordered
+        .view_mut((0, 0), (n, n))
+        .copy_from(&(stiffness - mass * lambda));
+    for row in 0..n {
+        bordered[(row, n)] = m_phi[row];
+        bordered[(n, row)] = m_phi[row];
+    }
+    let psi = bordered.lu().solve(&r).ok_or_else(|| Error::Numerical {
+        routine: "eigenvalue Hessian",
+        reason: "the bordered eigenvector-derivative system is singular (a repeated eigenvalue?)"
+            .into(),
+    })?;
+    let coupling = r.rows(0, n).transpose() * psi.rows(0, n);
+    let mut h = DMatrix::<f64>::zeros(ne, ne);
+    for a in 0..ne {
+        for b in 0..ne {
+            h[(a, b)] =
+                -grad[a] * m_grad[b] - grad[b] * m_grad[a] - (coupling[(a, b)] + coupling[(b, a)]);
+        }
+        h[(a, a)] += diagonal[a];
+    }
+    Ok(h)
+}
+
+/// ∂²f/∂x∂x of the frequency f = √λ/2π of elastic mode `k`:
+/// ∂²f = ∂²λ/(4π√λ) − ∂λ ∂λᵀ/(8π λ^{3/2}).
+pub fn frequency_hessian(system: &System, modes: &Modes, k: usize) -> Result<DMatrix<f64>> {
+    let h = eigenvalue_hessian(system, modes, k)?;
+    let i = modes.rigid_body_modes + k;
+    let lambda = modes.eigenvalues[i];
+    let g = DVector::from_vec(eigenvalue_gradient(
+        system,
+        lambda,
+        &modes.chain_shapes[i],
+        &modes.shapes[i],
+    ));
+    let pi = std::f64::consts::PI;
+    Ok(h / (4.0 * pi * lambda.sqrt()) - (&g * g.transpose()) / (8.0 * pi * lambda.powf(1.5)))
+}
+
+/// ∂²c/∂x∂x of the compliance c = fᵀu under design-independent loads (`response` must be
+/// the static response of `system` to them).
+pub fn compliance_hessian(system: &System, response: &StaticResponse) -> Result<DMatrix<f64>> {
+    if let Some(reason) = unsupported(system) {
+        return Err(refuse(reason));
+    }
+    let n = system.n_dofs();
+    let u = &response.displacements;
+    let element = system.element();
+    let props = system.element_properties();
+    let ne = props.len();
+    let mut w = DMatrix::<f64>::zeros(n, ne);
+    let mut diagonal = vec![0.0; ne];
+    for (e, p) in props.iter().enumerate() {
+        let ue = system.stiffness_maps()[e].gather(u);
+        let (k2, _) = element_second_derivatives(system, e);
+        diagonal[e] = ue.dot(&(k2 * ue));
+        let mut col = vec![0.0; n];
+        scatter(
+            &system.stiffness_maps()[e],
+            &(element.stiffness_derivative(p) * ue),
+            &mut col,
+        );
+        w.set_column(e, &DVector::from_vec(col));
+    }
+    let stiffness = dense(system.dense_stiffness());
+    let z = stiffness
+        .cholesky()
+        .ok_or_else(|| Error::Numerical {
+            routine: "compliance Hessian",
+            reason: "the stiffness matrix is not positive definite (a free hub?)".into(),
+        })?
+        .solve(&w);
+    let mut h = (w.transpose() * z) * 2.0;
+    h = (&h + h.transpose()) * 0.5;
+    for (e, d) in diagonal.iter().enumerate() {
+        h[(e, e)] -= d;
+    }
+    Ok(h)
+}

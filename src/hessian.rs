@@ -22,8 +22,9 @@
 //!
 //! The element second derivatives K_ii, M_ii are central differences of the element's
 //! analytic first derivatives (relative step 1e-4: truncation of order 1e-8 relative, far
-//! below what a curvature model needs). The solves are dense, in nodal coordinates: the
-//! SQP asks for Hessians only up to its dense limit (64 variables).
+//! below what a curvature model needs). The compliance's solves run in chain coordinates
+//! like the static solve; the eigenvalue's bordered system is dense (nodal coordinates):
+//! the SQP asks for Hessians only up to its dense limit (64 variables).
 
 use crate::analysis::{Modes, StaticResponse};
 use crate::error::{Error, Result};
@@ -184,14 +185,23 @@ pub fn compliance_hessian(system: &System, response: &StaticResponse) -> Result<
         );
         w.set_column(e, &DVector::from_vec(col));
     }
-    let stiffness = dense(system.dense_stiffness());
-    let z = stiffness
-        .cholesky()
-        .ok_or_else(|| Error::Numerical {
-            routine: "compliance Hessian",
-            reason: "the stiffness matrix is not positive definite (a free hub?)".into(),
-        })?
-        .solve(&w);
+    if !system.rigid_modes().is_empty() {
+        return Err(Error::Singular {
+            reason: "a compliance Hessian on a free hub: the model has a rigid-body mode".into(),
+        });
+    }
+    // Z = K⁻¹ W column by column in chain coordinates (K_c block diagonal), as the static
+    // solve does.
+    let mut z = DMatrix::<f64>::zeros(n, ne);
+    let mut chain = vec![0.0; n];
+    let mut nodal = vec![0.0; n];
+    for e in 0..ne {
+        let column: Vec<f64> = w.column(e).iter().copied().collect();
+        system.nodal_to_chain_forces(&column, &mut chain);
+        system.chain_stiffness_solve_in_place(&mut chain);
+        system.chain_to_nodal(&chain, &mut nodal);
+        z.set_column(e, &DVector::from_column_slice(&nodal));
+    }
     let mut h = (w.transpose() * z) * 2.0;
     h = (&h + h.transpose()) * 0.5;
     for (e, d) in diagonal.iter().enumerate() {

@@ -169,7 +169,7 @@ enum Command {
         /// [arm.optimise] or [spatial_arm.optimise] section.
         #[arg(long, value_delimiter = ',')]
         solvers: Vec<String>,
-        /// Directory of the solver comparison (default solvers: all five).
+        /// Directory of the solver comparison (default solvers: the six without a feature).
         #[arg(long)]
         out: Option<PathBuf>,
     },

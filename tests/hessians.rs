@@ -152,3 +152,178 @@ fn held_tips_are_refused_by_name() {
         .to_string();
     assert!(err.contains("hessian") && err.contains("held"), "{err}");
 }
+
+/// The Lagrangian's Hessian of a problem file's program against central differences of
+/// its Lagrangian gradient, at a perturbed start point.
+fn program_hessian_error(path: &str) -> Option<f64> {
+    use linkopt::optim::NlpProblem;
+    let problem = linkopt::spec::Problem::from_path(std::path::Path::new(path)).unwrap();
+    let (spec, start) = problem.design_problem().unwrap();
+    let mut nlp = linkopt::study::StudyProblem::new(spec).unwrap();
+    let ratios = nlp.ratios_of(&start);
+    let mut x = nlp.start_point(&ratios).unwrap();
+    let n = nlp.n_vars();
+    for (i, v) in x.iter_mut().enumerate().take(n) {
+        *v *= 1.0 + 0.2 * (1.3 * i as f64).sin();
+    }
+    let m = nlp.constraint_kinds().len();
+    let sigma = 0.7;
+    let lambda: Vec<f64> = (0..m).map(|i| 0.3 + 0.1 * i as f64).collect();
+    let h = nlp.lagrangian_hessian(&x, sigma, &lambda).unwrap()?;
+    let mut lagrangian_gradient = |x: &[f64]| -> Vec<f64> {
+        nlp.values(x).unwrap();
+        let g = nlp.gradients(x).unwrap();
+        let mut out: Vec<f64> = g.objective.iter().map(|v| sigma * v).collect();
+        for (row, l) in g.jacobian.iter().zip(&lambda) {
+            for (o, r) in out.iter_mut().zip(row) {
+                *o += l * r;
+            }
+        }
+        out
+    };
+    let dim = x.len();
+    let scale = h.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+    let mut worst: f64 = 0.0;
+    for j in 0..dim {
+        let dx = 1e-5 * x[j].abs().max(1e-3);
+        let mut plus = x.clone();
+        plus[j] += dx;
+        let mut minus = x.clone();
+        minus[j] -= dx;
+        let (gp, gm) = (lagrangian_gradient(&plus), lagrangian_gradient(&minus));
+        for i in 0..dim {
+            worst = worst.max((h[(i, j)] - (gp[i] - gm[i]) / (2.0 * dx)).abs());
+        }
+    }
+    Some(worst / scale)
+}
+
+#[test]
+fn program_hessians_match_differences_of_the_lagrangian_gradient() {
+    for file in [
+        "problems/thesis-prob1-min-tip-deflection.toml",
+        "problems/thesis-prob2-max-beam-f1.toml",
+        "problems/thesis-prob2-max-beam-f1-mu0.2.toml",
+        "problems/thesis-prob3-max-system-f1-1.3M.toml",
+        "problems/thesis-3.7.5-max-bandwidth.toml",
+        "problems/payload-range-max-min-f1.toml",
+        "problems/min-mass-f1-40hz.toml",
+        "problems/min-tip-deflection-system-f1-60hz.toml",
+    ] {
+        let error = program_hessian_error(file).expect("a Hessian");
+        assert!(error <= 1e-7, "{file}: {error:e}");
+    }
+    // A response without a Hessian (the KS stress) leaves the curvature to BFGS.
+    assert!(program_hessian_error("problems/min-mass-stress-limit.toml").is_none());
+}
+
+/// min −x₀x₁ + ¼(x₀ − 1)⁴ s.t. x₀ + x₁ = 2 within [0, 3]²: an objective whose Hessian is
+/// indefinite everywhere near the optimum (1, 1), though positive along the constraint.
+struct Saddle;
+
+impl linkopt::optim::NlpProblem for Saddle {
+    fn dimension(&self) -> usize {
+        2
+    }
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        (vec![0.0; 2], vec![3.0; 2])
+    }
+    fn constraint_kinds(&self) -> Vec<linkopt::optim::ConstraintKind> {
+        vec![linkopt::optim::ConstraintKind::Equality]
+    }
+    fn values(&mut self, x: &[f64]) -> linkopt::Result<linkopt::optim::Values> {
+        Ok(linkopt::optim::Values {
+            objective: -x[0] * x[1] + 0.25 * (x[0] - 1.0).powi(4),
+            constraints: vec![x[0] + x[1] - 2.0],
+        })
+    }
+    fn gradients(&mut self, x: &[f64]) -> linkopt::Result<linkopt::optim::Gradients> {
+        Ok(linkopt::optim::Gradients {
+            objective: vec![-x[1] + (x[0] - 1.0).powi(3), -x[0]],
+            jacobian: vec![vec![1.0, 1.0]],
+        })
+    }
+    fn lagrangian_hessian(
+        &mut self,
+        x: &[f64],
+        sigma: f64,
+        _multipliers: &[f64],
+    ) -> linkopt::Result<Option<nalgebra::DMatrix<f64>>> {
+        let a = 3.0 * (x[0] - 1.0).powi(2);
+        Ok(Some(
+            nalgebra::DMatrix::from_row_slice(2, 2, &[a, -1.0, -1.0, 0.0]) * sigma,
+        ))
+    }
+}
+
+#[test]
+fn the_sqp_with_exact_curvature_converges_where_the_hessian_is_indefinite() {
+    use linkopt::optim::{HessianKind, Sqp, SqpSettings, Status};
+    let run = |hessian| {
+        let settings = SqpSettings {
+            hessian,
+            ..SqpSettings::default()
+        };
+        Sqp::new(settings)
+            .run(&mut Saddle, &[1.3, 0.7], &mut |_| {})
+            .unwrap()
+    };
+    let exact = run(HessianKind::Exact);
+    let bfgs = run(HessianKind::DenseBfgs);
+    for r in [&exact, &bfgs] {
+        assert_eq!(r.status, Status::Converged);
+        assert!(
+            (r.x[0] - 1.0).abs() < 1e-6 && (r.x[1] - 1.0).abs() < 1e-6,
+            "{:?}",
+            r.x
+        );
+    }
+    assert!(exact.effort.hessian_evaluations >= 1);
+    assert_eq!(bfgs.effort.hessian_evaluations, 0);
+    assert!(
+        exact.effort.iterations < bfgs.effort.iterations,
+        "exact {} against BFGS {} iterations",
+        exact.effort.iterations,
+        bfgs.effort.iterations
+    );
+}
+
+#[test]
+fn exact_curvature_reaches_the_committed_thesis_optima_in_fewer_iterations() {
+    use linkopt::optim::{HessianKind, Sqp, SqpSettings, Status};
+    for file in [
+        "problems/thesis-prob1-min-tip-deflection.toml",
+        "problems/thesis-prob2-max-beam-f1.toml",
+        "problems/thesis-prob3-max-system-f1.toml",
+    ] {
+        let problem = linkopt::spec::Problem::from_path(std::path::Path::new(file)).unwrap();
+        let settings = problem
+            .optimise
+            .as_ref()
+            .and_then(|o| o.solver)
+            .unwrap_or_default();
+        let exact = linkopt::bench::solve_with(
+            &problem,
+            &Sqp::new(SqpSettings {
+                hessian: HessianKind::Exact,
+                ..settings
+            }),
+        )
+        .unwrap();
+        let bfgs = linkopt::bench::solve_with(&problem, &Sqp::new(settings)).unwrap();
+        assert_eq!(exact.status, Status::Converged, "{file}");
+        // The same optimum, to the feasibility tolerance of the bound formulation's rows.
+        assert!(
+            (exact.objective - bfgs.objective).abs() <= 1e-9 * bfgs.objective.abs(),
+            "{file}: {} against {}",
+            exact.objective,
+            bfgs.objective
+        );
+        assert!(
+            3 * exact.effort.iterations <= 2 * bfgs.effort.iterations,
+            "{file}: {} against {} iterations",
+            exact.effort.iterations,
+            bfgs.effort.iterations
+        );
+    }
+}

@@ -11,7 +11,9 @@
 use super::median;
 use crate::error::{Error, Result};
 use crate::optim::adapters::{AugmentedLagrangian, Cobyla, OptimalityCriteria, Slsqp};
-use crate::optim::{kkt_measure, NlpProblem, OptimisationResult, Optimizer, Sqp, SqpSettings};
+use crate::optim::{
+    kkt_measure, HessianKind, NlpProblem, OptimisationResult, Optimizer, Sqp, SqpSettings,
+};
 use crate::plot::{Panel, Series};
 use crate::spec::{ArmProblem, Problem, SpatialArmProblem};
 use crate::study::StudyProblem;
@@ -104,6 +106,8 @@ impl BenchProblem {
 pub enum SolverChoice {
     /// linkopt's SQP with the problem file's settings.
     Sqp,
+    /// The same with `hessian = "exact"`: the problem's own Lagrangian Hessian.
+    SqpExact,
     Slsqp,
     Cobyla,
     /// Augmented Lagrangian on argmin's L-BFGS.
@@ -125,8 +129,9 @@ const IPOPT_BUILD: &str = "it links the system's IPOPT: apt-get install coinor-l
                            libclang-dev, and on Debian set IPOPT_NO_PKG_CONFIG=1";
 
 impl SolverChoice {
-    pub const ALL: [SolverChoice; 5] = [
+    pub const ALL: [SolverChoice; 6] = [
         SolverChoice::Sqp,
+        SolverChoice::SqpExact,
         SolverChoice::Slsqp,
         SolverChoice::Cobyla,
         SolverChoice::AugLag,
@@ -136,6 +141,7 @@ impl SolverChoice {
     pub fn name(&self) -> &'static str {
         match self {
             SolverChoice::Sqp => "sqp",
+            SolverChoice::SqpExact => "sqp-exact",
             SolverChoice::Slsqp => "slsqp",
             SolverChoice::Cobyla => "cobyla",
             SolverChoice::AugLag => "auglag",
@@ -198,7 +204,7 @@ impl SolverChoice {
     /// Whether the solver is run on a problem of `n` elements.
     fn runs_at(&self, n: usize) -> bool {
         match self {
-            SolverChoice::Sqp | SolverChoice::Oc => true,
+            SolverChoice::Sqp | SolverChoice::SqpExact | SolverChoice::Oc => true,
             SolverChoice::Cobyla => n <= COBYLA_MAX_ELEMENTS,
             // MMA and CCSAQ are O(n) per iteration; NLopt's SLSQP is dense like the crate's.
             SolverChoice::NloptMma | SolverChoice::NloptCcsaq => true,
@@ -211,6 +217,10 @@ impl SolverChoice {
     fn optimizer(&self, problem: &BenchProblem) -> Box<dyn Optimizer> {
         match self {
             SolverChoice::Sqp => Box::new(Sqp::new(problem.sqp_settings())),
+            SolverChoice::SqpExact => Box::new(Sqp::new(SqpSettings {
+                hessian: HessianKind::Exact,
+                ..problem.sqp_settings()
+            })),
             SolverChoice::Slsqp => Box::new(Slsqp::default()),
             SolverChoice::Cobyla => Box::new(Cobyla::default()),
             SolverChoice::AugLag => Box::new(AugmentedLagrangian::default()),

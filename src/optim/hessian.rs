@@ -16,6 +16,10 @@ pub enum HessianKind {
     Auto,
     DenseBfgs,
     Diagonal,
+    /// The problem's own Lagrangian Hessian (see [`super::NlpProblem::lagrangian_hessian`]),
+    /// made positive definite with the active constraints ([`Curvature::convexified`]), up
+    /// to the dense limit; dense BFGS where the problem has none, diagonal beyond the limit.
+    Exact,
 }
 
 /// A positive semi-definite approximation B of the Hessian of the Lagrangian.
@@ -85,6 +89,75 @@ impl Curvature {
                 Curvature::Diagonal(v.iter().zip(d).map(|(b, di)| b * di * di).collect())
             }
         }
+    }
+
+    /// A positive definite model from an exact (possibly indefinite) Lagrangian Hessian H:
+    ///
+    /// ```text
+    ///   B = H + τ Σ_active a aᵀ/‖a‖² + τ Σ_{x_i at a bound} e_i e_iᵀ,   τ = max |H_ij|,
+    /// ```
+    ///
+    /// on the curved variables, with eigenvalues floored at 10⁻⁶ of the largest in magnitude
+    /// (negative ones reflected) unless it is safely positive definite already. The added terms lie in the span of the active constraints' normals, so
+    /// on their null space, where the SQP's steps converge, B is H: an indefinite H is
+    /// typical of maximised frequencies (the objective is concave across the mass budget),
+    /// and reflecting its eigenvalues without the first step destroyed the fast local
+    /// convergence (measured on the thesis problems: linear convergence at rate 0.57).
+    /// Rows and columns of the linear variables are zero, as in every model here.
+    pub fn convexified(
+        h: &DMatrix<f64>,
+        active_rows: &[&[f64]],
+        at_bound: &[bool],
+        curved: &[bool],
+    ) -> Curvature {
+        let n = h.nrows();
+        let mut b = (h + h.transpose()) * 0.5;
+        let top = b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let tau = if top > 0.0 { top } else { 1.0 };
+        for row in active_rows {
+            let norm2: f64 = row.iter().map(|v| v * v).sum();
+            if norm2 > 0.0 {
+                for i in 0..n {
+                    for j in 0..n {
+                        b[(i, j)] += tau * row[i] * row[j] / norm2;
+                    }
+                }
+            }
+        }
+        for (i, &bound) in at_bound.iter().enumerate() {
+            if bound {
+                b[(i, i)] += tau;
+            }
+        }
+        // The model on the curved variables: B itself when it is safely positive
+        // definite (a Cholesky factor with no pivot below 10⁻⁹ τ: the usual case near a
+        // solution, and an eigen-decomposition saved), else B with its eigenvalues
+        // reflected and floored.
+        let curved_idx: Vec<usize> = (0..n).filter(|&i| curved[i]).collect();
+        let m = curved_idx.len();
+        let sub = DMatrix::from_fn(m, m, |a, c| b[(curved_idx[a], curved_idx[c])]);
+        let safe = sub
+            .clone()
+            .cholesky()
+            .is_some_and(|l| l.l().diagonal().iter().all(|d| d * d >= 1e-9 * tau));
+        let sub = if safe {
+            sub
+        } else {
+            let eig = nalgebra::SymmetricEigen::new(sub);
+            let largest = eig.eigenvalues.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            let floor = 1e-6 * if largest > 0.0 { largest } else { 1.0 };
+            let values = eig.eigenvalues.map(|v| v.abs().max(floor));
+            let vectors = &eig.eigenvectors;
+            let r = vectors * DMatrix::from_diagonal(&values) * vectors.transpose();
+            (&r + r.transpose()) * 0.5
+        };
+        let mut b = DMatrix::<f64>::zeros(n, n);
+        for (a, &i) in curved_idx.iter().enumerate() {
+            for (c, &j) in curved_idx.iter().enumerate() {
+                b[(i, j)] = sub[(a, c)];
+            }
+        }
+        Curvature::Dense(b)
     }
 
     /// Whether variable i has no curvature at all (its row of B is zero).
@@ -196,6 +269,48 @@ impl Curvature {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn convexification_keeps_the_hessian_on_the_active_constraints_null_space() {
+        // H's curved block [[1, 2], [2, 1]] (eigenvalues 3, −1) with the equality
+        // x₀ − x₁ = 0 active: along its null space z = (1, 1), zᵀHz = 6. The third variable
+        // is linear (its row and column come out zero) and couples to x₀ in H by 5.
+        let mut h = DMatrix::zeros(3, 3);
+        h[(0, 0)] = 1.0;
+        h[(1, 1)] = 1.0;
+        h[(0, 1)] = 2.0;
+        h[(1, 0)] = 2.0;
+        h[(2, 0)] = 5.0;
+        h[(0, 2)] = 5.0;
+        let row = [1.0, -1.0, 0.0];
+        let curved = [true, true, false];
+        let Curvature::Dense(b) = Curvature::convexified(&h, &[&row], &[false; 3], &curved) else {
+            panic!("dense")
+        };
+        // τ = max |H_ij| = 5: B = H + τ a aᵀ/‖a‖² on the curved block, positive definite
+        // and with the same zᵀBz.
+        let want = [[3.5, -0.5], [-0.5, 3.5]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((b[(i, j)] - want[i][j]).abs() < 1e-14, "{b}");
+            }
+            assert_eq!(b[(2, i)], 0.0);
+            assert_eq!(b[(i, 2)], 0.0);
+        }
+        let z = nalgebra::DVector::from_vec(vec![1.0, 1.0, 0.0]);
+        assert!(((z.transpose() * &b * &z)[0] - 6.0).abs() < 1e-13);
+        // With nothing active the negative eigenvalue is reflected: B = |H| on the block,
+        // V diag(3, 1) Vᵀ = [[2, 1], [1, 2]].
+        let Curvature::Dense(b) = Curvature::convexified(&h, &[], &[false; 3], &curved) else {
+            panic!("dense")
+        };
+        let want = [[2.0, 1.0], [1.0, 2.0]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((b[(i, j)] - want[i][j]).abs() < 1e-14, "{b}");
+            }
+        }
+    }
 
     #[test]
     fn bfgs_learns_a_quadratic() {

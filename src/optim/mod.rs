@@ -81,6 +81,17 @@ pub trait NlpProblem {
     fn sqrt_variables(&self) -> Vec<bool> {
         vec![false; self.dimension()]
     }
+    /// The Hessian of the Lagrangian σ∇²f(x) + Σᵢ λᵢ∇²cᵢ(x) at `x`, where the problem can
+    /// compute it; `None` (the default) where it cannot, and the optimiser learns the
+    /// curvature itself.
+    fn lagrangian_hessian(
+        &mut self,
+        _x: &[f64],
+        _objective_weight: f64,
+        _multipliers: &[f64],
+    ) -> Result<Option<nalgebra::DMatrix<f64>>> {
+        Ok(None)
+    }
 }
 
 /// How an optimisation run ended.
@@ -164,6 +175,8 @@ pub struct Effort {
     /// Evaluations of gradients.
     pub gradient_evaluations: usize,
     pub qp_solves: usize,
+    /// Evaluations of the Lagrangian's Hessian (the SQP's exact curvature model).
+    pub hessian_evaluations: usize,
     /// Wall time of the whole run, s.
     pub wall_time_s: f64,
     /// Part of it spent in evaluations, s.

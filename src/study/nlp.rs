@@ -31,6 +31,7 @@ use crate::analysis::ModalSettings;
 use crate::error::{Error, Result};
 use crate::fem::Section;
 use crate::optim::{ConstraintKind, Gradients, NlpProblem, Values};
+use nalgebra::DMatrix;
 
 /// One row of the bound form: aux variable `aux` against `response` on `case`, scaled by
 /// `scale`. `upper`: aux ≤ r/s (a maximised quantity's floor); else aux ≥ r/s.
@@ -367,6 +368,36 @@ impl StudyProblem {
         };
         g.resize(self.dimension(), 0.0);
         Ok(g)
+    }
+
+    /// ∂²(value)/∂v∂v over the area ratios, padded with zeros to the program's dimension,
+    /// or `None` where the response has no Hessian. With x_e(v_e) the element's design
+    /// variable, ∂²r/∂v∂v = D (∂²r/∂x∂x) D + diag(∂r/∂x_e · x_e″), D = diag(x_e′).
+    fn ratio_hessian(
+        &self,
+        response: &Response,
+        case: usize,
+        dx_dv: &[f64],
+        d2x_dv2: &[f64],
+    ) -> Result<Option<DMatrix<f64>>> {
+        let n = self.n_elements();
+        let dim = self.dimension();
+        let mut h = DMatrix::<f64>::zeros(dim, dim);
+        if *response == Response::Mass {
+            return Ok(Some(h));
+        }
+        let analysis = &self.analyses[case];
+        let Some(hx) = response.hessian(analysis)? else {
+            return Ok(None);
+        };
+        let gx = response.gradient(analysis)?;
+        for i in 0..n {
+            for j in 0..n {
+                h[(i, j)] = dx_dv[i] * hx[(i, j)] * dx_dv[j];
+            }
+            h[(i, i)] += gx[i] * d2x_dv2[i];
+        }
+        Ok(Some(h))
     }
 
     /// The objective's and constraints' rows, from the analyses of the reference link.
@@ -1031,5 +1062,84 @@ impl NlpProblem for StudyProblem {
             objective,
             jacobian,
         })
+    }
+
+    /// The Lagrangian's Hessian where every nonlinear function of the program has one
+    /// (frequencies, bandwidths, compliance and tip deflection under a tip force; mass and
+    /// the bound form's rows are linear in the area ratios and auxiliary variables);
+    /// `None` with width variables or any other response.
+    fn lagrangian_hessian(
+        &mut self,
+        x: &[f64],
+        objective_weight: f64,
+        multipliers: &[f64],
+    ) -> Result<Option<DMatrix<f64>>> {
+        if self.widths.is_some() {
+            return Ok(None);
+        }
+        let n = self.n_elements();
+        let nv = self.n_vars();
+        self.analyse(&x[..nv])?;
+        let design = self.design_of(&x[..nv])?;
+        // x_e(v) inverts v = A(x)/A_ref: x′ = A_ref/A′(x), x″ = −A_ref² A″(x)/A′(x)³, with
+        // A″ by a central difference of the analytic A′.
+        let mut dx_dv = Vec::with_capacity(n);
+        let mut d2x_dv2 = Vec::with_capacity(n);
+        for (&d, &a_ref) in design.iter().zip(&self.reference_area) {
+            let da = self.section.properties(d).d_area;
+            let step = 1e-4 * d;
+            let d2a = (self.section.properties(d + step).d_area
+                - self.section.properties(d - step).d_area)
+                / (2.0 * step);
+            dx_dv.push(a_ref / da);
+            d2x_dv2.push(-a_ref * a_ref * d2a / (da * da * da));
+        }
+        let dim = self.dimension();
+        let mut total = DMatrix::<f64>::zeros(dim, dim);
+        let mut add = |h: Option<DMatrix<f64>>, weight: f64| -> bool {
+            match h {
+                Some(h) => {
+                    if weight != 0.0 {
+                        total += h * weight;
+                    }
+                    true
+                }
+                None => false,
+            }
+        };
+        let mut index = usize::from(self.formulation.mass_rule != MassRule::Free);
+        for row in &self.constraint_rows {
+            let s = match row.relation {
+                Relation::AtMost | Relation::Equal => 1.0 / row.bound,
+                Relation::AtLeast => -1.0 / row.bound,
+            };
+            let h = self.ratio_hessian(&row.response, row.case, &dx_dv, &d2x_dv2)?;
+            if !add(h, multipliers[index] * s) {
+                return Ok(None);
+            }
+            index += 1;
+        }
+        match &self.layout {
+            Layout::Direct { sign, terms } => {
+                let response = self.formulation.objective.response;
+                for &(j, s, w) in terms {
+                    let h = self.ratio_hessian(&response, j, &dx_dv, &d2x_dv2)?;
+                    if !add(h, objective_weight * sign * w / s) {
+                        return Ok(None);
+                    }
+                }
+            }
+            Layout::Bound { .. } => {
+                for r in self.current_rows() {
+                    let h = self.ratio_hessian(&r.response, r.case, &dx_dv, &d2x_dv2)?;
+                    let sign = if r.upper { -1.0 } else { 1.0 };
+                    if !add(h, multipliers[index] * sign / r.scale) {
+                        return Ok(None);
+                    }
+                    index += 1;
+                }
+            }
+        }
+        Ok(Some(total))
     }
 }

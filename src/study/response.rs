@@ -24,6 +24,7 @@
 use super::cases::CaseAnalysis;
 use crate::error::{Error, Result};
 use crate::sensitivity::{frequency_gradient, tip_deflection_gradient};
+use nalgebra::DMatrix;
 
 /// What a response's value is read from: the analyses of a case, during an optimisation
 /// ([`CaseAnalysis`]) or in a report ([`crate::report::CaseReport`]).
@@ -453,6 +454,36 @@ impl Response {
                 a.dynamic_gradients()?.tip_deflection.gradient.clone()
             }
             Response::ResidualVibration => a.dynamic_gradients()?.residual.gradient.clone(),
+        })
+    }
+}
+
+impl Response {
+    /// ∂²r/∂x∂x over the element design variables where linkopt has it (frequencies,
+    /// bandwidths, and the compliance and tip deflection under a tip force alone), `None`
+    /// for the others. Mass is linear in the area ratios and is handled by the caller.
+    pub fn hessian(&self, a: &CaseAnalysis) -> Result<Option<DMatrix<f64>>> {
+        let freq = |c: Configuration, k: usize| -> Result<DMatrix<f64>> {
+            let (system, modes) = a.modal(c);
+            crate::hessian::frequency_hessian(system, modes, k - 1)
+        };
+        let tip_force_alone = a.static_gravity_m_s2() == 0.0;
+        Ok(match *self {
+            Response::Frequency {
+                configuration,
+                mode,
+            } => Some(freq(configuration, mode)?),
+            Response::Bandwidth {
+                configuration,
+                lower_mode,
+            } => Some(freq(configuration, lower_mode + 1)? - freq(configuration, lower_mode)?),
+            Response::Compliance if tip_force_alone => {
+                Some(crate::hessian::compliance_hessian(&a.clamped, a.statics())?)
+            }
+            Response::TipDeflection if tip_force_alone => {
+                Some(crate::hessian::compliance_hessian(&a.clamped, a.statics())? / a.tip_force_n)
+            }
+            _ => None,
         })
     }
 }

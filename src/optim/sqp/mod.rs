@@ -146,10 +146,11 @@ impl Sqp {
         }
 
         let dense = match s.hessian {
-            HessianKind::Auto => n <= s.dense_limit,
+            HessianKind::Auto | HessianKind::Exact => n <= s.dense_limit,
             HessianKind::DenseBfgs => true,
             HessianKind::Diagonal => false,
         };
+        let exact = s.hessian == HessianKind::Exact && dense;
         let curved: Vec<bool> = problem.linear_variables().iter().map(|l| !l).collect();
         // The curvature is learnt in y = √x for the problem's square-root variables (and
         // y = x, D = 1 for the others and when the setting is off) and used in x as
@@ -183,14 +184,32 @@ impl Sqp {
         let mut status = Status::MaxIterations;
         let mut last_qp: Option<QpSolution> = None;
         let mut kkt = Kkt::default();
+        // The last QP's multipliers: the Lagrangian whose exact Hessian models the next
+        // step (none yet at the start).
+        let mut multipliers = vec![0.0; kinds.len()];
 
         for iteration in 0..s.max_iterations {
             effort.iterations = iteration;
             let (step_lower, step_upper) =
                 step::step_box(&point.x, &lower, &upper, &curved, move_limit);
+            let exact_model = if exact {
+                step::exact_curvature(
+                    &mut *problem,
+                    &point,
+                    &multipliers,
+                    &scaling,
+                    &kinds,
+                    (&lower, &upper),
+                    &curved,
+                    &mut effort,
+                )?
+            } else {
+                None
+            };
+            let model = exact_model.unwrap_or_else(|| curvature.scaled(&dy_dx(&point.x)));
             let sol = step::solve_qp(
                 &mut qp,
-                &curvature.scaled(&dy_dx(&point.x)),
+                &model,
                 &point,
                 (&eq, &ineq),
                 (&step_lower, &step_upper),
@@ -204,6 +223,7 @@ impl Sqp {
             );
 
             let lambda = step::multipliers(kinds.len(), &eq, &ineq, &sol);
+            multipliers.clone_from(&lambda);
             kkt = measure_kkt(&point, &lambda, &sol, &kinds, &lower, &upper);
             let record = |step: f64, evaluations: usize, mu: f64| Iteration {
                 iteration,

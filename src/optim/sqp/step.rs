@@ -6,8 +6,9 @@ use super::point::Point;
 use crate::error::Result;
 use crate::optim::hessian::Curvature;
 use crate::optim::merit::violation;
+use crate::optim::merit::Scaling;
 use crate::optim::qp::{QpData, QpSolution, QpSubproblem};
-use crate::optim::{dot, ConstraintKind, Effort};
+use crate::optim::{dot, ConstraintKind, Effort, NlpProblem};
 use std::time::Instant;
 
 /// Bounds on the step d: the variable bounds, and for curved variables the move limit
@@ -66,6 +67,47 @@ pub(super) fn hit_move_limit(
                 || (d[i] - step_upper[i]).abs() <= 1e-12 * (1.0 + d[i].abs())
                     && step_upper[i] < upper[i] - x[i])
     })
+}
+
+/// The exact curvature model at `point`: the problem's Lagrangian Hessian for the scaled
+/// functions (objective weight and multipliers times their scale factors) with the
+/// multipliers of the last QP, convexified on the constraints that QP found active and
+/// the variables at their bounds; `None` where the problem has no Hessian. Its time goes
+/// to the evaluations.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn exact_curvature(
+    problem: &mut dyn NlpProblem,
+    point: &Point,
+    multipliers: &[f64],
+    scaling: &Scaling,
+    kinds: &[ConstraintKind],
+    (lower, upper): (&[f64], &[f64]),
+    curved: &[bool],
+    effort: &mut Effort,
+) -> Result<Option<Curvature>> {
+    let weights: Vec<f64> = multipliers
+        .iter()
+        .zip(&scaling.constraints)
+        .map(|(l, s)| l * s)
+        .collect();
+    let t = Instant::now();
+    let h = problem.lagrangian_hessian(&point.x, scaling.objective, &weights);
+    effort.evaluation_time_s += t.elapsed().as_secs_f64();
+    effort.hessian_evaluations += 1;
+    let Some(h) = h? else {
+        return Ok(None);
+    };
+    let active: Vec<&[f64]> = point
+        .jac
+        .iter()
+        .zip(kinds.iter().zip(multipliers))
+        .filter(|(_, (k, l))| **k == ConstraintKind::Equality || **l > 0.0)
+        .map(|(row, _)| row.as_slice())
+        .collect();
+    let at_bound: Vec<bool> = (0..point.x.len())
+        .map(|i| point.x[i] <= lower[i] || point.x[i] >= upper[i])
+        .collect();
+    Ok(Some(Curvature::convexified(&h, &active, &at_bound, curved)))
 }
 
 /// The QP at `point` with curvature `curvature`, over the step box; its time and count

@@ -1,7 +1,7 @@
 //! One modal analysis (lowest four cantilever modes, and the hub system modes) at 20, 200
 //! and 2000 elements; also the refill of K and M for a new design. Eigen strategies: the
 //! lowest three cantilever modes by subspace iteration and by Lanczos at 20 … 20 000
-//! elements, in the same run.
+//! elements, in the same run. Frequency and compliance Hessians beside their gradients.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use linkopt::analysis::{solve_modes, EigenMethod, ModalSettings};
@@ -77,5 +77,35 @@ fn bench_eigen_strategies(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, bench_modal, bench_eigen_strategies);
+/// The frequency and compliance Hessians at 20 and 60 elements (the SQP's exact curvature
+/// up to its dense limit), beside the gradients they extend as the same-run baseline.
+fn bench_hessians(c: &mut Criterion) {
+    use linkopt::analysis::{solve_static, tip_force};
+    use linkopt::hessian::{compliance_hessian, frequency_hessian};
+    use linkopt::sensitivity::{compliance_gradient, frequency_gradient};
+    let mut group = c.benchmark_group("hessians");
+    group.sample_size(20);
+    for n in [20usize, 60] {
+        let system =
+            System::new(&Model::new(link(n), Support::Clamped, Payload::default()).unwrap())
+                .unwrap();
+        let modes = solve_modes(&system, 2, &ModalSettings::default()).unwrap();
+        let statics = solve_static(&system, &tip_force(&system, 1.0)).unwrap();
+        group.bench_with_input(BenchmarkId::new("f1_gradient", n), &n, |b, _| {
+            b.iter(|| frequency_gradient(black_box(&system), &modes, 0).unwrap())
+        });
+        group.bench_with_input(BenchmarkId::new("f1_hessian", n), &n, |b, _| {
+            b.iter(|| frequency_hessian(black_box(&system), &modes, 0).unwrap())
+        });
+        group.bench_with_input(BenchmarkId::new("compliance_gradient", n), &n, |b, _| {
+            b.iter(|| compliance_gradient(black_box(&system), &statics))
+        });
+        group.bench_with_input(BenchmarkId::new("compliance_hessian", n), &n, |b, _| {
+            b.iter(|| compliance_hessian(black_box(&system), &statics).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, bench_modal, bench_eigen_strategies, bench_hessians);
 criterion_main!(benches);

@@ -18,7 +18,11 @@ pub enum HessianKind {
     Diagonal,
     /// The problem's own Lagrangian Hessian (see [`super::NlpProblem::lagrangian_hessian`]),
     /// made positive definite with the active constraints ([`Curvature::convexified`]), up
-    /// to the dense limit; dense BFGS where the problem has none, diagonal beyond the limit.
+    /// to the dense limit, once a QP with compatible linearised constraints has given the
+    /// multipliers; dense BFGS before that, where the problem has no Hessian, and (diagonal)
+    /// beyond the limit. Without that wait, min mass with f1 ≥ 40 Hz over five payloads
+    /// took 293 iterations from its infeasible start (elastic QPs' multipliers are the
+    /// penalty ρ), with it 22 (BFGS: 129).
     Exact,
 }
 

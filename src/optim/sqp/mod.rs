@@ -192,7 +192,14 @@ impl Sqp {
             effort.iterations = iteration;
             let (step_lower, step_upper) =
                 step::step_box(&point.x, &lower, &upper, &curved, move_limit);
-            let exact_model = if exact {
+            // The exact model needs the Lagrangian's multipliers: from the second
+            // iteration on, and only those of a QP whose linearised constraints were
+            // compatible (an elastic QP's multipliers are its penalty ρ on every violated
+            // row, not the Lagrangian's).
+            let multipliers_known = last_qp
+                .as_ref()
+                .is_some_and(|q| q.elastic_violation <= s.feasibility_tolerance);
+            let exact_model = if exact && multipliers_known {
                 step::exact_curvature(
                     &mut *problem,
                     &point,

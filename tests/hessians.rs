@@ -53,25 +53,6 @@ fn hessian_error(
     worst / scale
 }
 
-fn supports() -> Vec<Support> {
-    vec![
-        Support::Clamped,
-        Support::Hub {
-            hub: thesis_hub(),
-            joint: None,
-        },
-        Support::Hub {
-            hub: thesis_hub(),
-            joint: Some(Joint {
-                stiffness_nm_per_rad: 30.0,
-                rotor: Rotor::Free {
-                    inertia_kg_m2: 0.002,
-                },
-            }),
-        },
-    ]
-}
-
 const SECTIONS: [Section; 3] = [
     Section::SolidCircular,
     Section::HollowCircular(Wall::Thickness(0.001)),
@@ -82,7 +63,7 @@ const SECTIONS: [Section; 3] = [
 fn frequency_hessians_match_differences_of_the_gradients() {
     let x = design();
     for section in SECTIONS {
-        for support in supports() {
+        for support in sensitivity_supports() {
             let system = system_at(section, support, &x);
             let modes = solve_modes(&system, 3, &ModalSettings::default()).unwrap();
             for k in 0..3 {
@@ -126,6 +107,55 @@ fn compliance_hessians_match_differences_of_the_gradients() {
         );
         assert!(error <= 1e-7, "{section:?}: {error:e}");
     }
+}
+
+#[test]
+fn timoshenko_hessians_match_differences_of_the_gradients() {
+    // A thick link (shear and rotary inertia): the element's second derivatives come from
+    // differences of its analytic first derivatives, like the slender element's.
+    let x: Vec<f64> = design().iter().map(|d| 4.0 * d).collect();
+    let system_at = |d: &[f64]| {
+        let mut link = Link::uniform(
+            0.75,
+            Material::thesis_aluminium(),
+            Section::SolidCircular,
+            N,
+            0.04,
+        )
+        .unwrap();
+        link.material.shear_modulus_pa = Some(26.7e9);
+        link.theory = BeamTheory::Timoshenko {
+            shear_coefficient: 0.9,
+        };
+        link.design = d.to_vec();
+        System::new(&Model::new(link, Support::Clamped, Payload::default()).unwrap()).unwrap()
+    };
+    let system = system_at(&x);
+    let modes = solve_modes(&system, 2, &ModalSettings::default()).unwrap();
+    let h = frequency_hessian(&system, &modes, 0).unwrap();
+    let error = hessian_error(
+        &h,
+        |d| {
+            let s = system_at(d);
+            let m = solve_modes(&s, 2, &ModalSettings::default()).unwrap();
+            frequency_gradient(&s, &m, 0).unwrap()
+        },
+        &x,
+        1e-5,
+    );
+    assert!(error <= 1e-7, "Timoshenko f1: {error:e}");
+    let response = solve_static(&system, &tip_force(&system, 1.0)).unwrap();
+    let h = compliance_hessian(&system, &response).unwrap();
+    let error = hessian_error(
+        &h,
+        |d| {
+            let s = system_at(d);
+            compliance_gradient(&s, &solve_static(&s, &tip_force(&s, 1.0)).unwrap())
+        },
+        &x,
+        1e-5,
+    );
+    assert!(error <= 1e-7, "Timoshenko compliance: {error:e}");
 }
 
 #[test]

@@ -9,25 +9,6 @@ use proptest::prelude::*;
 
 const N: usize = 12;
 
-fn supports() -> Vec<Support> {
-    vec![
-        Support::Clamped,
-        Support::Hub {
-            hub: thesis_hub(),
-            joint: None,
-        },
-        Support::Hub {
-            hub: thesis_hub(),
-            joint: Some(Joint {
-                stiffness_nm_per_rad: 30.0,
-                rotor: Rotor::Free {
-                    inertia_kg_m2: 0.002,
-                },
-            }),
-        },
-    ]
-}
-
 fn payload() -> Payload {
     Payload {
         mass_kg: 0.02,
@@ -58,7 +39,7 @@ proptest! {
     #[test]
     fn frequency_gradients(design in design_strategy()) {
         for section in SECTIONS {
-            for support in supports() {
+            for support in sensitivity_supports() {
                 let system = system_at(section, support, &design);
                 let modes = solve_modes(&system, 3, &ModalSettings::default()).unwrap();
                 for k in 0..3 {

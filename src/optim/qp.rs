@@ -278,20 +278,21 @@ impl QpSubproblem {
             iterations,
             ..p
         };
-        let mut spent = 0;
-        if self.m_eq + self.m_in > 0 {
-            let plain = self.solve_ipm(data, false, false)?;
-            spent = plain.iterations;
-            if let Some(p) = super::polish::polish(data, &plain) {
-                return Ok(certified(p, "polished", spent));
+        let plain = self.solve_ipm(data, false, false)?;
+        let mut spent = plain.iterations;
+        if let Some(p) = super::polish::polish(data, &plain) {
+            return Ok(certified(p, "polished", spent));
+        }
+        // Without constraints the elastic form is the plain one.
+        let elastic = self.m_eq + self.m_in > 0;
+        if elastic {
+            let loose = self.solve_ipm(data, true, false)?;
+            spent += loose.iterations;
+            if let Some(p) = super::polish::polish(data, &loose) {
+                return Ok(certified(p, "elastic+polished", spent));
             }
         }
-        let loose = self.solve_ipm(data, true, false)?;
-        spent += loose.iterations;
-        if let Some(p) = super::polish::polish(data, &loose) {
-            return Ok(certified(p, "elastic+polished", spent));
-        }
-        let mut tight = self.solve_ipm(data, true, true)?;
+        let mut tight = self.solve_ipm(data, elastic, true)?;
         tight.iterations += spent;
         let iterations = tight.iterations;
         Ok(match super::polish::polish(data, &tight) {

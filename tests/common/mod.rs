@@ -31,6 +31,28 @@ pub fn thesis_hub() -> Hub {
     }
 }
 
+/// Supports that exercise every kind of DOF the sensitivities see: clamped, a free hub,
+/// and a hub on a joint spring with a free rotor.
+#[allow(dead_code)]
+pub fn sensitivity_supports() -> Vec<Support> {
+    vec![
+        Support::Clamped,
+        Support::Hub {
+            hub: thesis_hub(),
+            joint: None,
+        },
+        Support::Hub {
+            hub: thesis_hub(),
+            joint: Some(Joint {
+                stiffness_nm_per_rad: 30.0,
+                rotor: Rotor::Free {
+                    inertia_kg_m2: 0.002,
+                },
+            }),
+        },
+    ]
+}
+
 /// EI and ρA of a uniform link.
 pub fn beam_constants(link: &Link) -> (f64, f64) {
     let p = link.element_properties(0);

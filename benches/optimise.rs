@@ -1,4 +1,4 @@
-//! The optimiser on the thesis problems and over element counts.
+//! The optimiser on the thesis problems and over element counts, and one QP subproblem.
 //!
 //! Each benchmark first prints the run's status, iterations and evaluations (criterion
 //! measures the wall time); `linkopt bench` prints the same table without criterion.
@@ -71,5 +71,56 @@ fn scaling(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, thesis, scaling);
+/// One QP subproblem of the SQP's form (n variables, the mass equality, 2n bound rows;
+/// dense BFGS-like or diagonal curvature), solved by clarabel and polished: a fresh
+/// subproblem (clarabel's set-up included) against the same one reused with new values,
+/// as the SQP does from its second iteration on.
+fn qp(c: &mut Criterion) {
+    use linkopt::optim::hessian::Curvature;
+    use linkopt::optim::qp::{QpData, QpSubproblem};
+    let mut group = c.benchmark_group("qp");
+    group.sample_size(20);
+    for (n, dense) in [(20usize, true), (20, false), (200, false)] {
+        let curvature = if dense {
+            let mut b = nalgebra::DMatrix::<f64>::identity(n, n);
+            for i in 0..n - 1 {
+                b[(i, i + 1)] = 0.3;
+                b[(i + 1, i)] = 0.3;
+            }
+            Curvature::Dense(b)
+        } else {
+            Curvature::Diagonal((0..n).map(|i| 1.0 + 0.1 * i as f64).collect())
+        };
+        let gradient: Vec<f64> = (0..n).map(|i| (0.37 * i as f64).sin()).collect();
+        let eq_jacobian = vec![(0..n).map(|i| 1.0 + 0.01 * i as f64).collect::<Vec<_>>()];
+        let (lower, upper) = (vec![-0.3; n], vec![0.3; n]);
+        let data = QpData {
+            curvature: &curvature,
+            gradient: &gradient,
+            eq_values: &[0.01],
+            eq_jacobian: &eq_jacobian,
+            in_values: &[],
+            in_jacobian: &[],
+            step_lower: &lower,
+            step_upper: &upper,
+            elastic_penalty: 100.0,
+        };
+        let label = format!("{}_{n}", if dense { "dense" } else { "diagonal" });
+        group.bench_with_input(BenchmarkId::new("fresh", &label), &n, |b, _| {
+            b.iter(|| {
+                QpSubproblem::new(n, 1, 0, dense)
+                    .solve(std::hint::black_box(&data))
+                    .unwrap()
+            })
+        });
+        let mut reused = QpSubproblem::new(n, 1, 0, dense);
+        reused.solve(&data).unwrap();
+        group.bench_with_input(BenchmarkId::new("reused", &label), &n, |b, _| {
+            b.iter(|| reused.solve(std::hint::black_box(&data)).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, thesis, scaling, qp);
 criterion_main!(benches);

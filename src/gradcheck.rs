@@ -279,42 +279,45 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
             }
             r => check_gradient(|x| Ok(r.value(&analysed(x)?)), design, &g, step)?,
         };
-        // Simple-eigenvalue gradients need the modes involved to stand apart.
-        let gap = r.configuration().map(|conf| {
-            let (_, modes) = at.modal(conf);
-            let involved: Vec<usize> = match r {
-                Response::Frequency { mode, .. } => vec![mode],
-                Response::Bandwidth { lower_mode, .. } => vec![lower_mode, lower_mode + 1],
-                Response::FrequencyRatio { upper, lower, .. } => vec![upper, lower],
-                _ => vec![],
-            };
-            involved
-                .iter()
-                .map(|&k| relative_gap(modes, k - 1))
-                .fold(f64::INFINITY, f64::min)
-        });
-        // Frequencies keep the names this table has always used.
-        let quantity = match r {
-            Response::Frequency {
-                configuration,
-                mode,
-            } => format!("{}_frequency_{mode}_hz", configuration.prefix()),
-            r => r.name(),
-        };
         out.push(QuantityCheck {
-            quantity,
+            quantity: quantity_of(r),
             relative_error: c.relative_error,
             tolerance: if r.is_dynamic() {
                 DYNAMIC_TOLERANCE
             } else {
                 TOLERANCE
             },
-            note: gap.filter(|&g| g < 1e-4).map(|g| {
-                format!(
-                    "relative eigenvalue gap {g:.1e}: a simple-eigenvalue gradient is unreliable"
-                )
-            }),
+            note: gap_note(&at, r),
         });
+    }
+    // Second-order sensitivities (the SQP's exact curvature) against central differences
+    // of the analytic gradients, ‖H − H_fd‖_F / ‖H‖_F, where the response has one (a held
+    // tip has none). The differences of gradients need a larger step than those of values.
+    if !problem.supports.tip.is_held() {
+        let hessian_step = step.max(1e-5);
+        for r in &out_responses {
+            let Some(h) = r.hessian(&at)? else {
+                continue;
+            };
+            let mut error2 = 0.0;
+            for j in 0..n {
+                let dx = hessian_step * design[j];
+                let (mut plus, mut minus) = (design.to_vec(), design.to_vec());
+                plus[j] += dx;
+                minus[j] -= dx;
+                let gp = r.gradient(&analysed(&plus)?)?;
+                let gm = r.gradient(&analysed(&minus)?)?;
+                for i in 0..n {
+                    error2 += (h[(i, j)] - (gp[i] - gm[i]) / (2.0 * dx)).powi(2);
+                }
+            }
+            out.push(QuantityCheck {
+                quantity: format!("{} (hessian)", quantity_of(*r)),
+                relative_error: (error2 / h.norm_squared()).sqrt(),
+                tolerance: TOLERANCE,
+                note: gap_note(&at, *r),
+            });
+        }
     }
     if let Some(w0) = &widths {
         // The same responses against the widths.
@@ -344,4 +347,36 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
         }
     }
     Ok(out)
+}
+
+/// Frequencies keep the names this table has always used.
+fn quantity_of(r: Response) -> String {
+    match r {
+        Response::Frequency {
+            configuration,
+            mode,
+        } => format!("{}_frequency_{mode}_hz", configuration.prefix()),
+        r => r.name(),
+    }
+}
+
+/// Simple-eigenvalue sensitivities need the modes involved to stand apart: the note that
+/// takes a check out of the verdict where they do not.
+fn gap_note(at: &CaseAnalysis, r: Response) -> Option<String> {
+    let gap = r.configuration().map(|conf| {
+        let (_, modes) = at.modal(conf);
+        let involved: Vec<usize> = match r {
+            Response::Frequency { mode, .. } => vec![mode],
+            Response::Bandwidth { lower_mode, .. } => vec![lower_mode, lower_mode + 1],
+            Response::FrequencyRatio { upper, lower, .. } => vec![upper, lower],
+            _ => vec![],
+        };
+        involved
+            .iter()
+            .map(|&k| relative_gap(modes, k - 1))
+            .fold(f64::INFINITY, f64::min)
+    });
+    gap.filter(|&g| g < 1e-4).map(|g| {
+        format!("relative eigenvalue gap {g:.1e}: a simple-eigenvalue gradient is unreliable")
+    })
 }

@@ -450,7 +450,13 @@ fn run() -> Result<Exit> {
             let design = linkopt::gradcheck::perturbed_design(&problem.link, spread, seed);
             let checks = linkopt::gradcheck::check_problem(&problem, &design, step)
                 .map_err(|e| explain(e, "checking the gradients of", &file))?;
-            println!("{:<28} {:>14}", "quantity", "relative error");
+            let width = checks
+                .iter()
+                .map(|c| c.quantity.chars().count())
+                .max()
+                .unwrap_or(0)
+                .max(28);
+            println!("{:<width$} {:>14}", "quantity", "relative error");
             for c in &checks {
                 let tolerance = if c.tolerance != linkopt::gradcheck::TOLERANCE {
                     format!(
@@ -461,7 +467,7 @@ fn run() -> Result<Exit> {
                     String::new()
                 };
                 println!(
-                    "{:<28} {:>14.2e}{}{tolerance}",
+                    "{:<width$} {:>14.2e}{}{tolerance}",
                     c.quantity,
                     c.relative_error,
                     c.note

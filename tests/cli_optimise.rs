@@ -264,6 +264,9 @@ fn check_gradients_reports_every_quantity() {
         "tip_deflection_m",
         "beam_frequency_1_hz",
         "system_frequency_4_hz",
+        "beam_frequency_1_hz (hessian)",
+        "compliance_j (hessian)",
+        "system_f2_minus_f1_hz (hessian)",
         "worst:",
     ] {
         assert!(text.contains(q), "{text}");

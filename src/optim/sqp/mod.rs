@@ -220,6 +220,7 @@ impl Sqp {
                 &point,
                 (&eq, &ineq),
                 (&step_lower, &step_upper),
+                &curved,
                 s.elastic_penalty,
                 &mut effort,
             )?;

@@ -12,12 +12,7 @@ use crate::optim::{dot, ConstraintKind, Effort, NlpProblem};
 use std::time::Instant;
 
 /// Bounds on the step d: the variable bounds, and for curved variables the move limit
-/// (a fraction of the variable's magnitude, at least 1e-3 of its range). A linear
-/// variable's step is kept within its magnitude (at least 1): the QP's model of it is
-/// exact, but the bounds of the bound formulation's auxiliary variables are wide
-/// placeholders ([0, 10³] for a goal of order 1), and the widest box sets an interior-point
-/// method's starting point (μ₀ of order 10⁴ against 10¹ without it: about 3 more clarabel
-/// iterations per QP on the thesis frequency problems, for the same polished steps).
+/// (a fraction of the variable's magnitude, at least 1e-3 of its range).
 pub(super) fn step_box(
     x: &[f64],
     lower: &[f64],
@@ -27,14 +22,13 @@ pub(super) fn step_box(
 ) -> (Vec<f64>, Vec<f64>) {
     let n = x.len();
     let limit = |i: usize| move_limit * x[i].abs().max(1e-3 * (upper[i] - lower[i]));
-    let linear_limit = |i: usize| x[i].abs().max(1.0);
     let step_lower = (0..n)
         .map(|i| {
             let l = lower[i] - x[i];
             if curved[i] {
                 l.max(-limit(i))
             } else {
-                l.max(-linear_limit(i))
+                l
             }
         })
         .collect();
@@ -44,7 +38,7 @@ pub(super) fn step_box(
             if curved[i] {
                 u.min(limit(i))
             } else {
-                u.min(linear_limit(i))
+                u
             }
         })
         .collect();
@@ -110,6 +104,65 @@ pub(super) fn exact_curvature(
     Ok(Some(Curvature::convexified(&h, &active, &at_bound, curved)))
 }
 
+/// The step box with each linear variable's side tightened to what the linearised
+/// constraints imply (twice it, plus 10⁻³): a row c + J d ≤ 0 with J_i > 0 and no other
+/// linear variable gives d_i ≤ (|c| + Σ_{j≠i} |J_j| max(|l_j|, |u_j|)) / J_i over the box
+/// of the others (J_i < 0 bounds d_i below; an equality row both ways). The QP's feasible
+/// set is unchanged, but the bound formulation's auxiliary variables lose their wide
+/// placeholder bounds ([0, 10³] for a goal of order 1), which had set clarabel's starting
+/// point (μ₀ of order 10⁴): about 2 fewer interior-point iterations per QP on the thesis
+/// frequency problems for the same steps. (Capping the step at the variable's magnitude
+/// instead did as well there but could bind, and then changed the path: max f1 at 400
+/// elements with 0.01 d bounds ended line-search-failed.)
+fn implied_box(
+    (lower, upper): (&[f64], &[f64]),
+    curved: &[bool],
+    (ce, je): (&[f64], &[Vec<f64>]),
+    (ci, ji): (&[f64], &[Vec<f64>]),
+) -> (Vec<f64>, Vec<f64>) {
+    let (mut lower, mut upper) = (lower.to_vec(), upper.to_vec());
+    let reach: Vec<f64> = lower
+        .iter()
+        .zip(&upper)
+        .map(|(l, u)| l.abs().max(u.abs()))
+        .collect();
+    let rows = je
+        .iter()
+        .zip(ce)
+        .map(|(r, c)| (r, c, true))
+        .chain(ji.iter().zip(ci).map(|(r, c)| (r, c, false)));
+    let mut implied_lo = vec![f64::INFINITY; lower.len()];
+    let mut implied_hi = vec![f64::INFINITY; lower.len()];
+    for (row, c, equality) in rows {
+        let linear: Vec<usize> = (0..row.len())
+            .filter(|&j| !curved[j] && row[j] != 0.0)
+            .collect();
+        let &[i] = linear.as_slice() else {
+            continue;
+        };
+        let rest: f64 = (0..row.len())
+            .filter(|&j| j != i)
+            .map(|j| row[j].abs() * reach[j])
+            .sum();
+        let bound = (c.abs() + rest) / row[i].abs();
+        if equality || row[i] > 0.0 {
+            implied_hi[i] = implied_hi[i].min(bound);
+        }
+        if equality || row[i] < 0.0 {
+            implied_lo[i] = implied_lo[i].min(bound);
+        }
+    }
+    for i in 0..lower.len() {
+        if implied_hi[i].is_finite() {
+            upper[i] = upper[i].min(2.0 * implied_hi[i] + 1e-3);
+        }
+        if implied_lo[i].is_finite() {
+            lower[i] = lower[i].max(-(2.0 * implied_lo[i] + 1e-3));
+        }
+    }
+    (lower, upper)
+}
+
 /// The QP at `point` with curvature `curvature`, over the step box; its time and count
 /// go to `effort`.
 pub(super) fn solve_qp(
@@ -118,6 +171,7 @@ pub(super) fn solve_qp(
     point: &Point,
     (eq, ineq): (&[usize], &[usize]),
     (step_lower, step_upper): (&[f64], &[f64]),
+    curved: &[bool],
     elastic_penalty: f64,
     effort: &mut Effort,
 ) -> Result<QpSolution> {
@@ -130,6 +184,8 @@ pub(super) fn solve_qp(
     let (ce, je) = rows(eq);
     let (ci, ji) = rows(ineq);
     let t = Instant::now();
+    let (step_lower, step_upper) =
+        implied_box((step_lower, step_upper), curved, (&ce, &je), (&ci, &ji));
     let data = QpData {
         curvature,
         gradient: &point.g,
@@ -137,8 +193,8 @@ pub(super) fn solve_qp(
         eq_jacobian: &je,
         in_values: &ci,
         in_jacobian: &ji,
-        step_lower,
-        step_upper,
+        step_lower: &step_lower,
+        step_upper: &step_upper,
         elastic_penalty,
     };
     let sol = qp.solve(&data)?;
@@ -220,18 +276,25 @@ pub(super) fn secant_pair(
 
 #[cfg(test)]
 mod tests {
-    use super::step_box;
+    use super::implied_box;
 
     #[test]
-    fn linear_variables_step_within_their_magnitude_and_bounds() {
-        // A curved variable at 2 with move limit ½ (box ±1), and a linear one with the
-        // bound formulation's wide bounds [0, 10³]: at 2 it may move by 2 either way, at
-        // 0.5 by 1 up but only 0.5 down (its bound).
-        let (lower, upper) = ([0.1, 0.0], [10.0, 1e3]);
-        let curved = [true, false];
-        let (lo, hi) = step_box(&[2.0, 2.0], &lower, &upper, &curved, 0.5);
-        assert_eq!((lo, hi), (vec![-1.0, -2.0], vec![1.0, 2.0]));
-        let (lo, hi) = step_box(&[2.0, 0.5], &lower, &upper, &curved, 0.5);
-        assert_eq!((lo, hi), (vec![-1.0, -0.5], vec![1.0, 1.0]));
+    fn linear_variables_get_the_bounds_their_rows_imply() {
+        // d₀ curved in [−0.5, 0.5]; d₁ linear with placeholder bounds [−1, 999] in the
+        // bound row d₁ − 2 d₀ − 0.1 ≤ 0 (c = −0.1, J = (−2, 1)): d₁ ≤ (0.1 + 2·0.5)/1 = 1.1,
+        // relaxed to 2·1.1 + 10⁻³; nothing bounds it below. d₂, linear and in no row
+        // alone (the row with two linear variables is skipped), keeps its bounds.
+        let (lower, upper) = ([-0.5, -1.0, -1.0], [0.5, 999.0, 999.0]);
+        let curved = [true, false, false];
+        let rows = vec![vec![-2.0, 1.0, 0.0], vec![0.0, 1.0, -1.0]];
+        let (lo, hi) = implied_box((&lower, &upper), &curved, (&[], &[]), (&[-0.1, 0.0], &rows));
+        assert_eq!(lo, vec![-0.5, -1.0, -1.0]);
+        assert_eq!(hi[0], 0.5);
+        assert!((hi[1] - 2.201).abs() < 1e-14, "{hi:?}");
+        assert_eq!(hi[2], 999.0);
+        // An equality row bounds both ways.
+        let lower = [-0.5, -999.0, -999.0];
+        let (lo, hi) = implied_box((&lower, &upper), &curved, (&[-0.1], &rows[..1]), (&[], &[]));
+        assert!((lo[1] + 2.201).abs() < 1e-14 && (hi[1] - 2.201).abs() < 1e-14);
     }
 }

@@ -219,8 +219,7 @@ impl Sqp {
                 &model,
                 &point,
                 (&eq, &ineq),
-                (&step_lower, &step_upper),
-                &curved,
+                (&step_lower, &step_upper, &curved),
                 s.elastic_penalty,
                 &mut effort,
             )?;

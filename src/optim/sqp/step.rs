@@ -163,15 +163,14 @@ fn implied_box(
     (lower, upper)
 }
 
-/// The QP at `point` with curvature `curvature`, over the step box; its time and count
-/// go to `effort`.
+/// The QP at `point` with curvature `curvature`, over the step box (the linear variables'
+/// sides tightened by [`implied_box`]); its time and count go to `effort`.
 pub(super) fn solve_qp(
     qp: &mut QpSubproblem,
     curvature: &Curvature,
     point: &Point,
     (eq, ineq): (&[usize], &[usize]),
-    (step_lower, step_upper): (&[f64], &[f64]),
-    curved: &[bool],
+    (step_lower, step_upper, curved): (&[f64], &[f64], &[bool]),
     elastic_penalty: f64,
     effort: &mut Effort,
 ) -> Result<QpSolution> {

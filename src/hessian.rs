@@ -46,6 +46,11 @@ fn unsupported(system: &System) -> Option<&'static str> {
     }
 }
 
+/// Whether the Hessians here cover `system` (the primary design variable, no held tip).
+pub fn available_for(system: &System) -> bool {
+    unsupported(system).is_none()
+}
+
 fn refuse(reason: &'static str) -> Error {
     Error::invalid("hessian", reason)
 }

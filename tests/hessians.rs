@@ -243,8 +243,10 @@ fn program_hessians_match_differences_of_the_lagrangian_gradient() {
         let error = program_hessian_error(file).expect("a Hessian");
         assert!(error <= 1e-7, "{file}: {error:e}");
     }
-    // A response without a Hessian (the KS stress) leaves the curvature to BFGS.
+    // A response without a Hessian (the KS stress), or a link whose tip is held, leaves
+    // the curvature to BFGS.
     assert!(program_hessian_error("problems/min-mass-stress-limit.toml").is_none());
+    assert!(program_hessian_error("problems/clamped-pinned-max-f1.toml").is_none());
 }
 
 /// min −x₀x₁ + ¼(x₀ − 1)⁴ s.t. x₀ + x₁ = 2 within [0, 3]²: an objective whose Hessian is

@@ -460,9 +460,17 @@ impl Response {
 
 impl Response {
     /// ∂²r/∂x∂x over the element design variables where linkopt has it (frequencies,
-    /// bandwidths, and the compliance and tip deflection under a tip force alone), `None`
-    /// for the others. Mass is linear in the area ratios and is handled by the caller.
+    /// bandwidths, and the compliance and tip deflection under a tip force alone, on a
+    /// link whose tip is not held), `None` for the others. Mass is linear in the area
+    /// ratios and is handled by the caller.
     pub fn hessian(&self, a: &CaseAnalysis) -> Result<Option<DMatrix<f64>>> {
+        let covered = match self.configuration() {
+            Some(c) => crate::hessian::available_for(a.modal(c).0),
+            None => crate::hessian::available_for(&a.clamped),
+        };
+        if !covered {
+            return Ok(None);
+        }
         let freq = |c: Configuration, k: usize| -> Result<DMatrix<f64>> {
             let (system, modes) = a.modal(c);
             crate::hessian::frequency_hessian(system, modes, k - 1)

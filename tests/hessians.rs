@@ -359,3 +359,55 @@ fn exact_curvature_reaches_the_committed_thesis_optima_in_fewer_iterations() {
         );
     }
 }
+
+/// The saddle problem whose Hessian always fails: the exact model falls back to BFGS.
+struct FailingHessian;
+
+impl linkopt::optim::NlpProblem for FailingHessian {
+    fn dimension(&self) -> usize {
+        Saddle.dimension()
+    }
+    fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        Saddle.bounds()
+    }
+    fn constraint_kinds(&self) -> Vec<linkopt::optim::ConstraintKind> {
+        Saddle.constraint_kinds()
+    }
+    fn values(&mut self, x: &[f64]) -> linkopt::Result<linkopt::optim::Values> {
+        Saddle.values(x)
+    }
+    fn gradients(&mut self, x: &[f64]) -> linkopt::Result<linkopt::optim::Gradients> {
+        Saddle.gradients(x)
+    }
+    fn lagrangian_hessian(
+        &mut self,
+        _x: &[f64],
+        _sigma: f64,
+        _multipliers: &[f64],
+    ) -> linkopt::Result<Option<nalgebra::DMatrix<f64>>> {
+        Err(linkopt::Error::Numerical {
+            routine: "test Hessian",
+            reason: "always fails".into(),
+        })
+    }
+}
+
+#[test]
+fn a_failing_hessian_leaves_the_curvature_to_bfgs() {
+    use linkopt::optim::{HessianKind, Sqp, SqpSettings, Status};
+    let exact = Sqp::new(SqpSettings {
+        hessian: HessianKind::Exact,
+        ..SqpSettings::default()
+    })
+    .run(&mut FailingHessian, &[1.3, 0.7], &mut |_| {})
+    .unwrap();
+    let bfgs = Sqp::new(SqpSettings {
+        hessian: HessianKind::DenseBfgs,
+        ..SqpSettings::default()
+    })
+    .run(&mut Saddle, &[1.3, 0.7], &mut |_| {})
+    .unwrap();
+    assert_eq!(exact.status, Status::Converged);
+    assert_eq!(exact.x, bfgs.x);
+    assert_eq!(exact.effort.iterations, bfgs.effort.iterations);
+}

@@ -66,8 +66,8 @@ pub(super) fn hit_move_limit(
 /// The exact curvature model at `point`: the problem's Lagrangian Hessian for the scaled
 /// functions (objective weight and multipliers times their scale factors) with the
 /// multipliers of the last QP, convexified on the constraints that QP found active and
-/// the variables at their bounds; `None` where the problem has no Hessian. Its time goes
-/// to the evaluations.
+/// the variables at their bounds; `None` where the problem has no Hessian (or it fails
+/// here). Its time goes to the evaluations.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn exact_curvature(
     problem: &mut dyn NlpProblem,
@@ -88,7 +88,9 @@ pub(super) fn exact_curvature(
     let h = problem.lagrangian_hessian(&point.x, scaling.objective, &weights);
     effort.evaluation_time_s += t.elapsed().as_secs_f64();
     effort.hessian_evaluations += 1;
-    let Some(h) = h? else {
+    // The Hessian is only a model: where it cannot be had at this point (a repeated
+    // eigenvalue makes the eigenvector-derivative system singular), BFGS stands in.
+    let Ok(Some(h)) = h else {
         return Ok(None);
     };
     let active: Vec<&[f64]> = point

@@ -102,11 +102,12 @@ impl Curvature {
     /// ```
     ///
     /// on the curved variables, with eigenvalues floored at 10⁻⁶ of the largest in magnitude
-    /// (negative ones reflected) unless it is safely positive definite already. The added terms lie in the span of the active constraints' normals, so
-    /// on their null space, where the SQP's steps converge, B is H: an indefinite H is
-    /// typical of maximised frequencies (the objective is concave across the mass budget),
-    /// and reflecting its eigenvalues without the first step destroyed the fast local
-    /// convergence (measured on the thesis problems: linear convergence at rate 0.57).
+    /// (negative ones reflected) unless it is safely positive definite already. The added
+    /// terms lie in the span of the active constraints' normals, so on their null space,
+    /// where the SQP's steps converge, B is H: an indefinite H is typical of maximised
+    /// frequencies (the objective is concave across the mass budget), and reflecting its
+    /// eigenvalues without the first step destroyed the fast local convergence (measured
+    /// on Prob-II with a difference Hessian: linear convergence at rate 0.57).
     /// Rows and columns of the linear variables are zero, as in every model here.
     pub fn convexified(
         h: &DMatrix<f64>,
@@ -144,24 +145,22 @@ impl Curvature {
             .clone()
             .cholesky()
             .is_some_and(|l| l.l().diagonal().iter().all(|d| d * d >= 1e-9 * tau));
-        let sub = if safe {
-            sub
-        } else {
+        if !safe {
             let eig = nalgebra::SymmetricEigen::new(sub);
             let largest = eig.eigenvalues.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
             let floor = 1e-6 * if largest > 0.0 { largest } else { 1.0 };
             let values = eig.eigenvalues.map(|v| v.abs().max(floor));
             let vectors = &eig.eigenvectors;
             let r = vectors * DMatrix::from_diagonal(&values) * vectors.transpose();
-            (&r + r.transpose()) * 0.5
-        };
-        let mut b = DMatrix::<f64>::zeros(n, n);
-        for (a, &i) in curved_idx.iter().enumerate() {
-            for (c, &j) in curved_idx.iter().enumerate() {
-                b[(i, j)] = sub[(a, c)];
+            for (a, &i) in curved_idx.iter().enumerate() {
+                for (c, &j) in curved_idx.iter().enumerate() {
+                    b[(i, j)] = 0.5 * (r[(a, c)] + r[(c, a)]);
+                }
             }
         }
-        Curvature::Dense(b)
+        let mut model = Curvature::Dense(b);
+        model.restrict(curved);
+        model
     }
 
     /// Whether variable i has no curvature at all (its row of B is zero).

@@ -220,14 +220,11 @@ fn solve_on(
         lambda_all[r] = *l;
     }
     let tol = 1e-9;
-    for (r, (row, c)) in active_rows.iter().enumerate() {
+    let left_out = (0..active_rows.len()).filter(|r| !kept.contains(r));
+    for r in left_out {
+        let (row, c) = active_rows[r];
         let value = c + dot(row, &d);
-        let violated = if r < m_eq {
-            value.abs() > tol
-        } else {
-            value > tol
-        };
-        if !kept.contains(&r) && violated {
+        if (r < m_eq && value.abs() > tol) || value > tol {
             return Err(Vec::new());
         }
     }

@@ -52,9 +52,10 @@ pub struct QpSolution {
     /// Σ of the elastic slacks: the ℓ1 violation of the linearised constraints at d.
     pub elastic_violation: f64,
     pub status: SolverStatus,
-    /// Interior-point iterations, over both solves when the tight one was needed.
+    /// Interior-point iterations, over every solve the route took.
     pub iterations: u32,
-    /// How the solution was obtained: "polished", "tight+polished" or "tight".
+    /// How the solution was obtained: "polished" (the plain QP), "elastic+polished",
+    /// "tight+polished" or "tight" ("interior-point" before the polish).
     pub route: &'static str,
 }
 
@@ -191,8 +192,8 @@ impl QpSubproblem {
 
     /// Loose settings only need to reveal the active set for [`super::polish`]; tight ones
     /// serve when polishing fails. The loose gap tolerances (10⁻³ absolute, 10⁻¹ relative)
-    /// stop clarabel once the active set shows; on the eleven thesis problems they save
-    /// about one interior-point iteration per QP against 10⁻⁵ / 10⁻³ with the same
+    /// stop clarabel once the active set shows: over the eleven thesis problems 5.03
+    /// interior-point iterations per QP against 5.57 with 10⁻⁵ / 10⁻³ (320 QPs), the same
     /// polished steps. Near convergence the QP's optimal value is tiny (of the
     /// order of the squared step), so the tight absolute gap tolerance is far below it.
     fn settings(tight: bool) -> DefaultSettings<f64> {

@@ -112,8 +112,8 @@ pub(super) fn exact_curvature(
 /// of the others (J_i < 0 bounds d_i below; an equality row both ways). The QP's feasible
 /// set is unchanged, but the bound formulation's auxiliary variables lose their wide
 /// placeholder bounds ([0, 10³] for a goal of order 1), which had set clarabel's starting
-/// point (μ₀ of order 10⁴): about 2 fewer interior-point iterations per QP on the thesis
-/// frequency problems for the same steps. (Capping the step at the variable's magnitude
+/// point (μ₀ of order 10⁴): 5.03 interior-point iterations per QP over the eleven thesis
+/// problems against 6.70 without (320 QPs), for the same steps. (Capping the step at the variable's magnitude
 /// instead did as well there but could bind, and then changed the path: max f1 at 400
 /// elements with 0.01 d bounds ended line-search-failed.)
 fn implied_box(

@@ -184,34 +184,30 @@ impl Sqp {
         let mut status = Status::MaxIterations;
         let mut last_qp: Option<QpSolution> = None;
         let mut kkt = Kkt::default();
-        // The last QP's multipliers: the Lagrangian whose exact Hessian models the next
-        // step (none yet at the start).
-        let mut multipliers = vec![0.0; kinds.len()];
 
         for iteration in 0..s.max_iterations {
             effort.iterations = iteration;
             let (step_lower, step_upper) =
                 step::step_box(&point.x, &lower, &upper, &curved, move_limit);
-            // The exact model needs the Lagrangian's multipliers: from the second
-            // iteration on, and only those of a QP whose linearised constraints were
-            // compatible (an elastic QP's multipliers are its penalty ρ on every violated
-            // row, not the Lagrangian's).
-            let multipliers_known = last_qp
+            // The exact model needs the Lagrangian's multipliers, the last QP's: from the
+            // second iteration on, and only those of a QP whose linearised constraints
+            // were compatible (an elastic QP's multipliers are its penalty ρ on every
+            // violated row, not the Lagrangian's).
+            let known = last_qp
                 .as_ref()
-                .is_some_and(|q| q.elastic_violation <= s.feasibility_tolerance);
-            let exact_model = if exact && multipliers_known {
-                step::exact_curvature(
+                .filter(|q| q.elastic_violation <= s.feasibility_tolerance);
+            let exact_model = match known {
+                Some(q) if exact => step::exact_curvature(
                     &mut *problem,
                     &point,
-                    &multipliers,
+                    &step::multipliers(kinds.len(), &eq, &ineq, q),
                     &scaling,
                     &kinds,
                     (&lower, &upper),
                     &curved,
                     &mut effort,
-                )?
-            } else {
-                None
+                )?,
+                _ => None,
             };
             let model = exact_model.unwrap_or_else(|| curvature.scaled(&dy_dx(&point.x)));
             let sol = step::solve_qp(
@@ -230,7 +226,6 @@ impl Sqp {
             );
 
             let lambda = step::multipliers(kinds.len(), &eq, &ineq, &sol);
-            multipliers.clone_from(&lambda);
             kkt = measure_kkt(&point, &lambda, &sol, &kinds, &lower, &upper);
             let record = |step: f64, evaluations: usize, mu: f64| Iteration {
                 iteration,

@@ -22,11 +22,11 @@
 //!
 //! The element second derivatives K_ii, M_ii are central differences of the element's
 //! analytic first derivatives (relative step 1e-4: truncation of order 1e-8 relative, far
-//! below what a curvature model needs). The compliance's solves run in chain coordinates
-//! like the static solve; the eigenvalue's bordered system is dense (nodal coordinates):
+//! below what a curvature model needs). The compliance's solves are static solves (chain
+//! coordinates); the eigenvalue's bordered system is dense (nodal coordinates):
 //! the SQP asks for Hessians only up to its dense limit (64 variables).
 
-use crate::analysis::{Modes, StaticResponse};
+use crate::analysis::{solve_static, Modes, StaticResponse};
 use crate::error::{Error, Result};
 use crate::fem::{DesignVariable, DofMap, System};
 use crate::sensitivity::eigenvalue_gradient;
@@ -84,6 +84,15 @@ fn dense(rows: Vec<Vec<f64>>) -> DMatrix<f64> {
 /// ∂²λ/∂x∂x (one row and column per element) of elastic mode `k` (0 = the first non-zero
 /// frequency) of `modes`, a simple eigenvalue.
 pub fn eigenvalue_hessian(system: &System, modes: &Modes, k: usize) -> Result<DMatrix<f64>> {
+    Ok(eigenvalue_hessian_and_gradient(system, modes, k)?.0)
+}
+
+/// ∂²λ/∂x∂x and the ∂λ/∂x it is built on.
+fn eigenvalue_hessian_and_gradient(
+    system: &System,
+    modes: &Modes,
+    k: usize,
+) -> Result<(DMatrix<f64>, Vec<f64>)> {
     if let Some(reason) = unsupported(system) {
         return Err(refuse(reason));
     }
@@ -146,21 +155,15 @@ pub fn eigenvalue_hessian(system: &System, modes: &Modes, k: usize) -> Result<DM
         }
         h[(a, a)] += diagonal[a];
     }
-    Ok(h)
+    Ok((h, grad))
 }
 
 /// ∂²f/∂x∂x of the frequency f = √λ/2π of elastic mode `k`:
 /// ∂²f = ∂²λ/(4π√λ) − ∂λ ∂λᵀ/(8π λ^{3/2}).
 pub fn frequency_hessian(system: &System, modes: &Modes, k: usize) -> Result<DMatrix<f64>> {
-    let h = eigenvalue_hessian(system, modes, k)?;
-    let i = modes.rigid_body_modes + k;
-    let lambda = modes.eigenvalues[i];
-    let g = DVector::from_vec(eigenvalue_gradient(
-        system,
-        lambda,
-        &modes.chain_shapes[i],
-        &modes.shapes[i],
-    ));
+    let (h, g) = eigenvalue_hessian_and_gradient(system, modes, k)?;
+    let lambda = modes.eigenvalues[modes.rigid_body_modes + k];
+    let g = DVector::from_vec(g);
     let pi = std::f64::consts::PI;
     Ok(h / (4.0 * pi * lambda.sqrt()) - (&g * g.transpose()) / (8.0 * pi * lambda.powf(1.5)))
 }
@@ -190,22 +193,13 @@ pub fn compliance_hessian(system: &System, response: &StaticResponse) -> Result<
         );
         w.set_column(e, &DVector::from_vec(col));
     }
-    if !system.rigid_modes().is_empty() {
-        return Err(Error::Singular {
-            reason: "a compliance Hessian on a free hub: the model has a rigid-body mode".into(),
-        });
-    }
-    // Z = K⁻¹ W column by column in chain coordinates (K_c block diagonal), as the static
-    // solve does.
+    // Z = K⁻¹ W column by column, by the static solve (chain coordinates; it refuses a
+    // free hub).
     let mut z = DMatrix::<f64>::zeros(n, ne);
-    let mut chain = vec![0.0; n];
-    let mut nodal = vec![0.0; n];
     for e in 0..ne {
         let column: Vec<f64> = w.column(e).iter().copied().collect();
-        system.nodal_to_chain_forces(&column, &mut chain);
-        system.chain_stiffness_solve_in_place(&mut chain);
-        system.chain_to_nodal(&chain, &mut nodal);
-        z.set_column(e, &DVector::from_column_slice(&nodal));
+        let solved = solve_static(system, &column)?;
+        z.set_column(e, &DVector::from_vec(solved.displacements));
     }
     let mut h = (w.transpose() * z) * 2.0;
     h = (&h + h.transpose()) * 0.5;

@@ -370,34 +370,47 @@ impl StudyProblem {
         Ok(g)
     }
 
-    /// ∂²(value)/∂v∂v over the area ratios, padded with zeros to the program's dimension,
-    /// or `None` where the response has no Hessian. With x_e(v_e) the element's design
-    /// variable, ∂²r/∂v∂v = D (∂²r/∂x∂x) D + diag(∂r/∂x_e · x_e″), D = diag(x_e′).
-    fn ratio_hessian(
+    /// ∂x_e/∂v_e of every element at `design` without width variables: v = A(x)/A_ref, so
+    /// x′ = A_ref/A′(x).
+    fn design_per_ratio(&self, design: &[f64]) -> Vec<f64> {
+        design
+            .iter()
+            .zip(&self.reference_area)
+            .map(|(&d, &a)| a / self.section.properties(d).d_area)
+            .collect()
+    }
+
+    /// total += `weight` ∂²(value)/∂v∂v over the area ratios; `false` where the response
+    /// has no Hessian (whatever its weight, so that the verdict does not depend on which
+    /// rows are active). With x_e(v_e) the element's design variable,
+    /// ∂²r/∂v∂v = D (∂²r/∂x∂x) D + diag(∂r/∂x_e · x_e″), D = diag(x_e′). Mass is linear.
+    fn add_ratio_hessian(
         &self,
-        response: &Response,
-        case: usize,
+        total: &mut DMatrix<f64>,
+        (response, case, weight): (&Response, usize, f64),
         dx_dv: &[f64],
         d2x_dv2: &[f64],
-    ) -> Result<Option<DMatrix<f64>>> {
-        let n = self.n_elements();
-        let dim = self.dimension();
-        let mut h = DMatrix::<f64>::zeros(dim, dim);
+    ) -> Result<bool> {
         if *response == Response::Mass {
-            return Ok(Some(h));
+            return Ok(true);
         }
         let analysis = &self.analyses[case];
-        let Some(hx) = response.hessian(analysis)? else {
-            return Ok(None);
-        };
+        if !response.has_hessian(analysis) {
+            return Ok(false);
+        }
+        if weight == 0.0 {
+            return Ok(true);
+        }
+        let hx = response.hessian(analysis)?.expect("has a Hessian");
         let gx = response.gradient(analysis)?;
+        let n = self.n_elements();
         for i in 0..n {
             for j in 0..n {
-                h[(i, j)] = dx_dv[i] * hx[(i, j)] * dx_dv[j];
+                total[(i, j)] += weight * dx_dv[i] * hx[(i, j)] * dx_dv[j];
             }
-            h[(i, i)] += gx[i] * d2x_dv2[i];
+            total[(i, i)] += weight * gx[i] * d2x_dv2[i];
         }
-        Ok(Some(h))
+        Ok(true)
     }
 
     /// The objective's and constraints' rows, from the analyses of the reference link.
@@ -989,11 +1002,7 @@ impl NlpProblem for StudyProblem {
         // ∂x_e/∂v_e: A_ref,e / (dA/dx)_e, or h_e/v_e with widths (A = b h at fixed b).
         let dx_dv: Vec<f64> = match &self.widths {
             Some(space) => (0..n).map(|e| space.d_depth_dv(x[e], design[e])).collect(),
-            None => design
-                .iter()
-                .zip(&self.reference_area)
-                .map(|(&d, &a)| a / self.section.properties(d).d_area)
-                .collect(),
+            None => self.design_per_ratio(&design),
         };
         let mut jacobian = Vec::new();
         if self.formulation.mass_rule != MassRule::Free {
@@ -1077,67 +1086,57 @@ impl NlpProblem for StudyProblem {
         if self.widths.is_some() {
             return Ok(None);
         }
-        let n = self.n_elements();
         let nv = self.n_vars();
         self.analyse(&x[..nv])?;
         let design = self.design_of(&x[..nv])?;
-        // x_e(v) inverts v = A(x)/A_ref: x′ = A_ref/A′(x), x″ = −A_ref² A″(x)/A′(x)³, with
-        // A″ by a central difference of the analytic A′.
-        let mut dx_dv = Vec::with_capacity(n);
-        let mut d2x_dv2 = Vec::with_capacity(n);
-        for (&d, &a_ref) in design.iter().zip(&self.reference_area) {
-            let da = self.section.properties(d).d_area;
-            let step = 1e-4 * d;
-            let d2a = (self.section.properties(d + step).d_area
-                - self.section.properties(d - step).d_area)
-                / (2.0 * step);
-            dx_dv.push(a_ref / da);
-            d2x_dv2.push(-a_ref * a_ref * d2a / (da * da * da));
-        }
+        // x_e(v) inverts v = A(x)/A_ref: x″ = −A_ref² A″(x)/A′(x)³ = −x′³ A″/A_ref, with A″
+        // by a central difference of the analytic A′.
+        let dx_dv = self.design_per_ratio(&design);
+        let d2x_dv2: Vec<f64> = design
+            .iter()
+            .zip(&dx_dv)
+            .zip(&self.reference_area)
+            .map(|((&d, &xp), &a_ref)| {
+                let step = 1e-4 * d;
+                let d2a = (self.section.properties(d + step).d_area
+                    - self.section.properties(d - step).d_area)
+                    / (2.0 * step);
+                -xp * xp * xp * d2a / a_ref
+            })
+            .collect();
         let dim = self.dimension();
         let mut total = DMatrix::<f64>::zeros(dim, dim);
-        let mut add = |h: Option<DMatrix<f64>>, weight: f64| -> bool {
-            match h {
-                Some(h) => {
-                    if weight != 0.0 {
-                        total += h * weight;
-                    }
-                    true
-                }
-                None => false,
-            }
-        };
+        let mut terms: Vec<(Response, usize, f64)> = Vec::new();
         let mut index = usize::from(self.formulation.mass_rule != MassRule::Free);
         for row in &self.constraint_rows {
             let s = match row.relation {
                 Relation::AtMost | Relation::Equal => 1.0 / row.bound,
                 Relation::AtLeast => -1.0 / row.bound,
             };
-            let h = self.ratio_hessian(&row.response, row.case, &dx_dv, &d2x_dv2)?;
-            if !add(h, multipliers[index] * s) {
-                return Ok(None);
-            }
+            terms.push((row.response, row.case, multipliers[index] * s));
             index += 1;
         }
         match &self.layout {
-            Layout::Direct { sign, terms } => {
+            Layout::Direct {
+                sign,
+                terms: objective,
+            } => {
                 let response = self.formulation.objective.response;
-                for &(j, s, w) in terms {
-                    let h = self.ratio_hessian(&response, j, &dx_dv, &d2x_dv2)?;
-                    if !add(h, objective_weight * sign * w / s) {
-                        return Ok(None);
-                    }
+                for &(j, s, w) in objective {
+                    terms.push((response, j, objective_weight * sign * w / s));
                 }
             }
             Layout::Bound { .. } => {
                 for r in self.current_rows() {
-                    let h = self.ratio_hessian(&r.response, r.case, &dx_dv, &d2x_dv2)?;
                     let sign = if r.upper { -1.0 } else { 1.0 };
-                    if !add(h, multipliers[index] * sign / r.scale) {
-                        return Ok(None);
-                    }
+                    terms.push((r.response, r.case, multipliers[index] * sign / r.scale));
                     index += 1;
                 }
+            }
+        }
+        for (response, case, weight) in &terms {
+            if !self.add_ratio_hessian(&mut total, (response, *case, *weight), &dx_dv, &d2x_dv2)? {
+                return Ok(None);
             }
         }
         Ok(Some(total))

@@ -459,23 +459,32 @@ impl Response {
 }
 
 impl Response {
-    /// ∂²r/∂x∂x over the element design variables where linkopt has it (frequencies,
-    /// bandwidths, and the compliance and tip deflection under a tip force alone, on a
-    /// link whose tip is not held), `None` for the others. Mass is linear in the area
-    /// ratios and is handled by the caller.
-    pub fn hessian(&self, a: &CaseAnalysis) -> Result<Option<DMatrix<f64>>> {
-        let covered = match self.configuration() {
-            Some(c) => crate::hessian::available_for(a.modal(c).0),
-            None => crate::hessian::available_for(&a.clamped),
+    /// Whether linkopt has ∂²r/∂x∂x for this response on this case: frequencies,
+    /// bandwidths, and the compliance and tip deflection under a tip force alone, on a link
+    /// whose tip is not held. Mass is linear in the area ratios and is the caller's.
+    pub fn has_hessian(&self, a: &CaseAnalysis) -> bool {
+        let system = match self.configuration() {
+            Some(c) => a.modal(c).0,
+            None => &a.clamped,
         };
-        if !covered {
+        let kind = match self {
+            Response::Frequency { .. } | Response::Bandwidth { .. } => true,
+            Response::Compliance | Response::TipDeflection => a.static_gravity_m_s2() == 0.0,
+            _ => false,
+        };
+        kind && crate::hessian::available_for(system)
+    }
+
+    /// ∂²r/∂x∂x over the element design variables where [`Self::has_hessian`], `None`
+    /// for the others.
+    pub fn hessian(&self, a: &CaseAnalysis) -> Result<Option<DMatrix<f64>>> {
+        if !self.has_hessian(a) {
             return Ok(None);
         }
         let freq = |c: Configuration, k: usize| -> Result<DMatrix<f64>> {
             let (system, modes) = a.modal(c);
             crate::hessian::frequency_hessian(system, modes, k - 1)
         };
-        let tip_force_alone = a.static_gravity_m_s2() == 0.0;
         Ok(match *self {
             Response::Frequency {
                 configuration,
@@ -485,10 +494,10 @@ impl Response {
                 configuration,
                 lower_mode,
             } => Some(freq(configuration, lower_mode + 1)? - freq(configuration, lower_mode)?),
-            Response::Compliance if tip_force_alone => {
+            Response::Compliance => {
                 Some(crate::hessian::compliance_hessian(&a.clamped, a.statics())?)
             }
-            Response::TipDeflection if tip_force_alone => {
+            Response::TipDeflection => {
                 Some(crate::hessian::compliance_hessian(&a.clamped, a.statics())? / a.tip_force_n)
             }
             _ => None,

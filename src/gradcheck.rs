@@ -292,32 +292,37 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
     }
     // Second-order sensitivities (the SQP's exact curvature) against central differences
     // of the analytic gradients, ‖H − H_fd‖_F / ‖H‖_F, where the response has one (a held
-    // tip has none). The differences of gradients need a larger step than those of values.
-    if !problem.supports.tip.is_held() {
-        let hessian_step = step.max(1e-5);
-        for r in &out_responses {
-            let Some(h) = r.hessian(&at)? else {
-                continue;
-            };
-            let mut error2 = 0.0;
-            for j in 0..n {
-                let dx = hessian_step * design[j];
-                let (mut plus, mut minus) = (design.to_vec(), design.to_vec());
-                plus[j] += dx;
-                minus[j] -= dx;
-                let gp = r.gradient(&analysed(&plus)?)?;
-                let gm = r.gradient(&analysed(&minus)?)?;
-                for i in 0..n {
-                    error2 += (h[(i, j)] - (gp[i] - gm[i]) / (2.0 * dx)).powi(2);
-                }
-            }
-            out.push(QuantityCheck {
-                quantity: format!("{} (hessian)", quantity_of(*r)),
-                relative_error: (error2 / h.norm_squared()).sqrt(),
-                tolerance: TOLERANCE,
-                note: gap_note(&at, *r),
-            });
+    // tip has none). The differences of gradients need a larger step than those of values;
+    // each differenced design is analysed once for all of them.
+    let hessians: Vec<(Response, nalgebra::DMatrix<f64>)> = out_responses
+        .iter()
+        .filter_map(|&r| r.hessian(&at).transpose().map(|h| h.map(|h| (r, h))))
+        .collect::<Result<_>>()?;
+    let mut error2 = vec![0.0; hessians.len()];
+    let hessian_step = step.max(1e-5);
+    for j in 0..n {
+        if hessians.is_empty() {
+            break;
         }
+        let dx = hessian_step * design[j];
+        let (mut plus, mut minus) = (design.to_vec(), design.to_vec());
+        plus[j] += dx;
+        minus[j] -= dx;
+        let (at_plus, at_minus) = (analysed(&plus)?, analysed(&minus)?);
+        for ((r, h), e2) in hessians.iter().zip(&mut error2) {
+            let (gp, gm) = (r.gradient(&at_plus)?, r.gradient(&at_minus)?);
+            for i in 0..n {
+                *e2 += (h[(i, j)] - (gp[i] - gm[i]) / (2.0 * dx)).powi(2);
+            }
+        }
+    }
+    for ((r, h), e2) in hessians.iter().zip(&error2) {
+        out.push(QuantityCheck {
+            quantity: format!("{} (hessian)", quantity_of(*r)),
+            relative_error: (e2 / h.norm_squared()).sqrt(),
+            tolerance: TOLERANCE,
+            note: gap_note(&at, *r),
+        });
     }
     if let Some(w0) = &widths {
         // The same responses against the widths.

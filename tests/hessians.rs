@@ -28,10 +28,10 @@ fn design() -> Vec<f64> {
 }
 
 /// Largest entry of |H − H_fd| relative to the largest entry of H, with H_fd the central
-/// differences (relative step `h`) of `gradient`.
+/// differences of `gradient` (step `step` · max(|x_j|, 10⁻³)).
 fn hessian_error(
     h: &nalgebra::DMatrix<f64>,
-    gradient: impl Fn(&[f64]) -> Vec<f64>,
+    mut gradient: impl FnMut(&[f64]) -> Vec<f64>,
     x: &[f64],
     step: f64,
 ) -> f64 {
@@ -39,7 +39,7 @@ fn hessian_error(
     let scale = h.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
     let mut worst: f64 = 0.0;
     for j in 0..n {
-        let dx = step * x[j];
+        let dx = step * x[j].abs().max(1e-3);
         let mut plus = x.to_vec();
         plus[j] += dx;
         let mut minus = x.to_vec();
@@ -200,7 +200,7 @@ fn program_hessian_error(path: &str) -> Option<f64> {
     let sigma = 0.7;
     let lambda: Vec<f64> = (0..m).map(|i| 0.3 + 0.1 * i as f64).collect();
     let h = nlp.lagrangian_hessian(&x, sigma, &lambda).unwrap()?;
-    let mut lagrangian_gradient = |x: &[f64]| -> Vec<f64> {
+    let lagrangian_gradient = |x: &[f64]| -> Vec<f64> {
         nlp.values(x).unwrap();
         let g = nlp.gradients(x).unwrap();
         let mut out: Vec<f64> = g.objective.iter().map(|v| sigma * v).collect();
@@ -211,21 +211,7 @@ fn program_hessian_error(path: &str) -> Option<f64> {
         }
         out
     };
-    let dim = x.len();
-    let scale = h.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
-    let mut worst: f64 = 0.0;
-    for j in 0..dim {
-        let dx = 1e-5 * x[j].abs().max(1e-3);
-        let mut plus = x.clone();
-        plus[j] += dx;
-        let mut minus = x.clone();
-        minus[j] -= dx;
-        let (gp, gm) = (lagrangian_gradient(&plus), lagrangian_gradient(&minus));
-        for i in 0..dim {
-            worst = worst.max((h[(i, j)] - (gp[i] - gm[i]) / (2.0 * dx)).abs());
-        }
-    }
-    Some(worst / scale)
+    Some(hessian_error(&h, lagrangian_gradient, &x, 1e-5))
 }
 
 #[test]

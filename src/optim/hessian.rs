@@ -95,19 +95,25 @@ impl Curvature {
         }
     }
 
-    /// A positive definite model from an exact (possibly indefinite) Lagrangian Hessian H:
+    /// A positive definite model from an exact (possibly indefinite) Lagrangian Hessian H.
+    ///
+    /// The variables split into the free ones F (curved, not at a bound) and those at a
+    /// bound, whose steps the active bounds hold at zero:
     ///
     /// ```text
-    ///   B = H + τ Σ_active a aᵀ/‖a‖² + τ Σ_{x_i at a bound} e_i e_iᵀ,   τ = max |H_ij|,
+    ///   B_FF = H_FF + τ Σ_k n_k n_kᵀ,   B_bb = τ I,   B_Fb = 0,   τ = max |H_ij|,
     /// ```
     ///
-    /// on the curved variables, with eigenvalues floored at 10⁻⁶ of the largest in magnitude
-    /// (negative ones reflected) unless it is safely positive definite already. The added
-    /// terms lie in the span of the active constraints' normals, so on their null space,
-    /// where the SQP's steps converge, B is H: an indefinite H is typical of maximised
-    /// frequencies (the objective is concave across the mass budget), and reflecting its
-    /// eigenvalues without the first step destroyed the fast local convergence (measured
-    /// on Prob-II with a difference Hessian: linear convergence at rate 0.57).
+    /// where the n_k are an orthonormal basis of what the active constraints fix of a step's
+    /// free part ([`curved_normals`]). On the null space of the active constraints and
+    /// bounds, where the SQP's steps converge, B is H, so the local convergence is
+    /// Newton's. An indefinite H is typical of maximised frequencies (the objective is
+    /// concave across the mass budget); where B_FF is not safely positive definite (away
+    /// from a solution), the eigenvalues of B_FF are reflected and floored at 10⁻⁶ of the
+    /// largest. Adding τ on the bound variables' diagonal instead of decoupling them left
+    /// B indefinite at Prob-III's optimum (the thin tip elements at the bound couple
+    /// strongly to the rest), and curvature along the rows' own normals was spurious where
+    /// a row has a linear variable: both gave linear convergence (rates 0.42 and 0.62).
     /// Rows and columns of the linear variables are zero, as in every model here.
     pub fn convexified(
         h: &DMatrix<f64>,
@@ -116,31 +122,23 @@ impl Curvature {
         curved: &[bool],
     ) -> Curvature {
         let n = h.nrows();
-        let mut b = (h + h.transpose()) * 0.5;
-        let top = b.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        let sym = (h + h.transpose()) * 0.5;
+        let top = sym.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         let tau = if top > 0.0 { top } else { 1.0 };
-        for row in active_rows {
-            let norm2: f64 = row.iter().map(|v| v * v).sum();
-            if norm2 > 0.0 {
-                for i in 0..n {
-                    for j in 0..n {
-                        b[(i, j)] += tau * row[i] * row[j] / norm2;
-                    }
+        let free: Vec<bool> = (0..n).map(|i| curved[i] && !at_bound[i]).collect();
+        let idx: Vec<usize> = (0..n).filter(|&i| free[i]).collect();
+        let m = idx.len();
+        let mut sub = DMatrix::from_fn(m, m, |a, c| sym[(idx[a], idx[c])]);
+        let linear: Vec<bool> = curved.iter().map(|c| !c).collect();
+        for normal in curved_normals(active_rows, &free, &linear) {
+            for a in 0..m {
+                for c in 0..m {
+                    sub[(a, c)] += tau * normal[a] * normal[c];
                 }
             }
         }
-        for (i, &bound) in at_bound.iter().enumerate() {
-            if bound {
-                b[(i, i)] += tau;
-            }
-        }
-        // The model on the curved variables: B itself when it is safely positive
-        // definite (a Cholesky factor with no pivot below 10⁻⁹ τ: the usual case near a
-        // solution, and an eigen-decomposition saved), else B with its eigenvalues
-        // reflected and floored.
-        let curved_idx: Vec<usize> = (0..n).filter(|&i| curved[i]).collect();
-        let m = curved_idx.len();
-        let sub = DMatrix::from_fn(m, m, |a, c| b[(curved_idx[a], curved_idx[c])]);
+        // Safely positive definite: a Cholesky factor with no pivot below 10⁻⁹ τ (the
+        // usual case near a solution; an eigen-decomposition saved).
         let safe = sub
             .clone()
             .cholesky()
@@ -152,15 +150,20 @@ impl Curvature {
             let values = eig.eigenvalues.map(|v| v.abs().max(floor));
             let vectors = &eig.eigenvectors;
             let r = vectors * DMatrix::from_diagonal(&values) * vectors.transpose();
-            for (a, &i) in curved_idx.iter().enumerate() {
-                for (c, &j) in curved_idx.iter().enumerate() {
-                    b[(i, j)] = 0.5 * (r[(a, c)] + r[(c, a)]);
-                }
+            sub = (&r + r.transpose()) * 0.5;
+        }
+        let mut b = DMatrix::<f64>::zeros(n, n);
+        for (a, &i) in idx.iter().enumerate() {
+            for (c, &j) in idx.iter().enumerate() {
+                b[(i, j)] = sub[(a, c)];
             }
         }
-        let mut model = Curvature::Dense(b);
-        model.restrict(curved);
-        model
+        for i in 0..n {
+            if curved[i] && at_bound[i] {
+                b[(i, i)] = tau;
+            }
+        }
+        Curvature::Dense(b)
     }
 
     /// Whether variable i has no curvature at all (its row of B is zero).
@@ -269,6 +272,57 @@ impl Curvature {
     }
 }
 
+/// An orthonormal basis (over the `free` variables, in their order) of the directions the
+/// active rows fix in a step's free part d_c; the other variables' steps are the linear
+/// variables' d_l (free to move) or held at zero by an active bound.
+///
+/// A linearised active row a_cᵀd_c + a_lᵀd_l = 0 that involves a linear variable (the
+/// bound form's β ≤ f/s) does not constrain d_c: the linear variable takes up any change.
+/// What the rows fix of d_c is P A_c d_c = 0, P the projector onto the complement of the
+/// range of A_l (the combinations of rows in which the linear variables cancel: the mass
+/// row itself; β ≤ f₁/s and β ≤ f₂/s together fix (∇f₁ − ∇f₂)ᵀd_c). Curvature added
+/// along the rows' own curved parts instead (as a first version did) is spurious on the
+/// null space: the bandwidth problem converged linearly at rate 0.62 (48 iterations).
+fn curved_normals(active_rows: &[&[f64]], free: &[bool], linear: &[bool]) -> Vec<Vec<f64>> {
+    let k = active_rows.len();
+    if k == 0 {
+        return Vec::new();
+    }
+    let n = free.len();
+    let ci: Vec<usize> = (0..n).filter(|&i| free[i]).collect();
+    let li: Vec<usize> = (0..n).filter(|&i| linear[i]).collect();
+    let scale = active_rows
+        .iter()
+        .flat_map(|r| r.iter())
+        .fold(0.0_f64, |m, v| m.max(v.abs()));
+    if scale == 0.0 || ci.is_empty() {
+        return Vec::new();
+    }
+    let tol = 1e-10 * scale;
+    let a_c = DMatrix::from_fn(k, ci.len(), |r, c| active_rows[r][ci[c]]);
+    let a_l = DMatrix::from_fn(k, li.len(), |r, c| active_rows[r][li[c]]);
+    let mut projector = DMatrix::<f64>::identity(k, k);
+    if a_l.iter().any(|v| *v != 0.0) {
+        let svd = a_l.svd(true, false);
+        let u = svd.u.expect("U was requested");
+        for (j, &sigma) in svd.singular_values.iter().enumerate() {
+            if sigma > tol {
+                let col = u.column(j);
+                projector -= col * col.transpose();
+            }
+        }
+    }
+    let fixed = projector * a_c;
+    let svd = fixed.svd(false, true);
+    let v_t = svd.v_t.expect("Vᵀ was requested");
+    svd.singular_values
+        .iter()
+        .enumerate()
+        .filter(|(_, &sigma)| sigma > tol)
+        .map(|(j, _)| v_t.row(j).iter().copied().collect())
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -313,6 +367,50 @@ mod tests {
                 assert!((b[(i, j)] - want[i][j]).abs() < 1e-14, "{b}");
             }
         }
+    }
+
+    #[test]
+    fn rows_with_a_linear_variable_add_no_curvature() {
+        // Curved x₀, x₁ and the bound form's β (linear). Active: the mass row x₀ + x₁ and
+        // the bound row β − (0.3 x₀ − 0.7 x₁) ≤ 0, which β alone can satisfy. Only the mass
+        // row fixes a direction of (d₀, d₁): B = H + τ (1, 1)(1, 1)ᵀ/2 with τ = 2.
+        let h = DMatrix::from_row_slice(3, 3, &[2.0, 0.5, 0.0, 0.5, 1.0, 0.0, 0.0, 0.0, 0.0]);
+        let mass = [1.0, 1.0, 0.0];
+        let bound = [-0.3, 0.7, 1.0];
+        let curved = [true, true, false];
+        let Curvature::Dense(b) =
+            Curvature::convexified(&h, &[&mass, &bound], &[false; 3], &curved)
+        else {
+            panic!("dense")
+        };
+        let want = [[3.0, 1.5], [1.5, 2.0]];
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((b[(i, j)] - want[i][j]).abs() < 1e-14, "{b}");
+            }
+        }
+        // Two active bound rows on the same β (β ≤ x₀ and β ≤ x₁) fix the difference of
+        // their curved parts, (d₀ − d₁) = 0: one normal, (1, −1)/√2.
+        let r1 = [-1.0, 0.0, 1.0];
+        let r2 = [0.0, -1.0, 1.0];
+        let normals = curved_normals(&[&r1, &r2], &curved, &[false, false, true]);
+        assert_eq!(normals.len(), 1);
+        let half = 0.5_f64.sqrt();
+        assert!((normals[0][0].abs() - half).abs() < 1e-14);
+        assert!((normals[0][0] + normals[0][1]).abs() < 1e-14, "{normals:?}");
+    }
+
+    #[test]
+    fn variables_at_a_bound_are_decoupled() {
+        // x₁ at its bound couples to x₀ by 4 in H; the model keeps H on the free x₀ and
+        // gives x₁ the curvature τ = 4 alone, so it is positive definite whatever the
+        // coupling (H itself is indefinite: eigenvalues 1 ± 4).
+        let h = DMatrix::from_row_slice(2, 2, &[1.0, 4.0, 4.0, 1.0]);
+        let Curvature::Dense(b) = Curvature::convexified(&h, &[], &[false, true], &[true, true])
+        else {
+            panic!("dense")
+        };
+        assert_eq!(b, DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 4.0]));
     }
 
     #[test]

@@ -288,6 +288,10 @@ fn the_sqp_with_exact_curvature_converges_where_the_hessian_is_indefinite() {
     };
     let exact = run(HessianKind::Exact);
     let bfgs = run(HessianKind::DenseBfgs);
+    // The default is the exact model where the problem has a Hessian.
+    let default = run(HessianKind::Auto);
+    assert_eq!(default.x, exact.x);
+    assert_eq!(default.effort.iterations, exact.effort.iterations);
     for r in [&exact, &bfgs] {
         assert_eq!(r.status, Status::Converged);
         assert!(
@@ -313,6 +317,10 @@ fn exact_curvature_reaches_the_committed_thesis_optima_in_fewer_iterations() {
         "problems/thesis-prob1-min-tip-deflection.toml",
         "problems/thesis-prob2-max-beam-f1.toml",
         "problems/thesis-prob3-max-system-f1.toml",
+        // Two bound rows share the bandwidth's auxiliary variables, and the tip elements
+        // of Prob-III end at their bound: the convexification that ignored either
+        // converged linearly (36 and 35 iterations).
+        "problems/thesis-3.7.5-max-bandwidth.toml",
     ] {
         let problem = linkopt::spec::Problem::from_path(std::path::Path::new(file)).unwrap();
         let settings = problem
@@ -328,7 +336,14 @@ fn exact_curvature_reaches_the_committed_thesis_optima_in_fewer_iterations() {
             }),
         )
         .unwrap();
-        let bfgs = linkopt::bench::solve_with(&problem, &Sqp::new(settings)).unwrap();
+        let bfgs = linkopt::bench::solve_with(
+            &problem,
+            &Sqp::new(SqpSettings {
+                hessian: HessianKind::Bfgs,
+                ..settings
+            }),
+        )
+        .unwrap();
         assert_eq!(exact.status, Status::Converged, "{file}");
         // The same optimum, to the feasibility tolerance of the bound formulation's rows.
         assert!(

@@ -104,9 +104,12 @@ impl BenchProblem {
 /// The optimisers `bench --solvers` knows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SolverChoice {
-    /// linkopt's SQP with the problem file's settings.
+    /// linkopt's SQP with the problem file's settings (by default the problem's own
+    /// Lagrangian Hessian where it has one).
     Sqp,
-    /// The same with `hessian = "exact"`: the problem's own Lagrangian Hessian.
+    /// The same with `hessian = "bfgs"`: the curvature learnt by BFGS.
+    SqpBfgs,
+    /// The same with `hessian = "exact"` (what the default now does; the name stays).
     SqpExact,
     Slsqp,
     Cobyla,
@@ -131,16 +134,20 @@ const IPOPT_BUILD: &str = "it links the system's IPOPT: apt-get install coinor-l
 impl SolverChoice {
     pub const ALL: [SolverChoice; 6] = [
         SolverChoice::Sqp,
-        SolverChoice::SqpExact,
+        SolverChoice::SqpBfgs,
         SolverChoice::Slsqp,
         SolverChoice::Cobyla,
         SolverChoice::AugLag,
         SolverChoice::Oc,
     ];
 
+    /// Accepted by name but not run by default.
+    pub const ALSO: [SolverChoice; 1] = [SolverChoice::SqpExact];
+
     pub fn name(&self) -> &'static str {
         match self {
             SolverChoice::Sqp => "sqp",
+            SolverChoice::SqpBfgs => "sqp-bfgs",
             SolverChoice::SqpExact => "sqp-exact",
             SolverChoice::Slsqp => "slsqp",
             SolverChoice::Cobyla => "cobyla",
@@ -177,10 +184,12 @@ impl SolverChoice {
         }
         Self::ALL
             .into_iter()
+            .chain(Self::ALSO)
             .find(|s| s.name() == name)
             .ok_or_else(|| {
                 let known: Vec<&str> = Self::ALL
                     .iter()
+                    .chain(Self::ALSO.iter())
                     .chain(Self::OPTIONAL.iter().map(|s| &s.0))
                     .map(|s| s.name())
                     .collect();
@@ -204,7 +213,8 @@ impl SolverChoice {
     /// Whether the solver is run on a problem of `n` elements.
     fn runs_at(&self, n: usize) -> bool {
         match self {
-            SolverChoice::Sqp | SolverChoice::SqpExact | SolverChoice::Oc => true,
+            SolverChoice::Sqp | SolverChoice::SqpBfgs | SolverChoice::SqpExact => true,
+            SolverChoice::Oc => true,
             SolverChoice::Cobyla => n <= COBYLA_MAX_ELEMENTS,
             // MMA and CCSAQ are O(n) per iteration; NLopt's SLSQP is dense like the crate's.
             SolverChoice::NloptMma | SolverChoice::NloptCcsaq => true,
@@ -217,6 +227,10 @@ impl SolverChoice {
     fn optimizer(&self, problem: &BenchProblem) -> Box<dyn Optimizer> {
         match self {
             SolverChoice::Sqp => Box::new(Sqp::new(problem.sqp_settings())),
+            SolverChoice::SqpBfgs => Box::new(Sqp::new(SqpSettings {
+                hessian: HessianKind::Bfgs,
+                ..problem.sqp_settings()
+            })),
             SolverChoice::SqpExact => Box::new(Sqp::new(SqpSettings {
                 hessian: HessianKind::Exact,
                 ..problem.sqp_settings()

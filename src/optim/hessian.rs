@@ -11,18 +11,21 @@ use serde::Deserialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum HessianKind {
-    /// Dense BFGS up to [`super::SqpSettings::dense_limit`] variables, diagonal beyond.
+    /// The problem's own Lagrangian Hessian (see [`super::NlpProblem::lagrangian_hessian`]),
+    /// made positive definite on the active constraints ([`Curvature::convexified`]), up to
+    /// [`super::SqpSettings::dense_limit`] variables, once a QP with compatible linearised
+    /// constraints has given the multipliers; dense BFGS before that and where the problem
+    /// has no Hessian, diagonal BFGS beyond the limit. Without that wait, min mass with
+    /// f1 ≥ 40 Hz over five payloads took 293 iterations from its infeasible start (elastic
+    /// QPs' multipliers are the penalty ρ), with it 22 (BFGS: 129).
     #[default]
     Auto,
+    /// Dense BFGS up to the dense limit, diagonal beyond, whether or not the problem has a
+    /// Hessian (the default before the exact model).
+    Bfgs,
     DenseBfgs,
     Diagonal,
-    /// The problem's own Lagrangian Hessian (see [`super::NlpProblem::lagrangian_hessian`]),
-    /// made positive definite with the active constraints ([`Curvature::convexified`]), up
-    /// to the dense limit, once a QP with compatible linearised constraints has given the
-    /// multipliers; dense BFGS before that, where the problem has no Hessian, and (diagonal)
-    /// beyond the limit. Without that wait, min mass with f1 ≥ 40 Hz over five payloads
-    /// took 293 iterations from its infeasible start (elastic QPs' multipliers are the
-    /// penalty ρ), with it 22 (BFGS: 129).
+    /// The same as [`HessianKind::Auto`] (files that name it keep working).
     Exact,
 }
 

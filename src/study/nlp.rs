@@ -1134,6 +1134,15 @@ impl NlpProblem for StudyProblem {
                 }
             }
         }
+        // Ask every term first: a response without a Hessian (a stress, a dynamic
+        // response) makes the whole Lagrangian's unavailable, and the others' would be
+        // computed for nothing.
+        let unavailable = |(r, c, _): &(Response, usize, f64)| {
+            *r != Response::Mass && !r.has_hessian(&self.analyses[*c])
+        };
+        if terms.iter().any(unavailable) {
+            return Ok(None);
+        }
         for (response, case, weight) in &terms {
             if !self.add_ratio_hessian(&mut total, (response, *case, *weight), &dx_dv, &d2x_dv2)? {
                 return Ok(None);

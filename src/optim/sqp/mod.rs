@@ -146,11 +146,11 @@ impl Sqp {
         }
 
         let dense = match s.hessian {
-            HessianKind::Auto | HessianKind::Exact => n <= s.dense_limit,
+            HessianKind::Auto | HessianKind::Exact | HessianKind::Bfgs => n <= s.dense_limit,
             HessianKind::DenseBfgs => true,
             HessianKind::Diagonal => false,
         };
-        let exact = s.hessian == HessianKind::Exact && dense;
+        let exact = matches!(s.hessian, HessianKind::Auto | HessianKind::Exact) && dense;
         let curved: Vec<bool> = problem.linear_variables().iter().map(|l| !l).collect();
         // The curvature is learnt in y = √x for the problem's square-root variables (and
         // y = x, D = 1 for the others and when the setting is off) and used in x as

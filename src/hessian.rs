@@ -22,11 +22,11 @@
 //!
 //! The element second derivatives K_ii, M_ii are central differences of the element's
 //! analytic first derivatives (relative step 1e-4: truncation of order 1e-8 relative, far
-//! below what a curvature model needs). The compliance's solves are static solves (chain
+//! below what a curvature model needs). The compliance's solves are block solves (chain
 //! coordinates); the eigenvalue's bordered system is dense (nodal coordinates):
 //! the SQP asks for Hessians only up to its dense limit (64 variables).
 
-use crate::analysis::{solve_static, Modes, StaticResponse};
+use crate::analysis::{Modes, StaticResponse};
 use crate::error::{Error, Result};
 use crate::fem::{DesignVariable, DofMap, System};
 use crate::sensitivity::eigenvalue_gradient;
@@ -193,15 +193,27 @@ pub fn compliance_hessian(system: &System, response: &StaticResponse) -> Result<
         );
         w.set_column(e, &DVector::from_vec(col));
     }
-    // Z = K⁻¹ W column by column, by the static solve (chain coordinates; it refuses a
-    // free hub).
-    let mut z = DMatrix::<f64>::zeros(n, ne);
-    for e in 0..ne {
-        let column: Vec<f64> = w.column(e).iter().copied().collect();
-        let solved = solve_static(system, &column)?;
-        z.set_column(e, &DVector::from_vec(solved.displacements));
+    // (K_i u)ᵀ K⁻¹ (K_j u) = y_iᵀ K_c⁻¹ y_j with y = Tᵀ W in chain coordinates, where K_c
+    // is block diagonal: one transformation of all columns, then a block solve per
+    // column (the per-column static solve also went back to nodal coordinates and
+    // allocated twice per column).
+    if !system.rigid_modes().is_empty() {
+        return Err(Error::Singular {
+            reason: "a compliance Hessian on a free hub: the model has a rigid-body mode"
+                .to_string(),
+        });
     }
-    let mut h = (w.transpose() * z) * 2.0;
+    let rows: Vec<f64> = (0..n)
+        .flat_map(|i| w.row(i).iter().copied().collect::<Vec<_>>())
+        .collect();
+    let mut chain_rows = vec![0.0; n * ne];
+    system.nodal_to_chain_forces_rows(&rows, &mut chain_rows, ne);
+    let y = DMatrix::from_row_slice(n, ne, &chain_rows);
+    let mut z = y.clone();
+    for mut column in z.column_iter_mut() {
+        system.chain_stiffness_solve_in_place(column.as_mut_slice());
+    }
+    let mut h = (y.transpose() * z) * 2.0;
     h = (&h + h.transpose()) * 0.5;
     for (e, d) in diagonal.iter().enumerate() {
         h[(e, e)] -= d;

@@ -321,3 +321,78 @@ fn the_committed_elbow_move_is_what_the_code_produces() {
     let (_, after) = design.sweep.response.as_ref().unwrap().tip_maxima_m();
     assert!(after < before, "{after} vs {before}");
 }
+
+#[test]
+fn a_link_on_a_free_hub_moves_as_the_thesis_link_under_its_hub_torque() {
+    // The thesis' section 3.6 link on its free hub under 0.5 sin(2πt/0.2) N·m, as a
+    // one-link arm (modal basis plus the inertia-relief static response, stepped exactly)
+    // and as the single-link simulation (every DOF, Newmark's average acceleration). The
+    // hub turns through 5.3°, so the rigid-body motion dominates the tip's displacement;
+    // the deflection is seen from the turning hub in both.
+    let arm = Arm {
+        base: ArmBase::Hub {
+            hub: thesis_hub(),
+            stiffness_nm_per_rad: 0.0,
+        },
+        links: vec![thesis_link(20)],
+        joints: vec![],
+        payload: Payload::default(),
+    };
+    let sim = ArmSimulation {
+        duration_s: 1.0,
+        time_step_s: 1e-4,
+        output_every: 10,
+        joint: 1,
+        torque: TorqueInput::Sine {
+            amplitude_nm: 0.5,
+            duration_s: 0.2,
+        },
+    };
+    let none = ArmDamping {
+        joints_nms_per_rad: vec![],
+        hub_nms_per_rad: 0.0,
+    };
+    let r = arm.simulate(&none, &[0.0], 12, &sim).unwrap();
+    let text = std::fs::read_to_string("problems/thesis-3.6-sine-torque.toml").unwrap();
+    let text = text
+        .replace("duration_s = 2.0", "duration_s = 1.0")
+        .replace("ratios = [0.0, 0.2]", "ratios = [0.0]");
+    let error_at = |step: &str| {
+        let edited = text.replace("time_step_s = 1e-4", &format!("time_step_s = {step}"));
+        let p = linkopt::spec::Problem::from_toml(&edited, "sine.toml").unwrap();
+        let run = linkopt::simulate::run_link(&p, &p.link, "link", &mut |_, _| {}).unwrap();
+        let h = run.cases[0].history.as_ref().unwrap();
+        let (mut hub, mut tip, mut hub_peak, mut tip_peak) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
+        for (k, t) in r.time_s.iter().enumerate() {
+            let i = h
+                .time_s
+                .iter()
+                .position(|s| (s - t).abs() < 1e-9)
+                .expect("a common output time");
+            hub = hub.max((r.joint_rotation_rad[k] - h.hub_angle_rad[i]).abs());
+            tip = tip.max((r.tip_deflection_m[k][1] - h.tip_deflection_m[i]).abs());
+            hub_peak = hub_peak.max(h.hub_angle_rad[i].abs());
+            tip_peak = tip_peak.max(h.tip_deflection_m[i].abs());
+        }
+        (hub / hub_peak, tip / tip_peak)
+    };
+    // Newmark's error falls as Δt² towards the arm's response (measured: 1.2e-4 and 3.8e-3
+    // of the peaks at 1e-4 s, 8.2e-6 and 2.5e-4 at 2.5e-5 s).
+    let (hub_coarse, tip_coarse) = error_at("1e-4");
+    let (hub_fine, tip_fine) = error_at("2.5e-5");
+    assert!(
+        hub_fine < 2e-5 && tip_fine < 5e-4,
+        "{hub_fine:e} {tip_fine:e}"
+    );
+    assert!(hub_coarse > 8.0 * hub_fine && tip_coarse > 8.0 * tip_fine);
+    // The tip's displacement in the base frame is the hub's rotation times the lever plus
+    // the deflection: at the end the arm has turned and rings about its new angle.
+    let last = r.time_s.len() - 1;
+    let lever = 0.015 + 0.75;
+    let swept = r.tip_m[last][1] - r.tip_deflection_m[last][1];
+    assert!(
+        (swept - lever * r.joint_rotation_rad[last]).abs() < 1e-12,
+        "{swept} against {}",
+        lever * r.joint_rotation_rad[last]
+    );
+}

@@ -59,6 +59,8 @@ pub(crate) struct ReducedArm {
     pub system: super::ArmSystem,
     /// The basis vectors (nodal DOFs).
     pub basis: Vec<Vec<f64>>,
+    /// With free joints, the basis vectors' motion relative to their rigid-body rotations.
+    pub relative: Vec<Vec<f64>>,
     /// K_V = Vᵀ K V and D = Vᵀ C V.
     pub stiffness: DMatrix<f64>,
     pub damping: DMatrix<f64>,
@@ -109,22 +111,23 @@ impl Arm {
                 dampers.push((c, system.joint_pattern(j + 2, &field)?));
             }
         }
-        let driven = !(dampers.is_empty() && loads.is_empty());
-        if driven && !system.pencil.held.is_empty() {
+        if !dampers.is_empty() && !system.pencil.held.is_empty() {
             return Err(Error::invalid(
                 "arm.joints",
-                "dampers and loads on an arm with a free hub or joint are not modelled (its \
-                 rigid-body modes are left out of the modal basis)",
+                "dampers on an arm with a free hub or joint are not modelled (its damped \
+                 modes would include the rigid-body motion); a torque on it is",
             ));
         }
         let Reduction {
             basis,
+            relative,
             stiffness,
             damping,
         } = reduce(&system.pencil, count, &dampers, &loads)?;
         Ok(ReducedArm {
             system,
             basis,
+            relative,
             stiffness,
             damping,
             actuator,
@@ -249,6 +252,13 @@ pub(crate) fn reduce(
             basis.push(u);
         }
     };
+    // A free hub's or joint's rigid-body motion first (its held coordinate's unit vector,
+    // which the elastic modes are M-orthogonal to), then the elastic modes.
+    let rigid = pencil.rigid_modes();
+    for r in &rigid {
+        add(r.clone(), &mut basis);
+    }
+    let rigid_count = basis.len();
     for shape in modes.shapes {
         add(shape, &mut basis);
     }
@@ -257,7 +267,15 @@ pub(crate) fn reduce(
         .cloned()
         .chain(loads.iter().map(|b| forces(b)))
     {
+        // On a mechanism the static response is the inertia-relief one: the part of the
+        // load that accelerates the rigid-body motion, M R Rᵀ f (R M-orthonormal), is taken
+        // off, which leaves f ⊥ R, consistent with K_c's held coordinates.
         let mut u = f;
+        for r in &basis[..rigid_count] {
+            let a = dot(r, &u);
+            let mr = m_times(r);
+            u.iter_mut().zip(&mr).for_each(|(x, y)| *x -= a * y);
+        }
         chain.solve_in_place(&mut u);
         add(u, &mut basis);
     }
@@ -278,8 +296,25 @@ pub(crate) fn reduce(
             .map(|((c, _), r)| c * r[i] * r[j])
             .sum()
     });
+    // The motion relative to the free joints' rigid-body rotations: the chain vector with
+    // the held coordinates at zero (the deformation seen from the turning hub and links).
+    let relative = if pencil.held.is_empty() {
+        Vec::new()
+    } else {
+        basis
+            .iter()
+            .map(|v| {
+                let mut c = v.clone();
+                for &h in &pencil.held {
+                    c[h] = 0.0;
+                }
+                chain.to_nodal(&c)
+            })
+            .collect()
+    };
     Ok(Reduction {
         basis: basis.iter().map(|v| chain.to_nodal(v)).collect(),
+        relative,
         stiffness,
         damping,
     })
@@ -288,6 +323,9 @@ pub(crate) fn reduce(
 /// A reduction by [`reduce`]: the basis V (nodal DOFs), K_V and D.
 pub(crate) struct Reduction {
     pub basis: Vec<Vec<f64>>,
+    /// Where the arm has free joints: each basis vector's motion relative to their
+    /// rigid-body rotations (nodal DOFs); empty otherwise.
+    pub relative: Vec<Vec<f64>>,
     pub stiffness: DMatrix<f64>,
     pub damping: DMatrix<f64>,
 }

@@ -61,7 +61,7 @@ impl Pencil {
 
     /// The rigid modes in chain coordinates: each its held coordinate's unit vector (the
     /// free joint turning, nothing else deforming).
-    fn rigid_modes(&self) -> Vec<Vec<f64>> {
+    pub(crate) fn rigid_modes(&self) -> Vec<Vec<f64>> {
         self.held
             .iter()
             .map(|h| {

@@ -527,21 +527,35 @@ fn damping_csv(run: &ArmRun, damped: &[crate::arm::damping::DampedModes]) -> Res
 }
 
 /// `response.csv`: time_s, torque_nm, tip_x_m, tip_y_m (the tip's displacement in the
-/// base frame) and joint_rotation_rad (the driven joint's).
+/// base frame) and joint_rotation_rad (the driven joint's); with a free hub or joint also
+/// tip_deflection_x_m, tip_deflection_y_m (relative to their rigid-body rotations).
 fn response_csv(r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let axes = ["tip_x_m", "tip_y_m", "tip_z_m"];
+    let relative_axes = [
+        "tip_deflection_x_m",
+        "tip_deflection_y_m",
+        "tip_deflection_z_m",
+    ];
     let components = r.tip_m.first().map_or(2, |t| t.len()).min(3);
+    let relative = if r.tip_deflection_m.is_empty() {
+        0
+    } else {
+        components
+    };
     let header: Vec<&str> = ["time_s", "torque_nm"]
         .into_iter()
         .chain(axes[..components].iter().copied())
         .chain(["joint_rotation_rad"])
+        .chain(relative_axes[..relative].iter().copied())
         .collect();
     w.write_record(&header).map_err(csv_error)?;
     for i in 0..r.time_s.len() {
+        let deflection = r.tip_deflection_m.get(i).map_or(&[][..], |d| d.as_slice());
         let values = std::iter::once(r.torque_nm[i])
             .chain(r.tip_m[i].iter().copied())
-            .chain([r.joint_rotation_rad[i]]);
+            .chain([r.joint_rotation_rad[i]])
+            .chain(deflection.iter().copied());
         let row: Vec<String> = std::iter::once(format!("{:.9e}", r.time_s[i]))
             .chain(values.map(|v| format!("{v:.12e}")))
             .collect();
@@ -573,6 +587,18 @@ fn response_svg(problem: &FileView, r: &crate::arm::response::ArmResponse) -> Re
                     .take(r.tip_m.first().map_or(2, |t| t.len()))
                     .enumerate()
                     .map(|(axis, label)| series(label, tip(axis)))
+                    .chain(
+                        ["X deflection", "Y deflection"]
+                            .iter()
+                            .enumerate()
+                            .filter(|_| !r.tip_deflection_m.is_empty())
+                            .map(|(axis, label)| {
+                                series(
+                                    label,
+                                    r.tip_deflection_m.iter().map(|t| 1e3 * t[axis]).collect(),
+                                )
+                            }),
+                    )
                     .collect(),
             },
             Panel {
@@ -673,6 +699,12 @@ struct Summary<'a> {
     residual_tip_displacement_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     max_joint_rotation_rad: Option<f64>,
+    /// With a free hub or joint: the same two for the tip's deflection relative to their
+    /// rigid-body rotations, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_tip_deflection_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    residual_tip_deflection_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     optimised: Option<DesignSummary>,
 }
@@ -738,6 +770,7 @@ pub fn summary_json<A: DesignableArm>(
         best
     };
     let (lo, hi) = (arg(|a, b| a < b), arg(|a, b| a > b));
+    let deflection = run.response.as_ref().and_then(|r| r.deflection_maxima_m());
     // (ζ, configuration, mode) of the least damped mode, the first where several tie.
     let least = run.damped.as_ref().and_then(|damped| {
         let mut best: Option<(f64, usize, usize)> = None;
@@ -770,6 +803,8 @@ pub fn summary_json<A: DesignableArm>(
                 .iter()
                 .fold(0.0_f64, |m, v| m.max(v.abs()))
         }),
+        max_tip_deflection_m: deflection.map(|d| d.0),
+        residual_tip_deflection_m: deflection.map(|d| d.1),
         optimised: design.map(|d| DesignSummary {
             status: d.result.status.as_str(),
             iterations: d.result.effort.iterations,

@@ -46,6 +46,10 @@ pub struct ArmResponse {
     pub tip_m: Vec<Vec<f64>>,
     /// The driven joint's rotation (its relative rotation; the hub's own), rad.
     pub joint_rotation_rad: Vec<f64>,
+    /// Where the arm has a free hub or joint: the tip's displacement relative to their
+    /// rigid-body rotations (the links' deflection as seen from the turning hub and
+    /// links, in the base frame's directions), m; empty otherwise.
+    pub tip_deflection_m: Vec<Vec<f64>>,
     /// When the torque ends, s.
     pub torque_end_s: f64,
 }
@@ -63,6 +67,24 @@ impl ArmResponse {
             }
         }
         (all, residual)
+    }
+
+    /// [`ArmResponse::tip_maxima_m`] of the deflection relative to the free joints'
+    /// rigid-body rotations, where the arm has free joints.
+    pub fn deflection_maxima_m(&self) -> Option<(f64, f64)> {
+        if self.tip_deflection_m.is_empty() {
+            return None;
+        }
+        let mut all: f64 = 0.0;
+        let mut residual: f64 = 0.0;
+        for (t, tip) in self.time_s.iter().zip(&self.tip_deflection_m) {
+            let r = tip.iter().map(|v| v * v).sum::<f64>().sqrt();
+            all = all.max(r);
+            if *t > self.torque_end_s {
+                residual = residual.max(r);
+            }
+        }
+        Some((all, residual))
     }
 }
 
@@ -84,7 +106,7 @@ impl Arm {
         )?;
         let tip: Vec<&[(usize, f64)]> = reduced.system.tip.iter().map(|t| t.as_slice()).collect();
         Ok(step_response(
-            &reduced.basis,
+            (&reduced.basis, &reduced.relative),
             &reduced.state_matrix(),
             &reduced.actuator,
             &tip,
@@ -94,9 +116,11 @@ impl Arm {
 }
 
 /// The response of the reduced arm (basis, state matrix) to `sim`'s torque on the moment
-/// pair `actuator`, with the tip's components `tip` (nodal combinations) as outputs.
+/// pair `actuator`, with the tip's components `tip` (nodal combinations) as outputs, also
+/// relative to the free joints' rigid-body rotations where `relative` (the basis so) is
+/// not empty.
 pub(crate) fn step_response(
-    basis: &[Vec<f64>],
+    (basis, relative): (&[Vec<f64>], &[Vec<f64>]),
     state: &DMatrix<f64>,
     actuator: &[(usize, f64)],
     tip: &[&[(usize, f64)]],
@@ -117,19 +141,25 @@ pub(crate) fn step_response(
     let gamma1: DVector<f64> = e.view((0, 2 * m), (2 * m, 1)).column(0).into_owned();
     let gamma2: DVector<f64> = e.view((0, 2 * m + 1), (2 * m, 1)).column(0) / h;
     // Outputs as rows over z: the tip's components and the joint's rotation.
-    let row = |combination: &[(usize, f64)]| -> Vec<f64> {
-        basis
+    let rows_of = |vectors: &[Vec<f64>], combination: &[(usize, f64)]| -> Vec<f64> {
+        vectors
             .iter()
             .map(|v| combination.iter().map(|&(d, a)| a * v[d]).sum())
             .collect()
     };
-    let tip_rows: Vec<Vec<f64>> = tip.iter().map(|c| row(c)).collect();
-    let rotation = row(actuator);
+    let tip_rows: Vec<Vec<f64>> = tip.iter().map(|c| rows_of(basis, c)).collect();
+    let relative_rows: Vec<Vec<f64>> = if relative.is_empty() {
+        Vec::new()
+    } else {
+        tip.iter().map(|c| rows_of(relative, c)).collect()
+    };
+    let rotation = rows_of(basis, actuator);
     let mut out = ArmResponse {
         time_s: Vec::new(),
         torque_nm: Vec::new(),
         tip_m: Vec::new(),
         joint_rotation_rad: Vec::new(),
+        tip_deflection_m: Vec::new(),
         torque_end_s: sim.torque.end_s(),
     };
     let mut x = DVector::<f64>::zeros(2 * m);
@@ -139,6 +169,10 @@ pub(crate) fn step_response(
         out.torque_nm.push(torque);
         out.tip_m.push(tip_rows.iter().map(|r| dot(r, z)).collect());
         out.joint_rotation_rad.push(dot(&rotation, z));
+        if !relative_rows.is_empty() {
+            out.tip_deflection_m
+                .push(relative_rows.iter().map(|r| dot(r, z)).collect());
+        }
     };
     let mut torque = sim.torque.value(0.0);
     record(0, &x, torque);

@@ -614,7 +614,7 @@ impl SpatialArm {
         let tip: Vec<Vec<(usize, f64)>> = (0..3).map(|i| vec![(6 * system.tip + i, 1.0)]).collect();
         let tip: Vec<&[(usize, f64)]> = tip.iter().map(|t| t.as_slice()).collect();
         Ok(super::response::step_response(
-            &r.basis,
+            (&r.basis, &r.relative),
             &super::damping::state_matrix(&r.stiffness, &r.damping),
             &actuator,
             &tip,

@@ -871,3 +871,73 @@ fn a_spatial_file_with_a_simulation_writes_its_response() {
         .to_string();
     assert!(err.contains("spatial_arm.simulation.joint"), "{err}");
 }
+
+#[test]
+fn a_free_elbow_driven_in_the_plane_moves_as_the_planar_arms() {
+    // Both elbows free (no drive spring), no dampers: a trapezoidal elbow torque turns the
+    // outer link about the elbow and it rings; the spatial arm in its plane against the
+    // planar arm, the tip in the base frame and relative to the elbow's rigid rotation.
+    use linkopt::arm::response::ArmSimulation;
+    use linkopt::dynamics::TorqueInput;
+    let (mut bent, mut flat) = elbow_pair();
+    if let SpatialJointKind::Sprung {
+        drive_nm_per_rad, ..
+    } = &mut bent.joints[0].kind
+    {
+        *drive_nm_per_rad = 0.0;
+    }
+    flat.joints = vec![ArmJoint::Revolute {
+        stiffness_nm_per_rad: 0.0,
+        mass_kg: 0.0,
+        inertia_kg_m2: 0.0,
+    }];
+    let sim = |joint| ArmSimulation {
+        duration_s: 1.0,
+        time_step_s: 1e-3,
+        output_every: 10,
+        joint,
+        torque: TorqueInput::Trapezoidal {
+            amplitude_nm: 0.5,
+            duration_s: 0.4,
+            rise_fraction: 0.25,
+        },
+    };
+    let none = linkopt::arm::damping::ArmDamping {
+        joints_nms_per_rad: vec![0.0],
+        hub_nms_per_rad: 0.0,
+    };
+    // The bases differ (the spatial one holds the out-of-plane modes too), and the
+    // deflection converges with them: measured 1.0e-4, 2.8e-5, 9.4e-9 and 5.1e-10 of its
+    // peak with the lowest 6, 12, 20 and 30 planar modes (twice as many spatial), the
+    // tip in the base frame 1.5e-9, 6.8e-11, 9.8e-14 and 9.6e-14.
+    let planar_run = flat.simulate(&none, &[0.0, 0.6], 20, &sim(2)).unwrap();
+    let spatial_run = bent.simulate(&[0.0], &[0.6], 40, &sim(1)).unwrap();
+    let peak = planar_run.tip_maxima_m().0;
+    let (deflection_peak, _) = planar_run.deflection_maxima_m().unwrap();
+    let (mut swept, mut relative): (f64, f64) = (0.0, 0.0);
+    for k in 0..planar_run.time_s.len() {
+        let (a, b) = (&planar_run.tip_m[k], &spatial_run.tip_m[k]);
+        swept = swept
+            .max((a[0] - b[0]).abs())
+            .max((a[1] - b[1]).abs())
+            .max(b[2].abs());
+        let (a, b) = (
+            &planar_run.tip_deflection_m[k],
+            &spatial_run.tip_deflection_m[k],
+        );
+        relative = relative
+            .max((a[0] - b[0]).abs())
+            .max((a[1] - b[1]).abs())
+            .max(b[2].abs());
+    }
+    println!(
+        "free elbow move: {:.1e} of the tip's peak {peak:.3e} m, {:.1e} of the deflection's \
+         {deflection_peak:.3e} m",
+        swept / peak,
+        relative / deflection_peak
+    );
+    assert!(swept < 1e-11 * peak, "{swept:e}");
+    assert!(relative < 1e-7 * deflection_peak, "{relative:e}");
+    // The outer link turns far more than it bends.
+    assert!(deflection_peak < 0.1 * peak);
+}

@@ -588,8 +588,9 @@ fn response_svg(problem: &FileView, r: &crate::arm::response::ArmResponse) -> Re
                     .enumerate()
                     .map(|(axis, label)| series(label, tip(axis)))
                     .chain(
-                        ["X deflection", "Y deflection"]
+                        ["X deflection", "Y deflection", "Z deflection"]
                             .iter()
+                            .take(r.tip_m.first().map_or(2, |t| t.len()))
                             .enumerate()
                             .filter(|_| !r.tip_deflection_m.is_empty())
                             .map(|(axis, label)| {

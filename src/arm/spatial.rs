@@ -577,7 +577,7 @@ impl SpatialArm {
         count: usize,
     ) -> Result<super::damping::DampedModes> {
         let system = self.assemble(angles_rad)?;
-        let dampers = drive_dampers(&system, drive_damping_nms_per_rad, false)?;
+        let dampers = drive_dampers(&system, drive_damping_nms_per_rad)?;
         let r = super::damping::reduce(&system.pencil, count, &dampers, &[])?;
         super::damping::damped_modes_of(&r.stiffness, &r.damping, count)
     }
@@ -604,7 +604,7 @@ impl SpatialArm {
                     format!("joint {} is not a sprung joint of the arm", sim.joint),
                 )
             })?;
-        let dampers = drive_dampers(&system, drive_damping_nms_per_rad, true)?;
+        let dampers = drive_dampers(&system, drive_damping_nms_per_rad)?;
         let r = super::damping::reduce(
             &system.pencil,
             modes,
@@ -789,13 +789,9 @@ fn drive_pattern((inboard, outboard, axis): Drive) -> Vec<(usize, f64)> {
 }
 
 /// The drive dampers (value, pattern) of `system` for `c` per joint; refused on welded
-/// joints, and on an arm with a free joint (its rigid-body mode is left out of the modal
-/// basis) where there are dampers or, with `driven`, a drive torque.
-fn drive_dampers(
-    system: &SpatialSystem,
-    c: &[f64],
-    driven: bool,
-) -> Result<Vec<super::damping::Damper>> {
+/// joints, and on an arm with a free joint (its damped modes would include the rigid-body
+/// motion; a drive torque on it is modelled).
+fn drive_dampers(system: &SpatialSystem, c: &[f64]) -> Result<Vec<super::damping::Damper>> {
     if c.len() != system.joint_drives.len() {
         return Err(Error::invalid(
             "spatial_arm.joints",
@@ -819,11 +815,11 @@ fn drive_dampers(
         };
         dampers.push((c, drive_pattern(*drive)));
     }
-    if (driven || !dampers.is_empty()) && !system.pencil.held.is_empty() {
+    if !dampers.is_empty() && !system.pencil.held.is_empty() {
         return Err(Error::invalid(
             "spatial_arm.joints",
-            "dampers and drive torques on an arm with a free joint are not modelled (its \
-             rigid-body modes are left out of the modal basis)",
+            "drive dampers on an arm with a free joint are not modelled (its damped modes \
+             would include the rigid-body motion); a drive torque on it is",
         ));
     }
     Ok(dampers)

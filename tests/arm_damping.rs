@@ -219,11 +219,69 @@ fn a_damped_arm_file_writes_its_damping_table_and_refuses_bad_dampers() {
                 "kind = \"revolute\"\nstiffness_nm_per_rad = 1.0\ndamping_nms_per_rad = -1.0",
                 "arm.joints[0].damping_nms_per_rad",
             ),
-            (
-                "kind = \"rigid\"",
-                "kind = \"revolute\"\nstiffness_nm_per_rad = 0.0\ndamping_nms_per_rad = 1.0",
-                "arm.joints[0].damping_nms_per_rad",
-            ),
         ],
     );
+}
+
+#[test]
+fn a_damped_free_hub_has_the_full_state_spaces_vibration_modes() {
+    // The two-link arm on a free hub with a hub damper (a motor's viscous friction) and a
+    // damped elbow: the modal solution (rigid rotation, modes, static responses) against
+    // the whole state-space problem, whose roots also hold the rigid rotation's 0 and the
+    // decay of its velocity (real), which the damped modes leave out.
+    let mut arm = two_link();
+    if let ArmBase::Hub {
+        stiffness_nm_per_rad,
+        ..
+    } = &mut arm.base
+    {
+        *stiffness_nm_per_rad = 0.0;
+    }
+    let damping = ArmDamping {
+        joints_nms_per_rad: vec![0.05],
+        hub_nms_per_rad: 0.3,
+    };
+    let angles = [0.2, 0.9];
+    let d = arm.damped_modes(&damping, &angles, 3).unwrap();
+    let system = arm.assemble(&angles).unwrap();
+    let (k, m) = (system.dense_stiffness(), system.dense_mass());
+    let n = k.nrows();
+    let mut c = nalgebra::DMatrix::<f64>::zeros(n, n);
+    c[(0, 0)] += 0.3;
+    let (a, b) = arm_spring_dofs(&k, &arm);
+    for (r, s, v) in [(a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)] {
+        c[(r, s)] += 0.05 * v;
+    }
+    // A = [[0, I], [−M⁻¹K, −M⁻¹C]] through (A − σI)⁻¹, σ below the lowest mode.
+    let mi = m.clone().try_inverse().unwrap();
+    let mut state = nalgebra::DMatrix::<f64>::zeros(2 * n, 2 * n);
+    state
+        .view_mut((0, n), (n, n))
+        .copy_from(&nalgebra::DMatrix::identity(n, n));
+    state.view_mut((n, 0), (n, n)).copy_from(&(-&mi * &k));
+    state.view_mut((n, n), (n, n)).copy_from(&(-&mi * &c));
+    let sigma = -2.0 * std::f64::consts::PI * d.natural_hz[0];
+    let shifted = &state - nalgebra::DMatrix::<f64>::identity(2 * n, 2 * n) * sigma;
+    let mut full: Vec<(f64, f64)> = nalgebra::Schur::new(shifted.try_inverse().unwrap())
+        .complex_eigenvalues()
+        .iter()
+        .map(|mu| mu.inv() + sigma)
+        .filter(|s| s.im > 0.0)
+        .map(|s| (s.norm(), -s.re / s.norm()))
+        .collect();
+    full.sort_by(|x, y| x.0.total_cmp(&y.0));
+    for i in 0..3 {
+        let wn = 2.0 * std::f64::consts::PI * d.natural_hz[i];
+        println!(
+            "free hub, mode {}: f_n {:.4} Hz, ζ {:.5}: {:.1e}, {:.1e}",
+            i + 1,
+            d.natural_hz[i],
+            d.damping_ratios[i],
+            rel(wn, full[i].0),
+            rel(d.damping_ratios[i], full[i].1)
+        );
+        assert!(rel(wn, full[i].0) < 1e-8, "mode {i}: {wn} vs {}", full[i].0);
+        assert!(rel(d.damping_ratios[i], full[i].1) < 1e-7, "mode {i}");
+        assert!(d.damping_ratios[i] > 1e-4);
+    }
 }

@@ -785,22 +785,35 @@ fn a_spatial_file_with_drive_dampers_writes_its_damping_table() {
     assert!(damped_modes
         .iter()
         .any(|d| d.damping_ratios.iter().any(|&z| z > 1e-6)));
-    for (from, to) in [
-        (
-            "kind = \"sprung\"",
-            "kind = \"sprung\"\ndrive_damping_nms_per_rad = -1.0",
-        ),
-        (
-            "drive_stiffness_nm_per_rad = 3.0e10",
-            "drive_stiffness_nm_per_rad = 0.0\ndrive_damping_nms_per_rad = 1.0",
-        ),
-    ] {
-        let field = "spatial_arm.joints[0].drive_damping_nms_per_rad";
-        let bad = text.replacen(from, to, 1);
-        let err = linkopt::spec::SpatialArmProblem::from_toml(&bad, "bad.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(err.contains(field) && err.starts_with("bad.toml"), "{err}");
+    let field = "spatial_arm.joints[0].drive_damping_nms_per_rad";
+    let bad = text.replacen(
+        "kind = \"sprung\"",
+        "kind = \"sprung\"\ndrive_damping_nms_per_rad = -1.0",
+        1,
+    );
+    let err = linkopt::spec::SpatialArmProblem::from_toml(&bad, "bad.toml")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains(field) && err.starts_with("bad.toml"), "{err}");
+    // A free waist with a damper (a motor's viscous friction): damped modes without the
+    // rigid-body rotation, every one damped no less than zero to rounding (the modes the
+    // waist does not turn in: ζ ≥ −4.2e-16 measured over the sweep; −1.0e-10 before the
+    // state's positions were balanced).
+    let free = text.replacen(
+        "drive_stiffness_nm_per_rad = 3.0e10",
+        "drive_stiffness_nm_per_rad = 0.0\ndrive_damping_nms_per_rad = 1.0",
+        1,
+    );
+    let p = linkopt::spec::SpatialArmProblem::from_toml(&free, "free.toml").unwrap();
+    let run = linkopt::arm::outputs::run_spatial(&p, &p.arm).unwrap();
+    for d in run.damped.as_ref().unwrap() {
+        assert!(d.natural_hz.iter().all(|&f| f > 1.0), "{:?}", d.natural_hz);
+        assert!(
+            d.damping_ratios.iter().all(|&z| z >= -1e-12),
+            "{:?} {:?}",
+            d.natural_hz,
+            d.damping_ratios
+        );
     }
 }
 

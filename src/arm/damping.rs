@@ -61,6 +61,8 @@ pub(crate) struct ReducedArm {
     pub basis: Vec<Vec<f64>>,
     /// With free joints, the basis vectors' motion relative to their rigid-body rotations.
     pub relative: Vec<Vec<f64>>,
+    /// How many of the first basis vectors are rigid-body motions.
+    pub rigid: usize,
     /// K_V = Vᵀ K V and D = Vᵀ C V.
     pub stiffness: DMatrix<f64>,
     pub damping: DMatrix<f64>,
@@ -111,16 +113,10 @@ impl Arm {
                 dampers.push((c, system.joint_pattern(j + 2, &field)?));
             }
         }
-        if !dampers.is_empty() && !system.pencil.held.is_empty() {
-            return Err(Error::invalid(
-                "arm.joints",
-                "dampers on an arm with a free hub or joint are not modelled (its damped \
-                 modes would include the rigid-body motion); a torque on it is",
-            ));
-        }
         let Reduction {
             basis,
             relative,
+            rigid,
             stiffness,
             damping,
         } = reduce(&system.pencil, count, &dampers, &loads)?;
@@ -128,6 +124,7 @@ impl Arm {
             system,
             basis,
             relative,
+            rigid,
             stiffness,
             damping,
             actuator,
@@ -142,7 +139,7 @@ impl Arm {
         count: usize,
     ) -> Result<DampedModes> {
         let reduced = self.reduced(damping, angles_rad, count, None)?;
-        damped_modes_of(&reduced.stiffness, &reduced.damping, count)
+        damped_modes_of(&reduced.stiffness, &reduced.damping, count, reduced.rigid)
     }
 }
 
@@ -151,32 +148,40 @@ impl Arm {
 /// lowest modes are its largest eigenvalues, resolved to their own relative accuracy
 /// (the state matrix itself would resolve them only to its norm, the basis' highest ω²,
 /// times the rounding: 2.7e-7 in the third frequency of a 44-vector basis).
+///
+/// With `rigid` > 0 the first `rigid` basis vectors are rigid-body motions (free joints),
+/// on which K_V is zero: see [`free_roots`].
 pub(crate) fn damped_modes_of(
     stiffness: &DMatrix<f64>,
     damping: &DMatrix<f64>,
     count: usize,
+    rigid: usize,
 ) -> Result<DampedModes> {
-    let m = stiffness.nrows();
-    let k = stiffness
-        .clone()
-        .cholesky()
-        .ok_or_else(|| Error::Singular {
-            reason: "the arm's reduced stiffness is not positive definite".to_string(),
-        })?;
-    let mut inverse = DMatrix::<f64>::zeros(2 * m, 2 * m);
-    inverse
-        .view_mut((0, 0), (m, m))
-        .copy_from(&(-k.solve(damping)));
-    inverse.view_mut((0, m), (m, m)).copy_from(&(-k.inverse()));
-    inverse
-        .view_mut((m, 0), (m, m))
-        .copy_from(&DMatrix::identity(m, m));
-    let roots: Vec<nalgebra::Complex<f64>> = nalgebra::Schur::new(inverse)
-        .complex_eigenvalues()
-        .iter()
-        .map(|mu| mu.inv())
-        .collect();
-    let mut pairs: Vec<(f64, f64, f64)> = Vec::with_capacity(m);
+    let roots = if rigid == 0 {
+        let m = stiffness.nrows();
+        let k = stiffness
+            .clone()
+            .cholesky()
+            .ok_or_else(|| Error::Singular {
+                reason: "the arm's reduced stiffness is not positive definite".to_string(),
+            })?;
+        let mut inverse = DMatrix::<f64>::zeros(2 * m, 2 * m);
+        inverse
+            .view_mut((0, 0), (m, m))
+            .copy_from(&(-k.solve(damping)));
+        inverse.view_mut((0, m), (m, m)).copy_from(&(-k.inverse()));
+        inverse
+            .view_mut((m, 0), (m, m))
+            .copy_from(&DMatrix::identity(m, m));
+        nalgebra::Schur::new(inverse)
+            .complex_eigenvalues()
+            .iter()
+            .map(|mu| mu.inv())
+            .collect()
+    } else {
+        free_roots(stiffness, damping, rigid)?
+    };
+    let mut pairs: Vec<(f64, f64, f64)> = Vec::new();
     let mut real: Vec<f64> = Vec::new();
     for s in roots.iter() {
         // A real root: exactly so in the Schur form, or within the rounding of its size.
@@ -202,6 +207,104 @@ pub(crate) fn damped_modes_of(
         damping_ratios: pairs.iter().map(|p| p.1).collect(),
         damped_hz: pairs.iter().map(|p| hz(p.2)).collect(),
     })
+}
+
+/// The roots of the vibration modes of an arm with free joints, the rigid-body motions
+/// left out.
+///
+/// K_V is zero on the `rigid` first coordinates z_r, so they do not enter the equations;
+/// the state y = (z_e, ż) of the elastic positions and every velocity obeys
+///
+/// ```text
+///   ż_e = w_e,   ẇ = −K_V[:, e] z_e − D w,   w = ż = (w_r, w_e),
+/// ```
+///
+/// whose roots are the damped modes plus one real root per free joint: the decay of its
+/// rigid-body velocity through the dampers (0 without one). They are found from the
+/// inverse of A_y − σI (σ = −ω₁, ω₁² the least eigenvalue of K_ee, so that the lowest
+/// modes are again the largest eigenvalues); the `rigid` real roots whose eigenvectors
+/// move the rigid-body velocities most are the rigid ones and are dropped.
+fn free_roots(
+    stiffness: &DMatrix<f64>,
+    damping: &DMatrix<f64>,
+    rigid: usize,
+) -> Result<Vec<nalgebra::Complex<f64>>> {
+    let m = stiffness.nrows();
+    let e = m - rigid;
+    let k_ee = stiffness.view((rigid, rigid), (e, e)).into_owned();
+    let least = nalgebra::SymmetricEigen::new(k_ee.clone())
+        .eigenvalues
+        .iter()
+        .fold(f64::INFINITY, |a, &v| a.min(v));
+    if least.is_nan() || least <= 0.0 {
+        return Err(Error::Singular {
+            reason: "the arm's reduced elastic stiffness is not positive definite".to_string(),
+        });
+    }
+    let sigma = -least.sqrt();
+    let size = e + m;
+    // In the balanced positions s_j z_j, s_j = √K_jj (the same roots): the stiff joint
+    // springs' static responses put entries of order 10¹² in K_V, which unbalanced cost
+    // the undamped modes' ζ up to 1e-10 in rounding.
+    let scale: Vec<f64> = (0..e).map(|j| k_ee[(j, j)].max(least).sqrt()).collect();
+    let mut a = DMatrix::<f64>::zeros(size, size);
+    for i in 0..e {
+        a[(i, e + rigid + i)] = scale[i];
+    }
+    for i in 0..m {
+        for j in 0..e {
+            a[(e + i, j)] = -stiffness[(i, rigid + j)] / scale[j];
+        }
+        for j in 0..m {
+            a[(e + i, e + j)] = -damping[(i, j)];
+        }
+    }
+    let shifted = &a - DMatrix::<f64>::identity(size, size) * sigma;
+    let inverse = shifted
+        .clone()
+        .try_inverse()
+        .ok_or_else(|| Error::Singular {
+            reason: "the arm's shifted state matrix is singular".to_string(),
+        })?;
+    let roots: Vec<nalgebra::Complex<f64>> = nalgebra::Schur::new(inverse)
+        .complex_eigenvalues()
+        .iter()
+        .map(|mu| mu.inv() + sigma)
+        .collect();
+    // The share of a real root's eigenvector (the null vector of A_y − sI) in the rigid
+    // velocities.
+    let rigid_share = |s: f64| -> f64 {
+        let svd = (&a - DMatrix::<f64>::identity(size, size) * s).svd(false, true);
+        let v_t = svd.v_t.expect("Vᵀ was requested");
+        let k = svd
+            .singular_values
+            .iter()
+            .enumerate()
+            .min_by(|x, y| x.1.total_cmp(y.1))
+            .map_or(0, |(k, _)| k);
+        let v = v_t.row(k);
+        let velocity: f64 = (0..m).map(|i| v[e + i] * v[e + i]).sum();
+        let free: f64 = (0..rigid).map(|i| v[e + i] * v[e + i]).sum();
+        if velocity > 0.0 {
+            free / velocity
+        } else {
+            0.0
+        }
+    };
+    let mut real: Vec<(usize, f64)> = roots
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.im.abs() <= 1e-12 * s.norm())
+        .map(|(i, s)| (i, rigid_share(s.re)))
+        .collect();
+    real.sort_by(|x, y| y.1.total_cmp(&x.1));
+    let dropped: Vec<usize> = real.iter().take(rigid).map(|(i, _)| *i).collect();
+    Ok(roots
+        .into_iter()
+        .enumerate()
+        .filter(|(i, _)| !dropped.contains(i))
+        .map(|(_, s)| s)
+        .collect())
 }
 
 /// A viscous damper: its value and the (DOF, coefficient) entries of the rotation it
@@ -315,6 +418,7 @@ pub(crate) fn reduce(
     Ok(Reduction {
         basis: basis.iter().map(|v| chain.to_nodal(v)).collect(),
         relative,
+        rigid: rigid_count,
         stiffness,
         damping,
     })
@@ -326,6 +430,8 @@ pub(crate) struct Reduction {
     /// Where the arm has free joints: each basis vector's motion relative to their
     /// rigid-body rotations (nodal DOFs); empty otherwise.
     pub relative: Vec<Vec<f64>>,
+    /// How many of the first basis vectors are rigid-body motions (K_V is zero on them).
+    pub rigid: usize,
     pub stiffness: DMatrix<f64>,
     pub damping: DMatrix<f64>,
 }

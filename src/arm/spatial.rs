@@ -579,7 +579,7 @@ impl SpatialArm {
         let system = self.assemble(angles_rad)?;
         let dampers = drive_dampers(&system, drive_damping_nms_per_rad)?;
         let r = super::damping::reduce(&system.pencil, count, &dampers, &[])?;
-        super::damping::damped_modes_of(&r.stiffness, &r.damping, count)
+        super::damping::damped_modes_of(&r.stiffness, &r.damping, count, r.rigid)
     }
 
     /// The motion at `angles_rad` under `sim`'s torque on joint `sim.joint` (1-based)'s
@@ -814,13 +814,6 @@ fn drive_dampers(system: &SpatialSystem, c: &[f64]) -> Result<Vec<super::damping
             ));
         };
         dampers.push((c, drive_pattern(*drive)));
-    }
-    if !dampers.is_empty() && !system.pencil.held.is_empty() {
-        return Err(Error::invalid(
-            "spatial_arm.joints",
-            "drive dampers on an arm with a free joint are not modelled (its damped modes \
-             would include the rigid-body motion); a drive torque on it is",
-        ));
     }
     Ok(dampers)
 }

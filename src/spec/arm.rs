@@ -306,13 +306,6 @@ impl ArmFile {
             if j.kind == JointKind::Rigid && j.damping_nms_per_rad.is_some() {
                 return Err(invalid(&field, "a rigid joint takes no damper"));
             }
-            if j.damping_nms_per_rad.is_some_and(|c| c > 0.0) && j.stiffness_nm_per_rad == Some(0.0)
-            {
-                return Err(invalid(
-                    &field,
-                    "dampers on a free joint are not modelled (its rigid-body mode is left out)",
-                ));
-            }
             damping
                 .joints_nms_per_rad
                 .push(damper(&field, j.damping_nms_per_rad)?);
@@ -390,12 +383,6 @@ impl ArmFile {
                 }
                 damping.hub_nms_per_rad =
                     damper("arm.hub.damping_nms_per_rad", h.damping_nms_per_rad)?;
-                if damping.hub_nms_per_rad > 0.0 && k == 0.0 {
-                    return Err(invalid(
-                        "arm.hub.damping_nms_per_rad",
-                        "a damper on a free hub is not modelled (its rigid-body mode is left out)",
-                    ));
-                }
                 ArmBase::Hub {
                     hub: Hub {
                         inertia_kg_m2: h.inertia_kg_m2,

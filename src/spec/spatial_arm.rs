@@ -301,12 +301,6 @@ impl JointSpec {
         if self.kind == JointKind::Rigid {
             return Err(invalid(&field, "a rigid joint takes no damper"));
         }
-        if c > 0.0 && self.drive_stiffness_nm_per_rad == Some(0.0) {
-            return Err(invalid(
-                &field,
-                "a damper on a free joint is not modelled (its rigid-body mode is left out)",
-            ));
-        }
         Ok(c)
     }
 

@@ -923,10 +923,10 @@ fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
             residual * 1e3,
             r.torque_end_s
         );
-        if let Some((all, residual)) = r.deflection_maxima_m() {
+        if let Some((all, residual)) = r.relative_maxima_m() {
             println!(
-                "{}: tip deflection relative to the free joints' rotation: largest {:.4} mm, \
-                 {:.4} mm after the torque ends",
+                "{}: tip relative to the free joints' rotation: largest {:.4} mm, {:.4} mm \
+                 after the torque ends",
                 file.display(),
                 all * 1e3,
                 residual * 1e3

@@ -370,7 +370,7 @@ fn a_link_on_a_free_hub_moves_as_the_thesis_link_under_its_hub_torque() {
                 .position(|s| (s - t).abs() < 1e-9)
                 .expect("a common output time");
             hub = hub.max((r.joint_rotation_rad[k] - h.hub_angle_rad[i]).abs());
-            tip = tip.max((r.tip_deflection_m[k][1] - h.tip_deflection_m[i]).abs());
+            tip = tip.max((r.relative_tip_m[k][1] - h.tip_deflection_m[i]).abs());
             hub_peak = hub_peak.max(h.hub_angle_rad[i].abs());
             tip_peak = tip_peak.max(h.tip_deflection_m[i].abs());
         }
@@ -389,7 +389,7 @@ fn a_link_on_a_free_hub_moves_as_the_thesis_link_under_its_hub_torque() {
     // the deflection: at the end the arm has turned and rings about its new angle.
     let last = r.time_s.len() - 1;
     let lever = 0.015 + 0.75;
-    let swept = r.tip_m[last][1] - r.tip_deflection_m[last][1];
+    let swept = r.tip_m[last][1] - r.relative_tip_m[last][1];
     assert!(
         (swept - lever * r.joint_rotation_rad[last]).abs() < 1e-12,
         "{swept} against {}",

@@ -926,7 +926,7 @@ fn a_free_elbow_driven_in_the_plane_moves_as_the_planar_arms() {
     let planar_run = flat.simulate(&none, &[0.0, 0.6], 20, &sim(2)).unwrap();
     let spatial_run = bent.simulate(&[0.0], &[0.6], 40, &sim(1)).unwrap();
     let peak = planar_run.tip_maxima_m().0;
-    let (deflection_peak, _) = planar_run.deflection_maxima_m().unwrap();
+    let (deflection_peak, _) = planar_run.relative_maxima_m().unwrap();
     let (mut swept, mut relative): (f64, f64) = (0.0, 0.0);
     for k in 0..planar_run.time_s.len() {
         let (a, b) = (&planar_run.tip_m[k], &spatial_run.tip_m[k]);
@@ -935,8 +935,8 @@ fn a_free_elbow_driven_in_the_plane_moves_as_the_planar_arms() {
             .max((a[1] - b[1]).abs())
             .max(b[2].abs());
         let (a, b) = (
-            &planar_run.tip_deflection_m[k],
-            &spatial_run.tip_deflection_m[k],
+            &planar_run.relative_tip_m[k],
+            &spatial_run.relative_tip_m[k],
         );
         relative = relative
             .max((a[0] - b[0]).abs())

@@ -528,17 +528,13 @@ fn damping_csv(run: &ArmRun, damped: &[crate::arm::damping::DampedModes]) -> Res
 
 /// `response.csv`: time_s, torque_nm, tip_x_m, tip_y_m (the tip's displacement in the
 /// base frame) and joint_rotation_rad (the driven joint's); with a free hub or joint also
-/// tip_deflection_x_m, tip_deflection_y_m (relative to their rigid-body rotations).
+/// relative_tip_x_m, relative_tip_y_m (relative to their rigid-body rotations).
 fn response_csv(r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let axes = ["tip_x_m", "tip_y_m", "tip_z_m"];
-    let relative_axes = [
-        "tip_deflection_x_m",
-        "tip_deflection_y_m",
-        "tip_deflection_z_m",
-    ];
+    let relative_axes = ["relative_tip_x_m", "relative_tip_y_m", "relative_tip_z_m"];
     let components = r.tip_m.first().map_or(2, |t| t.len()).min(3);
-    let relative = if r.tip_deflection_m.is_empty() {
+    let relative = if r.relative_tip_m.is_empty() {
         0
     } else {
         components
@@ -551,7 +547,7 @@ fn response_csv(r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
         .collect();
     w.write_record(&header).map_err(csv_error)?;
     for i in 0..r.time_s.len() {
-        let deflection = r.tip_deflection_m.get(i).map_or(&[][..], |d| d.as_slice());
+        let deflection = r.relative_tip_m.get(i).map_or(&[][..], |d| d.as_slice());
         let values = std::iter::once(r.torque_nm[i])
             .chain(r.tip_m[i].iter().copied())
             .chain([r.joint_rotation_rad[i]])
@@ -588,15 +584,15 @@ fn response_svg(problem: &FileView, r: &crate::arm::response::ArmResponse) -> Re
                     .enumerate()
                     .map(|(axis, label)| series(label, tip(axis)))
                     .chain(
-                        ["X deflection", "Y deflection", "Z deflection"]
+                        ["X relative", "Y relative", "Z relative"]
                             .iter()
                             .take(r.tip_m.first().map_or(2, |t| t.len()))
                             .enumerate()
-                            .filter(|_| !r.tip_deflection_m.is_empty())
+                            .filter(|_| !r.relative_tip_m.is_empty())
                             .map(|(axis, label)| {
                                 series(
                                     label,
-                                    r.tip_deflection_m.iter().map(|t| 1e3 * t[axis]).collect(),
+                                    r.relative_tip_m.iter().map(|t| 1e3 * t[axis]).collect(),
                                 )
                             }),
                     )
@@ -700,12 +696,12 @@ struct Summary<'a> {
     residual_tip_displacement_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     max_joint_rotation_rad: Option<f64>,
-    /// With a free hub or joint: the same two for the tip's deflection relative to their
-    /// rigid-body rotations, m.
+    /// With a free hub or joint: the same two for the tip's displacement relative to their
+    /// rigid-body rotations (the links' deflection seen from the turning joints), m.
     #[serde(skip_serializing_if = "Option::is_none")]
-    max_tip_deflection_m: Option<f64>,
+    max_relative_tip_displacement_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
-    residual_tip_deflection_m: Option<f64>,
+    residual_relative_tip_displacement_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     optimised: Option<DesignSummary>,
 }
@@ -746,6 +742,11 @@ struct DesignSummary {
     max_tip_displacement_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     residual_tip_displacement_m: Option<f64>,
+    /// With a free hub or joint, the same relative to their rigid-body rotations.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_relative_tip_displacement_m: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    residual_relative_tip_displacement_m: Option<f64>,
     reference_mass_kg: f64,
     mass_kg: f64,
     /// The lowest f1 over `[arm.optimise]`'s configurations: reference arm, optimised arm.
@@ -771,7 +772,10 @@ pub fn summary_json<A: DesignableArm>(
         best
     };
     let (lo, hi) = (arg(|a, b| a < b), arg(|a, b| a > b));
-    let deflection = run.response.as_ref().and_then(|r| r.deflection_maxima_m());
+    let relative = run.response.as_ref().and_then(|r| r.relative_maxima_m());
+    let optimised_relative = design
+        .and_then(|d| d.sweep.response.as_ref())
+        .and_then(|r| r.relative_maxima_m());
     // (ζ, configuration, mode) of the least damped mode, the first where several tie.
     let least = run.damped.as_ref().and_then(|damped| {
         let mut best: Option<(f64, usize, usize)> = None;
@@ -804,8 +808,8 @@ pub fn summary_json<A: DesignableArm>(
                 .iter()
                 .fold(0.0_f64, |m, v| m.max(v.abs()))
         }),
-        max_tip_deflection_m: deflection.map(|d| d.0),
-        residual_tip_deflection_m: deflection.map(|d| d.1),
+        max_relative_tip_displacement_m: relative.map(|d| d.0),
+        residual_relative_tip_displacement_m: relative.map(|d| d.1),
         optimised: design.map(|d| DesignSummary {
             status: d.result.status.as_str(),
             iterations: d.result.effort.iterations,
@@ -828,6 +832,8 @@ pub fn summary_json<A: DesignableArm>(
             worst_stress_pa: d.stress_pa.map(|s| s.0[2]),
             max_tip_displacement_m: d.sweep.response.as_ref().map(|r| r.tip_maxima_m().0),
             residual_tip_displacement_m: d.sweep.response.as_ref().map(|r| r.tip_maxima_m().1),
+            max_relative_tip_displacement_m: optimised_relative.map(|d| d.0),
+            residual_relative_tip_displacement_m: optimised_relative.map(|d| d.1),
             reference_mass_kg: d.reference_mass_kg,
             mass_kg: d.arm.mass_kg(),
             reference_worst_f1_hz: d.reference_worst_f1_hz,

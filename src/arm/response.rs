@@ -49,7 +49,7 @@ pub struct ArmResponse {
     /// Where the arm has a free hub or joint: the tip's displacement relative to their
     /// rigid-body rotations (the links' deflection as seen from the turning hub and
     /// links, in the base frame's directions), m; empty otherwise.
-    pub tip_deflection_m: Vec<Vec<f64>>,
+    pub relative_tip_m: Vec<Vec<f64>>,
     /// When the torque ends, s.
     pub torque_end_s: f64,
 }
@@ -69,15 +69,15 @@ impl ArmResponse {
         (all, residual)
     }
 
-    /// [`ArmResponse::tip_maxima_m`] of the deflection relative to the free joints'
+    /// [`ArmResponse::tip_maxima_m`] of the tip's displacement relative to the free joints'
     /// rigid-body rotations, where the arm has free joints.
-    pub fn deflection_maxima_m(&self) -> Option<(f64, f64)> {
-        if self.tip_deflection_m.is_empty() {
+    pub fn relative_maxima_m(&self) -> Option<(f64, f64)> {
+        if self.relative_tip_m.is_empty() {
             return None;
         }
         let mut all: f64 = 0.0;
         let mut residual: f64 = 0.0;
-        for (t, tip) in self.time_s.iter().zip(&self.tip_deflection_m) {
+        for (t, tip) in self.time_s.iter().zip(&self.relative_tip_m) {
             let r = tip.iter().map(|v| v * v).sum::<f64>().sqrt();
             all = all.max(r);
             if *t > self.torque_end_s {
@@ -159,7 +159,7 @@ pub(crate) fn step_response(
         torque_nm: Vec::new(),
         tip_m: Vec::new(),
         joint_rotation_rad: Vec::new(),
-        tip_deflection_m: Vec::new(),
+        relative_tip_m: Vec::new(),
         torque_end_s: sim.torque.end_s(),
     };
     let mut x = DVector::<f64>::zeros(2 * m);
@@ -170,7 +170,7 @@ pub(crate) fn step_response(
         out.tip_m.push(tip_rows.iter().map(|r| dot(r, z)).collect());
         out.joint_rotation_rad.push(dot(&rotation, z));
         if !relative_rows.is_empty() {
-            out.tip_deflection_m
+            out.relative_tip_m
                 .push(relative_rows.iter().map(|r| dot(r, z)).collect());
         }
     };

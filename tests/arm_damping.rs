@@ -83,12 +83,18 @@ fn two_link() -> Arm {
     }
 }
 
-#[test]
-fn the_modal_solution_matches_the_full_state_space_eigenproblem() {
-    // The lowest modes from the basis of the lowest count + 4 undamped modes and the
-    // dampers' static responses against the eigenvalues of the whole state-space
-    // problem.
-    let arm = two_link();
+/// The lowest three damped modes of `arm` at (0.2, 0.9) rad with a hub damper of 0.3 and
+/// an elbow damper of 0.05 N·m·s/rad, and its dense K, M and the dampers' C in nodal DOFs
+/// (the hub's rotation is DOF 0; the elbow's relative rotation the difference of the two
+/// rotation DOFs that only its spring couples).
+fn damped_and_dense(
+    arm: &Arm,
+) -> (
+    linkopt::arm::damping::DampedModes,
+    nalgebra::DMatrix<f64>,
+    nalgebra::DMatrix<f64>,
+    nalgebra::DMatrix<f64>,
+) {
     let damping = ArmDamping {
         joints_nms_per_rad: vec![0.05],
         hub_nms_per_rad: 0.3,
@@ -98,15 +104,22 @@ fn the_modal_solution_matches_the_full_state_space_eigenproblem() {
     let system = arm.assemble(&angles).unwrap();
     let (k, m) = (system.dense_stiffness(), system.dense_mass());
     let n = k.nrows();
-    // The dampers' C in nodal DOFs: the hub's rotation is DOF 0; the elbow's relative
-    // rotation is the difference of the two rotation DOFs that only its spring couples.
     let mut c = nalgebra::DMatrix::<f64>::zeros(n, n);
     c[(0, 0)] += 0.3;
-    let spring = arm_spring_dofs(&k, &arm);
-    let (a, b) = spring;
+    let (a, b) = arm_spring_dofs(&k, arm);
     for (r, s, v) in [(a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)] {
         c[(r, s)] += 0.05 * v;
     }
+    (d, k, m, c)
+}
+
+#[test]
+fn the_modal_solution_matches_the_full_state_space_eigenproblem() {
+    // The lowest modes from the basis of the lowest count + 4 undamped modes and the
+    // dampers' static responses against the eigenvalues of the whole state-space
+    // problem.
+    let (d, k, m, c) = damped_and_dense(&two_link());
+    let n = k.nrows();
     // The inverse state matrix [[−K⁻¹C, −K⁻¹M], [I, 0]], whose largest eigenvalues
     // μ = 1/s are the lowest modes' (the state matrix itself would resolve them only to
     // its norm, ω_max², times the rounding).
@@ -237,21 +250,8 @@ fn a_damped_free_hub_has_the_full_state_spaces_vibration_modes() {
     {
         *stiffness_nm_per_rad = 0.0;
     }
-    let damping = ArmDamping {
-        joints_nms_per_rad: vec![0.05],
-        hub_nms_per_rad: 0.3,
-    };
-    let angles = [0.2, 0.9];
-    let d = arm.damped_modes(&damping, &angles, 3).unwrap();
-    let system = arm.assemble(&angles).unwrap();
-    let (k, m) = (system.dense_stiffness(), system.dense_mass());
+    let (d, k, m, c) = damped_and_dense(&arm);
     let n = k.nrows();
-    let mut c = nalgebra::DMatrix::<f64>::zeros(n, n);
-    c[(0, 0)] += 0.3;
-    let (a, b) = arm_spring_dofs(&k, &arm);
-    for (r, s, v) in [(a, a, 1.0), (b, b, 1.0), (a, b, -1.0), (b, a, -1.0)] {
-        c[(r, s)] += 0.05 * v;
-    }
     // A = [[0, I], [−M⁻¹K, −M⁻¹C]] through (A − σI)⁻¹, σ below the lowest mode.
     let mi = m.clone().try_inverse().unwrap();
     let mut state = nalgebra::DMatrix::<f64>::zeros(2 * n, 2 * n);

@@ -817,38 +817,49 @@ fn a_spatial_file_with_drive_dampers_writes_its_damping_table() {
     }
 }
 
-#[test]
-fn an_elbow_move_in_the_plane_moves_as_the_planar_arm() {
-    // The spatial arm in its plane, a sprung and damped elbow drive about Z, driven
-    // through a trapezoidal move, against the planar arm with the same elbow.
-    use linkopt::arm::response::ArmSimulation;
-    use linkopt::dynamics::TorqueInput;
-    let (bent, flat) = elbow_pair();
-    let sim = |joint| ArmSimulation {
+/// A trapezoidal elbow move of `amplitude_nm` (1 s, 0.4 s torque) on joint `joint`.
+fn elbow_move(joint: usize, amplitude_nm: f64) -> linkopt::arm::response::ArmSimulation {
+    linkopt::arm::response::ArmSimulation {
         duration_s: 1.0,
         time_step_s: 1e-3,
         output_every: 10,
         joint,
-        torque: TorqueInput::Trapezoidal {
-            amplitude_nm: 2.0,
+        torque: linkopt::dynamics::TorqueInput::Trapezoidal {
+            amplitude_nm,
             duration_s: 0.4,
             rise_fraction: 0.25,
         },
-    };
+    }
+}
+
+/// The largest difference between a planar and a spatial series of tip displacements
+/// (X, Y against X, Y, Z: the spatial one out of the plane counts in full).
+fn in_plane_difference(planar: &[Vec<f64>], spatial: &[Vec<f64>]) -> f64 {
+    planar.iter().zip(spatial).fold(0.0_f64, |worst, (a, b)| {
+        worst
+            .max((a[0] - b[0]).abs())
+            .max((a[1] - b[1]).abs())
+            .max(b[2].abs())
+    })
+}
+
+#[test]
+fn an_elbow_move_in_the_plane_moves_as_the_planar_arm() {
+    // The spatial arm in its plane, a sprung and damped elbow drive about Z, driven
+    // through a trapezoidal move, against the planar arm with the same elbow.
+    let (bent, flat) = elbow_pair();
     let damping = linkopt::arm::damping::ArmDamping {
         joints_nms_per_rad: vec![0.2],
         hub_nms_per_rad: 0.0,
     };
-    let planar_run = flat.simulate(&damping, &[0.0, 0.6], 12, &sim(2)).unwrap();
-    let spatial_run = bent.simulate(&[0.2], &[0.6], 24, &sim(1)).unwrap();
+    let planar_run = flat
+        .simulate(&damping, &[0.0, 0.6], 12, &elbow_move(2, 2.0))
+        .unwrap();
+    let spatial_run = bent
+        .simulate(&[0.2], &[0.6], 24, &elbow_move(1, 2.0))
+        .unwrap();
     let peak = planar_run.tip_maxima_m().0;
-    let mut worst: f64 = 0.0;
-    for (a, b) in planar_run.tip_m.iter().zip(&spatial_run.tip_m) {
-        worst = worst
-            .max((a[0] - b[0]).abs())
-            .max((a[1] - b[1]).abs())
-            .max(b[2].abs());
-    }
+    let worst = in_plane_difference(&planar_run.tip_m, &spatial_run.tip_m);
     println!(
         "elbow move in the plane: {:.1e} of the peak {peak:.3e} m",
         worst / peak
@@ -890,8 +901,6 @@ fn a_free_elbow_driven_in_the_plane_moves_as_the_planar_arms() {
     // Both elbows free (no drive spring), no dampers: a trapezoidal elbow torque turns the
     // outer link about the elbow and it rings; the spatial arm in its plane against the
     // planar arm, the tip in the base frame and relative to the elbow's rigid rotation.
-    use linkopt::arm::response::ArmSimulation;
-    use linkopt::dynamics::TorqueInput;
     let (mut bent, mut flat) = elbow_pair();
     if let SpatialJointKind::Sprung {
         drive_nm_per_rad, ..
@@ -904,17 +913,6 @@ fn a_free_elbow_driven_in_the_plane_moves_as_the_planar_arms() {
         mass_kg: 0.0,
         inertia_kg_m2: 0.0,
     }];
-    let sim = |joint| ArmSimulation {
-        duration_s: 1.0,
-        time_step_s: 1e-3,
-        output_every: 10,
-        joint,
-        torque: TorqueInput::Trapezoidal {
-            amplitude_nm: 0.5,
-            duration_s: 0.4,
-            rise_fraction: 0.25,
-        },
-    };
     let none = linkopt::arm::damping::ArmDamping {
         joints_nms_per_rad: vec![0.0],
         hub_nms_per_rad: 0.0,
@@ -923,26 +921,16 @@ fn a_free_elbow_driven_in_the_plane_moves_as_the_planar_arms() {
     // deflection converges with them: measured 1.0e-4, 2.8e-5, 9.4e-9 and 5.1e-10 of its
     // peak with the lowest 6, 12, 20 and 30 planar modes (twice as many spatial), the
     // tip in the base frame 1.5e-9, 6.8e-11, 9.8e-14 and 9.6e-14.
-    let planar_run = flat.simulate(&none, &[0.0, 0.6], 20, &sim(2)).unwrap();
-    let spatial_run = bent.simulate(&[0.0], &[0.6], 40, &sim(1)).unwrap();
+    let planar_run = flat
+        .simulate(&none, &[0.0, 0.6], 20, &elbow_move(2, 0.5))
+        .unwrap();
+    let spatial_run = bent
+        .simulate(&[0.0], &[0.6], 40, &elbow_move(1, 0.5))
+        .unwrap();
     let peak = planar_run.tip_maxima_m().0;
     let (deflection_peak, _) = planar_run.relative_maxima_m().unwrap();
-    let (mut swept, mut relative): (f64, f64) = (0.0, 0.0);
-    for k in 0..planar_run.time_s.len() {
-        let (a, b) = (&planar_run.tip_m[k], &spatial_run.tip_m[k]);
-        swept = swept
-            .max((a[0] - b[0]).abs())
-            .max((a[1] - b[1]).abs())
-            .max(b[2].abs());
-        let (a, b) = (
-            &planar_run.relative_tip_m[k],
-            &spatial_run.relative_tip_m[k],
-        );
-        relative = relative
-            .max((a[0] - b[0]).abs())
-            .max((a[1] - b[1]).abs())
-            .max(b[2].abs());
-    }
+    let swept = in_plane_difference(&planar_run.tip_m, &spatial_run.tip_m);
+    let relative = in_plane_difference(&planar_run.relative_tip_m, &spatial_run.relative_tip_m);
     println!(
         "free elbow move: {:.1e} of the tip's peak {peak:.3e} m, {:.1e} of the deflection's \
          {deflection_peak:.3e} m",

@@ -57,9 +57,20 @@ pub struct ArmResponse {
 impl ArmResponse {
     /// The largest tip displacement over the run and after the torque ends, m.
     pub fn tip_maxima_m(&self) -> (f64, f64) {
+        self.maxima(&self.tip_m)
+    }
+
+    /// [`ArmResponse::tip_maxima_m`] of the tip's displacement relative to the free joints'
+    /// rigid-body rotations, where the arm has free joints.
+    pub fn relative_maxima_m(&self) -> Option<(f64, f64)> {
+        (!self.relative_tip_m.is_empty()).then(|| self.maxima(&self.relative_tip_m))
+    }
+
+    /// The largest length of a displacement series over the run and after the torque ends.
+    fn maxima(&self, series: &[Vec<f64>]) -> (f64, f64) {
         let mut all: f64 = 0.0;
         let mut residual: f64 = 0.0;
-        for (t, tip) in self.time_s.iter().zip(&self.tip_m) {
+        for (t, tip) in self.time_s.iter().zip(series) {
             let r = tip.iter().map(|v| v * v).sum::<f64>().sqrt();
             all = all.max(r);
             if *t > self.torque_end_s {
@@ -67,24 +78,6 @@ impl ArmResponse {
             }
         }
         (all, residual)
-    }
-
-    /// [`ArmResponse::tip_maxima_m`] of the tip's displacement relative to the free joints'
-    /// rigid-body rotations, where the arm has free joints.
-    pub fn relative_maxima_m(&self) -> Option<(f64, f64)> {
-        if self.relative_tip_m.is_empty() {
-            return None;
-        }
-        let mut all: f64 = 0.0;
-        let mut residual: f64 = 0.0;
-        for (t, tip) in self.time_s.iter().zip(&self.relative_tip_m) {
-            let r = tip.iter().map(|v| v * v).sum::<f64>().sqrt();
-            all = all.max(r);
-            if *t > self.torque_end_s {
-                residual = residual.max(r);
-            }
-        }
-        Some((all, residual))
     }
 }
 

@@ -332,3 +332,44 @@ fn every_iterate_is_accepted_before_its_gradients_are_asked_for() {
     assert_eq!(p.accepted.last().unwrap(), &r.x);
     assert_eq!(observed, r.history.len());
 }
+
+#[test]
+fn the_warm_started_qp_takes_the_same_path_on_the_thesis_problems() {
+    // The warm start only skips clarabel where the last active set passes the full QP's
+    // optimality check, so the steps are the QPs' own: the same iterates, to rounding.
+    use linkopt::optim::{Optimizer, Sqp, SqpSettings};
+    for file in [
+        "problems/thesis-prob1-min-tip-deflection.toml",
+        "problems/thesis-prob2-max-beam-f1.toml",
+        "problems/thesis-3.7.5-max-bandwidth.toml",
+    ] {
+        let problem = linkopt::spec::Problem::from_path(std::path::Path::new(file)).unwrap();
+        let settings = problem
+            .optimise
+            .as_ref()
+            .and_then(|o| o.solver)
+            .unwrap_or_default();
+        let run = |warm| {
+            let sqp = Sqp::new(SqpSettings {
+                qp_warm_start: warm,
+                ..settings
+            });
+            let optimizer: &dyn Optimizer = &sqp;
+            linkopt::bench::solve_with(&problem, optimizer).unwrap()
+        };
+        let (cold, warm) = (run(false), run(true));
+        assert_eq!(cold.effort.iterations, warm.effort.iterations, "{file}");
+        for (a, b) in cold.x.iter().zip(&warm.x) {
+            assert!(
+                (a - b).abs() <= 1e-12 * b.abs().max(1.0),
+                "{file}: {a} against {b}"
+            );
+        }
+        let warm_steps = warm
+            .history
+            .iter()
+            .filter(|it| it.qp_status.contains("warm"))
+            .count();
+        assert!(warm_steps + 1 >= warm.history.len(), "{file}: {warm_steps}");
+    }
+}

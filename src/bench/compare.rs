@@ -111,6 +111,9 @@ pub enum SolverChoice {
     SqpBfgs,
     /// The same with `hessian = "exact"` (what the default now does; the name stays).
     SqpExact,
+    /// The same with `qp_warm_start = true`: the last QP's active set tried before
+    /// clarabel.
+    SqpWarm,
     Slsqp,
     Cobyla,
     /// Augmented Lagrangian on argmin's L-BFGS.
@@ -142,13 +145,14 @@ impl SolverChoice {
     ];
 
     /// Accepted by name but not run by default.
-    pub const ALSO: [SolverChoice; 1] = [SolverChoice::SqpExact];
+    pub const ALSO: [SolverChoice; 2] = [SolverChoice::SqpExact, SolverChoice::SqpWarm];
 
     pub fn name(&self) -> &'static str {
         match self {
             SolverChoice::Sqp => "sqp",
             SolverChoice::SqpBfgs => "sqp-bfgs",
             SolverChoice::SqpExact => "sqp-exact",
+            SolverChoice::SqpWarm => "sqp-warm",
             SolverChoice::Slsqp => "slsqp",
             SolverChoice::Cobyla => "cobyla",
             SolverChoice::AugLag => "auglag",
@@ -213,7 +217,10 @@ impl SolverChoice {
     /// Whether the solver is run on a problem of `n` elements.
     fn runs_at(&self, n: usize) -> bool {
         match self {
-            SolverChoice::Sqp | SolverChoice::SqpBfgs | SolverChoice::SqpExact => true,
+            SolverChoice::Sqp
+            | SolverChoice::SqpBfgs
+            | SolverChoice::SqpExact
+            | SolverChoice::SqpWarm => true,
             SolverChoice::Oc => true,
             SolverChoice::Cobyla => n <= COBYLA_MAX_ELEMENTS,
             // MMA and CCSAQ are O(n) per iteration; NLopt's SLSQP is dense like the crate's.
@@ -233,6 +240,10 @@ impl SolverChoice {
             })),
             SolverChoice::SqpExact => Box::new(Sqp::new(SqpSettings {
                 hessian: HessianKind::Exact,
+                ..problem.sqp_settings()
+            })),
+            SolverChoice::SqpWarm => Box::new(Sqp::new(SqpSettings {
+                qp_warm_start: true,
                 ..problem.sqp_settings()
             })),
             SolverChoice::Slsqp => Box::new(Slsqp::default()),

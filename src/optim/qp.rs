@@ -173,6 +173,9 @@ pub struct QpSubproblem {
     layouts: [Layout; 2],
     /// Reusable clarabel solvers, by layout and then [loose, tight].
     solvers: [[Option<DefaultSolver<f64>>; 2]; 2],
+    /// With the warm-start predictor on, the last solution whose active set the next
+    /// subproblem tries first (see [`QpSubproblem::with_warm_start`]).
+    warm: Option<Option<QpSolution>>,
 }
 
 impl QpSubproblem {
@@ -187,7 +190,55 @@ impl QpSubproblem {
                 Layout::new(n, m_eq, m_in, dense, true),
             ],
             solvers: [[None, None], [None, None]],
+            warm: None,
         }
+    }
+
+    /// Try the last solution's active set first: the equality-constrained QP on it is
+    /// solved directly (the polish) and, where that solution passes the full QP's
+    /// optimality check (feasible, stationary, multipliers of the right sign), clarabel is
+    /// not called. Off by default: with it clarabel no longer solves every subproblem.
+    pub fn with_warm_start(mut self, on: bool) -> Self {
+        self.warm = on.then_some(None);
+        self
+    }
+
+    /// The previous solution as an interior-point-like guess for `data`: its bounds and
+    /// inequalities that were active marked so (a positive multiplier and the step on the
+    /// bound), the rest inactive.
+    fn warm_guess(&self, data: &QpData) -> Option<QpSolution> {
+        let prev = self.warm.as_ref()?.as_ref()?;
+        let n = data.gradient.len();
+        let mut step = vec![0.0; n];
+        let mut lower = vec![0.0; n];
+        let mut upper = vec![0.0; n];
+        for i in 0..n {
+            if prev.lower_multipliers[i] > 0.0 {
+                step[i] = data.step_lower[i];
+                lower[i] = 1.0;
+            } else if prev.upper_multipliers[i] > 0.0 {
+                step[i] = data.step_upper[i];
+                upper[i] = 1.0;
+            } else {
+                step[i] = prev.step[i].clamp(data.step_lower[i], data.step_upper[i]);
+            }
+        }
+        let in_multipliers = prev
+            .in_multipliers
+            .iter()
+            .map(|&l| if l > 0.0 { f64::INFINITY } else { 0.0 })
+            .collect();
+        Some(QpSolution {
+            step,
+            eq_multipliers: prev.eq_multipliers.clone(),
+            in_multipliers,
+            lower_multipliers: lower,
+            upper_multipliers: upper,
+            elastic_violation: 0.0,
+            status: SolverStatus::Solved,
+            iterations: 0,
+            route: "warm",
+        })
     }
 
     /// Loose settings only need to reveal the active set for [`super::polish`]; tight ones
@@ -273,6 +324,29 @@ impl QpSubproblem {
         // A consistent polish is a certificate of optimality for the convex QP (primal
         // feasible, stationary on its active set, multipliers of the right sign), whatever
         // the interior-point status that suggested the active set.
+        let certified = |p: QpSolution, route, iterations| QpSolution {
+            status: clarabel::solver::SolverStatus::Solved,
+            route,
+            iterations,
+            ..p
+        };
+        if let Some(p) = self
+            .warm_guess(data)
+            .and_then(|guess| super::polish::polish(data, &guess))
+        {
+            let p = certified(p, "warm", 0);
+            self.warm = Some(Some(p.clone()));
+            return Ok(p);
+        }
+        let solved = self.solve_cold(data)?;
+        if self.warm.is_some() {
+            self.warm = Some(Some(solved.clone()));
+        }
+        Ok(solved)
+    }
+
+    /// [`QpSubproblem::solve`] with clarabel: plain, then elastic, then tight.
+    fn solve_cold(&mut self, data: &QpData) -> Result<QpSolution> {
         let certified = |p: QpSolution, route, iterations| QpSolution {
             status: clarabel::solver::SolverStatus::Solved,
             route,
@@ -392,6 +466,38 @@ mod tests {
             step_upper: bounds.1,
             elastic_penalty: 100.0,
         }
+    }
+
+    #[test]
+    fn a_warm_start_reuses_the_active_set_and_agrees_with_clarabel() {
+        // d₀ + d₁ = 1 and d₀ ≤ 0.1 (active for g = 0 and nearby gradients), then a
+        // gradient that frees the inequality: every warm solution equals the cold one.
+        let b = Curvature::identity(2, true);
+        let (ce, je) = ([-1.0], vec![vec![1.0, 1.0]]);
+        let (ci, ji) = ([-0.1], vec![vec![1.0, 0.0]]);
+        let (lo, hi) = ([-5.0, -5.0], [5.0, 5.0]);
+        let mut warm = QpSubproblem::new(2, 1, 1, true).with_warm_start(true);
+        let mut cold = QpSubproblem::new(2, 1, 1, true);
+        let mut routes = Vec::new();
+        for g in [[0.0, 0.0], [0.05, -0.02], [-0.1, 0.3], [1.0, -2.0]] {
+            let qp_data = data(&b, &g, (&ce, &je), (&ci, &ji), (&lo, &hi));
+            let (w, c) = (warm.solve(&qp_data).unwrap(), cold.solve(&qp_data).unwrap());
+            routes.push(w.route);
+            for (a, b) in w.step.iter().zip(&c.step) {
+                assert!(
+                    (a - b).abs() < 1e-14,
+                    "{g:?}: {:?} against {:?}",
+                    w.step,
+                    c.step
+                );
+            }
+            assert!((w.eq_multipliers[0] - c.eq_multipliers[0]).abs() < 1e-14);
+            assert!((w.in_multipliers[0] - c.in_multipliers[0]).abs() < 1e-14);
+        }
+        // The first needs clarabel; the next two keep the active set; the last frees the
+        // inequality, which the polish's active-set correction finds from the warm guess.
+        assert_eq!(routes, ["polished", "warm", "warm", "warm"]);
+        assert!(cold.warm.is_none());
     }
 
     #[test]

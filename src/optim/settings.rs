@@ -54,6 +54,10 @@ pub struct SqpSettings {
     /// Learn the curvature in the square roots of the variables the problem names (the
     /// area ratios: diameter-like variables), see `NlpProblem::sqrt_variables`.
     pub sqrt_curvature: bool,
+    /// Try the last QP's active set before calling clarabel, and keep its solution when it
+    /// passes the full QP's optimality check (see `QpSubproblem::with_warm_start`). Off by
+    /// default: clarabel then solves every subproblem.
+    pub qp_warm_start: bool,
 }
 
 impl Default for SqpSettings {
@@ -72,6 +76,7 @@ impl Default for SqpSettings {
             second_order_correction: true,
             backtracking: Backtracking::Halving,
             sqrt_curvature: true,
+            qp_warm_start: false,
         }
     }
 }

@@ -178,7 +178,8 @@ impl Sqp {
         let mut curvature = Curvature::identity_on(&curved, dense);
         let mut first_update = true;
         let mut move_limit = s.move_limit;
-        let mut qp = QpSubproblem::new(n, eq.len(), ineq.len(), dense);
+        let mut qp =
+            QpSubproblem::new(n, eq.len(), ineq.len(), dense).with_warm_start(s.qp_warm_start);
         let mut mu: f64 = 1.0;
         let mut history = Vec::new();
         let mut status = Status::MaxIterations;

@@ -164,7 +164,7 @@ enum Command {
         /// Write the rows as JSON to this path (`-`: standard output).
         #[arg(long)]
         json: Option<PathBuf>,
-        /// Compare these optimisers (sqp, slsqp, cobyla, auglag, oc; nlopt-slsqp, nlopt-mma, nlopt-ccsaq with the nlopt feature, ipopt with the ipopt feature) and write bench.csv,
+        /// Compare these optimisers (sqp, sqp-bfgs, slsqp, cobyla, auglag, oc: the default six; sqp-warm and sqp-exact by name; nlopt-slsqp, nlopt-mma, nlopt-ccsaq with the nlopt feature, ipopt with the ipopt feature) and write bench.csv,
         /// bench.md and bench.svg into --out; the files may also be arm files with an
         /// [arm.optimise] or [spatial_arm.optimise] section.
         #[arg(long, value_delimiter = ',')]

@@ -126,9 +126,7 @@ pub fn optimise(
     observe: &mut dyn FnMut(&Iteration),
 ) -> Result<OptimisedDesign> {
     let (spec, start_m) = problem.design_problem()?;
-    let settings = settings
-        .or_else(|| problem.optimise.as_ref().and_then(|o| o.solver))
-        .unwrap_or_default();
+    let settings = settings.unwrap_or_else(|| problem.sqp_settings());
     optimise_spec(problem, spec, &start_m, settings, observe)
 }
 
@@ -215,11 +213,7 @@ pub fn optimise_multistart(
         ));
     }
     let (spec, file_start) = problem.design_problem()?;
-    let settings = problem
-        .optimise
-        .as_ref()
-        .and_then(|o| o.solver)
-        .unwrap_or_default();
+    let settings = problem.sqp_settings();
     // One level of parallelism: the starts, not the small dense products inside them.
     faer::set_global_parallelism(faer::Par::Seq);
     let share = shard.range(starts);

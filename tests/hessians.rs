@@ -323,11 +323,7 @@ fn exact_curvature_reaches_the_committed_thesis_optima_in_fewer_iterations() {
         "problems/thesis-3.7.5-max-bandwidth.toml",
     ] {
         let problem = linkopt::spec::Problem::from_path(std::path::Path::new(file)).unwrap();
-        let settings = problem
-            .optimise
-            .as_ref()
-            .and_then(|o| o.solver)
-            .unwrap_or_default();
+        let settings = problem.sqp_settings();
         let exact = linkopt::bench::solve_with(
             &problem,
             &Sqp::new(SqpSettings {

@@ -344,11 +344,7 @@ fn the_warm_started_qp_takes_the_same_path_on_the_thesis_problems() {
         "problems/thesis-3.7.5-max-bandwidth.toml",
     ] {
         let problem = linkopt::spec::Problem::from_path(std::path::Path::new(file)).unwrap();
-        let settings = problem
-            .optimise
-            .as_ref()
-            .and_then(|o| o.solver)
-            .unwrap_or_default();
+        let settings = problem.sqp_settings();
         let run = |warm| {
             let sqp = Sqp::new(SqpSettings {
                 qp_warm_start: warm,

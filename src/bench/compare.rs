@@ -55,11 +55,7 @@ impl BenchProblem {
     /// linkopt's SQP settings: the file's for a link, the defaults for an arm.
     fn sqp_settings(&self) -> SqpSettings {
         match self {
-            BenchProblem::Link(p) => p
-                .optimise
-                .as_ref()
-                .and_then(|o| o.solver)
-                .unwrap_or_default(),
+            BenchProblem::Link(p) => p.sqp_settings(),
             _ => SqpSettings::default(),
         }
     }

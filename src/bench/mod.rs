@@ -12,11 +12,7 @@ use std::time::Instant;
 /// The optimiser alone on a problem: build the design problem, pick the start point, run
 /// the SQP (what `wall_time_s` in `summary.json` times, plus the set-up).
 pub fn solve(problem: &Problem) -> Result<OptimisationResult> {
-    let settings = problem
-        .optimise
-        .as_ref()
-        .and_then(|o| o.solver)
-        .unwrap_or_default();
+    let settings = problem.sqp_settings();
     solve_with(problem, &Sqp::new(settings))
 }
 

@@ -287,6 +287,14 @@ impl Problem {
         }
     }
 
+    /// The SQP settings of `[optimise.solver]`, the defaults where the file has none.
+    pub fn sqp_settings(&self) -> crate::optim::SqpSettings {
+        self.optimise
+            .as_ref()
+            .and_then(|o| o.solver)
+            .unwrap_or_default()
+    }
+
     /// Read and validate a problem file.
     pub fn from_path(path: &Path) -> Result<Problem> {
         let file = path.display().to_string();

@@ -98,11 +98,7 @@ impl ParetoStudy {
                 "a Pareto front is traced for one payload case",
             )));
         }
-        let settings = problem
-            .optimise
-            .as_ref()
-            .and_then(|o| o.solver)
-            .unwrap_or_default();
+        let settings = problem.sqp_settings();
         let study = ParetoStudy {
             first,
             second,

@@ -163,6 +163,18 @@ impl Layout {
     }
 }
 
+/// A polished solution as the QP's: a consistent polish is a certificate of optimality for
+/// the convex QP (primal feasible, stationary on its active set, multipliers of the right
+/// sign), whatever the interior-point status (or warm guess) that suggested the active set.
+fn certified(p: QpSolution, route: &'static str, iterations: u32) -> QpSolution {
+    QpSolution {
+        status: SolverStatus::Solved,
+        route,
+        iterations,
+        ..p
+    }
+}
+
 /// A reusable QP subproblem of fixed dimensions.
 pub struct QpSubproblem {
     n: usize,
@@ -173,9 +185,10 @@ pub struct QpSubproblem {
     layouts: [Layout; 2],
     /// Reusable clarabel solvers, by layout and then [loose, tight].
     solvers: [[Option<DefaultSolver<f64>>; 2]; 2],
-    /// With the warm-start predictor on, the last solution whose active set the next
-    /// subproblem tries first (see [`QpSubproblem::with_warm_start`]).
-    warm: Option<Option<QpSolution>>,
+    /// Whether the warm-start predictor is on (see [`QpSubproblem::with_warm_start`]).
+    warm_start: bool,
+    /// With it, the last solution, whose active set the next subproblem tries first.
+    last: Option<QpSolution>,
 }
 
 impl QpSubproblem {
@@ -190,7 +203,8 @@ impl QpSubproblem {
                 Layout::new(n, m_eq, m_in, dense, true),
             ],
             solvers: [[None, None], [None, None]],
-            warm: None,
+            warm_start: false,
+            last: None,
         }
     }
 
@@ -199,7 +213,7 @@ impl QpSubproblem {
     /// optimality check (feasible, stationary, multipliers of the right sign), clarabel is
     /// not called. Off by default: with it clarabel no longer solves every subproblem.
     pub fn with_warm_start(mut self, on: bool) -> Self {
-        self.warm = on.then_some(None);
+        self.warm_start = on;
         self
     }
 
@@ -207,7 +221,7 @@ impl QpSubproblem {
     /// inequalities that were active marked so (a positive multiplier and the step on the
     /// bound), the rest inactive.
     fn warm_guess(&self, data: &QpData) -> Option<QpSolution> {
-        let prev = self.warm.as_ref()?.as_ref()?;
+        let prev = self.last.as_ref()?;
         let n = data.gradient.len();
         let mut step = vec![0.0; n];
         let mut lower = vec![0.0; n];
@@ -321,38 +335,23 @@ impl QpSubproblem {
                 "does not match the QP's structure",
             ));
         }
-        // A consistent polish is a certificate of optimality for the convex QP (primal
-        // feasible, stationary on its active set, multipliers of the right sign), whatever
-        // the interior-point status that suggested the active set.
-        let certified = |p: QpSolution, route, iterations| QpSolution {
-            status: clarabel::solver::SolverStatus::Solved,
-            route,
-            iterations,
-            ..p
-        };
         if let Some(p) = self
             .warm_guess(data)
             .and_then(|guess| super::polish::polish(data, &guess))
         {
             let p = certified(p, "warm", 0);
-            self.warm = Some(Some(p.clone()));
+            self.last = Some(p.clone());
             return Ok(p);
         }
         let solved = self.solve_cold(data)?;
-        if self.warm.is_some() {
-            self.warm = Some(Some(solved.clone()));
+        if self.warm_start {
+            self.last = Some(solved.clone());
         }
         Ok(solved)
     }
 
     /// [`QpSubproblem::solve`] with clarabel: plain, then elastic, then tight.
     fn solve_cold(&mut self, data: &QpData) -> Result<QpSolution> {
-        let certified = |p: QpSolution, route, iterations| QpSolution {
-            status: clarabel::solver::SolverStatus::Solved,
-            route,
-            iterations,
-            ..p
-        };
         let plain = self.solve_ipm(data, false, false)?;
         let mut spent = plain.iterations;
         if let Some(p) = super::polish::polish(data, &plain) {
@@ -497,7 +496,7 @@ mod tests {
         // The first needs clarabel; the next two keep the active set; the last frees the
         // inequality, which the polish's active-set correction finds from the warm guess.
         assert_eq!(routes, ["polished", "warm", "warm", "warm"]);
-        assert!(cold.warm.is_none());
+        assert!(cold.last.is_none());
     }
 
     #[test]

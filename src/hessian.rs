@@ -174,40 +174,37 @@ pub fn compliance_hessian(system: &System, response: &StaticResponse) -> Result<
     if let Some(reason) = unsupported(system) {
         return Err(refuse(reason));
     }
-    let n = system.n_dofs();
-    let u = &response.displacements;
-    let element = system.element();
-    let props = system.element_properties();
-    let ne = props.len();
-    let mut w = DMatrix::<f64>::zeros(n, ne);
-    let mut diagonal = vec![0.0; ne];
-    for (e, p) in props.iter().enumerate() {
-        let ue = system.stiffness_maps()[e].gather(u);
-        let (k2, _) = element_second_derivatives(system, e);
-        diagonal[e] = ue.dot(&(k2 * ue));
-        let mut col = vec![0.0; n];
-        scatter(
-            &system.stiffness_maps()[e],
-            &(element.stiffness_derivative(p) * ue),
-            &mut col,
-        );
-        w.set_column(e, &DVector::from_vec(col));
-    }
-    // (K_i u)ᵀ K⁻¹ (K_j u) = y_iᵀ K_c⁻¹ y_j with y = Tᵀ W in chain coordinates, where K_c
-    // is block diagonal: one transformation of all columns, then a block solve per
-    // column (the per-column static solve also went back to nodal coordinates and
-    // allocated twice per column).
     if !system.rigid_modes().is_empty() {
         return Err(Error::Singular {
             reason: "a compliance Hessian on a free hub: the model has a rigid-body mode"
                 .to_string(),
         });
     }
-    let rows: Vec<f64> = (0..n)
-        .flat_map(|i| w.row(i).iter().copied().collect::<Vec<_>>())
-        .collect();
+    let n = system.n_dofs();
+    let u = &response.displacements;
+    let element = system.element();
+    let props = system.element_properties();
+    let ne = props.len();
+    // W's column e is K_e u (nodal), built as the rows of Wᵀ.
+    let mut wt = DMatrix::<f64>::zeros(ne, n);
+    let mut diagonal = vec![0.0; ne];
+    let mut column = vec![0.0; n];
+    for (e, p) in props.iter().enumerate() {
+        let map = &system.stiffness_maps()[e];
+        let ue = map.gather(u);
+        let (k2, _) = element_second_derivatives(system, e);
+        diagonal[e] = ue.dot(&(k2 * ue));
+        column.iter_mut().for_each(|v| *v = 0.0);
+        scatter(map, &(element.stiffness_derivative(p) * ue), &mut column);
+        for (i, v) in column.iter().enumerate() {
+            wt[(e, i)] = *v;
+        }
+    }
+    // (K_i u)ᵀ K⁻¹ (K_j u) = y_iᵀ K_c⁻¹ y_j with y = Tᵀ W in chain coordinates, where K_c
+    // is block diagonal: one transformation of all columns (Wᵀ column-major is W row by
+    // row), then a block solve per column.
     let mut chain_rows = vec![0.0; n * ne];
-    system.nodal_to_chain_forces_rows(&rows, &mut chain_rows, ne);
+    system.nodal_to_chain_forces_rows(wt.as_slice(), &mut chain_rows, ne);
     let y = DMatrix::from_row_slice(n, ne, &chain_rows);
     let mut z = y.clone();
     for mut column in z.column_iter_mut() {

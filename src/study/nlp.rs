@@ -380,28 +380,24 @@ impl StudyProblem {
             .collect()
     }
 
-    /// total += `weight` ∂²(value)/∂v∂v over the area ratios; `false` where the response
-    /// has no Hessian (whatever its weight, so that the verdict does not depend on which
-    /// rows are active). With x_e(v_e) the element's design variable,
-    /// ∂²r/∂v∂v = D (∂²r/∂x∂x) D + diag(∂r/∂x_e · x_e″), D = diag(x_e′). Mass is linear.
+    /// total += `weight` ∂²(value)/∂v∂v over the area ratios, for a response that
+    /// [`Response::has_hessian`] (the caller asks). With x_e(v_e) the element's design
+    /// variable, ∂²r/∂v∂v = D (∂²r/∂x∂x) D + diag(∂r/∂x_e · x_e″), D = diag(x_e′). Mass is
+    /// linear.
     fn add_ratio_hessian(
         &self,
         total: &mut DMatrix<f64>,
         (response, case, weight): (&Response, usize, f64),
         dx_dv: &[f64],
         d2x_dv2: &[f64],
-    ) -> Result<bool> {
-        if *response == Response::Mass {
-            return Ok(true);
+    ) -> Result<()> {
+        if *response == Response::Mass || weight == 0.0 {
+            return Ok(());
         }
         let analysis = &self.analyses[case];
-        if !response.has_hessian(analysis) {
-            return Ok(false);
-        }
-        if weight == 0.0 {
-            return Ok(true);
-        }
-        let hx = response.hessian(analysis)?.expect("has a Hessian");
+        let hx = response
+            .hessian(analysis)?
+            .expect("the caller asked has_hessian");
         let gx = response.gradient(analysis)?;
         let n = self.n_elements();
         for i in 0..n {
@@ -410,7 +406,7 @@ impl StudyProblem {
             }
             total[(i, i)] += weight * gx[i] * d2x_dv2[i];
         }
-        Ok(true)
+        Ok(())
     }
 
     /// The objective's and constraints' rows, from the analyses of the reference link.
@@ -1144,9 +1140,7 @@ impl NlpProblem for StudyProblem {
             return Ok(None);
         }
         for (response, case, weight) in &terms {
-            if !self.add_ratio_hessian(&mut total, (response, *case, *weight), &dx_dv, &d2x_dv2)? {
-                return Ok(None);
-            }
+            self.add_ratio_hessian(&mut total, (response, *case, *weight), &dx_dv, &d2x_dv2)?;
         }
         Ok(Some(total))
     }

@@ -260,12 +260,9 @@ fn free_roots(
         }
     }
     let shifted = &a - DMatrix::<f64>::identity(size, size) * sigma;
-    let inverse = shifted
-        .clone()
-        .try_inverse()
-        .ok_or_else(|| Error::Singular {
-            reason: "the arm's shifted state matrix is singular".to_string(),
-        })?;
+    let inverse = shifted.try_inverse().ok_or_else(|| Error::Singular {
+        reason: "the arm's shifted state matrix is singular".to_string(),
+    })?;
     let roots: Vec<nalgebra::Complex<f64>> = nalgebra::Schur::new(inverse)
         .complex_eigenvalues()
         .iter()
@@ -362,6 +359,7 @@ pub(crate) fn reduce(
         add(r.clone(), &mut basis);
     }
     let rigid_count = basis.len();
+    let rigid_mass: Vec<Vec<f64>> = basis.iter().map(|r| m_times(r)).collect();
     for shape in modes.shapes {
         add(shape, &mut basis);
     }
@@ -374,10 +372,9 @@ pub(crate) fn reduce(
         // load that accelerates the rigid-body motion, M R Rᵀ f (R M-orthonormal), is taken
         // off, which leaves f ⊥ R, consistent with K_c's held coordinates.
         let mut u = f;
-        for r in &basis[..rigid_count] {
+        for (r, mr) in basis[..rigid_count].iter().zip(&rigid_mass) {
             let a = dot(r, &u);
-            let mr = m_times(r);
-            u.iter_mut().zip(&mr).for_each(|(x, y)| *x -= a * y);
+            u.iter_mut().zip(mr).for_each(|(x, y)| *x -= a * y);
         }
         chain.solve_in_place(&mut u);
         add(u, &mut basis);
@@ -385,7 +382,7 @@ pub(crate) fn reduce(
     let m = basis.len();
     let k_basis: Vec<Vec<f64>> = basis.iter().map(|v| chain.stiffness_times(v)).collect();
     // Each damper's relative rotation in every basis vector: (Tᵀ b)·v.
-    let relative: Vec<Vec<f64>> = moments
+    let rotations: Vec<Vec<f64>> = moments
         .iter()
         .map(|f| basis.iter().map(|v| dot(f, v)).collect())
         .collect();
@@ -395,7 +392,7 @@ pub(crate) fn reduce(
     let damping = DMatrix::from_fn(m, m, |i, j| {
         dampers
             .iter()
-            .zip(&relative)
+            .zip(&rotations)
             .map(|((c, _), r)| c * r[i] * r[j])
             .sum()
     });

@@ -116,7 +116,10 @@ impl Curvature {
     /// largest. Adding τ on the bound variables' diagonal instead of decoupling them left
     /// B indefinite at Prob-III's optimum (the thin tip elements at the bound couple
     /// strongly to the rest), and curvature along the rows' own normals was spurious where
-    /// a row has a linear variable: both gave linear convergence (rates 0.42 and 0.62).
+    /// a row has a linear variable: both gave linear convergence (measured with the
+    /// negative eigenvalues floored instead of reflected: the KKT error falling by 0.42 per
+    /// iteration on Prob-III, 0.62 on the bandwidth; reflected, 35 iterations on Prob-III
+    /// and 36 to a lower local optimum of the bandwidth).
     /// Rows and columns of the linear variables are zero, as in every model here.
     pub fn convexified(
         h: &DMatrix<f64>,
@@ -285,7 +288,9 @@ impl Curvature {
 /// range of A_l (the combinations of rows in which the linear variables cancel: the mass
 /// row itself; β ≤ f₁/s and β ≤ f₂/s together fix (∇f₁ − ∇f₂)ᵀd_c). Curvature added
 /// along the rows' own curved parts instead (as a first version did) is spurious on the
-/// null space: the bandwidth problem converged linearly at rate 0.62 (48 iterations).
+/// null space: the bandwidth problem converged linearly (the KKT error falling by 0.62
+/// per iteration, 48 iterations, with the negative eigenvalues floored; 36 iterations to a
+/// lower local optimum with them reflected).
 fn curved_normals(active_rows: &[&[f64]], free: &[bool], linear: &[bool]) -> Vec<Vec<f64>> {
     let k = active_rows.len();
     if k == 0 {

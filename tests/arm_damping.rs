@@ -130,26 +130,44 @@ fn the_modal_solution_matches_the_full_state_space_eigenproblem() {
     inverse
         .view_mut((n, 0), (n, n))
         .copy_from(&nalgebra::DMatrix::identity(n, n));
-    let mut full: Vec<(f64, f64)> = nalgebra::Schur::new(inverse)
-        .complex_eigenvalues()
-        .iter()
-        .map(|mu| mu.inv())
+    let full = oscillating(
+        nalgebra::Schur::new(inverse)
+            .complex_eigenvalues()
+            .iter()
+            .map(|mu| mu.inv()),
+    );
+    // Measured: 1.9e-13 … 2.0e-9 and 3.2e-12 … 5.0e-9 (1.9e-6 and 2.6e-6 in the lowest
+    // mode without the static correction).
+    assert_lowest_three_match(&d, &full, "sprung hub");
+}
+
+/// The oscillating roots s (Im s > 0) as (ω_n, ζ), by ω_n.
+fn oscillating(roots: impl Iterator<Item = nalgebra::Complex<f64>>) -> Vec<(f64, f64)> {
+    let mut pairs: Vec<(f64, f64)> = roots
         .filter(|s| s.im > 0.0)
         .map(|s| (s.norm(), -s.re / s.norm()))
         .collect();
-    full.sort_by(|x, y| x.0.total_cmp(&y.0));
+    pairs.sort_by(|x, y| x.0.total_cmp(&y.0));
+    pairs
+}
+
+/// The lowest three damped modes against the whole state-space problem's (ω_n, ζ):
+/// f_n to 1e-8, ζ to 1e-7.
+fn assert_lowest_three_match(
+    d: &linkopt::arm::damping::DampedModes,
+    full: &[(f64, f64)],
+    label: &str,
+) {
     for i in 0..3 {
         let wn = 2.0 * std::f64::consts::PI * d.natural_hz[i];
         println!(
-            "mode {}: ζ {:.5} (full {:.5}), f_n {:.2e}, ζ {:.2e}",
+            "{label}, mode {}: f_n {:.4} Hz, ζ {:.5}: {:.1e}, {:.1e}",
             i + 1,
+            d.natural_hz[i],
             d.damping_ratios[i],
-            full[i].1,
             rel(wn, full[i].0),
             rel(d.damping_ratios[i], full[i].1)
         );
-        // Measured: 1.9e-13 … 2.0e-9 and 3.2e-12 … 5.0e-9 (1.9e-6 and 2.6e-6 in the
-        // lowest mode without the static correction).
         assert!(rel(wn, full[i].0) < 1e-8, "mode {i}: {wn} vs {}", full[i].0);
         assert!(rel(d.damping_ratios[i], full[i].1) < 1e-7, "mode {i}");
     }
@@ -262,26 +280,12 @@ fn a_damped_free_hub_has_the_full_state_spaces_vibration_modes() {
     state.view_mut((n, n), (n, n)).copy_from(&(-&mi * &c));
     let sigma = -2.0 * std::f64::consts::PI * d.natural_hz[0];
     let shifted = &state - nalgebra::DMatrix::<f64>::identity(2 * n, 2 * n) * sigma;
-    let mut full: Vec<(f64, f64)> = nalgebra::Schur::new(shifted.try_inverse().unwrap())
-        .complex_eigenvalues()
-        .iter()
-        .map(|mu| mu.inv() + sigma)
-        .filter(|s| s.im > 0.0)
-        .map(|s| (s.norm(), -s.re / s.norm()))
-        .collect();
-    full.sort_by(|x, y| x.0.total_cmp(&y.0));
-    for i in 0..3 {
-        let wn = 2.0 * std::f64::consts::PI * d.natural_hz[i];
-        println!(
-            "free hub, mode {}: f_n {:.4} Hz, ζ {:.5}: {:.1e}, {:.1e}",
-            i + 1,
-            d.natural_hz[i],
-            d.damping_ratios[i],
-            rel(wn, full[i].0),
-            rel(d.damping_ratios[i], full[i].1)
-        );
-        assert!(rel(wn, full[i].0) < 1e-8, "mode {i}: {wn} vs {}", full[i].0);
-        assert!(rel(d.damping_ratios[i], full[i].1) < 1e-7, "mode {i}");
-        assert!(d.damping_ratios[i] > 1e-4);
-    }
+    let full = oscillating(
+        nalgebra::Schur::new(shifted.try_inverse().unwrap())
+            .complex_eigenvalues()
+            .iter()
+            .map(|mu| mu.inv() + sigma),
+    );
+    assert_lowest_three_match(&d, &full, "free hub");
+    assert!(d.damping_ratios[..3].iter().all(|&z| z > 1e-4));
 }

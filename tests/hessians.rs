@@ -89,22 +89,28 @@ fn frequency_hessians_match_differences_of_the_gradients() {
     }
 }
 
+/// The compliance Hessian under a unit tip force at `x` against differences of its
+/// gradient, for the systems `system_at` builds.
+fn compliance_error(system_at: &dyn Fn(&[f64]) -> System, x: &[f64]) -> f64 {
+    let compliance = |s: &System| solve_static(s, &tip_force(s, 1.0)).unwrap();
+    let system = system_at(x);
+    let h = compliance_hessian(&system, &compliance(&system)).unwrap();
+    hessian_error(
+        &h,
+        |d| {
+            let s = system_at(d);
+            compliance_gradient(&s, &compliance(&s))
+        },
+        x,
+        1e-5,
+    )
+}
+
 #[test]
 fn compliance_hessians_match_differences_of_the_gradients() {
     let x = design();
     for section in SECTIONS {
-        let system = system_at(section, Support::Clamped, &x);
-        let response = solve_static(&system, &tip_force(&system, 1.0)).unwrap();
-        let h = compliance_hessian(&system, &response).unwrap();
-        let error = hessian_error(
-            &h,
-            |d| {
-                let s = system_at(section, Support::Clamped, d);
-                compliance_gradient(&s, &solve_static(&s, &tip_force(&s, 1.0)).unwrap())
-            },
-            &x,
-            1e-5,
-        );
+        let error = compliance_error(&|d| system_at(section, Support::Clamped, d), &x);
         assert!(error <= 1e-7, "{section:?}: {error:e}");
     }
 }
@@ -144,17 +150,7 @@ fn timoshenko_hessians_match_differences_of_the_gradients() {
         1e-5,
     );
     assert!(error <= 1e-7, "Timoshenko f1: {error:e}");
-    let response = solve_static(&system, &tip_force(&system, 1.0)).unwrap();
-    let h = compliance_hessian(&system, &response).unwrap();
-    let error = hessian_error(
-        &h,
-        |d| {
-            let s = system_at(d);
-            compliance_gradient(&s, &solve_static(&s, &tip_force(&s, 1.0)).unwrap())
-        },
-        &x,
-        1e-5,
-    );
+    let error = compliance_error(&system_at, &x);
     assert!(error <= 1e-7, "Timoshenko compliance: {error:e}");
 }
 

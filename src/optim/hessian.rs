@@ -15,7 +15,9 @@ pub enum HessianKind {
     /// made positive definite on the active constraints ([`Curvature::convexified`]), up to
     /// [`super::SqpSettings::dense_limit`] variables, once a QP with compatible linearised
     /// constraints has given the multipliers; dense BFGS before that and where the problem
-    /// has no Hessian, diagonal BFGS beyond the limit. Without that wait, min mass with
+    /// has no Hessian, diagonal BFGS beyond the limit (switching to the exact model after
+    /// [`super::SqpSettings::exact_after`] unconverged iterations, up to
+    /// [`super::SqpSettings::exact_limit`] variables). Without that wait, min mass with
     /// f1 ≥ 40 Hz over five payloads took 293 iterations from its infeasible start (elastic
     /// QPs' multipliers are the penalty ρ), with it 22 (BFGS: 129).
     #[default]
@@ -56,6 +58,16 @@ impl Curvature {
         let mut c = Curvature::identity(n, dense);
         c.restrict(curved);
         c
+    }
+
+    /// The same model as a dense matrix.
+    pub fn densified(self) -> Self {
+        match self {
+            Curvature::Diagonal(d) => {
+                Curvature::Dense(DMatrix::from_diagonal(&nalgebra::DVector::from_vec(d)))
+            }
+            dense => dense,
+        }
     }
 
     /// Zero the rows and columns of the variables that are not `curved`.

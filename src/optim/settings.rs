@@ -33,8 +33,19 @@ pub struct SqpSettings {
     /// Tolerance on the scaled constraint violation.
     pub feasibility_tolerance: f64,
     pub hessian: HessianKind,
-    /// With `hessian = auto`, problems up to this many variables use dense BFGS.
+    /// With `hessian = auto`, problems up to this many variables use the dense model (the
+    /// exact Hessian, or dense BFGS where the problem has none) from the start.
     pub dense_limit: usize,
+    /// With `hessian = auto`, a problem above the dense limit but with at most
+    /// `exact_limit` variables switches from the diagonal model to its exact Hessian (dense)
+    /// once `exact_after` iterations have not converged. The diagonal model converges in
+    /// tens of iterations where it converges at all, at a small fraction of the dense
+    /// model's cost per iteration; where it has not by then, the path is long and only the
+    /// exact curvature keeps it within the iteration limit (the bandwidth with a payload
+    /// µ = 1 at 200 elements: 300 iterations unconverged with the diagonal model, converged
+    /// after 50 + 205 with the switch).
+    pub exact_after: usize,
+    pub exact_limit: usize,
     /// Armijo constant of the line search.
     pub armijo: f64,
     pub max_backtracks: u64,
@@ -69,6 +80,8 @@ impl Default for SqpSettings {
             feasibility_tolerance: 1e-9,
             hessian: HessianKind::Auto,
             dense_limit: 64,
+            exact_after: 50,
+            exact_limit: 256,
             armijo: 1e-4,
             max_backtracks: 40,
             elastic_penalty: 1e2,

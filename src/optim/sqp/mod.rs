@@ -145,12 +145,13 @@ impl Sqp {
             ));
         }
 
-        let dense = match s.hessian {
+        let mut dense = match s.hessian {
             HessianKind::Auto | HessianKind::Exact | HessianKind::Bfgs => n <= s.dense_limit,
             HessianKind::DenseBfgs => true,
             HessianKind::Diagonal => false,
         };
-        let exact = matches!(s.hessian, HessianKind::Auto | HessianKind::Exact) && dense;
+        let auto = matches!(s.hessian, HessianKind::Auto | HessianKind::Exact);
+        let mut exact = auto && dense;
         let curved: Vec<bool> = problem.linear_variables().iter().map(|l| !l).collect();
         // The curvature is learnt in y = √x for the problem's square-root variables (and
         // y = x, D = 1 for the others and when the setting is off) and used in x as
@@ -197,8 +198,11 @@ impl Sqp {
             let known = last_qp
                 .as_ref()
                 .filter(|q| q.elastic_violation <= s.feasibility_tolerance);
+            // Above the dense limit, a run the diagonal model has not converged in
+            // `exact_after` iterations asks for the exact model (see `SqpSettings`).
+            let late_exact = auto && !exact && iteration >= s.exact_after && n <= s.exact_limit;
             let exact_model = match known {
-                Some(q) if exact => step::exact_curvature(
+                Some(q) if exact || late_exact => step::exact_curvature(
                     &mut *problem,
                     &point,
                     &step::multipliers(kinds.len(), &eq, &ineq, q),
@@ -210,6 +214,15 @@ impl Sqp {
                 )?,
                 _ => None,
             };
+            if exact_model.is_some() && !dense {
+                // The switch: the QP's P becomes dense, and so does the BFGS fallback
+                // (where the Hessian cannot be had at a later point).
+                dense = true;
+                exact = true;
+                qp = QpSubproblem::new(n, eq.len(), ineq.len(), true)
+                    .with_warm_start(s.qp_warm_start);
+                curvature = curvature.densified();
+            }
             let model = exact_model.unwrap_or_else(|| curvature.scaled(&dy_dx(&point.x)));
             let sol = step::solve_qp(
                 &mut qp,

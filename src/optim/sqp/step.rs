@@ -87,7 +87,10 @@ pub(super) fn exact_curvature(
     let t = Instant::now();
     let h = problem.lagrangian_hessian(&point.x, scaling.objective, &weights);
     effort.evaluation_time_s += t.elapsed().as_secs_f64();
-    effort.hessian_evaluations += 1;
+    // A problem without a Hessian answers `None` before computing anything.
+    if !matches!(h, Ok(None)) {
+        effort.hessian_evaluations += 1;
+    }
     // The Hessian is only a model: where it cannot be had at this point (a repeated
     // eigenvalue makes the eigenvector-derivative system singular), BFGS stands in.
     let Ok(Some(h)) = h else {

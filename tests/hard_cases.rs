@@ -1,0 +1,65 @@
+//! Problems whose optimisation path is long: above the dense limit the SQP starts with the
+//! diagonal curvature model and, where that has not converged after `exact_after`
+//! iterations, switches to the problem's exact Hessian. Each must converge within the
+//! default iteration limit to the full tolerance.
+
+use linkopt::optim::{SqpSettings, Status};
+use linkopt::optimise::{optimise, OptimisedDesign};
+use linkopt::spec::Problem;
+
+fn problem(name: &str, elements: usize, edits: &[(&str, &str)]) -> Problem {
+    let path = format!("problems/{name}.toml");
+    let mut text = std::fs::read_to_string(&path).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{path} has no `{from}`");
+        text = text.replace(from, to);
+    }
+    let mut p = Problem::from_toml(&text, &path).unwrap();
+    p.remesh(elements).unwrap();
+    p
+}
+
+fn assert_certified(d: &OptimisedDesign) {
+    let r = &d.result;
+    let s = SqpSettings::default();
+    assert_eq!(r.status, Status::Converged);
+    assert!(r.kkt.error() <= s.tolerance, "{:?}", r.kkt);
+    assert!(r.effort.iterations < s.max_iterations);
+    // Above the dense limit, so only the switch can have asked for Hessians.
+    assert!(d.link.n_elements() > s.dense_limit);
+    assert!(r.effort.hessian_evaluations > 0);
+}
+
+#[test]
+fn max_f3_at_100_elements_converges_to_the_full_tolerance() {
+    let p = problem("thesis-3.7.5-max-f3", 100, &[]);
+    let switched = optimise(&p, None, &mut |_| {}).unwrap();
+    assert_certified(&switched);
+    // Without the switch the diagonal model takes more than 100 iterations and stops at
+    // the acceptable level only (1.4e-8 when measured).
+    let mut diagonal = p.clone();
+    let mut settings = p.sqp_settings();
+    settings.exact_after = settings.max_iterations;
+    diagonal.optimise.as_mut().unwrap().solver = Some(settings);
+    let d = optimise(&diagonal, None, &mut |_| {}).unwrap();
+    assert_eq!(d.result.effort.hessian_evaluations, 0);
+    assert!(d.result.effort.iterations > 100);
+    assert!(switched.result.effort.iterations < d.result.effort.iterations);
+    let (a, b) = (switched.objective_values().0, d.objective_values().0);
+    assert!((a - b).abs() <= 1e-7 * b.abs(), "{a} against {b}");
+}
+
+#[test]
+fn bandwidth_with_a_payload_as_heavy_as_the_link_at_200_elements() {
+    // The diagonal model alone ends at the 300-iteration limit near 77.4 Hz; the optimum
+    // is a smooth taper to the 2 mm bound at 70 % of the length.
+    let p = problem(
+        "thesis-3.7.5-max-bandwidth",
+        200,
+        &[("payload_ratio = 0.05", "payload_ratio = 1.0")],
+    );
+    let d = optimise(&p, None, &mut |_| {}).unwrap();
+    assert_certified(&d);
+    let hz = d.objective_values().0;
+    assert!((hz - 82.33171).abs() <= 1e-4, "{hz} Hz");
+}

@@ -450,6 +450,11 @@ fn bad_spatial_arm_files_are_refused_by_field() {
             "shear_coefficient = 1.5",
             "spatial_arm.links[0].shear_coefficient",
         ),
+        (
+            "theory = \"timoshenko\"",
+            "theory = \"rigid\"",
+            "spatial_arm.links[0].shear_coefficient",
+        ),
     ] {
         assert!(text.contains(from), "{from}");
         let err =
@@ -941,4 +946,134 @@ fn a_free_elbow_driven_in_the_plane_moves_as_the_planar_arms() {
     assert!(relative < 1e-7 * deflection_peak, "{relative:e}");
     // The outer link turns far more than it bends.
     assert!(deflection_peak < 0.1 * peak);
+}
+
+/// The in-plane frequencies `expected` are among `f` to `bound`.
+fn assert_in_plane(expected: &[f64], f: &[f64], bound: f64, what: &str) {
+    for e in expected {
+        let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
+        assert!(nearest < bound, "{what}: {e} not in {f:?} ({nearest:e})");
+    }
+}
+
+#[test]
+fn a_rigid_link_in_the_plane_has_the_planar_arms_modes() {
+    // The first link rigid, welded (clamped base) and on a free elbow.
+    let mut flat = planar(BeamTheory::EulerBernoulli, 16);
+    flat.links[0].theory = BeamTheory::Rigid;
+    let mut bent = spatial(BeamTheory::EulerBernoulli, 16);
+    bent.links[0].theory = BeamTheory::Rigid;
+    for angle in [0.0, 0.8, -2.1] {
+        let expected = flat.modes(&[0.0, angle], 3).unwrap().frequencies_hz();
+        let f = bent.modes(&[angle], 6).unwrap().frequencies_hz();
+        assert_in_plane(&expected, &f, 1e-13, &format!("welded at {angle}"));
+    }
+    // A free elbow: the rigid link stands still, the flexible one turns about it. The
+    // joint's 1e16 N/m and 1e14 N·m/rad springs stand in for the planar joint's rigid
+    // connection: their flexibility leaves 2.0e-10 on the third mode (1724 Hz).
+    let free = SpatialJoint {
+        link: 1,
+        axis: [0.0, 0.0, 1.0],
+        kind: SpatialJointKind::Sprung {
+            translational_n_per_m: 1e16,
+            drive_nm_per_rad: 0.0,
+            tilt_nm_per_rad: 1e14,
+            mass_kg: 0.0,
+            inertia_kg_m2: 0.0,
+        },
+    };
+    bent.joints = vec![free];
+    flat.joints = vec![ArmJoint::Revolute {
+        stiffness_nm_per_rad: 0.0,
+        mass_kg: 0.0,
+        inertia_kg_m2: 0.0,
+    }];
+    for angle in [0.0, 0.8] {
+        let expected = flat.modes(&[0.0, angle], 3).unwrap().frequencies_hz();
+        let f = bent.modes(&[angle], 6).unwrap().frequencies_hz();
+        assert_in_plane(&expected, &f, 5e-10, &format!("free elbow at {angle}"));
+    }
+}
+
+#[test]
+fn a_stiffening_link_tends_to_the_rigid_one() {
+    // Both moduli of the first link scaled by s: the frequencies approach the rigid link's
+    // as 1/s (the flexible link's compliance), from below.
+    let arm = rrr(6, BeamTheory::EulerBernoulli);
+    let mut rigid = arm.clone();
+    rigid.links[0].theory = BeamTheory::Rigid;
+    let angles = [0.2, 0.5, 1.3];
+    let target = rigid.modes(&angles, 4).unwrap().frequencies_hz();
+    let gap = |s: f64| {
+        let mut a = arm.clone();
+        a.links[0].youngs_modulus_pa *= s;
+        a.links[0].shear_modulus_pa *= s;
+        let f = a.modes(&angles, 4).unwrap().frequencies_hz();
+        f.iter()
+            .zip(&target)
+            .map(|(a, t)| {
+                assert!(*a <= *t * (1.0 + 1e-12), "{a} above the rigid link's {t}");
+                (t - a) / t
+            })
+            .fold(0.0_f64, f64::max)
+    };
+    let (g3, g6) = (gap(1e3), gap(1e6));
+    assert!(g6 < 1e-5, "{g6:e}");
+    let rate = g3 / g6;
+    assert!((rate / 1e3 - 1.0).abs() < 0.05, "gap {g3:e} → {g6:e}");
+}
+
+#[test]
+fn a_rigid_links_section_is_not_designed() {
+    use linkopt::arm::design::DesignableArm;
+    let timoshenko = BeamTheory::Timoshenko {
+        shear_coefficient: 5.0 / 6.0,
+    };
+    let mut arm = rrr(4, timoshenko);
+    arm.links[0].theory = BeamTheory::Rigid;
+    let flexible: usize = arm.links[1..].iter().map(|l| l.n_elements()).sum();
+    let layout = arm.design_layout(0.5, 2.0).unwrap();
+    assert_eq!(layout.lower.len(), flexible);
+    let rigid_mass = arm.links[0].mass_kg();
+    assert!((DesignableArm::mass_kg(&arm) - (arm.mass_kg() - rigid_mass)).abs() < 1e-15);
+    // Gradients of the eigenvalues over the flexible links' scales, against central
+    // differences.
+    for (k, s) in arm.links[1].scales.iter_mut().enumerate() {
+        *s = 1.0 + 0.1 * k as f64;
+    }
+    let angles = [0.2, 0.5, 1.3];
+    let system = arm.assemble(&angles).unwrap();
+    let modes = system.lowest_modes(3).unwrap();
+    for mode in 0..3 {
+        let g = system.eigenvalue_gradient(&arm, modes.eigenvalues[mode], &modes.shapes[mode]);
+        assert_eq!(g.len(), flexible);
+        let mut worst: f64 = 0.0;
+        for (e, ge) in g.iter().enumerate() {
+            let step = 1e-5;
+            let at = |d: f64| {
+                let mut a = arm.clone();
+                a.links[1].scales[e] += d;
+                a.modes(&angles, 3).unwrap().eigenvalues[mode]
+            };
+            let fd = (at(step) - at(-step)) / (2.0 * step);
+            worst = worst.max((ge - fd).abs() / modes.eigenvalues[mode]);
+        }
+        assert!(worst < 1e-9, "mode {mode}: {worst}");
+    }
+}
+
+#[test]
+fn small_and_large_solves_agree_with_a_rigid_link() {
+    // One element per link: 24 moving DOFs (the rigid link's six do not move), so four
+    // modes take the dense solve and two the subspace iteration.
+    let mut arm = rrr(1, BeamTheory::EulerBernoulli);
+    arm.links[0].theory = BeamTheory::Rigid;
+    let angles = [0.2, 0.5, 1.3];
+    let dense = arm.modes(&angles, 4).unwrap();
+    let subspace = arm.modes(&angles, 2).unwrap();
+    for k in 0..2 {
+        let (a, b) = (dense.eigenvalues[k], subspace.eigenvalues[k]);
+        assert!(rel(a, b) < 1e-12, "mode {k}: {a} against {b}");
+    }
+    assert!(arm.modes(&angles, 25).is_err());
 }

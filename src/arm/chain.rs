@@ -81,6 +81,10 @@ pub(crate) enum Block {
     },
     /// A spring on one chain coordinate (k = 0: a mechanism, held at zero by the solves).
     Spring { dof: usize, stiffness: f64 },
+    /// A rigid body's end node: its six chain coordinates are zero (the node moves as the
+    /// rigid extension of its root). Solves set them to zero, which is K_c⁻¹ of a block
+    /// whose stiffness grows without bound; they carry no strain energy.
+    Rigid6 { dofs: [usize; 6] },
 }
 
 /// The kinematic recursion of a planar arm with its block-diagonal stiffness.
@@ -123,6 +127,25 @@ impl Chain {
             flexibility: Box::new(flexibility),
         });
         Some(())
+    }
+
+    /// The chain coordinates of rigid bodies, which are zero in every motion of the arm.
+    pub fn rigid_coordinates(&self) -> Vec<usize> {
+        self.blocks
+            .iter()
+            .filter_map(|b| match b {
+                Block::Rigid6 { dofs } => Some(dofs.to_vec()),
+                _ => None,
+            })
+            .flatten()
+            .collect()
+    }
+
+    /// A rigid body's end node (see [`Block::Rigid6`]).
+    pub fn push_rigid6(&mut self, node: usize) {
+        self.blocks.push(Block::Rigid6 {
+            dofs: std::array::from_fn(|i| 6 * node + i),
+        });
     }
 
     /// q = T c for one vector.
@@ -244,6 +267,7 @@ impl Chain {
                     }
                 }
                 Block::Spring { dof, stiffness } => out[*dof] += stiffness * c[*dof],
+                Block::Rigid6 { .. } => {}
             }
         }
         out
@@ -276,6 +300,7 @@ impl Chain {
                         0.0
                     }
                 }
+                Block::Rigid6 { dofs } => dofs.iter().for_each(|&d| g[d] = 0.0),
             }
         }
     }

@@ -12,7 +12,7 @@
 //! changes or two modes meet. Frequency gradients are the element sums
 //! ∂λ/∂x_e = φ_eᵀ(∂K_e/∂x_e − λ ∂M_e/∂x_e)φ_e over the frame elements.
 
-use super::spatial::SpatialArm;
+use super::spatial::{SpatialArm, SpatialLink};
 use super::{Arm, ArmSystem, StaticLoad};
 use crate::error::{Error, Result};
 use crate::fem::{Link, Payload};
@@ -42,7 +42,7 @@ pub trait DesignableArm: Clone + Send + Sync {
     fn at_ratios(&self, v: &[f64]) -> Result<Self>;
     fn payload(&self) -> Payload;
     fn with_payload(&self, payload: Payload) -> Self;
-    /// The mass of the links the design sizes (a planar arm's rigid links excluded), kg.
+    /// The mass of the links the design sizes (rigid links excluded), kg.
     fn mass_kg(&self) -> f64;
     /// From one assembly at `angles_rad`: the lowest `count` eigenvalues (none for 0),
     /// each with its gradient over the ratios to `reference`, and under the load of
@@ -677,6 +677,7 @@ fn scale_chain(reference: &SpatialArm) -> Vec<f64> {
     reference
         .links
         .iter()
+        .filter(|l| !l.is_rigid())
         .flat_map(|l| l.scales.iter().copied())
         .collect()
 }
@@ -850,7 +851,7 @@ impl DesignableArm for SpatialArm {
             lower: Vec::new(),
             upper: Vec::new(),
         };
-        for link in &self.links {
+        for link in self.links.iter().filter(|l| !l.is_rigid()) {
             for s in &link.scales {
                 layout
                     .mass_per_ratio
@@ -865,7 +866,7 @@ impl DesignableArm for SpatialArm {
     fn at_ratios(&self, v: &[f64]) -> Result<SpatialArm> {
         let mut arm = self.clone();
         let mut k = 0;
-        for link in arm.links.iter_mut() {
+        for link in arm.links.iter_mut().filter(|l| !l.is_rigid()) {
             for s in link.scales.iter_mut() {
                 let r = v[k];
                 if !(r.is_finite() && r > 0.0) {
@@ -886,7 +887,11 @@ impl DesignableArm for SpatialArm {
     }
 
     fn mass_kg(&self) -> f64 {
-        SpatialArm::mass_kg(self)
+        self.links
+            .iter()
+            .filter(|l| !l.is_rigid())
+            .map(SpatialLink::mass_kg)
+            .sum()
     }
 
     fn with_payload(&self, payload: Payload) -> Self {

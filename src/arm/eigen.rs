@@ -21,17 +21,36 @@ pub(crate) struct Pencil {
     /// singular: held at zero by the solves.
     pub held: Vec<usize>,
     pub chain: Chain,
+    /// The chain coordinates of rigid bodies (rigid links), zero in every motion: the
+    /// modes live on the others.
+    pub fixed: Vec<usize>,
 }
 
 impl Pencil {
     /// The pencil of assembled mass entries (duplicates summed, see [`merged`]), the rigid
     /// modes' chain coordinates and the chain.
     pub fn new(n: usize, mass: Vec<(usize, usize, f64)>, held: Vec<usize>, chain: Chain) -> Pencil {
+        let fixed = chain.rigid_coordinates();
         Pencil {
             n,
             mass: merged(mass),
             held,
             chain,
+            fixed,
+        }
+    }
+
+    /// The chain coordinates that move (all but the rigid bodies').
+    fn free_coordinates(&self) -> Vec<usize> {
+        let mut free = vec![true; self.n];
+        self.fixed.iter().for_each(|&d| free[d] = false);
+        (0..self.n).filter(|&d| free[d]).collect()
+    }
+
+    /// Zero the rigid bodies' chain coordinates of every column.
+    fn constrain(&self, x: &mut DMatrix<f64>) {
+        for &d in &self.fixed {
+            x.row_mut(d).fill(0.0);
         }
     }
 
@@ -84,7 +103,8 @@ impl Pencil {
 
     /// [`Pencil::lowest_modes`] with the shapes in chain coordinates.
     pub fn lowest_chain_modes(&self, count: usize) -> Result<ArmModes> {
-        let n = self.n;
+        // Rigid links' coordinates do not move: the arm has this many DOFs.
+        let n = self.n - self.fixed.len();
         if count == 0 || count > n {
             return Err(Error::invalid(
                 "modes",
@@ -154,6 +174,7 @@ impl Pencil {
             (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
         };
         let mut x = DMatrix::<f64>::from_fn(n, width, |_, _| next());
+        self.constrain(&mut x);
         // The rigid modes M-orthonormalised (Gram-Schmidt): q_k with M q_k.
         let mut rigid: Vec<(DVector<f64>, DVector<f64>)> = Vec::new();
         for r in self.rigid_modes() {
@@ -238,6 +259,7 @@ impl Pencil {
                 // Refill the trial space with fresh vectors.
                 let kept = z.ncols();
                 let mut fresh = DMatrix::<f64>::from_fn(n, width - kept, |_, _| next());
+                self.constrain(&mut fresh);
                 deflate(&mut fresh);
                 let m_fresh = mul_m(&fresh);
                 x = DMatrix::from_fn(n, width, |r, c| {
@@ -274,7 +296,11 @@ impl Pencil {
             for c in 0..count {
                 let m = x.column(c).dot(&mx.column(c));
                 let lambda = x.column(c).dot(&kx.column(c)) / m;
-                let r = (kx.column(c) - mx.column(c) * lambda).norm() / kx.column(c).norm();
+                // A rigid body's coordinates carry the reactions that hold them, not a
+                // residual.
+                let mut rc = kx.column(c) - mx.column(c) * lambda;
+                self.fixed.iter().for_each(|&d| rc[d] = 0.0);
+                let r = rc.norm() / kx.column(c).norm();
                 residual = residual.max(r);
                 let phi: Vec<f64> = x.column(c).iter().map(|v| v / m.sqrt()).collect();
                 pairs.push((lambda, phi));
@@ -298,13 +324,29 @@ impl Pencil {
     /// The dense inverse form: with K = L Lᵀ, the largest eigenvalues μ of L⁻¹ M L⁻ᵀ are
     /// 1/λ of the lowest modes, φ = L⁻ᵀ y; λ is then the Rayleigh quotient of φ.
     fn lowest_modes_dense(&self, count: usize) -> Result<ArmModes> {
-        let n = self.n;
         let failure = |reason: &str| Error::Numerical {
             routine: "arm eigensolver",
             reason: reason.to_string(),
         };
-        let identity = DMatrix::<f64>::identity(n, n);
-        let (stiffness, mass) = (self.stiffness_times(&identity), self.mass_times(&identity));
+        // Columns of the moving coordinates only (every coordinate but rigid bodies').
+        let free = self.free_coordinates();
+        let basis =
+            DMatrix::<f64>::from_fn(
+                self.n,
+                free.len(),
+                |r, c| {
+                    if free[c] == r {
+                        1.0
+                    } else {
+                        0.0
+                    }
+                },
+            );
+        let n = free.len();
+        let (stiffness, mass) = (
+            basis.transpose() * self.stiffness_times(&basis),
+            basis.transpose() * self.mass_times(&basis),
+        );
         let k = (&stiffness + stiffness.transpose()) * 0.5;
         let chol = nalgebra::Cholesky::new(k.clone()).ok_or_else(|| Error::Singular {
             reason: "the arm's stiffness is not positive definite: a mechanism (a joint or \
@@ -331,7 +373,7 @@ impl Pencil {
             }
             let phi = phi / m.sqrt();
             let lambda = (phi.transpose() * &k * &phi)[(0, 0)];
-            pairs.push((lambda, phi.iter().copied().collect()));
+            pairs.push((lambda, (&basis * phi).iter().copied().collect()));
         }
         pairs.sort_by(|a, b| a.0.total_cmp(&b.0));
         Ok(ArmModes {

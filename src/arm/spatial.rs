@@ -29,6 +29,12 @@
 //! PL³/3EI to 1.4e-14 (tests; 4.5e-8 at 400 elements when K was factorised in global
 //! coordinates).
 //!
+//! # Rigid links
+//! A link of [`BeamTheory::Rigid`] is a rigid body: its elements keep their consistent
+//! mass and have no stiffness, and each of its nodes is the rigid extension of the node
+//! before it, its six chain coordinates zero in every motion (a `Rigid6` block of the
+//! chain: the solves set them to zero and the eigensolvers work on the others).
+//!
 //! # Free joints
 //! A sprung joint without drive stiffness turns freely: everything outboard of it turning
 //! about its axis is a rigid-body mode, which the eigensolver holds and deflates (as for
@@ -66,6 +72,12 @@ pub struct SpatialLink {
 impl SpatialLink {
     pub fn n_elements(&self) -> usize {
         self.scales.len()
+    }
+
+    /// Whether the link is a rigid body ([`BeamTheory::Rigid`]): its elements lend their
+    /// consistent mass (the body's exact kinetic energy in rigid motion) and no stiffness.
+    pub fn is_rigid(&self) -> bool {
+        self.theory == BeamTheory::Rigid
     }
 
     pub fn element_length_m(&self) -> f64 {
@@ -305,12 +317,6 @@ impl SpatialArm {
                     ));
                 }
             }
-            if l.theory == BeamTheory::Rigid {
-                return Err(Error::invalid(
-                    f("theory"),
-                    "rigid links are modelled in planar arms only",
-                ));
-            }
             if l.scales.is_empty() {
                 return Err(Error::invalid(f("elements"), "must be at least 1"));
             }
@@ -529,17 +535,25 @@ impl SpatialArm {
                     rotation,
                 };
                 let (ke, me) = frame3d::matrices(element.as_ref(), &link.element_data(e));
-                chain
-                    .push_element6(end, &ke)
-                    .ok_or_else(|| Error::Singular {
-                        reason: format!(
-                            "element {} of link {} has no positive-definite stiffness",
-                            e + 1,
-                            i + 1
-                        ),
-                    })?;
+                if link.is_rigid() {
+                    chain.push_rigid6(end);
+                } else {
+                    chain
+                        .push_element6(end, &ke)
+                        .ok_or_else(|| Error::Singular {
+                            reason: format!(
+                                "element {} of link {} has no positive-definite stiffness",
+                                e + 1,
+                                i + 1
+                            ),
+                        })?;
+                }
                 place.scatter(&me, &mut mass);
-                element_stiffness.push(ke);
+                element_stiffness.push(if link.is_rigid() {
+                    Matrix12::zeros()
+                } else {
+                    ke
+                });
                 places.push(place);
                 node = Some(end);
             }
@@ -649,7 +663,8 @@ impl SpatialSystem {
     }
 
     /// K and M in nodal DOFs, dense, K assembled from the elements and joint springs (for
-    /// tests and small exports: the solves work with the chain's blocks).
+    /// tests and small exports: the solves work with the chain's blocks). A rigid link
+    /// adds nothing to this K: its nodes are held to its root by the chain, not by K.
     pub fn dense_pencil(&self) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
         let mut stiffness = Vec::new();
         for (place, ke) in self.places.iter().zip(&self.element_stiffness) {
@@ -758,7 +773,8 @@ impl SpatialSystem {
         })
     }
 
-    /// `form(place, ∂K_e/∂s, ∂M_e/∂s)` for every element, links in order.
+    /// `form(place, ∂K_e/∂s, ∂M_e/∂s)` for every element of the flexible links, links in
+    /// order (a rigid link's section is not designed).
     fn element_forms(
         &self,
         arm: &SpatialArm,
@@ -767,6 +783,10 @@ impl SpatialSystem {
         let mut out = Vec::with_capacity(self.places.len());
         let mut k = 0;
         for link in &arm.links {
+            if link.is_rigid() {
+                k += link.n_elements();
+                continue;
+            }
             let element = link.bending_element();
             for e in 0..link.n_elements() {
                 let (dk, dm) = frame3d::derivatives(element.as_ref(), &link.element_data(e));

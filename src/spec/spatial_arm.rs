@@ -12,7 +12,8 @@
 //! [[spatial_arm.links]]
 //! length_m = 0.6
 //! elements = 3
-//! theory = "timoshenko"            # or "euler-bernoulli" (the default)
+//! theory = "timoshenko"            # or "euler-bernoulli" (the default), or "rigid" (a
+//!                                  #  rigid body: its elements lend only their mass)
 //! shear_coefficient = 0.8333       # Timoshenko only (default 5/6)
 //! direction = [1.0, 0.0, 0.0]      # the link's axis with every angle zero (base frame)
 //! z_axis = [0.0, 0.0, 1.0]         # the section's z axis then (default: the base Z
@@ -84,6 +85,7 @@ struct SpatialArmSpec {
 enum Theory {
     EulerBernoulli,
     Timoshenko,
+    Rigid,
 }
 
 #[derive(Debug, Deserialize)]
@@ -230,6 +232,13 @@ impl LinkSpec {
                 ))
             }
             (Theory::EulerBernoulli, None) => BeamTheory::EulerBernoulli,
+            (Theory::Rigid, Some(_)) => {
+                return Err(invalid(
+                    &f("shear_coefficient"),
+                    "belongs to theory = \"timoshenko\"",
+                ))
+            }
+            (Theory::Rigid, None) => BeamTheory::Rigid,
             (Theory::Timoshenko, k) => {
                 let k = finite(&f("shear_coefficient"), k.unwrap_or(5.0 / 6.0))?;
                 if !(k > 0.0 && k <= 1.0) {

@@ -119,6 +119,7 @@ fn spatial_link(n: usize, direction: [f64; 3]) -> SpatialLink {
             iy_m4: h * b.powi(3) / 12.0,
             iz_m4: b * h.powi(3) / 12.0,
             torsion_m4: b * h * (b * b + h * h) / 12.0,
+            fibre_m: None,
         },
         theory: BeamTheory::EulerBernoulli,
         direction,

@@ -311,14 +311,7 @@ fn the_committed_stress_limited_arm_is_what_the_code_produces() {
         linkopt::arm::outputs::design_csv,
     )
     .unwrap();
-    let (_, stresses) = files
-        .iter()
-        .find(|(name, _)| *name == "stresses.csv")
-        .unwrap();
-    assert_eq!(
-        String::from_utf8(stresses.clone()).unwrap(),
-        std::fs::read_to_string(dir.join("stresses.csv")).unwrap()
-    );
+    assert_committed_stresses(&files, dir);
 }
 
 #[test]

@@ -11,33 +11,12 @@ use linkopt::arm::{Arm, ArmBase, ArmJoint};
 use linkopt::fem::*;
 use nalgebra::{Rotation3, Vector3};
 
-const E: f64 = 69e9;
-const G: f64 = 26e9;
-const RHO: f64 = 2710.0;
-
-/// A rectangular section b (along z) × h (along y): I_z = b h³/12 resists deflection
-/// along y. The torsion constant is taken as the polar moment (a test value only).
-fn rectangle(b: f64, h: f64) -> FrameSection {
-    FrameSection {
-        area_m2: b * h,
-        iy_m4: h * b.powi(3) / 12.0,
-        iz_m4: b * h.powi(3) / 12.0,
-        torsion_m4: b * h * (b * b + h * h) / 12.0,
-    }
-}
+const E: f64 = SPATIAL_E;
+const G: f64 = SPATIAL_G;
+const RHO: f64 = SPATIAL_DENSITY;
 
 fn link(length: f64, n: usize, section: FrameSection, direction: [f64; 3]) -> SpatialLink {
-    SpatialLink {
-        length_m: length,
-        youngs_modulus_pa: E,
-        shear_modulus_pa: G,
-        density_kg_m3: RHO,
-        section,
-        theory: BeamTheory::EulerBernoulli,
-        direction,
-        z_axis: [0.0, 0.0, 1.0],
-        scales: vec![1.0; n],
-    }
+    spatial_link(length, n, section, direction)
 }
 
 fn welded(link: usize, axis: [f64; 3]) -> SpatialJoint {
@@ -473,17 +452,7 @@ fn free_joints_turn_without_stiffness() {
     // Springs of 1e16 N/m and 1e14 N·m/rad stand in for the planar models' rigid
     // connections (harmless in chain coordinates); their flexibility, not rounding, leaves
     // the differences of up to 1.7e-11 below (1e-9 with 1e13 and 1e11).
-    let free = |link, axis| SpatialJoint {
-        link,
-        axis,
-        kind: SpatialJointKind::Sprung {
-            translational_n_per_m: 1e16,
-            drive_nm_per_rad: 0.0,
-            tilt_nm_per_rad: 1e14,
-            mass_kg: 0.0,
-            inertia_kg_m2: 0.0,
-        },
-    };
+    let free = free_spatial_joint;
     // A free waist about Z at the root of one link along X: pinned-free in the X-Y plane
     // (I_z), still clamped out of it by the tilt springs (I_y).
     let (b, h, length) = (0.03, 0.02, 1.0);
@@ -509,9 +478,17 @@ fn free_joints_turn_without_stiffness() {
         assert!(rel(*a, *e) < 1e-6, "{a} vs {e}");
     }
     // A free elbow in the plane: the planar arm's modes with a free revolute joint.
-    let mut bent = spatial(BeamTheory::EulerBernoulli, 16);
-    bent.joints = vec![free(1, [0.0, 0.0, 1.0])];
-    let mut flat = planar(BeamTheory::EulerBernoulli, 16);
+    assert_free_elbows_agree(
+        spatial(BeamTheory::EulerBernoulli, 16),
+        planar(BeamTheory::EulerBernoulli, 16),
+        1e-10,
+    );
+}
+
+/// Both arms with their elbow made free (the spatial one about Z) have the same in-plane
+/// modes to `bound`.
+fn assert_free_elbows_agree(mut bent: SpatialArm, mut flat: Arm, bound: f64) {
+    bent.joints = vec![free_spatial_joint(1, [0.0, 0.0, 1.0])];
     flat.joints = vec![ArmJoint::Revolute {
         stiffness_nm_per_rad: 0.0,
         mass_kg: 0.0,
@@ -520,10 +497,7 @@ fn free_joints_turn_without_stiffness() {
     for angle in [0.0, 0.8] {
         let expected = flat.modes(&[0.0, angle], 3).unwrap().frequencies_hz();
         let f = bent.modes(&[angle], 6).unwrap().frequencies_hz();
-        for e in &expected {
-            let nearest = f.iter().map(|a| rel(*a, *e)).fold(f64::INFINITY, f64::min);
-            assert!(nearest < 1e-10, "at {angle}: {e} not in {f:?}");
-        }
+        assert_in_plane(&expected, &f, bound, &format!("free elbow at {angle}"));
     }
 }
 
@@ -602,6 +576,7 @@ fn joint_masses_and_a_hub_match_the_planar_models() {
         iy_m4: p.section.inertia_m4,
         iz_m4: p.section.inertia_m4,
         torsion_m4: std::f64::consts::PI * d.powi(4) / 32.0,
+        fibre_m: None,
     };
     let mut l = link(0.75, 100, circle, [1.0, 0.0, 0.0]);
     l.youngs_modulus_pa = p.youngs_modulus_pa;
@@ -648,6 +623,7 @@ fn a_2000_element_spatial_link_keeps_the_single_links_accuracy() {
         iy_m4: p.section.inertia_m4,
         iz_m4: p.section.inertia_m4,
         torsion_m4: std::f64::consts::PI * d.powi(4) / 32.0,
+        fibre_m: None,
     };
     let direction = [1.0, 2.0, -0.5];
     let mut l = link(0.75, 2000, circle, direction);
@@ -971,28 +947,7 @@ fn a_rigid_link_in_the_plane_has_the_planar_arms_modes() {
     // A free elbow: the rigid link stands still, the flexible one turns about it. The
     // joint's 1e16 N/m and 1e14 N·m/rad springs stand in for the planar joint's rigid
     // connection: their flexibility leaves 2.0e-10 on the third mode (1724 Hz).
-    let free = SpatialJoint {
-        link: 1,
-        axis: [0.0, 0.0, 1.0],
-        kind: SpatialJointKind::Sprung {
-            translational_n_per_m: 1e16,
-            drive_nm_per_rad: 0.0,
-            tilt_nm_per_rad: 1e14,
-            mass_kg: 0.0,
-            inertia_kg_m2: 0.0,
-        },
-    };
-    bent.joints = vec![free];
-    flat.joints = vec![ArmJoint::Revolute {
-        stiffness_nm_per_rad: 0.0,
-        mass_kg: 0.0,
-        inertia_kg_m2: 0.0,
-    }];
-    for angle in [0.0, 0.8] {
-        let expected = flat.modes(&[0.0, angle], 3).unwrap().frequencies_hz();
-        let f = bent.modes(&[angle], 6).unwrap().frequencies_hz();
-        assert_in_plane(&expected, &f, 5e-10, &format!("free elbow at {angle}"));
-    }
+    assert_free_elbows_agree(bent, flat, 5e-10);
 }
 
 #[test]

@@ -49,7 +49,7 @@ pub trait DesignableArm: Clone + Send + Sync {
     /// `statics` what it asks for: the static tip deflection δ = cᵀu (K u = f, c the tip's
     /// direction of measurement) with its gradient ∂δ/∂x_e = w_eᵀ(∂M_e/∂x_e a_e −
     /// ∂K_e/∂x_e u_e), K w = c (the mass term from gravity's self-weight), and the KS
-    /// stress with its gradient (planar arms, see [`super::stress`]).
+    /// stress with its gradient (see [`super::stress`], [`super::spatial_stress`]).
     fn case_responses(
         &self,
         reference: &Self,
@@ -121,6 +121,18 @@ pub struct CaseStress {
     pub ks_pa: f64,
     pub maximum_pa: f64,
     pub gradient: Vec<f64>,
+}
+
+impl CaseStress {
+    /// A stress whose gradient is over the design values x, with the gradient taken to
+    /// the ratios v by dx_e/dv_e.
+    fn over_ratios(s: super::stress::ArmStress, dx_dv: &[f64]) -> CaseStress {
+        CaseStress {
+            ks_pa: s.ks_pa,
+            maximum_pa: s.maximum_pa,
+            gradient: chain(&s.gradient, dx_dv),
+        }
+    }
 }
 
 /// The arm design problem.
@@ -822,14 +834,10 @@ impl DesignableArm for Arm {
             (r.deflection_m, chain(&g, &dx_dv))
         });
         let stress = match request.stress {
-            Some(agg) => {
-                let s = system.stress(self, load, &r, agg.ks_parameter, agg.reference_pa, true)?;
-                Some(CaseStress {
-                    ks_pa: s.ks_pa,
-                    maximum_pa: s.maximum_pa,
-                    gradient: chain(&s.gradient, &dx_dv),
-                })
-            }
+            Some(agg) => Some(CaseStress::over_ratios(
+                system.stress(self, load, &r, agg.ks_parameter, agg.reference_pa, true)?,
+                &dx_dv,
+            )),
             None => None,
         };
         Ok(CaseResponses {
@@ -919,25 +927,29 @@ impl DesignableArm for SpatialArm {
                 system.eigenvalue_gradient(self, l, phi)
             })
         };
-        if statics.is_some_and(|r| r.stress.is_some()) {
-            return Err(Error::invalid(
-                "spatial_arm.optimise.max_stress_pa",
-                "stress limits are not available for spatial arms yet (planar arms have them)",
-            ));
-        }
-        let deflection = match statics.filter(|r| r.deflection) {
-            Some(request) => {
-                let load = &request.load;
-                let r = system.tip_deflection(self, load)?;
-                let g = system.deflection_gradient(self, load, &r);
-                Some((r.deflection_m, chain(&g, &ds_dv)))
-            }
+        let Some(request) = statics else {
+            return Ok(CaseResponses {
+                eigenpairs,
+                ..CaseResponses::default()
+            });
+        };
+        let load = &request.load;
+        let r = system.tip_deflection(self, load)?;
+        let deflection = request.deflection.then(|| {
+            let g = system.deflection_gradient(self, load, &r);
+            (r.deflection_m, chain(&g, &ds_dv))
+        });
+        let stress = match request.stress {
+            Some(agg) => Some(CaseStress::over_ratios(
+                system.stress(self, load, &r, agg.ks_parameter, agg.reference_pa, true)?,
+                &ds_dv,
+            )),
             None => None,
         };
         Ok(CaseResponses {
             eigenpairs,
             deflection,
-            stress: None,
+            stress,
         })
     }
 }

@@ -35,6 +35,11 @@ pub struct FrameSection {
     pub iz_m4: f64,
     /// Saint-Venant torsion constant J in m⁴ (the polar moment for a circle).
     pub torsion_m4: f64,
+    /// The distances (c_y, c_z) from the centroid to the outermost fibres along the
+    /// section's y and z axes, m (for stresses; scaled as a linear size, √s). The stress
+    /// points are the four corners (±c_y, ±c_z): exact for rectangles and I or box
+    /// sections, an upper bound for round ones (by up to √2 under skew bending).
+    pub fibre_m: Option<[f64; 2]>,
 }
 
 /// One element's data: length, material and the section at its scale.
@@ -151,6 +156,7 @@ mod tests {
                 iy_m4: 8.287e-6,
                 iz_m4: 2.108e-5,
                 torsion_m4: 2.9367e-5,
+                fibre_m: None,
             },
             scale,
         }

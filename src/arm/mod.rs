@@ -39,6 +39,7 @@ pub mod frame3d;
 pub mod outputs;
 pub mod response;
 pub mod spatial;
+pub mod spatial_stress;
 pub mod stress;
 
 use crate::error::{Error, Result};

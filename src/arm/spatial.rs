@@ -93,7 +93,7 @@ impl SpatialLink {
         self.element_mass_per_scale() * self.scales.iter().sum::<f64>()
     }
 
-    fn element_data(&self, e: usize) -> FrameElementData {
+    pub(crate) fn element_data(&self, e: usize) -> FrameElementData {
         FrameElementData {
             length_m: self.element_length_m(),
             youngs_modulus_pa: self.youngs_modulus_pa,
@@ -104,7 +104,7 @@ impl SpatialLink {
         }
     }
 
-    fn bending_element(&self) -> Box<dyn BeamElement> {
+    pub(crate) fn bending_element(&self) -> Box<dyn BeamElement> {
         match self.theory {
             BeamTheory::EulerBernoulli | BeamTheory::Rigid => Box::new(EulerBernoulli),
             BeamTheory::Timoshenko { shear_coefficient } => {
@@ -165,8 +165,14 @@ pub(crate) struct ElementPlace {
 }
 
 impl ElementPlace {
+    /// The end node's six DOFs (every element's end is a node of the arm), which are also
+    /// its chain coordinates.
+    pub(crate) fn end_node_dofs(&self) -> [usize; 6] {
+        std::array::from_fn(|i| self.dofs[6 + i].expect("an element's end is a node"))
+    }
+
     /// The element's local displacements for global displacements `q`.
-    fn local(&self, q: &[f64]) -> nalgebra::SVector<f64, 12> {
+    pub(crate) fn local(&self, q: &[f64]) -> nalgebra::SVector<f64, 12> {
         let mut u = nalgebra::SVector::<f64, 12>::zeros();
         for block in 0..4 {
             let g = Vector3::from_fn(|i, _| self.dofs[3 * block + i].map_or(0.0, |d| q[d]));
@@ -180,7 +186,7 @@ impl ElementPlace {
 
     /// The element's local nodal accelerations (translations only) under the uniform
     /// acceleration `a` (base frame).
-    fn local_acceleration(&self, a: &Vector3<f64>) -> nalgebra::SVector<f64, 12> {
+    pub(crate) fn local_acceleration(&self, a: &Vector3<f64>) -> nalgebra::SVector<f64, 12> {
         let l = self.rotation * a;
         let mut out = nalgebra::SVector::<f64, 12>::zeros();
         for block in [0, 2] {

@@ -33,14 +33,55 @@ pub struct ArmStress {
     pub gradient: Vec<f64>,
 }
 
-/// One fibre at one element end: σ, ∂σ/∂(δu, δw, δθ) of the element's end node, the
-/// element's index among the design elements, its chain coordinates and explicit ∂σ/∂x.
-struct Fibre {
-    stress: f64,
-    d_chain: [f64; 3],
-    design: usize,
-    chain: [usize; 3],
-    explicit: f64,
+/// One fibre at one element end: σ, ∂σ/∂c of the element's end node's D chain
+/// coordinates (3 in a planar arm, 6 in a spatial one), the element's index among the
+/// design elements, those chain coordinates and the explicit ∂σ/∂x.
+pub(super) struct Fibre<const D: usize> {
+    pub stress: f64,
+    pub d_chain: [f64; D],
+    pub design: usize,
+    pub chain: [usize; D],
+    pub explicit: f64,
+}
+
+/// The aggregate of a set of fibres: σ_KS, the exact maximum and, where asked for, the
+/// explicit part of ∂σ_KS/∂x over the design elements and the adjoint load ∂σ_KS/∂c on
+/// the `n` chain coordinates (before the solve K_c ψ = ∂σ_KS/∂c).
+pub(super) struct Aggregate {
+    pub ks_pa: f64,
+    pub maximum_pa: f64,
+    pub explicit: Vec<f64>,
+    pub adjoint_load: Vec<f64>,
+}
+
+pub(super) fn aggregate<const D: usize>(
+    fibres: &[Fibre<D>],
+    rho: f64,
+    reference_pa: f64,
+    n: usize,
+    gradient: bool,
+) -> Aggregate {
+    let s: Vec<f64> = fibres.iter().map(|f| f.stress / reference_pa).collect();
+    let (value, weights) = crate::analysis::stress::ks(&s, rho);
+    let maximum_pa = fibres.iter().fold(0.0_f64, |m, f| m.max(f.stress.abs()));
+    let (mut explicit, mut adjoint_load) = (Vec::new(), Vec::new());
+    if gradient {
+        explicit = vec![0.0; fibres.last().map_or(0, |f| f.design + 1)];
+        adjoint_load = vec![0.0; n];
+        for (f, w) in fibres.iter().zip(&weights) {
+            // ∂σ_KS/∂σ_j = w_j (the σ_ref of s_j cancels the one in front).
+            explicit[f.design] += w * f.explicit;
+            for (d, v) in f.chain.iter().zip(f.d_chain) {
+                adjoint_load[*d] += w * v;
+            }
+        }
+    }
+    Aggregate {
+        ks_pa: reference_pa * value,
+        maximum_pa,
+        explicit,
+        adjoint_load,
+    }
 }
 
 impl ArmSystem {
@@ -56,25 +97,18 @@ impl ArmSystem {
         gradient: bool,
     ) -> Result<ArmStress> {
         let (fibres, derivatives) = self.fibres(arm, load, r, gradient)?;
-        let s: Vec<f64> = fibres.iter().map(|f| f.stress / reference_pa).collect();
-        let (value, weights) = crate::analysis::stress::ks(&s, rho);
-        let maximum_pa = fibres.iter().fold(0.0_f64, |m, f| m.max(f.stress.abs()));
+        let Aggregate {
+            ks_pa,
+            maximum_pa,
+            explicit: mut g,
+            adjoint_load: mut psi,
+        } = aggregate(&fibres, rho, reference_pa, self.n_dofs(), gradient);
         if !gradient {
             return Ok(ArmStress {
-                ks_pa: reference_pa * value,
+                ks_pa,
                 maximum_pa,
                 gradient: Vec::new(),
             });
-        }
-        let n_design = fibres.last().map_or(0, |f| f.design + 1);
-        let mut g = vec![0.0; n_design];
-        let mut psi = vec![0.0; self.n_dofs()];
-        for (f, w) in fibres.iter().zip(&weights) {
-            // ∂σ_KS/∂σ_j = w_j (the σ_ref of s_j cancels the one in front).
-            g[f.design] += w * f.explicit;
-            for (d, v) in f.chain.iter().zip(f.d_chain) {
-                psi[*d] += w * v;
-            }
         }
         self.pencil.chain.solve_in_place(&mut psi);
         let nodal = self.pencil.chain.to_nodal(&psi);
@@ -92,7 +126,7 @@ impl ArmSystem {
             }
         }
         Ok(ArmStress {
-            ks_pa: reference_pa * value,
+            ks_pa,
             maximum_pa,
             gradient: g,
         })
@@ -107,7 +141,7 @@ impl ArmSystem {
         load: &StaticLoad,
         r: &StaticResponse,
         derivatives: bool,
-    ) -> Result<(Vec<Fibre>, Vec<ElementDerivatives>)> {
+    ) -> Result<(Vec<Fibre<3>>, Vec<ElementDerivatives>)> {
         let mut out = Vec::new();
         let mut forms = Vec::new();
         let (mut k, mut design) = (0, 0);

@@ -36,7 +36,7 @@
 //! tip_force_n = [0.0, -49.05]    #   a tip force (N, base frame), gravity on every mass
 //! gravity_m_s2 = [0.0, -9.81]    #   (m/s², the deflection then measured along it), or both
 //! max_stress_pa = 1.0e8          # optional: the largest stress N/A ± Mc/I in the links under
-//! stress_ks_parameter = 50.0     #   the same load in every case (KS-smoothed; planar arms)
+//! stress_ks_parameter = 50.0     #   the same load in every case (KS-smoothed)
 //! [arm.simulation]               # optional: the arm's motion about `angles_deg` under a
 //! duration_s = 2.0               #   torque at one joint (numbered as the angles: 1 the
 //! time_step_s = 1.0e-3           #   hub, k the joint between links k − 1 and k)
@@ -117,7 +117,7 @@ pub(super) struct ArmOptimiseSpec {
     /// Gravity on every mass of the arm (links, joints, payload), m/s², in the base frame:
     /// the deflection is then measured along it.
     gravity_m_s2: Option<Vec<f64>>,
-    /// A stress limit in every case (Pa), under the same load (planar arms).
+    /// A stress limit in every case (Pa), under the same load.
     max_stress_pa: Option<f64>,
     /// The KS parameter of the stress limit (default 50).
     stress_ks_parameter: Option<f64>,
@@ -690,12 +690,6 @@ pub(super) fn optimise_of(
         _ => None,
     };
     let stress_limit = match (o.max_stress_pa, &load) {
-        (Some(_), _) if dimension == 3 => {
-            return Err(invalid(
-                &format!("{prefix}.optimise.max_stress_pa"),
-                "stress limits are not available for spatial arms yet (planar arms have them)",
-            ))
-        }
         (Some(max), Some(load)) => {
             let rho = o.stress_ks_parameter.unwrap_or(50.0);
             let field = format!("{prefix}.optimise.stress_ks_parameter");

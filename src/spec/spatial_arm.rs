@@ -27,6 +27,8 @@
 //! iy_m4 = 8.287e-6
 //! iz_m4 = 2.108e-5
 //! torsion_m4 = 2.9367e-5
+//! fibre_y_m = 0.035                # optional: the outermost fibres' distances along y
+//! fibre_z_m = 0.02                 #  and z (both; needed by a stress limit)
 //! [[spatial_arm.joints]]           # in chain order
 //! link = 1                         # the joint sits at this link's root (1-based)
 //! axis = [0.0, 1.0, 0.0]           # with every angle zero (base frame)
@@ -116,6 +118,8 @@ struct SectionSpec {
     iy_m4: f64,
     iz_m4: f64,
     torsion_m4: f64,
+    fibre_y_m: Option<f64>,
+    fibre_z_m: Option<f64>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
@@ -280,6 +284,29 @@ impl LinkSpec {
                 return Err(invalid(&f(name), format!("must be positive, got {v}")));
             }
         }
+        let fibre_m = match (s.fibre_y_m, s.fibre_z_m) {
+            (None, None) => None,
+            (Some(y), Some(z)) => {
+                for (name, v) in [("section.fibre_y_m", y), ("section.fibre_z_m", z)] {
+                    if finite(&f(name), v)? <= 0.0 {
+                        return Err(invalid(&f(name), format!("must be positive, got {v}")));
+                    }
+                }
+                Some([y, z])
+            }
+            (Some(_), None) => {
+                return Err(invalid(
+                    &f("section.fibre_z_m"),
+                    "is needed with fibre_y_m (the outermost fibres along both axes)",
+                ))
+            }
+            (None, Some(_)) => {
+                return Err(invalid(
+                    &f("section.fibre_y_m"),
+                    "is needed with fibre_z_m (the outermost fibres along both axes)",
+                ))
+            }
+        };
         Ok(SpatialLink {
             length_m: self.length_m,
             youngs_modulus_pa: m.youngs_modulus_pa,
@@ -290,6 +317,7 @@ impl LinkSpec {
                 iy_m4: s.iy_m4,
                 iz_m4: s.iz_m4,
                 torsion_m4: s.torsion_m4,
+                fibre_m,
             },
             theory,
             direction,
@@ -438,6 +466,18 @@ impl SpatialArmFile {
             .as_ref()
             .map(|o| optimise_of(o, "spatial_arm", joints.len(), "joints"))
             .transpose()?;
+        if optimise.as_ref().is_some_and(|o| o.stress_limit.is_some()) {
+            if let Some(i) = links
+                .iter()
+                .position(|l| !l.is_rigid() && l.section.fibre_m.is_none())
+            {
+                return Err(invalid(
+                    &format!("spatial_arm.links[{i}].section.fibre_y_m"),
+                    "is needed by spatial_arm.optimise.max_stress_pa (with fibre_z_m: the \
+                     outermost fibres along both section axes)",
+                ));
+            }
+        }
         let convergence_elements = match &a.convergence {
             None => Vec::new(),
             Some(c) => {

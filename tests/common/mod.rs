@@ -165,3 +165,71 @@ pub fn rigid_on_hub(k: f64) -> linkopt::arm::Arm {
         },
     }
 }
+
+/// Aluminium of the spatial-arm tests: E, G (Pa) and density (kg/m³).
+pub const SPATIAL_E: f64 = 69e9;
+pub const SPATIAL_G: f64 = 26e9;
+pub const SPATIAL_DENSITY: f64 = 2710.0;
+
+/// A rectangular section b (along z) × h (along y): I_z = b h³/12 resists deflection
+/// along y, the outermost fibres at h/2 and b/2. The torsion constant is taken as the
+/// polar moment (a test value only).
+pub fn rectangle(b: f64, h: f64) -> linkopt::arm::frame3d::FrameSection {
+    linkopt::arm::frame3d::FrameSection {
+        area_m2: b * h,
+        iy_m4: h * b.powi(3) / 12.0,
+        iz_m4: b * h.powi(3) / 12.0,
+        torsion_m4: b * h * (b * b + h * h) / 12.0,
+        fibre_m: Some([0.5 * h, 0.5 * b]),
+    }
+}
+
+/// A uniform Euler-Bernoulli spatial link of `n` elements in the spatial-arm tests'
+/// aluminium, its section's z axis along the base Z.
+pub fn spatial_link(
+    length: f64,
+    n: usize,
+    section: linkopt::arm::frame3d::FrameSection,
+    direction: [f64; 3],
+) -> linkopt::arm::spatial::SpatialLink {
+    linkopt::arm::spatial::SpatialLink {
+        length_m: length,
+        youngs_modulus_pa: SPATIAL_E,
+        shear_modulus_pa: SPATIAL_G,
+        density_kg_m3: SPATIAL_DENSITY,
+        section,
+        theory: BeamTheory::EulerBernoulli,
+        direction,
+        z_axis: [0.0, 0.0, 1.0],
+        scales: vec![1.0; n],
+    }
+}
+
+/// A free joint at the root of `link` about `axis`: springs of 1e16 N/m and 1e14 N·m/rad
+/// stand in for a rigid connection across it (harmless in chain coordinates; their
+/// flexibility, not rounding, sets the differences from the planar models' rigid ones).
+pub fn free_spatial_joint(link: usize, axis: [f64; 3]) -> linkopt::arm::spatial::SpatialJoint {
+    linkopt::arm::spatial::SpatialJoint {
+        link,
+        axis,
+        kind: linkopt::arm::spatial::SpatialJointKind::Sprung {
+            translational_n_per_m: 1e16,
+            drive_nm_per_rad: 0.0,
+            tilt_nm_per_rad: 1e14,
+            mass_kg: 0.0,
+            inertia_kg_m2: 0.0,
+        },
+    }
+}
+
+/// The committed `stresses.csv` of `dir` is the one `files` (an arm run's files) holds.
+pub fn assert_committed_stresses(files: &[(&str, Vec<u8>)], dir: &std::path::Path) {
+    let (_, stresses) = files
+        .iter()
+        .find(|(name, _)| *name == "stresses.csv")
+        .expect("a stress-limited run writes stresses.csv");
+    assert_eq!(
+        String::from_utf8(stresses.clone()).unwrap(),
+        std::fs::read_to_string(dir.join("stresses.csv")).unwrap()
+    );
+}

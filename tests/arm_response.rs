@@ -42,7 +42,7 @@ fn a_rigid_link_on_a_damped_hub_moves_as_its_oscillator() {
         duration_s: 1.5,
         time_step_s: 1e-3,
         output_every: 1,
-        joint: 1,
+        input: linkopt::arm::response::ArmInput::JointTorque { joint: 1 },
         torque: torque.clone(),
     };
     let damping = ArmDamping {
@@ -118,7 +118,7 @@ fn elbow_run(arm: &Arm, torque: TorqueInput, h: f64, duration: f64) -> ArmRespon
         duration_s: duration,
         time_step_s: h,
         output_every: (1e-2 / h).round() as usize,
-        joint: 2,
+        input: linkopt::arm::response::ArmInput::JointTorque { joint: 2 },
         torque,
     };
     arm.simulate(&damping, &[0.2, 0.9], 4, &sim).unwrap()
@@ -342,7 +342,7 @@ fn a_link_on_a_free_hub_moves_as_the_thesis_link_under_its_hub_torque() {
         duration_s: 1.0,
         time_step_s: 1e-4,
         output_every: 10,
-        joint: 1,
+        input: linkopt::arm::response::ArmInput::JointTorque { joint: 1 },
         torque: TorqueInput::Sine {
             amplitude_nm: 0.5,
             duration_s: 0.2,
@@ -395,4 +395,188 @@ fn a_link_on_a_free_hub_moves_as_the_thesis_link_under_its_hub_torque() {
         "{swept} against {}",
         lever * r.joint_rotation_rad[last]
     );
+}
+
+#[test]
+fn a_slow_tip_force_gives_the_static_deflection() {
+    // A cantilever arm pushed across its tip by a force that ramps up over 100 s and holds
+    // (the first half of an 800 s trapezoidal move): on the plateau the tip stands at the
+    // static deflection. The steps
+    // are exact for the piecewise-linear force, so 0.05 s steps serve; what remains is
+    // the ringing the ramp leaves, at most 2/(ω₁ T_rise) of the static deflection.
+    let link = common::thesis_link(20);
+    let arm = linkopt::arm::Arm {
+        base: linkopt::arm::ArmBase::Clamped,
+        links: vec![link],
+        joints: vec![],
+        payload: linkopt::fem::Payload::default(),
+    };
+    let angle: f64 = 0.7;
+    let across = vec![-angle.sin(), angle.cos()];
+    let sim = ArmSimulation {
+        duration_s: 400.0,
+        time_step_s: 0.05,
+        output_every: 20,
+        input: linkopt::arm::response::ArmInput::TipForce {
+            direction: across.clone(),
+        },
+        torque: linkopt::dynamics::TorqueInput::Trapezoidal {
+            amplitude_nm: 2.0,
+            duration_s: 800.0,
+            rise_fraction: 0.25,
+        },
+    };
+    let damping = ArmDamping {
+        joints_nms_per_rad: vec![],
+        hub_nms_per_rad: 0.0,
+    };
+    let run = arm.simulate(&damping, &[angle], 4, &sim).unwrap();
+    let system = arm.assemble(&[angle]).unwrap();
+    let load = linkopt::arm::StaticLoad::tip_force(across.iter().map(|a| 2.0 * a).collect());
+    let statics = system.tip_deflection(&load).unwrap();
+    let f1 = arm.modes(&[angle], 1).unwrap().frequencies_hz()[0];
+    let bound = 2.0 / (2.0 * std::f64::consts::PI * f1 * 100.0);
+    let mut worst: f64 = 0.0;
+    for (t, along) in run.time_s.iter().zip(&run.joint_rotation_rad) {
+        if (120.0..=280.0).contains(t) {
+            worst = worst.max((along - statics.deflection_m).abs() / statics.deflection_m);
+        }
+    }
+    println!("slow push: {worst:.1e} of the static deflection (bound {bound:.1e})");
+    assert!(worst < bound, "{worst:e} against {bound:e}");
+}
+
+#[test]
+fn a_tip_force_on_a_rigid_link_turns_it_as_its_moment_about_the_hub() {
+    // A rigid link on a sprung hub (one DOF) pushed at the tip across the link against the
+    // hub torque of the same moment, F L: the same motion at every step.
+    let arm = rigid_on_hub(50.0);
+    let lever = arm.links[0].length_m();
+    let run = |input, amplitude_nm: f64| {
+        let sim = ArmSimulation {
+            duration_s: 0.6,
+            time_step_s: 1e-4,
+            output_every: 10,
+            input,
+            torque: TorqueInput::Trapezoidal {
+                amplitude_nm,
+                duration_s: 0.4,
+                rise_fraction: 0.25,
+            },
+        };
+        let none = ArmDamping {
+            joints_nms_per_rad: vec![],
+            hub_nms_per_rad: 0.0,
+        };
+        arm.simulate(&none, &[0.3], 1, &sim).unwrap()
+    };
+    let force = 0.5;
+    let pushed = run(
+        linkopt::arm::response::ArmInput::TipForce {
+            direction: vec![-0.3_f64.sin(), 0.3_f64.cos()],
+        },
+        force,
+    );
+    let turned = run(
+        linkopt::arm::response::ArmInput::JointTorque { joint: 1 },
+        force * lever,
+    );
+    let peak = turned.tip_maxima_m().0;
+    let worst = pushed
+        .tip_m
+        .iter()
+        .zip(&turned.tip_m)
+        .fold(0.0_f64, |m, (a, b)| {
+            m.max((a[0] - b[0]).abs()).max((a[1] - b[1]).abs())
+        });
+    println!(
+        "tip push on a rigid link: {:.1e} of the peak {peak:.3e} m",
+        worst / peak
+    );
+    assert!(peak > 1e-3, "{peak}");
+    assert!(worst < 1e-12 * peak, "{worst:e}");
+    // The push's own displacement is the tip's along it: the hub angle times the lever.
+    for (a, t) in pushed
+        .joint_rotation_rad
+        .iter()
+        .zip(&turned.joint_rotation_rad)
+    {
+        assert!((a - lever * t).abs() < 1e-12 * peak);
+    }
+}
+
+/// The elbow-move file with its torque replaced by a push on the tip.
+fn tip_push_file() -> String {
+    elbow_move_file()
+        .replacen("joint = 2\n", "tip_force_direction = [0.0, -2.0]\n", 1)
+        .replacen("[arm.simulation.torque]", "[arm.simulation.force]", 1)
+        .replacen("amplitude_nm = 20.0", "amplitude_n = 10.0", 1)
+}
+
+#[test]
+fn a_file_with_a_tip_force_writes_its_response() {
+    let p = linkopt::spec::ArmProblem::from_toml(&tip_push_file(), "push.toml").unwrap();
+    let sim = p.simulation.as_ref().unwrap();
+    // The direction is made a unit vector.
+    assert_eq!(
+        sim.input,
+        linkopt::arm::response::ArmInput::TipForce {
+            direction: vec![0.0, -1.0]
+        }
+    );
+    let run = linkopt::arm::outputs::run(&p).unwrap();
+    let files =
+        linkopt::arm::outputs::arm_files::<Arm>(&p.view(), &run, None, |_| unreachable!()).unwrap();
+    let (_, csv) = files.iter().find(|(n, _)| *n == "response.csv").unwrap();
+    let csv = String::from_utf8(csv.clone()).unwrap();
+    assert!(
+        csv.starts_with("time_s,force_n,tip_x_m,tip_y_m,tip_along_force_m\n"),
+        "{csv:.100}"
+    );
+    let (_, summary) = files.iter().find(|(n, _)| *n == "summary.json").unwrap();
+    let summary = String::from_utf8(summary.clone()).unwrap();
+    assert!(summary.contains("\"max_tip_along_force_m\""), "{summary}");
+    assert!(!summary.contains("\"max_joint_rotation_rad\""), "{summary}");
+}
+
+#[test]
+fn bad_tip_forces_are_refused_by_field() {
+    let text = tip_push_file();
+    for (from, to, field) in [
+        (
+            "tip_force_direction = [0.0, -2.0]",
+            "tip_force_direction = [0.0, 0.0]",
+            "arm.simulation.tip_force_direction",
+        ),
+        (
+            "tip_force_direction = [0.0, -2.0]",
+            "tip_force_direction = [0.0, -2.0, 1.0]",
+            "arm.simulation.tip_force_direction",
+        ),
+        (
+            "tip_force_direction = [0.0, -2.0]",
+            "tip_force_direction = [0.0, -2.0]\njoint = 2",
+            "arm.simulation.torque",
+        ),
+        (
+            "tip_force_direction = [0.0, -2.0]\n",
+            "",
+            "arm.simulation.tip_force_direction",
+        ),
+        ("amplitude_n = 10.0", "amplitude_nm = 10.0", "amplitude_nm"),
+        (
+            "amplitude_n = 10.0",
+            "amplitude_n = 10.0\nhalf_impulse_ns = 1.0",
+            "arm.simulation.force.amplitude_n",
+        ),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.starts_with("bad.toml") && err.contains(field),
+            "{field}: {err}"
+        );
+    }
 }

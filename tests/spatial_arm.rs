@@ -804,7 +804,7 @@ fn elbow_move(joint: usize, amplitude_nm: f64) -> linkopt::arm::response::ArmSim
         duration_s: 1.0,
         time_step_s: 1e-3,
         output_every: 10,
-        joint,
+        input: linkopt::arm::response::ArmInput::JointTorque { joint },
         torque: linkopt::dynamics::TorqueInput::Trapezoidal {
             amplitude_nm,
             duration_s: 0.4,
@@ -1031,4 +1031,47 @@ fn small_and_large_solves_agree_with_a_rigid_link() {
         assert!(rel(a, b) < 1e-12, "mode {k}: {a} against {b}");
     }
     assert!(arm.modes(&angles, 25).is_err());
+}
+
+/// A trapezoidal push of `amplitude_n` (1 s, 0.4 s force) on the tip along `direction`.
+fn tip_push(direction: &[f64], amplitude_n: f64) -> linkopt::arm::response::ArmSimulation {
+    linkopt::arm::response::ArmSimulation {
+        input: linkopt::arm::response::ArmInput::TipForce {
+            direction: direction.to_vec(),
+        },
+        ..elbow_move(1, amplitude_n)
+    }
+}
+
+#[test]
+fn a_tip_force_in_the_plane_moves_as_the_planar_arm() {
+    let (bent, flat) = elbow_pair();
+    let damping = linkopt::arm::damping::ArmDamping {
+        joints_nms_per_rad: vec![0.2],
+        hub_nms_per_rad: 0.0,
+    };
+    let planar_run = flat
+        .simulate(&damping, &[0.0, 0.6], 12, &tip_push(&[0.6, -0.8], 5.0))
+        .unwrap();
+    let spatial_run = bent
+        .simulate(&[0.2], &[0.6], 24, &tip_push(&[0.6, -0.8, 0.0], 5.0))
+        .unwrap();
+    let peak = planar_run.tip_maxima_m().0;
+    let worst = in_plane_difference(&planar_run.tip_m, &spatial_run.tip_m);
+    let along = planar_run
+        .joint_rotation_rad
+        .iter()
+        .zip(&spatial_run.joint_rotation_rad)
+        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    println!(
+        "tip push in the plane: {:.1e} of the peak {peak:.3e} m, along the force {:.1e}",
+        worst / peak,
+        along / peak
+    );
+    assert!(worst < 1e-10 * peak, "{worst:e}");
+    assert!(along < 1e-10 * peak, "{along:e}");
+    // The displacement along the force is the tip's, projected.
+    for (tip, a) in planar_run.tip_m.iter().zip(&planar_run.joint_rotation_rad) {
+        assert!((0.6 * tip[0] - 0.8 * tip[1] - a).abs() < 1e-15 + 1e-12 * peak);
+    }
 }

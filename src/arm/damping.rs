@@ -66,21 +66,21 @@ pub(crate) struct ReducedArm {
     /// K_V = Vᵀ K V and D = Vᵀ C V.
     pub stiffness: DMatrix<f64>,
     pub damping: DMatrix<f64>,
-    /// The driven joint's moment pair (DOF, ±1), where one was asked for.
+    /// The input's load pattern (DOF, coefficient), where one was asked for: a driven
+    /// joint's moment pair (±1), or a tip force's direction on the tip's translations.
     pub actuator: Vec<(usize, f64)>,
 }
 
 impl Arm {
     /// The arm at `angles_rad` with the dampers `damping`, reduced to the lowest `count` + 4
     /// undamped modes and the static responses to each damper's moment pair and to the
-    /// moment pair of the joint `actuator` (numbered as the joint angles, 1 the hub; with
-    /// the field that names it).
+    /// load pattern of `input`.
     pub(crate) fn reduced(
         &self,
         damping: &ArmDamping,
         angles_rad: &[f64],
         count: usize,
-        actuator: Option<(usize, &str)>,
+        input: Option<&super::response::ArmInput>,
     ) -> Result<ReducedArm> {
         if damping.joints_nms_per_rad.len() != self.joints.len() {
             return Err(Error::invalid(
@@ -93,8 +93,14 @@ impl Arm {
             ));
         }
         let system = self.assemble(angles_rad)?;
-        let actuator = match actuator {
-            Some((joint, field)) => system.joint_pattern(joint, field)?,
+        let actuator = match input {
+            Some(super::response::ArmInput::JointTorque { joint }) => {
+                system.joint_pattern(*joint, "arm.simulation.joint")?
+            }
+            Some(super::response::ArmInput::TipForce { direction }) => {
+                let tip: Vec<&[(usize, f64)]> = system.tip.iter().map(|t| t.as_slice()).collect();
+                super::response::tip_force_pattern(&tip, direction)
+            }
             None => Vec::new(),
         };
         let loads: Vec<Vec<(usize, f64)>> = (!actuator.is_empty())

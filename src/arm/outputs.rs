@@ -6,7 +6,7 @@
 
 use super::damping::DampedModes;
 use super::design::{ArmDesignProblem, DesignableArm};
-use super::response::{ArmResponse, ArmSimulation};
+use super::response::{ArmInput, ArmResponse, ArmSimulation};
 use super::spatial::SpatialArm;
 use super::Arm;
 use crate::error::Result;
@@ -526,9 +526,19 @@ fn damping_csv(run: &ArmRun, damped: &[crate::arm::damping::DampedModes]) -> Res
     w.into_inner().map_err(csv_error)
 }
 
+/// The input's column and its own displacement's column in `response.csv`.
+fn input_columns(r: &crate::arm::response::ArmResponse) -> [&'static str; 2] {
+    match r.input {
+        ArmInput::JointTorque { .. } => ["torque_nm", "joint_rotation_rad"],
+        ArmInput::TipForce { .. } => ["force_n", "tip_along_force_m"],
+    }
+}
+
 /// `response.csv`: time_s, torque_nm, tip_x_m, tip_y_m (the tip's displacement in the
 /// base frame) and joint_rotation_rad (the driven joint's); with a free hub or joint also
-/// relative_tip_x_m, relative_tip_y_m (relative to their rigid-body rotations).
+/// relative_tip_x_m, relative_tip_y_m (relative to their rigid-body rotations). Driven by
+/// a tip force, force_n and tip_along_force_m (the tip's displacement along the force)
+/// stand for torque_nm and joint_rotation_rad.
 fn response_csv(r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let axes = ["tip_x_m", "tip_y_m", "tip_z_m"];
@@ -539,10 +549,11 @@ fn response_csv(r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
     } else {
         components
     };
-    let header: Vec<&str> = ["time_s", "torque_nm"]
+    let [input, own] = input_columns(r);
+    let header: Vec<&str> = ["time_s", input]
         .into_iter()
         .chain(axes[..components].iter().copied())
-        .chain(["joint_rotation_rad"])
+        .chain([own])
         .chain(relative_axes[..relative].iter().copied())
         .collect();
     w.write_record(&header).map_err(csv_error)?;
@@ -560,20 +571,25 @@ fn response_csv(r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
     w.into_inner().map_err(csv_error)
 }
 
-/// `response.svg`: the torque, the tip's displacement and the joint's rotation in time.
+/// `response.svg`: the input, the tip's displacement and the input's own displacement (the
+/// joint's rotation, or the tip's displacement along the force) in time.
 fn response_svg(problem: &FileView, r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
     let series = |label: &str, values: Vec<f64>| Series {
         label: label.to_string(),
         points: r.time_s.iter().copied().zip(values).collect(),
     };
     let tip = |axis: usize| r.tip_m.iter().map(|t| 1e3 * t[axis]).collect();
+    let (input_name, own_name, own_desc) = match r.input {
+        ArmInput::JointTorque { .. } => ("torque", "rotation", "joint rotation (mrad)"),
+        ArmInput::TipForce { .. } => ("force", "along the force", "tip along the force (mm)"),
+    };
     panels_svg(
         &plot_title(problem),
         &[
             Panel {
                 x_desc: "time (s)".to_string(),
-                y_desc: "torque (N·m)".to_string(),
-                series: vec![series("torque", r.torque_nm.clone())],
+                y_desc: format!("{} ({})", input_name, r.input.unit()),
+                series: vec![series(input_name, r.torque_nm.clone())],
             },
             Panel {
                 x_desc: "time (s)".to_string(),
@@ -600,9 +616,9 @@ fn response_svg(problem: &FileView, r: &crate::arm::response::ArmResponse) -> Re
             },
             Panel {
                 x_desc: "time (s)".to_string(),
-                y_desc: "joint rotation (mrad)".to_string(),
+                y_desc: own_desc.to_string(),
                 series: vec![series(
-                    "rotation",
+                    own_name,
                     r.joint_rotation_rad.iter().map(|v| 1e3 * v).collect(),
                 )],
             },
@@ -696,6 +712,9 @@ struct Summary<'a> {
     residual_tip_displacement_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     max_joint_rotation_rad: Option<f64>,
+    /// Driven by a tip force instead: the largest tip displacement along it, m.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    max_tip_along_force_m: Option<f64>,
     /// With a free hub or joint: the same two for the tip's displacement relative to their
     /// rigid-body rotations (the links' deflection seen from the turning joints), m.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -773,6 +792,18 @@ pub fn summary_json<A: DesignableArm>(
     };
     let (lo, hi) = (arg(|a, b| a < b), arg(|a, b| a > b));
     let relative = run.response.as_ref().and_then(|r| r.relative_maxima_m());
+    // The largest |joint rotation| (driven by a torque) or |tip along the force| (by a
+    // tip force), whichever drove the run.
+    let own_maximum = |force: bool| {
+        run.response
+            .as_ref()
+            .filter(|r| matches!(r.input, ArmInput::TipForce { .. }) == force)
+            .map(|r| {
+                r.joint_rotation_rad
+                    .iter()
+                    .fold(0.0_f64, |m, v| m.max(v.abs()))
+            })
+    };
     let optimised_relative = design
         .and_then(|d| d.sweep.response.as_ref())
         .and_then(|r| r.relative_maxima_m());
@@ -803,11 +834,8 @@ pub fn summary_json<A: DesignableArm>(
         least_damping_ratio_mode: least.map(|l| l.2 + 1),
         max_tip_displacement_m: run.response.as_ref().map(|r| r.tip_maxima_m().0),
         residual_tip_displacement_m: run.response.as_ref().map(|r| r.tip_maxima_m().1),
-        max_joint_rotation_rad: run.response.as_ref().map(|r| {
-            r.joint_rotation_rad
-                .iter()
-                .fold(0.0_f64, |m, v| m.max(v.abs()))
-        }),
+        max_joint_rotation_rad: own_maximum(false),
+        max_tip_along_force_m: own_maximum(true),
         max_relative_tip_displacement_m: relative.map(|d| d.0),
         residual_relative_tip_displacement_m: relative.map(|d| d.1),
         optimised: design.map(|d| DesignSummary {

@@ -1,9 +1,11 @@
-//! A planar arm's motion in time under a torque at one actuator (the hub or a sprung
-//! joint), about the configuration of the file, with the arm's dampers.
+//! An arm's motion in time under one input, about the configuration of the file, with
+//! the arm's dampers: a torque at one actuator (the hub or a sprung joint), or a force on
+//! the tip along a fixed direction (a payload picked up, a push).
 //!
 //! The arm is reduced as for its damped modes (see [`super::damping`]) to the lowest
-//! undamped modes and the static responses to each damper and to the actuator's moment
-//! pair b, so that a slow torque gives the static deflection K⁻¹b T exactly. In the state
+//! undamped modes and the static responses to each damper and to the input's load
+//! pattern b (the actuator's moment pair, or the direction on the tip's translations), so
+//! that a slow input gives the static deflection K⁻¹b T exactly. In the state
 //! x = (z, ż) of q = V z,
 //!
 //! ```text
@@ -23,6 +25,27 @@ use crate::dynamics::TorqueInput;
 use crate::error::Result;
 use nalgebra::{DMatrix, DVector};
 
+/// What drives an arm in a simulation.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ArmInput {
+    /// A torque (N·m) on a joint, numbered as the joint angles: 1 the base (hub), k ≥ 2
+    /// the joint between links k − 1 and k.
+    JointTorque { joint: usize },
+    /// A force (N) on the tip along the unit vector `direction` (base frame: two
+    /// components for a planar arm, three for a spatial one).
+    TipForce { direction: Vec<f64> },
+}
+
+impl ArmInput {
+    /// The input's unit, for labels.
+    pub fn unit(&self) -> &'static str {
+        match self {
+            ArmInput::JointTorque { .. } => "N·m",
+            ArmInput::TipForce { .. } => "N",
+        }
+    }
+}
+
 /// A simulation of an arm.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmSimulation {
@@ -30,21 +53,32 @@ pub struct ArmSimulation {
     pub time_step_s: f64,
     /// Rows of the output every this many steps.
     pub output_every: usize,
-    /// The driven joint, numbered as the joint angles: 1 the base (hub), k ≥ 2 the joint
-    /// between links k − 1 and k.
-    pub joint: usize,
+    pub input: ArmInput,
+    /// The input's time history (N·m for a torque, N for a force).
     pub torque: TorqueInput,
+}
+
+/// The load pattern of a tip force along `direction` on the tip's translations `tip`
+/// (nodal combinations, one per base axis).
+pub(crate) fn tip_force_pattern(tip: &[&[(usize, f64)]], direction: &[f64]) -> Vec<(usize, f64)> {
+    tip.iter()
+        .zip(direction)
+        .flat_map(|(combination, a)| combination.iter().map(move |&(d, c)| (d, a * c)))
+        .filter(|e| e.1 != 0.0)
+        .collect()
 }
 
 /// The sampled response.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ArmResponse {
     pub time_s: Vec<f64>,
+    /// The input: the torque (N·m), or the tip force (N) with [`ArmInput::TipForce`].
     pub torque_nm: Vec<f64>,
     /// The tip's displacement in the base frame, m: (X, Y) for a planar arm, (X, Y, Z) for
     /// a spatial one.
     pub tip_m: Vec<Vec<f64>>,
-    /// The driven joint's rotation (its relative rotation; the hub's own), rad.
+    /// The input's own displacement: the driven joint's rotation (its relative rotation;
+    /// the hub's own), rad, or with a tip force the tip's displacement along it, m.
     pub joint_rotation_rad: Vec<f64>,
     /// Where the arm has a free hub or joint: the tip's displacement relative to their
     /// rigid-body rotations (the links' deflection as seen from the turning hub and
@@ -52,6 +86,8 @@ pub struct ArmResponse {
     pub relative_tip_m: Vec<Vec<f64>>,
     /// When the torque ends, s.
     pub torque_end_s: f64,
+    /// What drove the arm.
+    pub input: ArmInput,
 }
 
 impl ArmResponse {
@@ -82,7 +118,7 @@ impl ArmResponse {
 }
 
 impl Arm {
-    /// The response at `angles_rad` to `sim`'s torque, with the dampers `damping`, in the
+    /// The response at `angles_rad` to `sim`'s input, with the dampers `damping`, in the
     /// basis of the lowest `modes` + 4 undamped modes and the static responses.
     pub fn simulate(
         &self,
@@ -91,12 +127,7 @@ impl Arm {
         modes: usize,
         sim: &ArmSimulation,
     ) -> Result<ArmResponse> {
-        let reduced = self.reduced(
-            damping,
-            angles_rad,
-            modes,
-            Some((sim.joint, "arm.simulation.joint")),
-        )?;
+        let reduced = self.reduced(damping, angles_rad, modes, Some(&sim.input))?;
         let tip: Vec<&[(usize, f64)]> = reduced.system.tip.iter().map(|t| t.as_slice()).collect();
         Ok(step_response(
             (&reduced.basis, &reduced.relative),
@@ -108,8 +139,8 @@ impl Arm {
     }
 }
 
-/// The response of the reduced arm (basis, state matrix) to `sim`'s torque on the moment
-/// pair `actuator`, with the tip's components `tip` (nodal combinations) as outputs, also
+/// The response of the reduced arm (basis, state matrix) to `sim`'s input on the load
+/// pattern `actuator`, with the tip's components `tip` (nodal combinations) as outputs, also
 /// relative to the free joints' rigid-body rotations where `relative` (the basis so) is
 /// not empty.
 pub(crate) fn step_response(
@@ -154,6 +185,7 @@ pub(crate) fn step_response(
         joint_rotation_rad: Vec::new(),
         relative_tip_m: Vec::new(),
         torque_end_s: sim.torque.end_s(),
+        input: sim.input.clone(),
     };
     let mut x = DVector::<f64>::zeros(2 * m);
     let mut record = |k: usize, x: &DVector<f64>, torque: f64| {

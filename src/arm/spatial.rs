@@ -602,8 +602,8 @@ impl SpatialArm {
         super::damping::damped_modes_of(&r.stiffness, &r.damping, count, r.rigid)
     }
 
-    /// The motion at `angles_rad` under `sim`'s torque on joint `sim.joint` (1-based)'s
-    /// drive, with the drive dampers (see [`super::response`]).
+    /// The motion at `angles_rad` under `sim`'s input (a torque on a joint's drive, joints
+    /// 1-based, or a tip force), with the drive dampers (see [`super::response`]).
     pub fn simulate(
         &self,
         drive_damping_nms_per_rad: &[f64],
@@ -613,17 +613,23 @@ impl SpatialArm {
     ) -> Result<super::response::ArmResponse> {
         let field = "spatial_arm.simulation.joint";
         let system = self.assemble(angles_rad)?;
-        let actuator = sim
-            .joint
-            .checked_sub(1)
-            .and_then(|j| system.joint_drives.get(j).copied().flatten())
-            .map(drive_pattern)
-            .ok_or_else(|| {
-                Error::invalid(
-                    field,
-                    format!("joint {} is not a sprung joint of the arm", sim.joint),
-                )
-            })?;
+        let tip: Vec<Vec<(usize, f64)>> = (0..3).map(|i| vec![(6 * system.tip + i, 1.0)]).collect();
+        let tip: Vec<&[(usize, f64)]> = tip.iter().map(|t| t.as_slice()).collect();
+        let actuator = match &sim.input {
+            super::response::ArmInput::JointTorque { joint } => joint
+                .checked_sub(1)
+                .and_then(|j| system.joint_drives.get(j).copied().flatten())
+                .map(drive_pattern)
+                .ok_or_else(|| {
+                    Error::invalid(
+                        field,
+                        format!("joint {joint} is not a sprung joint of the arm"),
+                    )
+                })?,
+            super::response::ArmInput::TipForce { direction } => {
+                super::response::tip_force_pattern(&tip, direction)
+            }
+        };
         let dampers = drive_dampers(&system, drive_damping_nms_per_rad)?;
         let r = super::damping::reduce(
             &system.pencil,
@@ -631,8 +637,6 @@ impl SpatialArm {
             &dampers,
             std::slice::from_ref(&actuator),
         )?;
-        let tip: Vec<Vec<(usize, f64)>> = (0..3).map(|i| vec![(6 * system.tip + i, 1.0)]).collect();
-        let tip: Vec<&[(usize, f64)]> = tip.iter().map(|t| t.as_slice()).collect();
         Ok(super::response::step_response(
             (&r.basis, &r.relative),
             &super::damping::state_matrix(&r.stiffness, &r.damping),

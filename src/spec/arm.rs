@@ -45,6 +45,10 @@
 //! kind = "trapezoidal"
 //! amplitude_nm = 5.0
 //! duration_s = 0.5
+//!                                # or, for `joint` and [arm.simulation.torque], a push
+//!                                #   on the tip: tip_force_direction = [0.0, -1.0] and
+//!                                #   [arm.simulation.force] with amplitude_n for
+//!                                #   amplitude_nm
 //! [arm.sweep]                    # frequencies against one joint angle
 //! joint = 2
 //! from_deg = -150.0
@@ -83,16 +87,19 @@ struct ArmSpec {
     simulation: Option<ArmSimulationSpec>,
 }
 
-/// `[arm.simulation]`: the arm's motion under a torque at one joint.
+/// `[arm.simulation]`: the arm's motion under a torque at one joint or a force on the tip.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub(super) struct ArmSimulationSpec {
     duration_s: f64,
     time_step_s: Option<f64>,
-    /// The driven joint, numbered as the joint angles (1: the hub).
-    joint: usize,
+    /// The driven joint, numbered as the joint angles (1: the hub), with `torque`.
+    joint: Option<usize>,
     output_interval_s: Option<f64>,
-    torque: crate::spec::simulation::TorqueSpec,
+    torque: Option<crate::spec::simulation::TorqueSpec>,
+    /// Or a force on the tip along this direction (base frame), with `force`.
+    tip_force_direction: Option<Vec<f64>>,
+    force: Option<crate::spec::simulation::ForceSpec>,
 }
 
 /// `[arm.optimise]`: maximise the lowest f1 over the configurations at the arm's mass.
@@ -407,7 +414,7 @@ impl ArmFile {
         let simulation = a
             .simulation
             .as_ref()
-            .map(|sim| simulation_of(sim, "arm", file, links.len()))
+            .map(|sim| simulation_of(sim, "arm", file, links.len(), 2))
             .transpose()?;
         let arm = Arm {
             base,
@@ -444,7 +451,9 @@ pub(super) fn simulation_of(
     prefix: &str,
     file: &str,
     joints: usize,
+    dimension: usize,
 ) -> Result<crate::arm::response::ArmSimulation> {
+    use crate::arm::response::ArmInput;
     let duration = positive(&format!("{prefix}.simulation.duration_s"), sim.duration_s)?;
     let h = positive(
         &format!("{prefix}.simulation.time_step_s"),
@@ -458,12 +467,6 @@ pub(super) fn simulation_of(
                 "{steps} steps over {duration} s: between 1 and {} are run",
                 crate::spec::simulation::MAX_STEPS
             ),
-        ));
-    }
-    if !(1..=joints).contains(&sim.joint) {
-        return Err(invalid(
-            &format!("{prefix}.simulation.joint"),
-            format!("must name a joint 1 … {joints}, got {}", sim.joint),
         ));
     }
     let output_every = match sim.output_interval_s {
@@ -481,14 +484,84 @@ pub(super) fn simulation_of(
         }
     };
     let base = Path::new(file).parent();
-    let torque = sim
-        .torque
-        .validate_as(base, &format!("{prefix}.simulation.torque"))?;
+    let field = |name: &str| format!("{prefix}.simulation.{name}");
+    let (input, torque) = match (
+        &sim.joint,
+        &sim.torque,
+        &sim.tip_force_direction,
+        &sim.force,
+    ) {
+        (Some(joint), Some(torque), None, None) => {
+            if !(1..=joints).contains(joint) {
+                return Err(invalid(
+                    &field("joint"),
+                    format!("must name a joint 1 … {joints}, got {joint}"),
+                ));
+            }
+            (
+                ArmInput::JointTorque { joint: *joint },
+                torque.validate_as(base, &field("torque"))?,
+            )
+        }
+        (None, None, Some(direction), Some(force)) => {
+            let name = field("tip_force_direction");
+            if direction.len() != dimension {
+                return Err(invalid(
+                    &name,
+                    format!("needs {dimension} components, got {}", direction.len()),
+                ));
+            }
+            for (i, v) in direction.iter().enumerate() {
+                finite(&format!("{name}[{i}]"), *v)?;
+            }
+            let norm = direction.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm == 0.0 {
+                return Err(invalid(&name, "must not be the zero vector"));
+            }
+            (
+                ArmInput::TipForce {
+                    direction: direction.iter().map(|v| v / norm).collect(),
+                },
+                force.validate_as(base, &field("force"))?,
+            )
+        }
+        (Some(_), None, ..) => {
+            return Err(invalid(&field("torque"), "missing: the joint's torque"))
+        }
+        (None, Some(_), ..) => {
+            return Err(invalid(
+                &field("joint"),
+                "missing: the joint the torque drives",
+            ))
+        }
+        (None, None, Some(_), None) => {
+            return Err(invalid(&field("force"), "missing: the tip force's history"))
+        }
+        (None, None, None, Some(_)) => {
+            return Err(invalid(
+                &field("tip_force_direction"),
+                "missing: the direction of the tip force",
+            ))
+        }
+        (None, None, None, None) => {
+            return Err(invalid(
+                &field("joint"),
+                "missing: a simulation drives a joint (`joint` and `torque`) or pushes the \
+                 tip (`tip_force_direction` and `force`)",
+            ))
+        }
+        (Some(_), Some(_), ..) => {
+            return Err(invalid(
+                &field("tip_force_direction"),
+                "one input at a time: a joint torque or a tip force, not both",
+            ))
+        }
+    };
     Ok(crate::arm::response::ArmSimulation {
         duration_s: duration,
         time_step_s: h,
         output_every,
-        joint: sim.joint,
+        input,
         torque,
     })
 }

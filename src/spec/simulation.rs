@@ -100,6 +100,35 @@ pub struct TorqueSpec {
     pub file: Option<String>,
 }
 
+/// A force's time history: a torque's kinds and fields, its amplitude in N
+/// (`amplitude_n`) and its half impulse in N·s.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ForceSpec {
+    pub kind: TorqueKind,
+    pub amplitude_n: Option<f64>,
+    pub half_impulse_ns: Option<f64>,
+    pub duration_s: Option<f64>,
+    pub rise_fraction: Option<f64>,
+    pub file: Option<String>,
+}
+
+impl ForceSpec {
+    /// The force of this table (in the time-history type torques use), its fields named
+    /// under `table` in errors.
+    pub(crate) fn validate_as(&self, base: Option<&Path>, table: &str) -> Result<TorqueInput> {
+        TorqueSpec {
+            kind: self.kind,
+            amplitude_nm: self.amplitude_n,
+            half_impulse_ns: self.half_impulse_ns,
+            duration_s: self.duration_s,
+            rise_fraction: self.rise_fraction,
+            file: self.file.clone(),
+        }
+        .validate_named(base, table, "amplitude_n", "force")
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
@@ -137,26 +166,38 @@ impl TorqueSpec {
 
     /// The torque of this table, its fields named under `table` in errors.
     pub(crate) fn validate_as(&self, base: Option<&Path>, table: &str) -> Result<TorqueInput> {
+        self.validate_named(base, table, "amplitude_nm", "torque")
+    }
+
+    /// The time history of this table, its amplitude field called `amplitude_key` and the
+    /// input `what` in errors (a torque's `amplitude_nm`, a force's `amplitude_n`).
+    fn validate_named(
+        &self,
+        base: Option<&Path>,
+        table: &str,
+        amplitude_key: &str,
+        what: &str,
+    ) -> Result<TorqueInput> {
         let kind = self.kind;
         let refuse_key = |present: bool, key: &str| -> Result<()> {
             if present {
                 Err(invalid(
                     &format!("{table}.{key}"),
-                    format!("does not apply to a {} torque", kind.name()),
+                    format!("does not apply to a {} {what}", kind.name()),
                 ))
             } else {
                 Ok(())
             }
         };
         if kind == TorqueKind::Table {
-            refuse_key(self.amplitude_nm.is_some(), "amplitude_nm")?;
+            refuse_key(self.amplitude_nm.is_some(), amplitude_key)?;
             refuse_key(self.half_impulse_ns.is_some(), "half_impulse_ns")?;
             refuse_key(self.duration_s.is_some(), "duration_s")?;
             refuse_key(self.rise_fraction.is_some(), "rise_fraction")?;
             let file = self.file.as_ref().ok_or_else(|| {
                 invalid(
                     &format!("{table}.file"),
-                    "missing: a table torque reads a CSV file",
+                    format!("missing: a table {what} reads a CSV file"),
                 )
             })?;
             let path = match base {
@@ -174,7 +215,7 @@ impl TorqueSpec {
             self.duration_s.ok_or_else(|| {
                 invalid(
                     &format!("{table}.duration_s"),
-                    "missing: how long the torque acts",
+                    format!("missing: how long the {what} acts"),
                 )
             })?,
         )?;
@@ -191,7 +232,7 @@ impl TorqueSpec {
             }
         };
         let amplitude = match (self.amplitude_nm, self.half_impulse_ns) {
-            (Some(a), None) => finite(&format!("{table}.amplitude_nm"), a)?,
+            (Some(a), None) => finite(&format!("{table}.{amplitude_key}"), a)?,
             (None, Some(i)) => TorqueInput::amplitude_for_half_impulse(
                 kind.name(),
                 finite(&format!("{table}.half_impulse_ns"), i)?,
@@ -200,8 +241,8 @@ impl TorqueSpec {
             ),
             _ => {
                 return Err(invalid(
-                    &format!("{table}.amplitude_nm"),
-                    "give exactly one of `amplitude_nm` and `half_impulse_ns`",
+                    &format!("{table}.{amplitude_key}"),
+                    format!("give exactly one of `{amplitude_key}` and `half_impulse_ns`"),
                 ))
             }
         };

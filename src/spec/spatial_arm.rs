@@ -42,7 +42,8 @@
 //!                                  #  then also gives the damped modes)
 //! [spatial_arm.sweep]              # as [arm.sweep]; `joint` counts joints
 //! [spatial_arm.simulation]         # as [arm.simulation]; `joint` (1-based) names the
-//!                                  #  sprung joint whose drive the torque acts on
+//!                                  #  sprung joint whose drive the torque acts on (or
+//!                                  #  tip_force_direction with three components)
 //! [spatial_arm.convergence]        # the sweep again with every link at these counts
 //! elements = [1, 2, 3, 6]
 //! [spatial_arm.optimise]           # as [arm.optimise]; bounds on the linear size
@@ -453,7 +454,7 @@ impl SpatialArmFile {
         let simulation = a
             .simulation
             .as_ref()
-            .map(|sim| super::arm::simulation_of(sim, "spatial_arm", file, joints.len()))
+            .map(|sim| super::arm::simulation_of(sim, "spatial_arm", file, joints.len(), 3))
             .transpose()?;
         let angles_deg = angles_of(a.angles_deg.as_ref(), "spatial_arm", joints.len(), "joints")?;
         let sweep = a

@@ -85,7 +85,7 @@ fn bench_hessians(c: &mut Criterion) {
     use linkopt::sensitivity::{compliance_gradient, frequency_gradient};
     let mut group = c.benchmark_group("hessians");
     group.sample_size(20);
-    for n in [20usize, 60] {
+    for n in [20usize, 60, 200] {
         let system =
             System::new(&Model::new(link(n), Support::Clamped, Payload::default()).unwrap())
                 .unwrap();

@@ -43,7 +43,7 @@ pub struct SqpSettings {
     /// model's cost per iteration; where it has not by then, the path is long and only the
     /// exact curvature keeps it within the iteration limit (the bandwidth with a payload
     /// µ = 1 at 200 elements: 300 iterations unconverged with the diagonal model, converged
-    /// after 50 + 205 with the switch).
+    /// after 50 + 203 with the switch).
     pub exact_after: usize,
     pub exact_limit: usize,
     /// Armijo constant of the line search.

@@ -198,3 +198,114 @@ fn every_shipped_file_reads_unchanged() {
         }
     }
 }
+
+/// The shipped arm files (planar and spatial), read from `problems/`.
+fn arm_files() -> Vec<(String, String)> {
+    let mut files: Vec<(String, String)> = std::fs::read_dir("problems")
+        .unwrap()
+        .filter_map(|e| {
+            let path = e.unwrap().path();
+            let text = std::fs::read_to_string(&path).ok()?;
+            let arm =
+                linkopt::spec::is_arm_file(&text) || linkopt::spec::is_spatial_arm_file(&text);
+            arm.then(|| (path.display().to_string(), text))
+        })
+        .collect();
+    files.sort();
+    files
+}
+
+/// An error a user can act on: it names the file and its field (or TOML's line or key).
+fn assert_actionable(e: &Error) -> Result<(), TestCaseError> {
+    let msg = e.to_string();
+    prop_assert!(msg.starts_with("fuzz.toml"), "no file: {msg}");
+    match e {
+        Error::Invalid { field, .. } | Error::TooLarge { field, .. } => {
+            prop_assert!(!field.is_empty(), "no field: {msg}");
+        }
+        Error::Parse { message, .. } => {
+            prop_assert!(
+                message.contains("line") || message.contains('`'),
+                "neither line nor key: {msg}"
+            );
+        }
+        other => prop_assert!(false, "unexpected kind of error: {other}"),
+    }
+    Ok(())
+}
+
+/// The design program's start point, values and gradients, or an actionable error.
+fn first_evaluation<A: linkopt::arm::design::DesignableArm>(
+    program: linkopt::Result<linkopt::arm::design::ArmDesignProblem<A>>,
+) -> Result<(), TestCaseError> {
+    use linkopt::optim::NlpProblem;
+    match program {
+        Ok(mut nlp) => {
+            if let Ok(x) = nlp.start_point() {
+                let _ = nlp.values(&x).and_then(|_| nlp.gradients(&x));
+            }
+            Ok(())
+        }
+        // A model the numbers make singular or overflow is an analysis failure, which the
+        // command line reports with the file's name.
+        Err(Error::Singular { .. } | Error::Numerical { .. }) => Ok(()),
+        Err(e) => assert_actionable(&e),
+    }
+}
+
+/// An arm mutant: read, and where valid and modest, its modes in its configuration (or a
+/// clear error), in bounded time.
+fn check_arm(text: &str) -> Result<(), TestCaseError> {
+    let start = Instant::now();
+    let radians = |deg: &[f64]| deg.iter().map(|a| a.to_radians()).collect::<Vec<_>>();
+    if linkopt::spec::is_spatial_arm_file(text) {
+        match linkopt::spec::SpatialArmProblem::from_toml(text, "fuzz.toml") {
+            Ok(p) if p.arm.n_elements() <= 200 && p.modes <= 12 => {
+                let _ = p.arm.modes(&radians(&p.angles_deg), p.modes);
+                if let Some(o) = &p.optimise {
+                    first_evaluation(linkopt::arm::outputs::arm_program(&p.arm, o, "fuzz.toml"))?;
+                }
+            }
+            Ok(_) => {}
+            Err(e) => assert_actionable(&e)?,
+        }
+    } else {
+        match linkopt::spec::ArmProblem::from_toml(text, "fuzz.toml") {
+            Ok(p)
+                if p.arm.links.iter().map(|l| l.n_elements()).sum::<usize>() <= 200
+                    && p.modes <= 12 =>
+            {
+                let _ = p.arm.modes(&radians(&p.angles_deg), p.modes);
+                if let Some(o) = &p.optimise {
+                    first_evaluation(linkopt::arm::outputs::arm_program(&p.arm, o, "fuzz.toml"))?;
+                }
+            }
+            Ok(_) => {}
+            Err(e) => assert_actionable(&e)?,
+        }
+    }
+    prop_assert!(
+        start.elapsed() < Duration::from_secs(10),
+        "took {:?}",
+        start.elapsed()
+    );
+    Ok(())
+}
+
+proptest! {
+    #![proptest_config(Config { cases: config().cases / 2, ..config() })]
+
+    #[test]
+    fn mutated_arm_files_are_read_or_refused_with_a_field(
+        file in 0..64usize,
+        mutations in proptest::collection::vec(mutation(), 1..4),
+    ) {
+        let files = arm_files();
+        let (_, text) = &files[file % files.len()];
+        let mut text = text.clone();
+        for m in &mutations {
+            text = apply(&text, m);
+        }
+        check_arm(&text)?;
+    }
+}

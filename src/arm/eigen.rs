@@ -445,6 +445,11 @@ fn ritz_independent(kr: &DMatrix<f64>, mr: &DMatrix<f64>) -> (DMatrix<f64>, Vec<
     let kept: Vec<usize> = (0..mr.nrows())
         .filter(|&i| e.eigenvalues[i] > 1e-12 * top)
         .collect();
+    if kept.is_empty() {
+        // Nothing resolved (a trial space of zeros, or values that overflowed): no pairs,
+        // which the caller reports.
+        return (DMatrix::zeros(mr.nrows(), 0), Vec::new());
+    }
     let b = DMatrix::<f64>::from_fn(mr.nrows(), kept.len(), |r, c| {
         e.eigenvectors[(r, kept[c])] / e.eigenvalues[kept[c]].sqrt()
     });

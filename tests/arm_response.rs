@@ -580,3 +580,21 @@ fn bad_tip_forces_are_refused_by_field() {
         );
     }
 }
+
+#[test]
+fn an_absurd_damper_neither_stalls_nor_breaks_the_step() {
+    // 2e65 N·m·s/rad locks the elbow: the exponential's own scaling estimate overflowed and
+    // asked for 2⁶⁴ squarings. Pre-scaled, the step runs and the locked elbow hardly moves.
+    let text = elbow_move_file().replacen(
+        "damping_nms_per_rad = 20.0",
+        "damping_nms_per_rad = 2.0e65",
+        1,
+    );
+    let p = linkopt::spec::ArmProblem::from_toml(&text, "locked.toml").unwrap();
+    let start = std::time::Instant::now();
+    let run = linkopt::arm::outputs::run(&p).unwrap();
+    assert!(start.elapsed().as_secs_f64() < 10.0);
+    let response = run.response.unwrap();
+    let (largest, _) = response.tip_maxima_m();
+    assert!(largest.is_finite() && largest < 1e-6, "{largest}");
+}

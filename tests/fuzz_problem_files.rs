@@ -234,6 +234,11 @@ fn assert_actionable(e: &Error) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+/// A simulation of at most 20 000 steps (run within the check's time bound).
+fn short(sim: &linkopt::arm::response::ArmSimulation) -> bool {
+    sim.duration_s / sim.time_step_s <= 2e4
+}
+
 /// The design program's start point, values and gradients, or an actionable error.
 fn first_evaluation<A: linkopt::arm::design::DesignableArm>(
     program: linkopt::Result<linkopt::arm::design::ArmDesignProblem<A>>,
@@ -253,15 +258,22 @@ fn first_evaluation<A: linkopt::arm::design::DesignableArm>(
     }
 }
 
-/// An arm mutant: read, and where valid and modest, its modes in its configuration (or a
-/// clear error), in bounded time.
+/// An arm mutant: read, and where valid and modest, its modes in its configuration, its
+/// simulation and its design program's first evaluation (or clear errors), in bounded
+/// time.
 fn check_arm(text: &str) -> Result<(), TestCaseError> {
     let start = Instant::now();
     let radians = |deg: &[f64]| deg.iter().map(|a| a.to_radians()).collect::<Vec<_>>();
     if linkopt::spec::is_spatial_arm_file(text) {
         match linkopt::spec::SpatialArmProblem::from_toml(text, "fuzz.toml") {
             Ok(p) if p.arm.n_elements() <= 200 && p.modes <= 12 => {
-                let _ = p.arm.modes(&radians(&p.angles_deg), p.modes);
+                let angles = radians(&p.angles_deg);
+                let _ = p.arm.modes(&angles, p.modes);
+                if let Some(sim) = p.simulation.as_ref().filter(|s| short(s)) {
+                    let _ = p
+                        .arm
+                        .simulate(&p.drive_damping_nms_per_rad, &angles, p.modes, sim);
+                }
                 if let Some(o) = &p.optimise {
                     first_evaluation(linkopt::arm::outputs::arm_program(&p.arm, o, "fuzz.toml"))?;
                 }
@@ -275,7 +287,11 @@ fn check_arm(text: &str) -> Result<(), TestCaseError> {
                 if p.arm.links.iter().map(|l| l.n_elements()).sum::<usize>() <= 200
                     && p.modes <= 12 =>
             {
-                let _ = p.arm.modes(&radians(&p.angles_deg), p.modes);
+                let angles = radians(&p.angles_deg);
+                let _ = p.arm.modes(&angles, p.modes);
+                if let Some(sim) = p.simulation.as_ref().filter(|s| short(s)) {
+                    let _ = p.arm.simulate(&p.damping, &angles, p.modes, sim);
+                }
                 if let Some(o) = &p.optimise {
                     first_evaluation(linkopt::arm::outputs::arm_program(&p.arm, o, "fuzz.toml"))?;
                 }

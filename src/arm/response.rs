@@ -129,13 +129,13 @@ impl Arm {
     ) -> Result<ArmResponse> {
         let reduced = self.reduced(damping, angles_rad, modes, Some(&sim.input))?;
         let tip: Vec<&[(usize, f64)]> = reduced.system.tip.iter().map(|t| t.as_slice()).collect();
-        Ok(step_response(
+        step_response(
             (&reduced.basis, &reduced.relative),
             &reduced.state_matrix(),
             &reduced.actuator,
             &tip,
             sim,
-        ))
+        )
     }
 }
 
@@ -149,7 +149,7 @@ pub(crate) fn step_response(
     actuator: &[(usize, f64)],
     tip: &[&[(usize, f64)]],
     sim: &ArmSimulation,
-) -> ArmResponse {
+) -> Result<ArmResponse> {
     let m = basis.len();
     let h = sim.time_step_s;
     let steps = (sim.duration_s / h).round() as usize;
@@ -160,7 +160,7 @@ pub(crate) fn step_response(
         big[(m + i, 2 * m)] = h * actuator.iter().map(|&(d, s)| s * v[d]).sum::<f64>();
     }
     big[(2 * m, 2 * m + 1)] = h;
-    let e = big.exp();
+    let e = exponential(&big)?;
     let phi = e.view((0, 0), (2 * m, 2 * m)).into_owned();
     let gamma1: DVector<f64> = e.view((0, 2 * m), (2 * m, 1)).column(0).into_owned();
     let gamma2: DVector<f64> = e.view((0, 2 * m + 1), (2 * m, 1)).column(0) / h;
@@ -209,5 +209,31 @@ pub(crate) fn step_response(
             record(k, &x, torque);
         }
     }
-    out
+    Ok(out)
+}
+
+/// e^N by nalgebra's scaling and squaring, with N first scaled by 2^−s where its norm is
+/// beyond 1e8: nalgebra's estimate of its own scaling takes ‖|N|²⁷‖, which overflows for
+/// norms above about 1e11 (a damper of 1e65 N·m·s/rad asked for 2⁶⁴ squarings). Below 1e8
+/// the result is nalgebra's alone. A non-finite N is refused.
+fn exponential(n: &DMatrix<f64>) -> Result<DMatrix<f64>> {
+    let norm = n.iter().fold(0.0_f64, |m, v| m.max(v.abs())) * n.nrows() as f64;
+    if !norm.is_finite() {
+        return Err(crate::error::Error::Numerical {
+            routine: "arm simulation",
+            reason: "the reduced state matrix is not finite (a spring, damper or mass beyond \
+                     floating point)"
+                .into(),
+        });
+    }
+    let s = if norm > 1e8 {
+        (norm / 1e8).log2().ceil() as i32
+    } else {
+        0
+    };
+    let mut e = (n * 2f64.powi(-s)).exp();
+    for _ in 0..s {
+        e = &e * &e;
+    }
+    Ok(e)
 }

@@ -637,13 +637,13 @@ impl SpatialArm {
             &dampers,
             std::slice::from_ref(&actuator),
         )?;
-        Ok(super::response::step_response(
+        super::response::step_response(
             (&r.basis, &r.relative),
             &super::damping::state_matrix(&r.stiffness, &r.damping),
             &actuator,
             &tip,
             sim,
-        ))
+        )
     }
 
     /// The lowest `count` modes in the configuration `angles_rad`.

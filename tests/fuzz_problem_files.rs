@@ -1,8 +1,8 @@
 //! The problem-file reader and validator under mutated input: every shipped problem file
 //! with lines deleted, duplicated or retyped, numbers pushed to extremes and lists made
-//! the wrong length. Each mutant must give a valid problem (which then analyses without a
-//! panic) or an error that names its field (or, for TOML syntax, its line), in bounded
-//! time. A fixed seed keeps CI reproducible; `PROPTEST_CASES` raises the count locally.
+//! the wrong length. Each mutant must give a valid problem (which then analyses, and runs
+//! a short simulation, without a panic) or an error that names its field (or, for TOML
+//! syntax, its line), in bounded time. Arm files alike (planar and spatial). A fixed seed keeps CI reproducible; `PROPTEST_CASES` raises the count locally.
 
 use linkopt::spec::Problem;
 use linkopt::Error;
@@ -130,6 +130,19 @@ fn check(text: &str) -> Result<(), TestCaseError> {
             // A valid problem of modest size must also analyse, or fail with an error.
             if problem.link.n_elements() <= 400 {
                 let _ = linkopt::report::analyse(&problem);
+                // A short simulation (every DOF, Newmark) of a small link, too.
+                let short = problem.simulation.as_ref().is_some_and(|s| {
+                    problem.link.n_elements() <= 60
+                        && s.simulation.duration_s / s.simulation.time_step_s <= 2e4
+                });
+                if short {
+                    let _ = linkopt::simulate::run_link(
+                        &problem,
+                        &problem.link,
+                        "link",
+                        &mut |_, _| {},
+                    );
+                }
                 if problem.optimise.is_some() {
                     let _ = problem.design_problem();
                 }
@@ -177,10 +190,11 @@ proptest! {
 
     #[test]
     fn mutated_problem_files_are_read_or_refused_with_a_field(
-        file in 0..linkopt::shipped::PROBLEMS.len(),
+        file in 0..64usize,
         mutations in proptest::collection::vec(mutation(), 1..4),
     ) {
-        let mut text = linkopt::shipped::PROBLEMS[file].1.to_string();
+        let files = link_files();
+        let mut text = files[file % files.len()].1.clone();
         for m in &mutations {
             text = apply(&text, m);
         }
@@ -190,8 +204,11 @@ proptest! {
 
 #[test]
 fn every_shipped_file_reads_unchanged() {
-    for (name, text) in linkopt::shipped::PROBLEMS {
-        let p = Problem::from_toml(text, name).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let compiled_in = linkopt::shipped::PROBLEMS
+        .iter()
+        .map(|(name, text)| (name.to_string(), text.to_string()));
+    for (name, text) in compiled_in.chain(link_files()) {
+        let p = Problem::from_toml(&text, &name).unwrap_or_else(|e| panic!("{name}: {e}"));
         assert!(p.warnings.is_empty(), "{name}: {:?}", p.warnings);
         if p.optimise.is_some() {
             p.design_problem().unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -199,16 +216,28 @@ fn every_shipped_file_reads_unchanged() {
     }
 }
 
-/// The shipped arm files (planar and spatial), read from `problems/`.
+/// The shipped single-link files (every file in `problems/` but the arms').
+fn link_files() -> Vec<(String, String)> {
+    shipped_files(|text| {
+        !(linkopt::spec::is_arm_file(text) || linkopt::spec::is_spatial_arm_file(text))
+    })
+}
+
+/// The shipped arm files (planar and spatial).
 fn arm_files() -> Vec<(String, String)> {
+    shipped_files(|text| {
+        linkopt::spec::is_arm_file(text) || linkopt::spec::is_spatial_arm_file(text)
+    })
+}
+
+/// The files of `problems/` that `keep`, sorted by path.
+fn shipped_files(keep: impl Fn(&str) -> bool) -> Vec<(String, String)> {
     let mut files: Vec<(String, String)> = std::fs::read_dir("problems")
         .unwrap()
         .filter_map(|e| {
             let path = e.unwrap().path();
             let text = std::fs::read_to_string(&path).ok()?;
-            let arm =
-                linkopt::spec::is_arm_file(&text) || linkopt::spec::is_spatial_arm_file(&text);
-            arm.then(|| (path.display().to_string(), text))
+            keep(&text).then(|| (path.display().to_string(), text))
         })
         .collect();
     files.sort();

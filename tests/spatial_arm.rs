@@ -653,7 +653,7 @@ fn a_2000_element_spatial_link_keeps_the_single_links_accuracy() {
     let deflection = arm
         .assemble(&[])
         .unwrap()
-        .tip_deflection(&arm, &load)
+        .tip_deflection(&load)
         .unwrap()
         .deflection_m;
     let ei = p.youngs_modulus_pa * p.section.inertia_m4;

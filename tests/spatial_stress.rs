@@ -19,7 +19,7 @@ fn stress(
     gradient: bool,
 ) -> ArmStress {
     let system = arm.assemble(angles).unwrap();
-    let r = system.tip_deflection(arm, load).unwrap();
+    let r = system.tip_deflection(load).unwrap();
     system
         .stress(arm, load, &r, RHO, reference, gradient)
         .unwrap()

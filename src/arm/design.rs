@@ -687,9 +687,7 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
 /// ratios v to `reference`.
 fn scale_chain(reference: &SpatialArm) -> Vec<f64> {
     reference
-        .links
-        .iter()
-        .filter(|l| !l.is_rigid())
+        .flexible_links()
         .flat_map(|l| l.scales.iter().copied())
         .collect()
 }
@@ -859,7 +857,7 @@ impl DesignableArm for SpatialArm {
             lower: Vec::new(),
             upper: Vec::new(),
         };
-        for link in self.links.iter().filter(|l| !l.is_rigid()) {
+        for link in self.flexible_links() {
             for s in &link.scales {
                 layout
                     .mass_per_ratio
@@ -895,11 +893,7 @@ impl DesignableArm for SpatialArm {
     }
 
     fn mass_kg(&self) -> f64 {
-        self.links
-            .iter()
-            .filter(|l| !l.is_rigid())
-            .map(SpatialLink::mass_kg)
-            .sum()
+        self.flexible_links().map(SpatialLink::mass_kg).sum()
     }
 
     fn with_payload(&self, payload: Payload) -> Self {
@@ -934,7 +928,7 @@ impl DesignableArm for SpatialArm {
             });
         };
         let load = &request.load;
-        let r = system.tip_deflection(self, load)?;
+        let r = system.tip_deflection(load)?;
         let deflection = request.deflection.then(|| {
             let g = system.deflection_gradient(self, load, &r);
             (r.deflection_m, chain(&g, &ds_dv))

@@ -241,8 +241,11 @@ impl ElementPlace {
 pub struct SpatialSystem {
     pub(crate) pencil: Pencil,
     pub(crate) places: Vec<ElementPlace>,
-    /// Every element's K_e in its local DOFs, elements in order.
-    element_stiffness: Vec<Matrix12>,
+    /// Every element's K_e (zero for a rigid link's) and M_e in its local DOFs, elements
+    /// in order: for the statics' self-weight, the stresses and the nodal K of
+    /// `dense_pencil` (the solves need only the chain's blocks).
+    pub(crate) element_stiffness: Vec<Matrix12>,
+    pub(crate) element_mass: Vec<Matrix12>,
     joint_springs: Vec<JointSprings>,
     /// The tip node (its DOFs 6 tip … 6 tip + 5).
     pub(crate) tip: usize,
@@ -426,6 +429,11 @@ impl SpatialArm {
     }
 
     /// The total element count.
+    /// The links that deform (and whose sections are designed): all but the rigid ones.
+    pub fn flexible_links(&self) -> impl Iterator<Item = &SpatialLink> {
+        self.links.iter().filter(|l| !l.is_rigid())
+    }
+
     pub fn n_elements(&self) -> usize {
         self.links.iter().map(SpatialLink::n_elements).sum()
     }
@@ -442,6 +450,7 @@ impl SpatialArm {
         // What the nodal K of `dense_pencil` is made of (the solves need only the chain's
         // blocks): every element's local K_e, every sprung joint's DOFs and spring blocks.
         let mut element_stiffness: Vec<Matrix12> = Vec::new();
+        let mut element_mass: Vec<Matrix12> = Vec::new();
         let mut joint_springs: Vec<JointSprings> = Vec::new();
         let mut mass: Vec<(usize, usize, f64)> = Vec::new();
         let mut places = Vec::with_capacity(self.n_elements());
@@ -541,8 +550,9 @@ impl SpatialArm {
                     rotation,
                 };
                 let (ke, me) = frame3d::matrices(element.as_ref(), &link.element_data(e));
-                if link.is_rigid() {
+                let ke = if link.is_rigid() {
                     chain.push_rigid6(end);
+                    Matrix12::zeros()
                 } else {
                     chain
                         .push_element6(end, &ke)
@@ -553,13 +563,11 @@ impl SpatialArm {
                                 i + 1
                             ),
                         })?;
-                }
-                place.scatter(&me, &mut mass);
-                element_stiffness.push(if link.is_rigid() {
-                    Matrix12::zeros()
-                } else {
                     ke
-                });
+                };
+                place.scatter(&me, &mut mass);
+                element_stiffness.push(ke);
+                element_mass.push(me);
                 places.push(place);
                 node = Some(end);
             }
@@ -579,6 +587,7 @@ impl SpatialArm {
         Ok(SpatialSystem {
             pencil: Pencil::new(6 * nodes, mass, held, chain),
             element_stiffness,
+            element_mass,
             joint_springs,
             places,
             tip,
@@ -715,7 +724,7 @@ impl SpatialSystem {
 
     /// The static tip deflection under `load` (see [`super::StaticLoad`]): δ = cᵀu with
     /// K u = f, the displacements u and the adjoint w of K w = c.
-    pub fn tip_deflection(&self, arm: &SpatialArm, load: &StaticLoad) -> Result<StaticResponse> {
+    pub fn tip_deflection(&self, load: &StaticLoad) -> Result<StaticResponse> {
         load.check(3)?;
         let n = self.pencil.n;
         let mut f = vec![0.0; n];
@@ -727,16 +736,8 @@ impl SpatialSystem {
         }
         if load.has_gravity() {
             let a = gravity_vector(load);
-            let mut k = 0;
-            for link in &arm.links {
-                let element = link.bending_element();
-                for e in 0..link.n_elements() {
-                    let (_, me) = frame3d::matrices(element.as_ref(), &link.element_data(e));
-                    let place = &self.places[k];
-                    let fe = me * place.local_acceleration(&a);
-                    place.scatter_forces(&fe, &mut f);
-                    k += 1;
-                }
+            for (place, me) in self.places.iter().zip(&self.element_mass) {
+                place.scatter_forces(&(me * place.local_acceleration(&a)), &mut f);
             }
             for &(node, m) in &self.carried {
                 for i in 0..3 {
@@ -819,8 +820,7 @@ fn drive_pattern((inboard, outboard, axis): Drive) -> Vec<(usize, f64)> {
 }
 
 /// The drive dampers (value, pattern) of `system` for `c` per joint; refused on welded
-/// joints, and on an arm with a free joint (its damped modes would include the rigid-body
-/// motion; a drive torque on it is modelled).
+/// joints.
 fn drive_dampers(system: &SpatialSystem, c: &[f64]) -> Result<Vec<super::damping::Damper>> {
     if c.len() != system.joint_drives.len() {
         return Err(Error::invalid(

@@ -64,7 +64,7 @@ impl SpatialSystem {
             for e in 0..link.n_elements() {
                 let data = link.element_data(e);
                 let place = &self.places[k];
-                let (ke, me) = frame3d::matrices(element.as_ref(), &data);
+                let (ke, me) = (&self.element_stiffness[k], &self.element_mass[k]);
                 let (dk, dm) = if gradient {
                     frame3d::derivatives(element.as_ref(), &data)
                 } else {

@@ -505,15 +505,7 @@ pub(super) fn simulation_of(
         }
         (None, None, Some(direction), Some(force)) => {
             let name = field("tip_force_direction");
-            if direction.len() != dimension {
-                return Err(invalid(
-                    &name,
-                    format!("needs {dimension} components, got {}", direction.len()),
-                ));
-            }
-            for (i, v) in direction.iter().enumerate() {
-                finite(&format!("{name}[{i}]"), *v)?;
-            }
+            arm_vector(&name, direction, dimension)?;
             let norm = direction.iter().map(|v| v * v).sum::<f64>().sqrt();
             if norm == 0.0 {
                 return Err(invalid(&name, "must not be the zero vector"));
@@ -564,6 +556,24 @@ pub(super) fn simulation_of(
         input,
         torque,
     })
+}
+
+/// A vector in an arm's base frame: `dimension` (2 planar, 3 spatial) finite components.
+fn arm_vector(field: &str, v: &[f64], dimension: usize) -> Result<()> {
+    if v.len() != dimension {
+        return Err(invalid(
+            field,
+            format!(
+                "has {} components; a {} arm's has {dimension}",
+                v.len(),
+                if dimension == 2 { "planar" } else { "spatial" }
+            ),
+        ));
+    }
+    for &x in v {
+        finite(field, x)?;
+    }
+    Ok(())
 }
 
 /// A validated `[<prefix>.sweep]` over one of `angles` joint angles.
@@ -694,20 +704,7 @@ pub(super) fn optimise_of(
     let dimension = if prefix == "arm" { 2 } else { 3 };
     let vector_of = |name: &str, v: &Option<Vec<f64>>| -> Result<Option<Vec<f64>>> {
         let Some(v) = v else { return Ok(None) };
-        let field = format!("{prefix}.optimise.{name}");
-        if v.len() != dimension {
-            return Err(invalid(
-                &field,
-                format!(
-                    "has {} components; a {} arm's has {dimension}",
-                    v.len(),
-                    if dimension == 2 { "planar" } else { "spatial" }
-                ),
-            ));
-        }
-        for &x in v {
-            finite(&field, x)?;
-        }
+        arm_vector(&format!("{prefix}.optimise.{name}"), v, dimension)?;
         Ok(Some(v.clone()))
     };
     let force = vector_of("tip_force_n", &o.tip_force_n)?;

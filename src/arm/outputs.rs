@@ -526,14 +526,6 @@ fn damping_csv(run: &ArmRun, damped: &[crate::arm::damping::DampedModes]) -> Res
     w.into_inner().map_err(csv_error)
 }
 
-/// The input's column and its own displacement's column in `response.csv`.
-fn input_columns(r: &crate::arm::response::ArmResponse) -> [&'static str; 2] {
-    match r.input {
-        ArmInput::JointTorque { .. } => ["torque_nm", "joint_rotation_rad"],
-        ArmInput::TipForce { .. } => ["force_n", "tip_along_force_m"],
-    }
-}
-
 /// `response.csv`: time_s, torque_nm, tip_x_m, tip_y_m (the tip's displacement in the
 /// base frame) and joint_rotation_rad (the driven joint's); with a free hub or joint also
 /// relative_tip_x_m, relative_tip_y_m (relative to their rigid-body rotations). Driven by
@@ -549,7 +541,7 @@ fn response_csv(r: &crate::arm::response::ArmResponse) -> Result<Vec<u8>> {
     } else {
         components
     };
-    let [input, own] = input_columns(r);
+    let [input, own] = r.input.labels().columns;
     let header: Vec<&str> = ["time_s", input]
         .into_iter()
         .chain(axes[..components].iter().copied())
@@ -579,17 +571,14 @@ fn response_svg(problem: &FileView, r: &crate::arm::response::ArmResponse) -> Re
         points: r.time_s.iter().copied().zip(values).collect(),
     };
     let tip = |axis: usize| r.tip_m.iter().map(|t| 1e3 * t[axis]).collect();
-    let (input_name, own_name, own_desc) = match r.input {
-        ArmInput::JointTorque { .. } => ("torque", "rotation", "joint rotation (mrad)"),
-        ArmInput::TipForce { .. } => ("force", "along the force", "tip along the force (mm)"),
-    };
+    let labels = r.input.labels();
     panels_svg(
         &plot_title(problem),
         &[
             Panel {
                 x_desc: "time (s)".to_string(),
-                y_desc: format!("{} ({})", input_name, r.input.unit()),
-                series: vec![series(input_name, r.torque_nm.clone())],
+                y_desc: format!("{} ({})", labels.name, labels.unit),
+                series: vec![series(labels.name, r.torque_nm.clone())],
             },
             Panel {
                 x_desc: "time (s)".to_string(),
@@ -616,9 +605,9 @@ fn response_svg(problem: &FileView, r: &crate::arm::response::ArmResponse) -> Re
             },
             Panel {
                 x_desc: "time (s)".to_string(),
-                y_desc: own_desc.to_string(),
+                y_desc: labels.own_axis.to_string(),
                 series: vec![series(
-                    own_name,
+                    labels.own_name,
                     r.joint_rotation_rad.iter().map(|v| 1e3 * v).collect(),
                 )],
             },

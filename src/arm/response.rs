@@ -36,12 +36,37 @@ pub enum ArmInput {
     TipForce { direction: Vec<f64> },
 }
 
+/// How an input and its own displacement are named in outputs.
+pub struct InputLabels {
+    /// `response.csv`'s columns: the input's and its own displacement's.
+    pub columns: [&'static str; 2],
+    /// The plot's series: the input's name, its unit, its own displacement's name and
+    /// axis.
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub own_name: &'static str,
+    pub own_axis: &'static str,
+}
+
 impl ArmInput {
-    /// The input's unit, for labels.
-    pub fn unit(&self) -> &'static str {
+    /// The names of the input and of its own displacement (the joint's rotation, or the
+    /// tip's displacement along the force).
+    pub fn labels(&self) -> InputLabels {
         match self {
-            ArmInput::JointTorque { .. } => "N·m",
-            ArmInput::TipForce { .. } => "N",
+            ArmInput::JointTorque { .. } => InputLabels {
+                columns: ["torque_nm", "joint_rotation_rad"],
+                name: "torque",
+                unit: "N·m",
+                own_name: "rotation",
+                own_axis: "joint rotation (mrad)",
+            },
+            ArmInput::TipForce { .. } => InputLabels {
+                columns: ["force_n", "tip_along_force_m"],
+                name: "force",
+                unit: "N",
+                own_name: "along the force",
+                own_axis: "tip along the force (mm)",
+            },
         }
     }
 }

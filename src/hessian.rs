@@ -133,7 +133,8 @@ fn eigenvalue_hessian_and_gradient(
     // [[K − λM, Mφ], [φᵀM, 0]] [ψ; μ] = [r; 0], by a sparse LU with partial pivoting:
     // K − λM is banded and the border one row and column, so the factorisation costs
     // O(n) where the dense LU it replaces cost O(n³) (the bandwidth objective at 200
-    // elements: three such systems of 401 unknowns per iteration).
+    // elements: up to three such systems of 401 unknowns per iteration, one per row of
+    // its bound form with a multiplier).
     let psi = bordered_solve(system, lambda, &m_phi, r.clone())?;
     let coupling = r.rows(0, n).transpose() * psi.rows(0, n);
     let mut h = DMatrix::<f64>::zeros(ne, ne);

@@ -233,40 +233,37 @@ fn an_arm_file_with_a_simulation_writes_its_response() {
 #[test]
 fn bad_simulations_are_refused_by_field() {
     let text = elbow_move_file();
-    for (from, to, field) in [
-        ("joint = 2", "joint = 0", "arm.simulation.joint"),
-        ("joint = 2", "joint = 3", "arm.simulation.joint"),
-        (
-            "duration_s = 3.0",
-            "duration_s = -3.0",
-            "arm.simulation.duration_s",
-        ),
-        (
-            "time_step_s = 1.0e-3",
-            "time_step_s = 1.0e-3\noutput_interval_s = 1.0e-4",
-            "arm.simulation.output_interval_s",
-        ),
-        (
-            "amplitude_nm = 20.0",
-            "amplitude_nm = 20.0\nrise_fraction = 0.9",
-            "arm.simulation.torque.rise_fraction",
-        ),
-        (
-            "duration_s = 3.0",
-            "duration_s = 3.0\nduration = 1",
-            "duration",
-        ),
-    ] {
-        assert!(text.contains(from), "{from}");
-        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
-            .and_then(|p| linkopt::arm::outputs::run(&p).map(|_| ()))
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.starts_with("bad.toml") && err.contains(field),
-            "{field}: {err}"
-        );
-    }
+    assert_edits_refused(
+        &text,
+        &[
+            ("joint = 2", "joint = 0", "arm.simulation.joint"),
+            ("joint = 2", "joint = 3", "arm.simulation.joint"),
+            (
+                "duration_s = 3.0",
+                "duration_s = -3.0",
+                "arm.simulation.duration_s",
+            ),
+            (
+                "time_step_s = 1.0e-3",
+                "time_step_s = 1.0e-3\noutput_interval_s = 1.0e-4",
+                "arm.simulation.output_interval_s",
+            ),
+            (
+                "amplitude_nm = 20.0",
+                "amplitude_nm = 20.0\nrise_fraction = 0.9",
+                "arm.simulation.torque.rise_fraction",
+            ),
+            (
+                "duration_s = 3.0",
+                "duration_s = 3.0\nduration = 1",
+                "duration",
+            ),
+        ],
+        |t| {
+            linkopt::spec::ArmProblem::from_toml(t, "bad.toml")
+                .and_then(|p| linkopt::arm::outputs::run(&p).map(|_| ()))
+        },
+    );
     // Driving a welded elbow: nothing to drive.
     let welded = std::fs::read_to_string("problems/two-link-arm-square-20mm.toml").unwrap();
     let head = &welded[..welded.find("[arm.sweep]").unwrap()];
@@ -542,43 +539,38 @@ fn a_file_with_a_tip_force_writes_its_response() {
 #[test]
 fn bad_tip_forces_are_refused_by_field() {
     let text = tip_push_file();
-    for (from, to, field) in [
-        (
-            "tip_force_direction = [0.0, -2.0]",
-            "tip_force_direction = [0.0, 0.0]",
-            "arm.simulation.tip_force_direction",
-        ),
-        (
-            "tip_force_direction = [0.0, -2.0]",
-            "tip_force_direction = [0.0, -2.0, 1.0]",
-            "arm.simulation.tip_force_direction",
-        ),
-        (
-            "tip_force_direction = [0.0, -2.0]",
-            "tip_force_direction = [0.0, -2.0]\njoint = 2",
-            "arm.simulation.torque",
-        ),
-        (
-            "tip_force_direction = [0.0, -2.0]\n",
-            "",
-            "arm.simulation.tip_force_direction",
-        ),
-        ("amplitude_n = 10.0", "amplitude_nm = 10.0", "amplitude_nm"),
-        (
-            "amplitude_n = 10.0",
-            "amplitude_n = 10.0\nhalf_impulse_ns = 1.0",
-            "arm.simulation.force.amplitude_n",
-        ),
-    ] {
-        assert!(text.contains(from), "{from}");
-        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
-            .unwrap_err()
-            .to_string();
-        assert!(
-            err.starts_with("bad.toml") && err.contains(field),
-            "{field}: {err}"
-        );
-    }
+    assert_edits_refused(
+        &text,
+        &[
+            (
+                "tip_force_direction = [0.0, -2.0]",
+                "tip_force_direction = [0.0, 0.0]",
+                "arm.simulation.tip_force_direction",
+            ),
+            (
+                "tip_force_direction = [0.0, -2.0]",
+                "tip_force_direction = [0.0, -2.0, 1.0]",
+                "arm.simulation.tip_force_direction",
+            ),
+            (
+                "tip_force_direction = [0.0, -2.0]",
+                "tip_force_direction = [0.0, -2.0]\njoint = 2",
+                "arm.simulation.torque",
+            ),
+            (
+                "tip_force_direction = [0.0, -2.0]\n",
+                "",
+                "arm.simulation.tip_force_direction",
+            ),
+            ("amplitude_n = 10.0", "amplitude_nm = 10.0", "amplitude_nm"),
+            (
+                "amplitude_n = 10.0",
+                "amplitude_n = 10.0\nhalf_impulse_ns = 1.0",
+                "arm.simulation.force.amplitude_n",
+            ),
+        ],
+        |t| linkopt::spec::ArmProblem::from_toml(t, "bad.toml"),
+    );
 }
 
 #[test]

@@ -148,22 +148,7 @@ fn check(text: &str) -> Result<(), TestCaseError> {
                 }
             }
         }
-        Err(e) => {
-            let msg = e.to_string();
-            prop_assert!(msg.starts_with("fuzz.toml"), "no file: {msg}");
-            match &e {
-                Error::Invalid { field, .. } | Error::TooLarge { field, .. } => {
-                    prop_assert!(!field.is_empty(), "no field: {msg}");
-                }
-                Error::Parse { message, .. } => {
-                    prop_assert!(
-                        message.contains("line") || message.contains('`'),
-                        "neither line nor key: {msg}"
-                    );
-                }
-                other => prop_assert!(false, "unexpected kind of error: {other}"),
-            }
-        }
+        Err(e) => assert_actionable(&e)?,
     }
     prop_assert!(
         start.elapsed() < Duration::from_secs(10),

@@ -36,7 +36,7 @@ fn max_f3_at_100_elements_converges_to_the_full_tolerance() {
     let switched = optimise(&p, None, &mut |_| {}).unwrap();
     assert_certified(&switched);
     // Without the switch the diagonal model takes more than 100 iterations and stops at
-    // the acceptable level only (1.4e-8 when measured).
+    // the acceptable level only (107 iterations, KKT 1.8e-8 when measured).
     let mut diagonal = p.clone();
     let mut settings = p.sqp_settings();
     settings.exact_after = settings.max_iterations;

@@ -390,61 +390,55 @@ fn the_rrr_arms_joint_springs_barely_move_its_frequencies() {
 #[test]
 fn bad_spatial_arm_files_are_refused_by_field() {
     let text = std::fs::read_to_string(RRR).unwrap();
-    for (from, to, field) in [
-        (
-            "area_m2 = 4.48e-3",
-            "area_m2 = -4.48e-3",
-            "spatial_arm.links[0].section.area_m2",
-        ),
-        ("link = 2", "link = 3", "spatial_arm.joints[2].link"),
-        (
-            "drive_stiffness_nm_per_rad = 3.0e10\n",
-            "",
-            "spatial_arm.joints[0].drive_stiffness_nm_per_rad",
-        ),
-        ("joint = 3", "joint = 4", "spatial_arm.sweep.joint"),
-        (
-            "angles_deg = [0.0, 0.0, 0.0]",
-            "angles_deg = [0.0, 0.0]",
-            "spatial_arm.angles_deg",
-        ),
-        (
-            "[0.0, 0.0, 45.0]",
-            "[0.0, 45.0]",
-            "spatial_arm.optimise.configurations_deg[1]",
-        ),
-        (
-            "elements = [1, 2",
-            "elements = [0, 2",
-            "spatial_arm.convergence.elements",
-        ),
-        (
-            "z_axis = [0.0, 0.0, 1.0]",
-            "z_axis = [2.0, 0.0, 0.0]",
-            "spatial_arm.links[0].z_axis",
-        ),
-        ("modes = 3", "modes = 3\nmodez = 3", "modez"),
-        (
-            "shear_coefficient = 0.8333333333333334",
-            "shear_coefficient = 1.5",
-            "spatial_arm.links[0].shear_coefficient",
-        ),
-        (
-            "theory = \"timoshenko\"",
-            "theory = \"rigid\"",
-            "spatial_arm.links[0].shear_coefficient",
-        ),
-    ] {
-        assert!(text.contains(from), "{from}");
-        let err =
-            linkopt::spec::SpatialArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
-                .unwrap_err()
-                .to_string();
-        assert!(
-            err.starts_with("bad.toml") && err.contains(field),
-            "{field}: {err}"
-        );
-    }
+    assert_edits_refused(
+        &text,
+        &[
+            (
+                "area_m2 = 4.48e-3",
+                "area_m2 = -4.48e-3",
+                "spatial_arm.links[0].section.area_m2",
+            ),
+            ("link = 2", "link = 3", "spatial_arm.joints[2].link"),
+            (
+                "drive_stiffness_nm_per_rad = 3.0e10\n",
+                "",
+                "spatial_arm.joints[0].drive_stiffness_nm_per_rad",
+            ),
+            ("joint = 3", "joint = 4", "spatial_arm.sweep.joint"),
+            (
+                "angles_deg = [0.0, 0.0, 0.0]",
+                "angles_deg = [0.0, 0.0]",
+                "spatial_arm.angles_deg",
+            ),
+            (
+                "[0.0, 0.0, 45.0]",
+                "[0.0, 45.0]",
+                "spatial_arm.optimise.configurations_deg[1]",
+            ),
+            (
+                "elements = [1, 2",
+                "elements = [0, 2",
+                "spatial_arm.convergence.elements",
+            ),
+            (
+                "z_axis = [0.0, 0.0, 1.0]",
+                "z_axis = [2.0, 0.0, 0.0]",
+                "spatial_arm.links[0].z_axis",
+            ),
+            ("modes = 3", "modes = 3\nmodez = 3", "modez"),
+            (
+                "shear_coefficient = 0.8333333333333334",
+                "shear_coefficient = 1.5",
+                "spatial_arm.links[0].shear_coefficient",
+            ),
+            (
+                "theory = \"timoshenko\"",
+                "theory = \"rigid\"",
+                "spatial_arm.links[0].shear_coefficient",
+            ),
+        ],
+        |t| linkopt::spec::SpatialArmProblem::from_toml(t, "bad.toml"),
+    );
 }
 
 #[test]

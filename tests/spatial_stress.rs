@@ -241,30 +241,25 @@ fn the_committed_stress_limited_spatial_arm_is_what_the_code_produces() {
 #[test]
 fn a_stress_limit_needs_both_fibre_distances() {
     let text = std::fs::read_to_string(FILE).unwrap();
-    for (from, to, field) in [
-        (
-            "fibre_y_m = 0.01\nfibre_z_m = 0.01\n",
-            "",
-            "spatial_arm.links[0].section.fibre_y_m",
-        ),
-        (
-            "fibre_z_m = 0.01\n",
-            "",
-            "spatial_arm.links[0].section.fibre_z_m",
-        ),
-        (
-            "fibre_y_m = 0.01",
-            "fibre_y_m = -0.01",
-            "spatial_arm.links[0].section.fibre_y_m",
-        ),
-    ] {
-        let err =
-            linkopt::spec::SpatialArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
-                .unwrap_err()
-                .to_string();
-        assert!(
-            err.starts_with("bad.toml") && err.contains(field),
-            "{field}: {err}"
-        );
-    }
+    assert_edits_refused(
+        &text,
+        &[
+            (
+                "fibre_y_m = 0.01\nfibre_z_m = 0.01\n",
+                "",
+                "spatial_arm.links[0].section.fibre_y_m",
+            ),
+            (
+                "fibre_z_m = 0.01\n",
+                "",
+                "spatial_arm.links[0].section.fibre_z_m",
+            ),
+            (
+                "fibre_y_m = 0.01",
+                "fibre_y_m = -0.01",
+                "spatial_arm.links[0].section.fibre_y_m",
+            ),
+        ],
+        |t| linkopt::spec::SpatialArmProblem::from_toml(t, "bad.toml"),
+    );
 }

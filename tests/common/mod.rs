@@ -125,22 +125,35 @@ pub fn chain_mismatch(
     diff.amax() / kc.amax()
 }
 
-/// Every edit (`from` → `to`, the first occurrence) of the arm file `file` is refused
-/// when read or, failing that, when its `[arm.optimise]` is set up, with an error that
-/// names the file (read as `bad.toml`) and `field`.
-pub fn assert_arm_edits_refused(file: &str, edits: &[(&str, &str, &str)]) {
-    let text = std::fs::read_to_string(file).unwrap();
+/// Every edit (`from` → `to`, the first occurrence) of `text` is refused by `read` (given
+/// the edited text, to be read as `bad.toml`) with an error that names the file and
+/// `field`.
+pub fn assert_edits_refused<T>(
+    text: &str,
+    edits: &[(&str, &str, &str)],
+    read: impl Fn(&str) -> linkopt::Result<T>,
+) {
     for (from, to, field) in edits {
-        assert!(text.contains(from), "{file} has no {from}");
-        let err = linkopt::spec::ArmProblem::from_toml(&text.replacen(from, to, 1), "bad.toml")
-            .and_then(|p| linkopt::arm::outputs::optimise(&p).map(|_| ()))
-            .unwrap_err()
-            .to_string();
+        assert!(text.contains(from), "no {from}");
+        let err = match read(&text.replacen(from, to, 1)) {
+            Ok(_) => panic!("{field}: `{from}` → `{to}` was accepted"),
+            Err(e) => e.to_string(),
+        };
         assert!(
             err.starts_with("bad.toml") && err.contains(field),
             "{field}: {err}"
         );
     }
+}
+
+/// [`assert_edits_refused`] for the arm file `file`: refused when read or, failing that,
+/// when its `[arm.optimise]` is set up.
+pub fn assert_arm_edits_refused(file: &str, edits: &[(&str, &str, &str)]) {
+    let text = std::fs::read_to_string(file).unwrap();
+    assert_edits_refused(&text, edits, |t| {
+        linkopt::spec::ArmProblem::from_toml(t, "bad.toml")
+            .and_then(|p| linkopt::arm::outputs::optimise(&p).map(|_| ()))
+    });
 }
 
 /// A one-degree-of-freedom arm: a rigid link of 0.75 m with the thesis link's section and

@@ -366,6 +366,14 @@ fn the_warm_started_qp_takes_the_same_path_on_the_thesis_problems() {
             .iter()
             .filter(|it| it.qp_status.contains("warm"))
             .count();
-        assert!(warm_steps + 1 >= warm.history.len(), "{file}: {warm_steps}");
+        // The QPs after the first are warm but where the active set changes (once on
+        // Prob-II's path: 7 of its 9 QPs warm); the last row may be a point certified
+        // with the last QP's multipliers, without a QP.
+        let qps = warm
+            .history
+            .iter()
+            .filter(|it| it.qp_status != linkopt::optim::sqp::LAST_QP_MULTIPLIERS)
+            .count();
+        assert!(warm_steps + 2 >= qps, "{file}: {warm_steps} of {qps}");
     }
 }

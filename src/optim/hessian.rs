@@ -146,6 +146,22 @@ impl Curvature {
         let free: Vec<bool> = (0..n).map(|i| curved[i] && !at_bound[i]).collect();
         let idx: Vec<usize> = (0..n).filter(|&i| free[i]).collect();
         let m = idx.len();
+        if let Some(diagonal) = separable_diagonal(&sym, &idx, 1e-9 * tau) {
+            // A separable Lagrangian (the tip deflection of a statically determinate link,
+            // a compliance: Σ c_e / I_e) that is positive on the free variables is its own
+            // convex model. The active rows' term below would only make B dense: on the
+            // equalities' null space, where the step lies, it adds nothing.
+            let mut d = vec![0.0; n];
+            for (&i, v) in idx.iter().zip(diagonal) {
+                d[i] = v;
+            }
+            for i in 0..n {
+                if curved[i] && at_bound[i] {
+                    d[i] = tau;
+                }
+            }
+            return Curvature::Diagonal(d);
+        }
         let mut sub = DMatrix::from_fn(m, m, |a, c| sym[(idx[a], idx[c])]);
         let linear: Vec<bool> = curved.iter().map(|c| !c).collect();
         for normal in curved_normals(active_rows, &free, &linear) {
@@ -182,6 +198,23 @@ impl Curvature {
             }
         }
         Curvature::Dense(b)
+    }
+
+    /// The diagonal model where a dense one is diagonal to rounding
+    /// ([`SEPARABLE_TOLERANCE`]): the same QP, whose KKT system clarabel then factorises
+    /// sparse (a 20-variable QP with one equality: 14 µs diagonal against 37 µs dense). The
+    /// dense BFGS model's first step (the identity) is one.
+    pub fn sparsest(self) -> Curvature {
+        match self {
+            Curvature::Dense(b) => {
+                let all: Vec<usize> = (0..b.nrows()).collect();
+                match separable_diagonal(&b, &all, 0.0) {
+                    Some(d) => Curvature::Diagonal(d),
+                    None => Curvature::Dense(b),
+                }
+            }
+            diagonal => diagonal,
+        }
     }
 
     /// Whether variable i has no curvature at all (its row of B is zero).
@@ -288,6 +321,90 @@ impl Curvature {
             }
         }
     }
+}
+
+/// The BFGS model of a run, with the secant pairs of iterations that used the exact model
+/// kept aside: the model is only a fallback there (for a point where the Hessian cannot be
+/// had), so its updates are applied, in order, when it is next asked for. The arithmetic
+/// is that of updating every iteration; a run that never falls back never pays for them
+/// (a dense 20-variable update is about a microsecond, 2 % of Prob-I's run).
+#[derive(Clone, Debug)]
+pub struct SecantModel {
+    model: Curvature,
+    pending: Vec<(Vec<f64>, Vec<f64>)>,
+    first: bool,
+}
+
+impl SecantModel {
+    pub fn new(model: Curvature) -> Self {
+        SecantModel {
+            model,
+            pending: Vec::new(),
+            first: true,
+        }
+    }
+
+    /// Update with the secant pair (s, y) now ([`Curvature::update`]).
+    pub fn update(&mut self, s: &[f64], y: &[f64]) {
+        self.flush();
+        self.model.update(s, y, self.first);
+        self.first = false;
+    }
+
+    /// Keep (s, y) for the next time the model is asked for.
+    pub fn defer(&mut self, s: Vec<f64>, y: Vec<f64>) {
+        self.pending.push((s, y));
+    }
+
+    /// The model with every pair applied.
+    pub fn current(&mut self) -> &Curvature {
+        self.flush();
+        &self.model
+    }
+
+    /// The same model as a dense matrix (pending pairs kept for it).
+    pub fn densify(&mut self) {
+        let model = std::mem::replace(&mut self.model, Curvature::Diagonal(Vec::new()));
+        self.model = model.densified();
+    }
+
+    fn flush(&mut self) {
+        for (s, y) in std::mem::take(&mut self.pending) {
+            self.model.update(&s, &y, self.first);
+            self.first = false;
+        }
+    }
+}
+
+/// Off-diagonal entries of a symmetric matrix below this fraction of the geometric mean
+/// of their diagonal entries are taken as the rounding of an exactly separable function:
+/// the tip-deflection Hessians of the thesis link (20 elements) and of the 50-element
+/// OpenMDAO beam, computed by the adjoint formulas, have off-diagonal ratios of 1e-12 to
+/// 2e-11; a coupled Hessian (a frequency's) has ratios of order 10⁻² to 1.
+pub const SEPARABLE_TOLERANCE: f64 = 1e-9;
+
+/// The diagonal of `h` restricted to the variables `idx`, where that block is separable to
+/// rounding (|h_ij| ≤ [`SEPARABLE_TOLERANCE`] √(h_ii h_jj) for i ≠ j) and its diagonal is
+/// above `floor` (positive definite, safely so); `None` otherwise.
+fn separable_diagonal(h: &DMatrix<f64>, idx: &[usize], floor: f64) -> Option<Vec<f64>> {
+    let diagonal: Vec<f64> = idx.iter().map(|&i| h[(i, i)]).collect();
+    // Above the floor, or exactly zero where the floor is zero (a variable without
+    // curvature); NaN is neither.
+    let admissible = |v: f64| v > floor || (floor == 0.0 && v == 0.0);
+    if !diagonal.iter().all(|&v| admissible(v)) {
+        return None;
+    }
+    for (a, &i) in idx.iter().enumerate() {
+        for (c, &j) in idx.iter().enumerate().skip(a + 1) {
+            // h_ij² ≤ tol² h_ii h_jj, without a square root per pair.
+            let limit = SEPARABLE_TOLERANCE * SEPARABLE_TOLERANCE * diagonal[a] * diagonal[c];
+            let (hij, hji) = (h[(i, j)], h[(j, i)]);
+            if !(hij * hij <= limit && hji * hji <= limit) {
+                return None;
+            }
+        }
+    }
+    Some(diagonal)
 }
 
 /// An orthonormal basis (over the `free` variables, in their order) of the directions the
@@ -424,13 +541,53 @@ mod tests {
     fn variables_at_a_bound_are_decoupled() {
         // x₁ at its bound couples to x₀ by 4 in H; the model keeps H on the free x₀ and
         // gives x₁ the curvature τ = 4 alone, so it is positive definite whatever the
-        // coupling (H itself is indefinite: eigenvalues 1 ± 4).
+        // coupling (H itself is indefinite: eigenvalues 1 ± 4). With one free variable
+        // the model is diagonal.
         let h = DMatrix::from_row_slice(2, 2, &[1.0, 4.0, 4.0, 1.0]);
-        let Curvature::Dense(b) = Curvature::convexified(&h, &[], &[false, true], &[true, true])
+        let Curvature::Diagonal(b) = Curvature::convexified(&h, &[], &[false, true], &[true, true])
         else {
-            panic!("dense")
+            panic!("diagonal")
         };
-        assert_eq!(b, DMatrix::from_row_slice(2, 2, &[1.0, 0.0, 0.0, 4.0]));
+        assert_eq!(b, vec![1.0, 4.0]);
+        // Two free variables coupled by the third, at its bound: still separable.
+        let h = DMatrix::from_row_slice(3, 3, &[2.0, 0.0, 1.0, 0.0, 3.0, 1.0, 1.0, 1.0, 1.0]);
+        let b = Curvature::convexified(&h, &[], &[false, false, true], &[true; 3]);
+        assert!(matches!(b, Curvature::Diagonal(ref d) if d == &vec![2.0, 3.0, 3.0]));
+    }
+
+    #[test]
+    fn a_separable_hessian_is_its_own_diagonal_model() {
+        // diag(2, 3, 5) with off-diagonal rounding of 10⁻¹³ of the diagonal, one active
+        // equality over all three: the model is the diagonal (the equality's curvature
+        // would only make it dense), whatever the row.
+        let mut h = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![2.0, 3.0, 5.0]));
+        h[(0, 1)] = 3e-13;
+        h[(1, 0)] = 2e-13;
+        h[(2, 1)] = -4e-13;
+        let row = [1.0, 1.0, 1.0];
+        let b = Curvature::convexified(&h, &[&row], &[false; 3], &[true; 3]);
+        assert!(
+            matches!(b, Curvature::Diagonal(ref d) if d == &vec![2.0, 3.0, 5.0]),
+            "{b:?}"
+        );
+        // A coupling of 10⁻⁶ of the diagonal is curvature, not rounding: dense, with the
+        // equality's term.
+        h[(0, 1)] = 1e-6 * 6f64.sqrt();
+        h[(1, 0)] = h[(0, 1)];
+        assert!(Curvature::convexified(&h, &[&row], &[false; 3], &[true; 3]).is_dense());
+        // Separable but indefinite (a maximised frequency's concavity): convexified dense.
+        let h = DMatrix::from_diagonal(&nalgebra::DVector::from_vec(vec![2.0, -3.0, 5.0]));
+        assert!(Curvature::convexified(&h, &[&row], &[false; 3], &[true; 3]).is_dense());
+    }
+
+    #[test]
+    fn the_sparsest_form_of_a_diagonal_dense_model_is_diagonal() {
+        let b = Curvature::identity_on(&[true, false, true], true).sparsest();
+        assert!(matches!(b, Curvature::Diagonal(ref d) if d == &vec![1.0, 0.0, 1.0]));
+        // A BFGS matrix after an update along a diagonal direction stays dense.
+        let mut b = Curvature::identity(2, true);
+        b.update(&[1.0, 1.0], &[2.0, 1.0], false);
+        assert!(b.sparsest().is_dense());
     }
 
     #[test]

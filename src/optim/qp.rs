@@ -441,6 +441,39 @@ impl QpSubproblem {
     }
 }
 
+/// The subproblems of one run, one per structure of P, each built when a model of its
+/// structure first comes: a dense run's exact model is diagonal where the Lagrangian is
+/// separable ([`Curvature::sparsest`]), and clarabel's KKT system should then be sparse.
+pub struct QpSubproblems {
+    n: usize,
+    m_eq: usize,
+    m_in: usize,
+    warm_start: bool,
+    /// [diagonal, dense].
+    slots: [Option<QpSubproblem>; 2],
+}
+
+impl QpSubproblems {
+    pub fn new(n: usize, m_eq: usize, m_in: usize, warm_start: bool) -> Self {
+        QpSubproblems {
+            n,
+            m_eq,
+            m_in,
+            warm_start,
+            slots: [None, None],
+        }
+    }
+
+    /// Solve the subproblem for `data` in the structure of its curvature.
+    pub fn solve(&mut self, data: &QpData) -> Result<QpSolution> {
+        let dense = data.curvature.is_dense();
+        let (n, m_eq, m_in, warm) = (self.n, self.m_eq, self.m_in, self.warm_start);
+        self.slots[usize::from(dense)]
+            .get_or_insert_with(|| QpSubproblem::new(n, m_eq, m_in, dense).with_warm_start(warm))
+            .solve(data)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

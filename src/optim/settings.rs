@@ -65,6 +65,11 @@ pub struct SqpSettings {
     /// Learn the curvature in the square roots of the variables the problem names (the
     /// area ratios: diameter-like variables), see `NlpProblem::sqrt_variables`.
     pub sqrt_curvature: bool,
+    /// Take the exact model's curvature in the reciprocals of the problem's positive
+    /// (square-root) variables: B = H + 2 diag(∂L/∂v / v), which is H at a KKT point (see
+    /// `optim::sqp::step`). Fewer iterations on ten of the eleven thesis problems, the same
+    /// on the bandwidth.
+    pub reciprocal_curvature: bool,
     /// Try the last QP's active set before calling clarabel, and keep its solution when it
     /// passes the full QP's optimality check (see `QpSubproblem::with_warm_start`). Off by
     /// default: clarabel then solves every subproblem.
@@ -89,6 +94,7 @@ impl Default for SqpSettings {
             second_order_correction: true,
             backtracking: Backtracking::Halving,
             sqrt_curvature: true,
+            reciprocal_curvature: true,
             qp_warm_start: false,
         }
     }

@@ -62,7 +62,14 @@ pub struct CaseAnalysis {
     pub tip_force_n: f64,
     pub link_mass_kg: f64,
     pub clamped: System,
-    pub on_hub: Option<System>,
+    /// The link on the hub (validated with the case), whose system is assembled when an
+    /// analysis first needs it: a goal on the cantilever alone (a tip deflection, a beam
+    /// frequency) never does, and its assembly and symbolic factorisation were a fifth of
+    /// a 20-element Prob-I run's setup.
+    hub_model: Option<Model>,
+    on_hub: Option<System>,
+    /// The design variable of the derivatives, for a hub system assembled later.
+    derivative: Option<crate::fem::DesignVariable>,
     beam: Option<Modes>,
     system: Option<Modes>,
     statics: Option<StaticResponse>,
@@ -70,7 +77,9 @@ pub struct CaseAnalysis {
     simulation: Option<(Simulation, f64)>,
     /// KS parameter ρ and reference stress σ_ref of the bending-stress response.
     stress_parameters: (f64, f64),
-    stress: Option<crate::analysis::stress::BendingStress>,
+    /// The bending stress at the last design, computed when first asked for (most goals
+    /// have no stress response).
+    stress: std::cell::OnceCell<Option<crate::analysis::stress::BendingStress>>,
     /// Second sizes per element to analyse with, where they are design variables.
     second_sizes: Option<Vec<f64>>,
     /// Gravity across the link in the static load case (self weight and payload weight),
@@ -98,12 +107,12 @@ impl CaseAnalysis {
         tip_force_n: f64,
     ) -> Result<Self> {
         let clamped = System::new(&supports.model(link.clone(), case.payload)?)?;
-        let on_hub = match hub {
-            Some(hub) => Some(System::new(&Model::new(
+        let hub_model = match hub {
+            Some(hub) => Some(Model::new(
                 link.clone(),
                 Support::Hub { hub, joint },
                 case.payload,
-            )?)?),
+            )?),
             None => None,
         };
         Ok(CaseAnalysis {
@@ -111,7 +120,9 @@ impl CaseAnalysis {
             tip_force_n,
             link_mass_kg: link.mass_kg(),
             clamped,
-            on_hub,
+            hub_model,
+            on_hub: None,
+            derivative: None,
             beam: None,
             system: None,
             statics: None,
@@ -122,7 +133,7 @@ impl CaseAnalysis {
                 DEFAULT_STRESS_KS,
                 crate::analysis::stress::stress_scale(link, tip_force_n, 0.0),
             ),
-            stress: None,
+            stress: std::cell::OnceCell::new(),
             static_gravity_m_s2: 0.0,
             second_sizes: None,
             buckling_loads: (0.0, 0.0),
@@ -150,9 +161,27 @@ impl CaseAnalysis {
     /// themselves do not change).
     pub fn set_derivative_variable(&mut self, variable: crate::fem::DesignVariable) {
         self.clamped.set_derivative_variable(variable);
+        self.derivative = Some(variable);
         if let Some(sys) = self.on_hub.as_mut() {
             sys.set_derivative_variable(variable);
         }
+    }
+
+    /// The system on the hub at `design`, assembled on first use; `None` without a hub.
+    fn hub_system(&mut self, design: &[f64]) -> Result<Option<&mut System>> {
+        let Some(model) = &self.hub_model else {
+            return Ok(None);
+        };
+        if self.on_hub.is_none() {
+            let mut sys = System::new(model)?;
+            if let Some(variable) = self.derivative {
+                sys.set_derivative_variable(variable);
+            }
+            self.on_hub = Some(sys);
+        }
+        let sys = self.on_hub.as_mut().expect("just assembled");
+        sys.set_sizes(design, self.second_sizes.as_deref())?;
+        Ok(Some(sys))
     }
 
     /// The case with the loads of its buckling analysis: a tip load (N) and gravity (m/s²)
@@ -187,7 +216,20 @@ impl CaseAnalysis {
     /// The bending stress of the last [`Self::analyse`] (None for links it is not derived
     /// for, or without the static analysis).
     pub fn stress(&self) -> Option<&crate::analysis::stress::BendingStress> {
-        self.stress.as_ref()
+        self.stress
+            .get_or_init(|| {
+                let (rho, sigma_ref) = self.stress_parameters;
+                let statics = self.statics.as_ref()?;
+                crate::analysis::stress::bending_stress(
+                    &self.clamped,
+                    statics,
+                    rho,
+                    sigma_ref,
+                    self.static_gravity_m_s2,
+                )
+                .ok()
+            })
+            .as_ref()
     }
 
     /// The case with a simulation (on its hub) for the dynamic responses, the maximum over
@@ -217,20 +259,7 @@ impl CaseAnalysis {
         } else {
             None
         };
-        self.stress = match &self.statics {
-            Some(s) => {
-                let (rho, sigma_ref) = self.stress_parameters;
-                crate::analysis::stress::bending_stress(
-                    &self.clamped,
-                    s,
-                    rho,
-                    sigma_ref,
-                    self.static_gravity_m_s2,
-                )
-                .ok()
-            }
-            None => None,
-        };
+        self.stress = std::cell::OnceCell::new();
         self.buckling = if needs.buckling {
             let (tip, g) = self.buckling_loads;
             Some(crate::analysis::buckling::critical_load_factor(
@@ -253,24 +282,32 @@ impl CaseAnalysis {
         } else {
             None
         };
-        self.system = match (needs.system_modes, self.on_hub.as_mut()) {
-            (0, _) | (_, None) => None,
-            (count, Some(sys)) => {
-                sys.set_sizes(design, self.second_sizes.as_deref())?;
+        self.system = match needs.system_modes {
+            0 => None,
+            count => {
                 let start = warm(&self.system);
-                Some(solve_modes_from(sys, count, modal, start.as_deref())?)
+                match self.hub_system(design)? {
+                    Some(sys) => Some(solve_modes_from(sys, count, modal, start.as_deref())?),
+                    None => None,
+                }
             }
         };
         self.dynamics = if needs.dynamics {
-            let (Some(sys), Some((sim, exponent))) = (self.on_hub.as_mut(), &self.simulation)
-            else {
-                return Err(Error::invalid(
+            let missing = || {
+                Error::invalid(
                     "simulation",
                     "a dynamic response needs a [hub] and a [simulation] section",
-                ));
+                )
             };
-            sys.set_sizes(design, self.second_sizes.as_deref())?;
-            Some(dynamic_responses(sys, sim, *exponent, false)?)
+            // Taken out while the hub system borrows the case, and put back.
+            let (sim, exponent) = self.simulation.take().ok_or_else(missing)?;
+            let responses = match self.hub_system(design) {
+                Ok(Some(sys)) => dynamic_responses(sys, &sim, exponent, false),
+                Ok(None) => Err(missing()),
+                Err(e) => Err(e),
+            };
+            self.simulation = Some((sim, exponent));
+            Some(responses?)
         } else {
             None
         };

@@ -11,7 +11,10 @@
 //!
 //! whose directional derivative along the QP step is D = ∇fᵀd − μ(v(x_k) − v_lin(d)) < 0
 //! (v the ℓ1 violation, v_lin that of the linearised constraints). B is then updated by
-//! damped BFGS from the change of the Lagrangian gradient.
+//! damped BFGS from the change of the Lagrangian gradient. A new point that already meets
+//! the KKT tolerances with the last QP's multipliers ends the run there: for a Newton step
+//! those multipliers are the new point's to second order, and the QP that would only
+//! confirm them (one of Prob-I's seven) is saved.
 //!
 //! Objective and constraints are scaled by the ∞-norms of their gradients at the start
 //! point so that every function enters the QP with unit-size gradients; the problem's
@@ -23,9 +26,9 @@ mod line_search;
 mod point;
 mod step;
 
-use super::hessian::{Curvature, HessianKind};
+use super::hessian::{Curvature, HessianKind, SecantModel};
 use super::merit::{max_violation, Scaling};
-use super::qp::{QpSolution, QpSubproblem};
+use super::qp::{QpSolution, QpSubproblems};
 pub use super::settings::SqpSettings;
 use super::{
     dot, ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
@@ -176,11 +179,15 @@ impl Sqp {
                 .map(|(&v, &sq)| if use_sqrt && sq { v.max(0.0).sqrt() } else { v })
                 .collect()
         };
-        let mut curvature = Curvature::identity_on(&curved, dense);
-        let mut first_update = true;
+        // The exact model's curvature is taken in the reciprocals of the same positive
+        // variables (see `step::exact_curvature`).
+        let reciprocal: Vec<bool> = sqrt_vars
+            .iter()
+            .map(|&sq| sq && s.reciprocal_curvature)
+            .collect();
+        let mut curvature = SecantModel::new(Curvature::identity_on(&curved, dense));
         let mut move_limit = s.move_limit;
-        let mut qp =
-            QpSubproblem::new(n, eq.len(), ineq.len(), dense).with_warm_start(s.qp_warm_start);
+        let mut qp = QpSubproblems::new(n, eq.len(), ineq.len(), s.qp_warm_start);
         let mut mu: f64 = 1.0;
         let mut history = Vec::new();
         let mut status = Status::MaxIterations;
@@ -210,6 +217,7 @@ impl Sqp {
                     &kinds,
                     (&lower, &upper),
                     &curved,
+                    &reciprocal,
                     &mut effort,
                 )?,
                 _ => None,
@@ -219,11 +227,14 @@ impl Sqp {
                 // (where the Hessian cannot be had at a later point).
                 dense = true;
                 exact = true;
-                qp = QpSubproblem::new(n, eq.len(), ineq.len(), true)
-                    .with_warm_start(s.qp_warm_start);
-                curvature = curvature.densified();
+                curvature.densify();
             }
-            let model = exact_model.unwrap_or_else(|| curvature.scaled(&dy_dx(&point.x)));
+            let used_exact = exact_model.is_some();
+            let model = match exact_model {
+                Some(model) => model,
+                None => curvature.current().scaled(&dy_dx(&point.x)),
+            }
+            .sparsest();
             let sol = step::solve_qp(
                 &mut qp,
                 &model,
@@ -257,10 +268,7 @@ impl Sqp {
                 if !qp_ok {
                     break 'step Err(Stop::Recorded(Status::QpFailed));
                 }
-                if kkt.stationarity <= s.tolerance
-                    && kkt.complementarity <= s.tolerance
-                    && kkt.feasibility <= s.feasibility_tolerance
-                {
+                if converged(&kkt, s) {
                     break 'step Err(Stop::Recorded(Status::Converged));
                 }
                 // Penalty parameter: never decreased, so the merit stays the same function
@@ -358,10 +366,38 @@ impl Sqp {
                 }
             };
             let new_point = make_point(new_x, new_values, grads);
+            // The new point may already be a KKT point with the QP's multipliers, which
+            // for a full Newton step are those of the new point to second order: then it
+            // is certified without a further QP (and the Hessian that QP would need).
+            let kkt_new = measure_kkt(&new_point, &lambda, &sol, &kinds, &lower, &upper);
+            if converged(&kkt_new, s) {
+                kkt = kkt_new;
+                point = new_point;
+                let it = Iteration {
+                    iteration: iteration + 1,
+                    objective: point.values.objective,
+                    max_violation: max_violation(&kinds, &point.values.constraints),
+                    kkt_error: kkt.error(),
+                    step_length: 0.0,
+                    qp_status: LAST_QP_MULTIPLIERS.into(),
+                    qp_iterations: 0,
+                    penalty: mu,
+                    evaluations: effort.evaluations,
+                };
+                observe(&it);
+                history.push(it);
+                last_qp = Some(sol);
+                effort.iterations = iteration + 1;
+                status = Status::Converged;
+                break;
+            }
             // Damped BFGS on the change of the Lagrangian gradient (same multipliers).
             let (step, y) = step::secant_pair(&point, &new_point, &lambda, &curved, &to_y, &dy_dx);
-            curvature.update(&step, &y, first_update);
-            first_update = false;
+            if used_exact {
+                curvature.defer(step, y);
+            } else {
+                curvature.update(&step, &y);
+            }
             point = new_point;
             last_qp = Some(sol);
             effort.iterations = iteration + 1;
@@ -378,6 +414,16 @@ impl Sqp {
             start,
         ))
     }
+}
+
+/// The `qp_status` of a last history row certified with the previous QP's multipliers.
+pub const LAST_QP_MULTIPLIERS: &str = "none (the last QP's multipliers)";
+
+/// Whether the KKT measures meet the full tolerances.
+fn converged(kkt: &Kkt, s: &SqpSettings) -> bool {
+    kkt.stationarity <= s.tolerance
+        && kkt.complementarity <= s.tolerance
+        && kkt.feasibility <= s.feasibility_tolerance
 }
 
 /// The step length α with x_new ≈ x + α d.

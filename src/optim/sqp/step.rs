@@ -7,7 +7,7 @@ use crate::error::Result;
 use crate::optim::hessian::Curvature;
 use crate::optim::merit::violation;
 use crate::optim::merit::Scaling;
-use crate::optim::qp::{QpData, QpSolution, QpSubproblem};
+use crate::optim::qp::{QpData, QpSolution, QpSubproblems};
 use crate::optim::{dot, ConstraintKind, Effort, NlpProblem};
 use std::time::Instant;
 
@@ -66,8 +66,9 @@ pub(super) fn hit_move_limit(
 /// The exact curvature model at `point`: the problem's Lagrangian Hessian for the scaled
 /// functions (objective weight and multipliers times their scale factors) with the
 /// multipliers of the last QP, convexified on the constraints that QP found active and
-/// the variables at their bounds; `None` where the problem has no Hessian (or it fails
-/// here). Its time goes to the evaluations.
+/// the variables at their bounds, with the curvature of the `reciprocal` variables taken
+/// in their reciprocals ([`add_reciprocal_curvature`]); `None` where the problem has no
+/// Hessian (or it fails here). Its time goes to the evaluations.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn exact_curvature(
     problem: &mut dyn NlpProblem,
@@ -77,6 +78,7 @@ pub(super) fn exact_curvature(
     kinds: &[ConstraintKind],
     (lower, upper): (&[f64], &[f64]),
     curved: &[bool],
+    reciprocal: &[bool],
     effort: &mut Effort,
 ) -> Result<Option<Curvature>> {
     let weights: Vec<f64> = multipliers
@@ -93,9 +95,10 @@ pub(super) fn exact_curvature(
     }
     // The Hessian is only a model: where it cannot be had at this point (a repeated
     // eigenvalue makes the eigenvector-derivative system singular), BFGS stands in.
-    let Ok(Some(h)) = h else {
+    let Ok(Some(mut h)) = h else {
         return Ok(None);
     };
+    add_reciprocal_curvature(&mut h, point, multipliers, reciprocal);
     let active: Vec<&[f64]> = point
         .jac
         .iter()
@@ -107,6 +110,51 @@ pub(super) fn exact_curvature(
         .map(|i| point.x[i] <= lower[i] || point.x[i] >= upper[i])
         .collect();
     Ok(Some(Curvature::convexified(&h, &active, &at_bound, curved)))
+}
+
+/// The Lagrangian's Hessian H in the variables v as the Newton model of the `reciprocal`
+/// ones taken in y = 1/v: with v = 1/y, dv/dy = −v² and d²v/dy² = 2v³, the Hessian in y,
+/// D H D + diag(∂L/∂v · d²v/dy²) with D = diag(dv/dy), mapped back to v is
+///
+/// ```text
+///   B = H + 2 diag(∂L/∂v_i / v_i)      (∂L/∂v = ∇f + Σ λ_j ∇c_j at the QP's multipliers)
+/// ```
+///
+/// The QP stays in v, where the mass is linear; only its curvature is that of the
+/// quadratic model in y. Where a free variable is stationary (∂L/∂v_i = 0, at every KKT
+/// point) B is H, so the local convergence is Newton's. Stiffness-like responses are
+/// close to linear in reciprocal sizes (a statically determinate link's tip deflection
+/// Σ c_e/v_e² is quadratic in them), so far from the optimum the model's steps are better:
+/// Newton in v overshoots a size that must shrink (past zero, caught by the move limit
+/// only) and grows one that must grow by a third per iteration. Measured on the 20-element
+/// thesis problems (iterations with B = H → with the reciprocal model, the same optima):
+/// Prob-I 8 → 6, Prob-I ≤ 1.3 M 7 → 6, Prob-II 10 → 8, Prob-II ≤ 1.3 M 10 → 8, µ = 0.2
+/// 8 → 7, Prob-III 11 → 9, Prob-III ≤ 1.3 M 11 → 8, max f1 9 → 7, f2 9 → 8, f3 12 → 11,
+/// bandwidth 10 → 10; the OpenMDAO beam at 50 elements 8 → 6, min mass with f1 ≥ 40 Hz
+/// at 60 elements 122 → 59. One instance went the other way: the bandwidth at 40
+/// elements converged to a lower local optimum (89.81 against 91.11 Hz; the problem has
+/// several). Exponents between (the model in √v, in ln v) helped less; y = v⁻² and v⁻³
+/// did worse than y = v.
+fn add_reciprocal_curvature(
+    h: &mut nalgebra::DMatrix<f64>,
+    point: &Point,
+    multipliers: &[f64],
+    reciprocal: &[bool],
+) {
+    if !reciprocal.iter().any(|&r| r) {
+        return;
+    }
+    let mut dl_dv = point.g.clone();
+    for (row, l) in point.jac.iter().zip(multipliers) {
+        for (g, r) in dl_dv.iter_mut().zip(row) {
+            *g += l * r;
+        }
+    }
+    for (i, &v) in point.x.iter().enumerate() {
+        if reciprocal[i] && v > 0.0 {
+            h[(i, i)] += 2.0 * dl_dv[i] / v;
+        }
+    }
 }
 
 /// The step box with each linear variable's side tightened to what the linearised
@@ -171,7 +219,7 @@ fn implied_box(
 /// The QP at `point` with curvature `curvature`, over the step box (the linear variables'
 /// sides tightened by [`implied_box`]); its time and count go to `effort`.
 pub(super) fn solve_qp(
-    qp: &mut QpSubproblem,
+    qp: &mut QpSubproblems,
     curvature: &Curvature,
     point: &Point,
     (eq, ineq): (&[usize], &[usize]),

@@ -103,15 +103,20 @@ fn the_separable_optimum_is_found_with_and_without_the_reciprocal_model() {
                 assert!((x - w).abs() <= 1e-7 * w, "n = {n}: {x} against {w}");
             }
             // Every iteration solved one QP; the last point was certified with the
-            // previous QP's multipliers, without a QP of its own.
+            // previous QP's multipliers, without a QP of its own. The objective is convex,
+            // so even the first QP, before any multipliers, had the exact model.
             let last = r.history.last().unwrap();
             assert_eq!(last.qp_status, linkopt::optim::sqp::LAST_QP_MULTIPLIERS);
             assert_eq!(r.effort.qp_solves, r.effort.iterations);
+            assert_eq!(r.effort.hessian_evaluations, r.effort.qp_solves);
             iterations.push(r.effort.iterations);
         }
         // Newton in v shrinks the tip's sizes (to 0.35 of the start) past zero and
         // grows the root's by a third per iteration; in reciprocal variables the
-        // deflection is a quadratic. Measured: n = 5: 6 → 4, n = 20: 7 → 4, n = 60: 7 → 4.
+        // deflection is a quadratic. Measured: n = 5: 5 → 4, n = 20: 7 → 5, n = 60: 7 → 5
+        // (with BFGS's identity as the first model instead of the objective's Hessian,
+        // 6 → 4, 7 → 4 and 7 → 4: here the exact first step costs the reciprocal model an
+        // iteration, where on the shipped tip-deflection problems it saves one).
         assert!(
             iterations[1] < iterations[0],
             "n = {n}: {iterations:?} iterations without and with the reciprocal model"

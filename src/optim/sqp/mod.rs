@@ -208,11 +208,19 @@ impl Sqp {
             // Above the dense limit, a run the diagonal model has not converged in
             // `exact_after` iterations asks for the exact model (see `SqpSettings`).
             let late_exact = auto && !exact && iteration >= s.exact_after && n <= s.exact_limit;
-            let exact_model = match known {
-                Some(q) if exact || late_exact => step::exact_curvature(
+            // The first iteration has no multipliers yet: the objective's own Hessian
+            // serves where it is convex (see `step::ModelMultipliers::NoneYet`).
+            let lambda_known = known.map(|q| step::multipliers(kinds.len(), &eq, &ineq, q));
+            let multipliers = match &lambda_known {
+                Some(lambda) if exact || late_exact => Some(step::ModelMultipliers::Qp(lambda)),
+                None if exact && iteration == 0 => Some(step::ModelMultipliers::NoneYet),
+                _ => None,
+            };
+            let exact_model = match multipliers {
+                Some(m) => step::exact_curvature(
                     &mut *problem,
                     &point,
-                    &step::multipliers(kinds.len(), &eq, &ineq, q),
+                    m,
                     &scaling,
                     &kinds,
                     (&lower, &upper),
@@ -220,7 +228,7 @@ impl Sqp {
                     &reciprocal,
                     &mut effort,
                 )?,
-                _ => None,
+                None => None,
             };
             if exact_model.is_some() && !dense {
                 // The switch: the QP's P becomes dense, and so does the BFGS fallback

@@ -63,17 +63,36 @@ pub(super) fn hit_move_limit(
     })
 }
 
+/// The multipliers the exact model is built with.
+pub(super) enum ModelMultipliers<'a> {
+    /// The last QP's, in the constraint order.
+    Qp(&'a [f64]),
+    /// None yet (the first iteration): zero, so that the model is the objective's own
+    /// Hessian (in reciprocal sizes), and only where that is positive definite on the
+    /// free variables.
+    ///
+    /// A convex objective's curvature (a compliance, a tip deflection; a mass, convex in
+    /// reciprocal sizes) is a better first model than BFGS's identity: Prob-I 6 → 5
+    /// iterations, Prob-I ≤ 1.3 M 6 → 5, the OpenMDAO beam at 50 elements 6 → 5, every
+    /// other shipped problem in as many iterations as before. Without the test for
+    /// definiteness the bound form's linear objective (a zero Hessian) made the first
+    /// model flat, and max f3 went to a lower local optimum (368.47 against 375.21 Hz);
+    /// least-squares multipliers in place of zero ones sent the bandwidth to a lower one.
+    NoneYet,
+}
+
 /// The exact curvature model at `point`: the problem's Lagrangian Hessian for the scaled
 /// functions (objective weight and multipliers times their scale factors) with the
-/// multipliers of the last QP, convexified on the constraints that QP found active and
-/// the variables at their bounds, with the curvature of the `reciprocal` variables taken
-/// in their reciprocals ([`add_reciprocal_curvature`]); `None` where the problem has no
-/// Hessian (or it fails here). Its time goes to the evaluations.
+/// multipliers of the last QP (or none yet, see [`ModelMultipliers`]), convexified on the
+/// constraints that QP found active and the variables at their bounds, with the curvature
+/// of the `reciprocal` variables taken in their reciprocals ([`add_reciprocal_curvature`]);
+/// `None` where the problem has no Hessian (or it fails here). Its time goes to the
+/// evaluations.
 #[allow(clippy::too_many_arguments)]
 pub(super) fn exact_curvature(
     problem: &mut dyn NlpProblem,
     point: &Point,
-    multipliers: &[f64],
+    multipliers: ModelMultipliers,
     scaling: &Scaling,
     kinds: &[ConstraintKind],
     (lower, upper): (&[f64], &[f64]),
@@ -81,6 +100,14 @@ pub(super) fn exact_curvature(
     reciprocal: &[bool],
     effort: &mut Effort,
 ) -> Result<Option<Curvature>> {
+    let zero;
+    let (multipliers, first) = match multipliers {
+        ModelMultipliers::Qp(lambda) => (lambda, false),
+        ModelMultipliers::NoneYet => {
+            zero = vec![0.0; kinds.len()];
+            (zero.as_slice(), true)
+        }
+    };
     let weights: Vec<f64> = multipliers
         .iter()
         .zip(&scaling.constraints)
@@ -109,7 +136,26 @@ pub(super) fn exact_curvature(
     let at_bound: Vec<bool> = (0..point.x.len())
         .map(|i| point.x[i] <= lower[i] || point.x[i] >= upper[i])
         .collect();
+    if first && !definite_on_free(&h, &at_bound, curved) {
+        return Ok(None);
+    }
     Ok(Some(Curvature::convexified(&h, &active, &at_bound, curved)))
+}
+
+/// Whether the symmetric part of `h` is safely positive definite on the curved variables
+/// off their bounds (a Cholesky factor with no pivot below 10⁻⁹ of its largest entry).
+fn definite_on_free(h: &nalgebra::DMatrix<f64>, at_bound: &[bool], curved: &[bool]) -> bool {
+    let free: Vec<usize> = (0..h.nrows())
+        .filter(|&i| curved[i] && !at_bound[i])
+        .collect();
+    let sub = nalgebra::DMatrix::from_fn(free.len(), free.len(), |a, b| {
+        0.5 * (h[(free[a], free[b])] + h[(free[b], free[a])])
+    });
+    let top = sub.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    top > 0.0
+        && sub
+            .cholesky()
+            .is_some_and(|l| l.l().diagonal().iter().all(|d| d * d >= 1e-9 * top))
 }
 
 /// The Lagrangian's Hessian H in the variables v as the Newton model of the `reciprocal`

@@ -171,13 +171,9 @@ impl Curvature {
                 }
             }
         }
-        // Safely positive definite: a Cholesky factor with no pivot below 10⁻⁹ τ (the
-        // usual case near a solution; an eigen-decomposition saved).
-        let safe = sub
-            .clone()
-            .cholesky()
-            .is_some_and(|l| l.l().diagonal().iter().all(|d| d * d >= 1e-9 * tau));
-        if !safe {
+        // Safely positive definite is the usual case near a solution (an
+        // eigen-decomposition saved).
+        if !safely_definite(&sub, tau) {
             let eig = nalgebra::SymmetricEigen::new(sub);
             let largest = eig.eigenvalues.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
             let floor = 1e-6 * if largest > 0.0 { largest } else { 1.0 };
@@ -374,6 +370,14 @@ impl SecantModel {
             self.first = false;
         }
     }
+}
+
+/// Whether the symmetric `m` is safely positive definite: a Cholesky factor with no pivot
+/// below 10⁻⁹ `scale`.
+pub(crate) fn safely_definite(m: &DMatrix<f64>, scale: f64) -> bool {
+    m.clone()
+        .cholesky()
+        .is_some_and(|l| l.l().diagonal().iter().all(|d| d * d >= 1e-9 * scale))
 }
 
 /// Off-diagonal entries of a symmetric matrix below this fraction of the geometric mean

@@ -152,10 +152,7 @@ fn definite_on_free(h: &nalgebra::DMatrix<f64>, at_bound: &[bool], curved: &[boo
         0.5 * (h[(free[a], free[b])] + h[(free[b], free[a])])
     });
     let top = sub.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    top > 0.0
-        && sub
-            .cholesky()
-            .is_some_and(|l| l.l().diagonal().iter().all(|d| d * d >= 1e-9 * top))
+    top > 0.0 && crate::optim::hessian::safely_definite(&sub, top)
 }
 
 /// The Lagrangian's Hessian H in the variables v as the Newton model of the `reciprocal`

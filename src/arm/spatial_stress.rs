@@ -46,8 +46,9 @@ impl SpatialSystem {
             .has_gravity()
             .then(|| Vector3::from_column_slice(&load.gravity_m_s2));
         let mut fibres: Vec<Fibre<6>> = Vec::new();
-        // Per design element: its index among all elements, ∂K_e/∂s, ∂M_e/∂s.
-        let mut forms: Vec<(usize, Matrix12, Matrix12)> = Vec::new();
+        // Per design element: its index among all elements, its deformation u_e,
+        // ∂K_e/∂s, ∂M_e/∂s.
+        let mut forms: Vec<(usize, Vector12, Matrix12, Matrix12)> = Vec::new();
         let (mut k, mut design) = (0, 0);
         for (i, link) in arm.links.iter().enumerate() {
             if link.is_rigid() {
@@ -106,7 +107,7 @@ impl SpatialSystem {
                     }
                 }
                 if gradient {
-                    forms.push((k, dk, dm));
+                    forms.push((k, u, dk, dm));
                 }
                 k += 1;
                 design += 1;
@@ -121,13 +122,9 @@ impl SpatialSystem {
         if gradient {
             self.pencil.chain.solve_in_place(&mut psi);
             let nodal = self.pencil.chain.to_nodal(&psi);
-            for (gk, (k, dk, dm)) in g.iter_mut().zip(&forms) {
+            for (gk, (k, u, dk, dm)) in g.iter_mut().zip(&forms) {
                 let place = &self.places[*k];
-                let end = place.end_node_dofs();
-                let (psi_e, u) = (
-                    chain_deformation(&psi, end),
-                    chain_deformation(&r.chain_displacements, end),
-                );
+                let psi_e = chain_deformation(&psi, place.end_node_dofs());
                 *gk -= (psi_e.transpose() * dk * u)[(0, 0)];
                 if let Some(a) = &gravity {
                     let w = place.local(&nodal);

@@ -194,7 +194,8 @@ fn bordered_solve(
         triplets.push(Triplet::new(n, row, v));
     }
     if n < DENSE_BORDERED_LIMIT {
-        // faer's blocked LU: at 41 unknowns (20 elements) a third of nalgebra's time.
+        // faer's dense LU: the f1 Hessian at 20 elements (41 unknowns) 23.2 µs with it,
+        // 31.7 µs with nalgebra's (criterion `hessians`).
         let mut dense = faer::Mat::<f64>::zeros(n + 1, n + 1);
         for t in &triplets {
             dense[(t.row, t.col)] += t.val;

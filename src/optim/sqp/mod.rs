@@ -14,7 +14,7 @@
 //! damped BFGS from the change of the Lagrangian gradient. A new point that already meets
 //! the KKT tolerances with the last QP's multipliers ends the run there: for a Newton step
 //! those multipliers are the new point's to second order, and the QP that would only
-//! confirm them (one of Prob-I's seven) is saved.
+//! confirm them (the sixth of Prob-I's, which now takes five) is saved.
 //!
 //! Objective and constraints are scaled by the ∞-norms of their gradients at the start
 //! point so that every function enters the QP with unit-size gradients; the problem's

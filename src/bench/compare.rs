@@ -327,6 +327,11 @@ impl SolverRow {
 
 /// Run every solver of `solvers` on `problem` `repeats` times; `progress` is told each
 /// row as it is finished.
+///
+/// The repeats are interleaved (one run of every solver, then the next round), so that a
+/// drift in the machine's speed (another tenant, the clock) falls on every solver alike
+/// and the same-run ratios stay fair: run solver by solver, a slow spell during one
+/// solver's block moved a ratio by up to 1.5× on this machine.
 pub fn compare_solvers(
     name: &str,
     problem: &BenchProblem,
@@ -338,36 +343,51 @@ pub fn compare_solvers(
         return Err(Error::argument("--repeat", "must be at least 1, got 0"));
     }
     let n = problem.n_elements();
-    let mut rows = Vec::with_capacity(solvers.len());
-    for &solver in solvers {
-        if !solver.runs_at(n) {
-            let row = SolverRow::not_run(solver, name, n, "skipped");
-            progress(&row);
-            rows.push(row);
-            continue;
-        }
-        let optimizer = solver.optimizer(problem);
-        let mut times = Vec::with_capacity(repeats);
-        let mut last = None;
-        let mut refused = None;
-        for _ in 0..repeats {
+    /// One solver's runs so far.
+    struct Runs {
+        solver: SolverChoice,
+        optimizer: Option<Box<dyn Optimizer>>,
+        times: Vec<f64>,
+        last: Option<OptimisationResult>,
+        /// Why it has no row of results ("skipped", "not-applicable").
+        not_run: Option<&'static str>,
+    }
+    let mut runs: Vec<Runs> = solvers
+        .iter()
+        .map(|&solver| {
+            let runs_here = solver.runs_at(n);
+            Runs {
+                solver,
+                optimizer: runs_here.then(|| solver.optimizer(problem)),
+                times: Vec::with_capacity(repeats),
+                last: None,
+                not_run: (!runs_here).then_some("skipped"),
+            }
+        })
+        .collect();
+    for _ in 0..repeats {
+        for run in runs.iter_mut().filter(|r| r.not_run.is_none()) {
+            let optimizer = run.optimizer.as_ref().expect("a solver that runs");
             let t = Instant::now();
             match problem.solve(optimizer.as_ref()) {
                 Ok(r) => {
-                    times.push(t.elapsed().as_secs_f64());
-                    last = Some(r);
+                    run.times.push(t.elapsed().as_secs_f64());
+                    run.last = Some(r);
                 }
                 // An optimiser that refuses the problem's form (OC with a nonlinear
                 // constraint) is a row, not the end of the benchmark.
-                Err(Error::Invalid { .. }) if solver == SolverChoice::Oc => {
-                    refused = Some(());
-                    break;
+                Err(Error::Invalid { .. }) if run.solver == SolverChoice::Oc => {
+                    run.not_run = Some("not-applicable");
                 }
                 Err(e) => return Err(e),
             }
         }
-        let Some(r) = last.filter(|_| refused.is_none()) else {
-            let row = SolverRow::not_run(solver, name, n, "not-applicable");
+    }
+    let mut rows = Vec::with_capacity(runs.len());
+    for mut run in runs {
+        let solver = run.solver;
+        let (Some(r), None) = (run.last.take(), run.not_run) else {
+            let row = SolverRow::not_run(solver, name, n, run.not_run.unwrap_or("skipped"));
             progress(&row);
             rows.push(row);
             continue;
@@ -386,7 +406,7 @@ pub fn compare_solvers(
             iterations: r.effort.iterations,
             evaluations: r.effort.evaluations,
             gradient_evaluations: r.effort.gradient_evaluations,
-            wall_time_s: median(&mut times),
+            wall_time_s: median(&mut run.times),
             repeats,
             solved: false,
         };

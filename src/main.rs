@@ -14,6 +14,11 @@ use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+// mimalloc's thread-local free lists: the optimisers allocate many short-lived vectors
+// per iteration, and the system allocator's share of a 20-element run was about a fifth.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// The exit codes of the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Exit {

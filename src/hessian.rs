@@ -23,19 +23,14 @@
 //! The element second derivatives K_ii, M_ii are central differences of the element's
 //! analytic first derivatives (relative step 1e-4: truncation of order 1e-8 relative, far
 //! below what a curvature model needs). The compliance's solves are block solves (chain
-//! coordinates); the eigenvalue's bordered system is a sparse LU (nodal coordinates).
+//! coordinates); the eigenvalue's bordered system is a sparse LU (nodal coordinates) whose
+//! symbolic analysis each system keeps ([`crate::fem::bordered`]).
 
 use crate::analysis::{Modes, StaticResponse};
 use crate::error::{Error, Result};
 use crate::fem::{DesignVariable, DofMap, ElementProperties, System};
 use crate::sensitivity::eigenvalue_gradient;
 use nalgebra::{DMatrix, DVector, Matrix4, Vector4};
-
-/// Bordered systems up to this many unknowns are solved by a dense LU, larger ones by a
-/// sparse one. Measured (criterion, the f1 Hessian of a clamped link): dense against
-/// sparse 31.7 / 35.9 µs at 20 elements (41 unknowns), 75.0 / 58.2 µs at 30, 146 / 83 µs
-/// at 40, 427 / 163 µs at 60, 13.1 / 1.46 ms at 200.
-const DENSE_BORDERED_LIMIT: usize = 50;
 
 /// Relative step of the element-level differences of ∂K_e/∂x_e and ∂M_e/∂x_e.
 const ELEMENT_STEP: f64 = 1e-4;
@@ -147,10 +142,11 @@ fn eigenvalue_hessian_and_gradient(
     }
     // [[K − λM, Mφ], [φᵀM, 0]] [ψ; μ] = [r; 0], by a sparse LU with partial pivoting:
     // K − λM is banded and the border one row and column, so the factorisation costs
-    // O(n) where the dense LU it replaces cost O(n³) (the bandwidth objective at 200
-    // elements: up to three such systems of 401 unknowns per iteration, one per row of
-    // its bound form with a multiplier).
-    let psi = bordered_solve(system, lambda, &m_phi, r.clone())?;
+    // O(n) where a dense LU cost O(n³) (the bandwidth objective at 200 elements: up to
+    // three such systems of 401 unknowns per iteration, one per row of its bound form
+    // with a multiplier).
+    let mut psi = r.clone();
+    system.bordered_solve_in_place(lambda, &m_phi, psi.as_mut_slice(), ne)?;
     let coupling = r.rows(0, n).transpose() * psi.rows(0, n);
     let mut h = DMatrix::<f64>::zeros(ne, ne);
     for a in 0..ne {
@@ -161,65 +157,6 @@ fn eigenvalue_hessian_and_gradient(
         h[(a, a)] += diagonal[a];
     }
     Ok((h, grad))
-}
-
-/// The solution [ψ; μ] of [[K − λM, Mφ], [φᵀM, 0]] [ψ; μ] = rhs for every column of `rhs`.
-fn bordered_solve(
-    system: &System,
-    lambda: f64,
-    m_phi: &[f64],
-    mut rhs: DMatrix<f64>,
-) -> Result<DMatrix<f64>> {
-    use faer::linalg::solvers::SolveCore;
-    use faer::sparse::{SparseColMat, Triplet};
-    let n = system.n_dofs();
-    let singular = || Error::Numerical {
-        routine: "eigenvalue Hessian",
-        reason: "the bordered eigenvector-derivative system is singular (a repeated eigenvalue?)"
-            .into(),
-    };
-    let mut triplets: Vec<Triplet<usize, usize, f64>> = system
-        .stiffness_entries()
-        .into_iter()
-        .map(|(r, c, v)| Triplet::new(r, c, v))
-        .chain(
-            system
-                .mass_entries()
-                .into_iter()
-                .map(|(r, c, v)| Triplet::new(r, c, -lambda * v)),
-        )
-        .collect();
-    for (row, &v) in m_phi.iter().enumerate() {
-        triplets.push(Triplet::new(row, n, v));
-        triplets.push(Triplet::new(n, row, v));
-    }
-    if n < DENSE_BORDERED_LIMIT {
-        // faer's dense LU: the f1 Hessian at 20 elements (41 unknowns) 23.2 µs with it,
-        // 31.7 µs with nalgebra's (criterion `hessians`).
-        let mut dense = faer::Mat::<f64>::zeros(n + 1, n + 1);
-        for t in &triplets {
-            dense[(t.row, t.col)] += t.val;
-        }
-        let columns = rhs.ncols();
-        dense.partial_piv_lu().solve_in_place_with_conj(
-            faer::Conj::No,
-            faer::MatMut::from_column_major_slice_mut(rhs.as_mut_slice(), n + 1, columns),
-        );
-    } else {
-        let a = SparseColMat::<usize, f64>::try_new_from_triplets(n + 1, n + 1, &triplets)
-            .map_err(|_| singular())?;
-        let lu = a.sp_lu().map_err(|_| singular())?;
-        let columns = rhs.ncols();
-        lu.solve_in_place_with_conj(
-            faer::Conj::No,
-            faer::MatMut::from_column_major_slice_mut(rhs.as_mut_slice(), n + 1, columns),
-        );
-    }
-    if rhs.iter().all(|v| v.is_finite()) {
-        Ok(rhs)
-    } else {
-        Err(singular())
-    }
 }
 
 /// ∂²f/∂x∂x of the frequency f = √λ/2π of elastic mode `k`:

@@ -1,5 +1,6 @@
 //! The finite-element model of a link: sections, elements, supports and assembly.
 
+pub mod bordered;
 pub mod chain;
 pub mod element;
 pub mod link;

@@ -108,18 +108,21 @@ pub struct System {
     /// The chain coordinate of each rigid-body mode (its only non-zero entry in chain
     /// coordinates).
     pub(crate) rigid_chain_dofs: Vec<usize>,
-    k_pattern: CscPattern,
-    k_values: Vec<f64>,
+    pub(crate) k_pattern: CscPattern,
+    pub(crate) k_values: Vec<f64>,
     k_element_slots: Vec<Vec<usize>>,
     k_spring_slots: Vec<Vec<usize>>,
-    m_pattern: CscPattern,
-    m_values: Vec<f64>,
+    pub(crate) m_pattern: CscPattern,
+    pub(crate) m_values: Vec<f64>,
     m_element_slots: Vec<Vec<usize>>,
     m_lumped_slots: Vec<Vec<usize>>,
     /// Springs and held directions at the tip, as an update of the chain stiffness.
     pub(crate) tip_supports: Option<TipSupports>,
     /// Whether the tip's deflection and rotation are held (pinned, clamped).
     pub(crate) tip_held: (bool, bool),
+    /// The bordered eigenvector-derivative system's pattern and symbolic LU, built on
+    /// first use (see [`super::bordered`]).
+    pub(crate) bordered: std::sync::OnceLock<super::bordered::BorderedPattern>,
 }
 
 impl System {
@@ -370,6 +373,7 @@ impl System {
             m_lumped_slots,
             tip_supports: None,
             tip_held: (tip_kt.is_infinite(), tip_kr.is_infinite()),
+            bordered: std::sync::OnceLock::new(),
         };
         system.tip_supports = TipSupports::new(&system, tip_kt, tip_kr, &rigid_before);
         system.set_design(&link.design)?;

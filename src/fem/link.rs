@@ -136,7 +136,10 @@ impl Link {
             return Err(Error::invalid("link.elements", "must be at least 1, got 0"));
         }
         for (e, &h) in self.element_lengths_m.iter().enumerate() {
-            require_positive(&format!("link.element_lengths_m[{e}]"), h)?;
+            // Field names are formatted only for a value that fails (see validate_design).
+            if !(h.is_finite() && h > 0.0) {
+                require_positive(&format!("link.element_lengths_m[{e}]"), h)?;
+            }
         }
         if self.design.len() != self.element_lengths_m.len() {
             return Err(Error::invalid(
@@ -173,7 +176,9 @@ impl Link {
                 ));
             }
             for (e, &b) in sizes.iter().enumerate() {
-                require_positive(&format!("{field}[{e}]"), b)?;
+                if !(b.is_finite() && b > 0.0) {
+                    require_positive(&format!("{field}[{e}]"), b)?;
+                }
                 if !(b.is_finite() && b < max) {
                     return Err(Error::invalid(
                         format!("{field}[{e}]"),

@@ -13,18 +13,37 @@ pub const NOT_STORED: usize = usize::MAX;
 
 impl CscPattern {
     /// Pattern of an `n × n` matrix holding the given (row, column) entries.
+    ///
+    /// The entries are counted per column and placed in one array (no vector per column),
+    /// then each column is sorted and its repeats dropped.
     pub fn from_entries(n: usize, entries: impl IntoIterator<Item = (usize, usize)>) -> Self {
-        let mut columns: Vec<Vec<usize>> = vec![Vec::new(); n];
-        for (r, c) in entries {
-            columns[c].push(r);
+        let entries: Vec<(usize, usize)> = entries.into_iter().collect();
+        let mut start = vec![0usize; n + 1];
+        for &(_, c) in &entries {
+            start[c + 1] += 1;
+        }
+        for c in 0..n {
+            start[c + 1] += start[c];
+        }
+        let mut next = start.clone();
+        let mut rows = vec![0usize; entries.len()];
+        for &(r, c) in &entries {
+            rows[next[c]] = r;
+            next[c] += 1;
         }
         let mut col_ptr = Vec::with_capacity(n + 1);
-        let mut row_idx = Vec::new();
+        let mut row_idx = Vec::with_capacity(entries.len());
         col_ptr.push(0);
-        for col in &mut columns {
-            col.sort_unstable();
-            col.dedup();
-            row_idx.extend_from_slice(col);
+        for c in 0..n {
+            let column = &mut rows[start[c]..start[c + 1]];
+            column.sort_unstable();
+            let mut last = None;
+            for &r in column.iter() {
+                if last != Some(r) {
+                    row_idx.push(r);
+                    last = Some(r);
+                }
+            }
             col_ptr.push(row_idx.len());
         }
         CscPattern {

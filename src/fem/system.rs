@@ -396,6 +396,16 @@ impl System {
                 return Err(e);
             }
         }
+        // The design it was assembled with (a reference analysis right after the
+        // assembly): K and M stand as they are. Not with tip supports, whose update
+        // after the assembly may have failed.
+        if second.is_none()
+            && self.tip_supports.is_none()
+            && !self.props.is_empty()
+            && design == self.link.design.as_slice()
+        {
+            return Ok(());
+        }
         if design.len() != self.link.n_elements() {
             return Err(Error::invalid(
                 "design",

@@ -325,13 +325,21 @@ impl SolverRow {
     }
 }
 
+/// Runs shorter than this (s) are timed after an untimed run of the same solver. Timed
+/// straight after COBYLA's run (a second of other code and data), the SQP's Prob-I run
+/// took 0.33-0.49 ms against 0.24-0.31 ms after its own, SLSQP's 0.53 against 0.52: a cold
+/// start costs a fixed few tenths of a millisecond, which only matters for short runs.
+pub const WARM_UP_BELOW_S: f64 = 0.05;
+
 /// Run every solver of `solvers` on `problem` `repeats` times; `progress` is told each
 /// row as it is finished.
 ///
 /// The repeats are interleaved (one run of every solver, then the next round), so that a
 /// drift in the machine's speed (another tenant, the clock) falls on every solver alike
 /// and the same-run ratios stay fair: run solver by solver, a slow spell during one
-/// solver's block moved a ratio by up to 1.5× on this machine.
+/// solver's block moved a ratio by up to 1.5× on this machine. Each timed run of a short
+/// solve follows an untimed run of the same solver, so that every solver is timed with
+/// its own code and data in the caches whatever ran before it (see [`WARM_UP_BELOW_S`]).
 pub fn compare_solvers(
     name: &str,
     problem: &BenchProblem,
@@ -368,10 +376,20 @@ pub fn compare_solvers(
     for _ in 0..repeats {
         for run in runs.iter_mut().filter(|r| r.not_run.is_none()) {
             let optimizer = run.optimizer.as_ref().expect("a solver that runs");
-            let t = Instant::now();
-            match problem.solve(optimizer.as_ref()) {
-                Ok(r) => {
-                    run.times.push(t.elapsed().as_secs_f64());
+            // A warm-up run first where a run is short (see `WARM_UP_BELOW_S`).
+            let warm_up = run.times.last().is_none_or(|&t| t < WARM_UP_BELOW_S);
+            let outcome = if warm_up {
+                problem.solve(optimizer.as_ref()).and_then(|_| {
+                    let t = Instant::now();
+                    problem.solve(optimizer.as_ref()).map(|r| (r, t.elapsed()))
+                })
+            } else {
+                let t = Instant::now();
+                problem.solve(optimizer.as_ref()).map(|r| (r, t.elapsed()))
+            };
+            match outcome {
+                Ok((r, elapsed)) => {
+                    run.times.push(elapsed.as_secs_f64());
                     run.last = Some(r);
                 }
                 // An optimiser that refuses the problem's form (OC with a nonlinear

@@ -404,3 +404,67 @@ fn a_failing_hessian_leaves_the_curvature_to_bfgs() {
     assert_eq!(exact.x, bfgs.x);
     assert_eq!(exact.effort.iterations, bfgs.effort.iterations);
 }
+
+/// The backward error ‖A x − r‖ / (‖A‖ ‖x‖ + ‖r‖) (max norms of the entries) for the
+/// bordered matrix A = [[K − λM, b], [bᵀ, 0]] of `system`, assembled densely from its
+/// stored entries, and the columns x of `solved` (r: `rhs`).
+fn bordered_residual(
+    system: &System,
+    lambda: f64,
+    border: &[f64],
+    rhs: &[f64],
+    solved: &[f64],
+    columns: usize,
+) -> f64 {
+    let n = system.n_dofs();
+    let mut a = nalgebra::DMatrix::<f64>::zeros(n + 1, n + 1);
+    for (r, c, v) in system.stiffness_entries() {
+        a[(r, c)] += v;
+    }
+    for (r, c, v) in system.mass_entries() {
+        a[(r, c)] -= lambda * v;
+    }
+    for i in 0..n {
+        a[(i, n)] = border[i];
+        a[(n, i)] = border[i];
+    }
+    let x = nalgebra::DMatrix::from_column_slice(n + 1, columns, solved);
+    let r = nalgebra::DMatrix::from_column_slice(n + 1, columns, rhs);
+    (&a * &x - &r).abs().max() / (a.abs().max() * x.abs().max() + r.abs().max())
+}
+
+#[test]
+fn the_bordered_system_is_solved_again_after_a_new_design() {
+    // The pattern and symbolic LU are built at the first solve and kept: the same system
+    // at a second design (and the hub's extra DOF in the pattern) must solve as exactly.
+    for support in sensitivity_supports() {
+        let x = design();
+        let mut system = system_at(Section::SolidCircular, support, &x);
+        for design in [x.clone(), x.iter().rev().copied().collect::<Vec<_>>()] {
+            system.set_design(&design).unwrap();
+            let modes = solve_modes(&system, 2, &ModalSettings::default()).unwrap();
+            let i = modes.rigid_body_modes;
+            let lambda = modes.eigenvalues[i];
+            let mut border = vec![0.0; system.n_dofs()];
+            system.mass_mul(&modes.shapes[i], &mut border);
+            let columns = 3;
+            let rhs: Vec<f64> = (0..(system.n_dofs() + 1) * columns)
+                .map(|k| ((k * 37) % 11) as f64 - 5.0)
+                .collect();
+            let mut solved = rhs.clone();
+            system
+                .bordered_solve_in_place(lambda, &border, &mut solved, columns)
+                .unwrap();
+            let residual = bordered_residual(&system, lambda, &border, &rhs, &solved, columns);
+            assert!(
+                residual <= 1e-13,
+                "{support:?}: backward error {residual:e}"
+            );
+        }
+        // A right-hand side of the wrong length is refused, not solved.
+        let mut short = vec![0.0; 3];
+        assert!(system
+            .bordered_solve_in_place(1.0, &vec![0.0; system.n_dofs()], &mut short, 1)
+            .is_err());
+    }
+}

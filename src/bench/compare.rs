@@ -325,10 +325,11 @@ impl SolverRow {
     }
 }
 
-/// Runs shorter than this (s) are timed after an untimed run of the same solver. Timed
-/// straight after COBYLA's run (a second of other code and data), the SQP's Prob-I run
-/// took 0.33-0.49 ms against 0.24-0.31 ms after its own, SLSQP's 0.53 against 0.52: a cold
-/// start costs a fixed few tenths of a millisecond, which only matters for short runs.
+/// A run shorter than this (s) is taken as a warm-up and the next run of the same solver
+/// is timed instead; a longer one is timed as it is. Timed straight after COBYLA's run (a
+/// second of other code and data), the SQP's Prob-I run took 0.33-0.49 ms against
+/// 0.24-0.31 ms after its own, SLSQP's 0.53 against 0.52: a cold start costs a fixed few
+/// tenths of a millisecond, which matters for short runs only.
 pub const WARM_UP_BELOW_S: f64 = 0.05;
 
 /// Run every solver of `solvers` on `problem` `repeats` times; `progress` is told each
@@ -376,16 +377,14 @@ pub fn compare_solvers(
     for _ in 0..repeats {
         for run in runs.iter_mut().filter(|r| r.not_run.is_none()) {
             let optimizer = run.optimizer.as_ref().expect("a solver that runs");
-            // A warm-up run first where a run is short (see `WARM_UP_BELOW_S`).
-            let warm_up = run.times.last().is_none_or(|&t| t < WARM_UP_BELOW_S);
-            let outcome = if warm_up {
-                problem.solve(optimizer.as_ref()).and_then(|_| {
-                    let t = Instant::now();
-                    problem.solve(optimizer.as_ref()).map(|r| (r, t.elapsed()))
-                })
-            } else {
+            // A short run was a warm-up: the next one is timed (see `WARM_UP_BELOW_S`).
+            let timed = |problem: &BenchProblem| {
                 let t = Instant::now();
                 problem.solve(optimizer.as_ref()).map(|r| (r, t.elapsed()))
+            };
+            let outcome = match timed(problem) {
+                Ok((_, elapsed)) if elapsed.as_secs_f64() < WARM_UP_BELOW_S => timed(problem),
+                other => other,
             };
             match outcome {
                 Ok((r, elapsed)) => {

@@ -713,8 +713,7 @@ fn bench_solvers(
     );
     let mut rows = Vec::new();
     for (name, p) in &problems {
-        let reps = if p.n_elements() <= 100 { repeat } else { 1 };
-        let r = compare::compare_solvers(name, p, &solvers, reps, &mut |r| {
+        let r = compare::compare_solvers(name, p, &solvers, repeat, &mut |r| {
             println!(
                 "{:<44} {:>5} {:<8} {:<20} {:>9.1e} {:>5} {:>6} {:>11.3}",
                 r.problem,

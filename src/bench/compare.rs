@@ -298,6 +298,8 @@ pub struct SolverRow {
     pub gradient_evaluations: usize,
     /// Median wall time over the repeats, s.
     pub wall_time_s: f64,
+    /// Timed runs: the repeats asked for, or one where a run took [`TIMED_ONCE_ABOVE_S`]
+    /// or longer.
     pub repeats: usize,
     /// Feasible and within [`SOLVED_GAP`] of the best.
     pub solved: bool,
@@ -332,8 +334,13 @@ impl SolverRow {
 /// tenths of a millisecond, which matters for short runs only.
 pub const WARM_UP_BELOW_S: f64 = 0.05;
 
-/// Run every solver of `solvers` on `problem` `repeats` times; `progress` is told each
-/// row as it is finished.
+/// A solver whose timed run takes this long (s) or longer is timed once: its median would
+/// cost minutes (COBYLA, the augmented Lagrangian on the larger problems) and a run this
+/// long varies by a few per cent, not by the factor of the short ones.
+pub const TIMED_ONCE_ABOVE_S: f64 = 1.0;
+
+/// Run every solver of `solvers` on `problem` `repeats` times (once where a run takes
+/// [`TIMED_ONCE_ABOVE_S`] or longer); `progress` is told each row as it is finished.
 ///
 /// The repeats are interleaved (one run of every solver, then the next round), so that a
 /// drift in the machine's speed (another tenant, the clock) falls on every solver alike
@@ -375,7 +382,11 @@ pub fn compare_solvers(
         })
         .collect();
     for _ in 0..repeats {
-        for run in runs.iter_mut().filter(|r| r.not_run.is_none()) {
+        // A solver whose timed run took `TIMED_ONCE_ABOVE_S` or more is not run again.
+        let more = |r: &&mut Runs| {
+            r.not_run.is_none() && r.times.last().is_none_or(|&t| t < TIMED_ONCE_ABOVE_S)
+        };
+        for run in runs.iter_mut().filter(more) {
             let optimizer = run.optimizer.as_ref().expect("a solver that runs");
             // A short run was a warm-up: the next one is timed (see `WARM_UP_BELOW_S`).
             let timed = |problem: &BenchProblem| {
@@ -423,8 +434,8 @@ pub fn compare_solvers(
             iterations: r.effort.iterations,
             evaluations: r.effort.evaluations,
             gradient_evaluations: r.effort.gradient_evaluations,
+            repeats: run.times.len(),
             wall_time_s: median(&mut run.times),
-            repeats,
             solved: false,
         };
         progress(&row);

@@ -10,10 +10,11 @@
 //! system; each solve refills the values and factorises numerically, with partial
 //! pivoting.
 //!
-//! Measured (a 41-unknown banded system with its border and 22 right-hand sides, the
-//! 20-element link's): a dense LU 15.1 µs, a sparse LU with its symbolic analysis 26.5 µs,
-//! with the symbolic analysis kept 10.9 µs; at 101 unknowns 348 / 82 / 44 µs, at 401
-//! unknowns 5345 / 865 / 514 µs.
+//! Measured on a random matrix of the link's band (half-bandwidth 3) with its border and
+//! one right-hand side per element plus two, the sizes of 20, 50 and 200 elements: a dense
+//! LU 15.1 µs, a sparse LU with its symbolic analysis 26.5 µs, with the symbolic analysis
+//! kept 10.9 µs at 41 unknowns (22 right-hand sides); 348 / 82 / 44 µs at 101 (52);
+//! 5345 / 865 / 514 µs at 401 (202).
 
 use super::pattern::CscPattern;
 use super::System;

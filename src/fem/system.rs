@@ -389,22 +389,24 @@ impl System {
     /// element (widths, wall ratios) that is a design variable, new second sizes: one
     /// assembly for both.
     pub fn set_sizes(&mut self, design: &[f64], second: Option<&[f64]>) -> Result<()> {
+        // The sizes it was assembled with (a reference analysis right after the assembly,
+        // the hub system asked for by both its modes and its dynamics in one analysis):
+        // K and M stand as they are. Not with tip supports, whose update after the
+        // assembly may have failed.
+        let same_second = second.is_none_or(|s| self.link.second_sizes.as_deref() == Some(s));
+        if same_second
+            && self.tip_supports.is_none()
+            && !self.props.is_empty()
+            && design == self.link.design.as_slice()
+        {
+            return Ok(());
+        }
         if let Some(sizes) = second {
             let previous = self.link.second_sizes.replace(sizes.to_vec());
             if let Err(e) = self.link.validate() {
                 self.link.second_sizes = previous;
                 return Err(e);
             }
-        }
-        // The design it was assembled with (a reference analysis right after the
-        // assembly): K and M stand as they are. Not with tip supports, whose update
-        // after the assembly may have failed.
-        if second.is_none()
-            && self.tip_supports.is_none()
-            && !self.props.is_empty()
-            && design == self.link.design.as_slice()
-        {
-            return Ok(());
         }
         if design.len() != self.link.n_elements() {
             return Err(Error::invalid(

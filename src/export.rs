@@ -214,16 +214,26 @@ pub const RESULT_FILES: [&str; 5] = [
 pub fn write_results(dir: &Path, design: &OptimisedDesign, problem: &Problem) -> Result<()> {
     let title = problem.display_title();
     // Everything is generated before the first byte is written.
-    let files = [
+    let mut files = [
         (RESULT_FILES[0], profile_csv(design)?),
         (RESULT_FILES[1], history_csv(design)?),
-        (
-            RESULT_FILES[2],
-            to_json(&design.summary(problem)).into_bytes(),
-        ),
+        (RESULT_FILES[2], Vec::new()),
         (RESULT_FILES[3], profile_svg(design, &title)?),
         (RESULT_FILES[4], profile_dxf(design)?),
     ];
+    let mut summary = design.summary(problem);
+    // A multi-start shard seals its other files, so that `merge` copies only what the
+    // shard wrote.
+    if let Some(ms) = summary.multistart.as_mut().filter(|m| m.shard.is_some()) {
+        ms.files_sha256 = Some(
+            files
+                .iter()
+                .filter(|(name, _)| *name != RESULT_FILES[2])
+                .map(|(name, bytes)| (name.to_string(), crate::shard::sha256_hex(bytes)))
+                .collect(),
+        );
+    }
+    files[2].1 = to_json(&summary).into_bytes();
     crate::result_set::write_result_set(dir, &files)
 }
 

@@ -19,6 +19,60 @@ use std::time::Duration;
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// Write one line to standard output. A closed pipe (`linkopt … | head`) silences the rest
+/// of the output, as Unix tools do, and leaves the exit code to the run; any other failure
+/// (a full device) is remembered and turns the exit code into an error at the end. The
+/// printing never panics, and every command writes its result set before it reports it.
+macro_rules! say {
+    ($($arg:tt)*) => { stdout::line(format_args!($($arg)*)) };
+}
+
+mod stdout {
+    use std::io::Write;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Mutex;
+
+    /// The first write error on standard output other than a closed pipe.
+    static FAILURE: Mutex<Option<std::io::Error>> = Mutex::new(None);
+    static CLOSED: AtomicBool = AtomicBool::new(false);
+
+    pub fn line(args: std::fmt::Arguments) {
+        if CLOSED.load(Ordering::Relaxed) {
+            return;
+        }
+        let mut out = std::io::stdout().lock();
+        let written = out
+            .write_fmt(args)
+            .and_then(|_| out.write_all(b"\n"))
+            .and_then(|_| out.flush());
+        if let Err(e) = written {
+            CLOSED.store(true, Ordering::Relaxed);
+            if e.kind() != std::io::ErrorKind::BrokenPipe {
+                let mut failure = FAILURE.lock().unwrap_or_else(|p| p.into_inner());
+                failure.get_or_insert(e);
+            }
+        }
+    }
+
+    /// The write error that standard output met, if any (a closed pipe is none).
+    pub fn failure() -> Option<std::io::Error> {
+        FAILURE.lock().unwrap_or_else(|p| p.into_inner()).take()
+    }
+
+    /// Whether an error is a write to standard output whose reader has gone.
+    pub fn is_closed_pipe(e: &anyhow::Error) -> bool {
+        e.chain().any(|c| {
+            c.downcast_ref::<std::io::Error>()
+                .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+                || matches!(
+                    c.downcast_ref::<linkopt::Error>(),
+                    Some(linkopt::Error::Io { cause, .. })
+                        if cause.kind() == std::io::ErrorKind::BrokenPipe
+                )
+        })
+    }
+}
+
 /// The exit codes of the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Exit {
@@ -200,10 +254,19 @@ enum Command {
 fn main() {
     let code = match run() {
         Ok(code) => code,
+        // The reader of standard output has gone: nothing more to say to anyone.
+        Err(e) if stdout::is_closed_pipe(&e) => Exit::Success,
         Err(e) => {
             eprintln!("error: {e:#}");
             Exit::Error
         }
+    };
+    let code = match stdout::failure() {
+        Some(e) if code != Exit::Error => {
+            eprintln!("error: <standard output>: {e}");
+            Exit::Error
+        }
+        _ => code,
     };
     std::process::exit(code as i32);
 }
@@ -285,12 +348,12 @@ fn run() -> Result<Exit> {
             let table = linkopt::report::format_table(&problem, &reports);
             match &json {
                 Some(OutputTarget::Stdout) => eprint!("{table}"),
-                _ => print!("{table}"),
+                _ => say!("{}", table.trim_end_matches('\n')),
             }
             if let Some(t) = json {
                 write_output(&t, linkopt::io::to_json(&reports).as_bytes())?;
                 if let OutputTarget::File(p) | OutputTarget::Stream(p) = &t {
-                    println!("wrote {}", p.display());
+                    say!("wrote {}", p.display());
                 }
             }
             Ok(Exit::Success)
@@ -336,7 +399,21 @@ fn run() -> Result<Exit> {
                 bail!("argument --payload-ratios {payload_ratios}: expected start:end:step");
             }
             let ratios = linkopt::sweep::ratio_range(parts[0], parts[1], parts[2])?;
+            let all_ratios = ratios.len();
             let ratios = ratios[shard.range(ratios.len())].to_vec();
+            // A shard's piece carries its seal in a file beside it, for `merge`.
+            let seal = match (&out, shard.is_whole()) {
+                (_, true) => None,
+                (OutputTarget::File(p), false) => Some(target(
+                    &linkopt::sweep::seal_path(p),
+                    "--out (its shard seal)",
+                    &inputs,
+                )?),
+                (_, false) => bail!(
+                    "argument --shard: a sweep shard's piece is merged from its file: give \
+                     --out FILE.csv (its seal goes beside it as FILE.shard.json)"
+                ),
+            };
             if ratios.is_empty() {
                 bail!(
                     "argument --shard {}/{}: this share of the payload ratios is empty",
@@ -375,8 +452,8 @@ fn run() -> Result<Exit> {
             let skip = usize::from(with_designs && uniform_added);
             let rows = &curves[skip..];
             let csv = linkopt::sweep::sweep_designs_csv(rows)?;
-            write_output(&out, &csv)?;
-            if let Some(t) = &plot {
+            let mut plot_bytes = None;
+            if plot.is_some() {
                 let title = problem.display_title();
                 // Legends name a design by its result directory (or file stem).
                 let short = |label: &str| -> String {
@@ -404,14 +481,42 @@ fn run() -> Result<Exit> {
                         )
                     })
                     .collect();
-                write_output(t, &linkopt::plot::sweep_svg(&title, &named)?)?;
+                plot_bytes = Some(linkopt::plot::sweep_svg(&title, &named)?);
             }
+            let seal_bytes = match &seal {
+                Some(_) => {
+                    let study = linkopt::sweep::study_identity(&problem, &design, shard.count)?;
+                    let record = linkopt::sweep::SweepSeal {
+                        study,
+                        shard,
+                        payload_ratios: all_ratios,
+                        rows: rows.iter().map(|(_, r)| r.len()).sum(),
+                        csv_sha256: linkopt::shard::sha256_hex(&csv),
+                    };
+                    Some(linkopt::io::to_json(&record).into_bytes())
+                }
+                None => None,
+            };
+            // The table, its plot and a shard's seal replace the old ones as one unit.
+            let outputs = [
+                Some((&out, &csv)),
+                plot.as_ref().zip(plot_bytes.as_ref()),
+                seal.as_ref().zip(seal_bytes.as_ref()),
+            ];
+            let mut group: Vec<(&Path, &[u8])> = Vec::new();
+            for (t, bytes) in outputs.into_iter().flatten() {
+                match t {
+                    OutputTarget::File(p) => group.push((p.as_path(), bytes.as_slice())),
+                    other => write_output(other, bytes)?,
+                }
+            }
+            linkopt::io::write_atomic_group(&group)?;
             if let OutputTarget::File(p) | OutputTarget::Stream(p) = &out {
                 let cases: usize = rows.iter().map(|(_, r)| r.len()).sum();
-                println!("{cases} payload cases → {}", p.display());
+                say!("{cases} payload cases → {}", p.display());
             }
             if let Some(OutputTarget::File(p)) = &plot {
-                println!("plot → {}", p.display());
+                say!("plot → {}", p.display());
             }
             Ok(Exit::Success)
         }
@@ -461,7 +566,7 @@ fn run() -> Result<Exit> {
                 .max()
                 .unwrap_or(0)
                 .max(28);
-            println!("{:<width$} {:>14}", "quantity", "relative error");
+            say!("{:<width$} {:>14}", "quantity", "relative error");
             for c in &checks {
                 let tolerance = if c.tolerance != linkopt::gradcheck::TOLERANCE {
                     format!(
@@ -471,7 +576,7 @@ fn run() -> Result<Exit> {
                 } else {
                     String::new()
                 };
-                println!(
+                say!(
                     "{:<width$} {:>14.2e}{}{tolerance}",
                     c.quantity,
                     c.relative_error,
@@ -482,7 +587,7 @@ fn run() -> Result<Exit> {
                 );
             }
             let (worst, passed) = linkopt::gradcheck::verdict(&checks);
-            println!("worst: {worst:.2e}");
+            say!("worst: {worst:.2e}");
             Ok(if passed {
                 Exit::Success
             } else {
@@ -557,7 +662,7 @@ fn optimise(
         return Ok(Exit::NotConvergedKept);
     }
     linkopt::export::write_results(out, &design, &problem)?;
-    println!(
+    say!(
         "{}: {} after {} iterations ({} evaluations, {:.3} s)",
         file.display(),
         summary.status,
@@ -565,7 +670,7 @@ fn optimise(
         summary.evaluations,
         summary.wall_time_s
     );
-    println!(
+    say!(
         "  {} = {:.6e} ({:.4}× the uniform link's {:.6e}); mass {:.6} kg ({})",
         summary.objective_name,
         summary.objective,
@@ -580,9 +685,9 @@ fn optimise(
     if let (Some(n), Some(distinct), Some(best)) =
         (summary.starts, summary.distinct_optima, summary.best_start)
     {
-        println!("  {n} starts: {distinct} distinct optima; the best from start {best}");
+        say!("  {n} starts: {distinct} distinct optima; the best from start {best}");
     }
-    println!("  wrote {}", out.display());
+    say!("  wrote {}", out.display());
     Ok(if converged {
         Exit::Success
     } else {
@@ -635,8 +740,7 @@ fn comparison_problems(
     let mut links = Vec::new();
     let mut problems = Vec::new();
     for f in files {
-        let text = std::fs::read_to_string(f)
-            .with_context(|| format!("{}: cannot read the problem file", f.display()))?;
+        let text = linkopt::io::read_input(f)?;
         let name = f
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
@@ -707,14 +811,21 @@ fn bench_solvers(
             }
         }
     }
-    println!(
+    say!(
         "{:<44} {:>5} {:<8} {:<20} {:>9} {:>5} {:>6} {:>11}",
-        "problem", "n", "solver", "status", "KKT", "iter", "evals", "median (ms)"
+        "problem",
+        "n",
+        "solver",
+        "status",
+        "KKT",
+        "iter",
+        "evals",
+        "median (ms)"
     );
     let mut rows = Vec::new();
     for (name, p) in &problems {
         let r = compare::compare_solvers(name, p, &solvers, repeat, &mut |r| {
-            println!(
+            say!(
                 "{:<44} {:>5} {:<8} {:<20} {:>9.1e} {:>5} {:>6} {:>11.3}",
                 r.problem,
                 r.n_elements,
@@ -730,9 +841,11 @@ fn bench_solvers(
             .iter()
             .filter(|r| r.gap.is_finite() && r.gap > compare::SOLVED_GAP)
         {
-            println!(
+            say!(
                 "  {} on {}: {:.2e} above the best",
-                row.solver, row.problem, row.gap
+                row.solver,
+                row.problem,
+                row.gap
             );
         }
         rows.extend(r);
@@ -743,7 +856,7 @@ fn bench_solvers(
         ("bench.svg", compare::profile_svg(&rows)?),
     ];
     linkopt::result_set::write_result_set(out, &files)?;
-    println!("wrote {}", out.display());
+    say!("wrote {}", out.display());
     Ok(Exit::Success)
 }
 
@@ -774,7 +887,7 @@ fn bench(
         }
     }
     let mut rows = Vec::new();
-    println!(
+    say!(
         "{:<42} {:>5} {:>9} {:>12} {:>5} {:>6} {:>12} {:>8}   {:>9} {:>12} {:>5} {:>8} {:>9}",
         "problem",
         "n",
@@ -809,7 +922,7 @@ fn bench(
             ),
             None => format!("{:>9}", "-"),
         };
-        println!(
+        say!(
             "{:<42} {:>5} {:>9} {:>12.3} {:>5} {:>6} {:>12.4} {:>8.1}   {reference}",
             r.problem,
             r.n_elements,
@@ -843,8 +956,7 @@ fn bench(
 fn arm(file: &Path, out: &Path) -> Result<Exit> {
     use linkopt::arm::outputs::{arm_files, design_csv, optimise, run};
     linkopt::result_set::check_target(out, file)?;
-    let text = std::fs::read_to_string(file)
-        .with_context(|| format!("{}: cannot read the arm file", file.display()))?;
+    let text = linkopt::io::read_input(file)?;
     if linkopt::spec::is_spatial_arm_file(&text) {
         return spatial_arm(file, &text, out);
     }
@@ -900,25 +1012,41 @@ fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
             ),
             None => String::new(),
         };
-        println!(
+        say!(
             "{}: optimised {} after {} iterations: {gain}{sag}{stress}",
             file.display(),
             d.result.status.as_str(),
             d.result.effort.iterations,
         );
     }
+    // The rule of `optimise`: a run that did not converge never replaces a converged set.
+    let converged = design.is_none_or(|d| d.result.status == linkopt::optim::Status::Converged);
+    if let (false, Some(d)) = (converged, design) {
+        let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
+        if linkopt::arm::outputs::existing_design_status(out, &names).as_deref()
+            == Some("converged")
+        {
+            eprintln!(
+                "the arm's optimisation ended with status `{}`; {} holds a complete converged \
+                 result, which is kept (nothing written)",
+                d.result.status.as_str(),
+                out.display()
+            );
+            return Ok(Exit::NotConvergedKept);
+        }
+    }
     linkopt::result_set::write_result_set(out, files)?;
     let f1 = result.frequencies_hz.iter().map(|f| f[0]);
     let (lo, hi) = f1.fold((f64::INFINITY, 0.0_f64), |(l, h), v| (l.min(v), h.max(v)));
     let count = result.frequencies_hz.len();
-    println!(
+    say!(
         "{}: {count} configuration{} in {elapsed:.3} s; f1 from {lo:.4} to {hi:.4} Hz",
         file.display(),
         if count == 1 { "" } else { "s" }
     );
     if let Some(r) = &result.response {
         let (all, residual) = r.tip_maxima_m();
-        println!(
+        say!(
             "{}: {:.3} s of motion: largest tip displacement {:.4} mm, {:.4} mm after the \
              torque ends at {:.3} s",
             file.display(),
@@ -928,7 +1056,7 @@ fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
             r.torque_end_s
         );
         if let Some((all, residual)) = r.relative_maxima_m() {
-            println!(
+            say!(
                 "{}: tip relative to the free joints' rotation: largest {:.4} mm, {:.4} mm \
                  after the torque ends",
                 file.display(),
@@ -937,8 +1065,12 @@ fn report_arm_run<A: linkopt::arm::design::DesignableArm>(
             );
         }
     }
-    println!("  wrote {}", out.display());
-    Ok(Exit::Success)
+    say!("  wrote {}", out.display());
+    Ok(if converged {
+        Exit::Success
+    } else {
+        Exit::NotConverged
+    })
 }
 
 fn spatial_arm(file: &Path, text: &str, out: &Path) -> Result<Exit> {
@@ -1028,7 +1160,7 @@ fn simulate(file: &Path, design: Option<&Path>, out: &Path, quiet: bool) -> Resu
     linkopt::result_set::write_result_set(out, &files)?;
     let first = &main.cases[0];
     if let (Some(s), Some(h)) = (&first.summary, &first.history) {
-        println!(
+        say!(
             "{}: hub angle {:.4}° at the end of the torque, {:.4}° at {} s; max tip \
              deflection {:.4} mm at {:.4} s; residual {:.4} mm",
             file.display(),
@@ -1047,7 +1179,7 @@ fn simulate(file: &Path, design: Option<&Path>, out: &Path, quiet: bool) -> Resu
             .take(4)
             .map(|p| format!("{:.4} Hz", p.frequency_hz))
             .collect();
-        println!(
+        say!(
             "{}: resonance peaks of the tip deflection at {}",
             file.display(),
             if peaks.is_empty() {
@@ -1058,7 +1190,7 @@ fn simulate(file: &Path, design: Option<&Path>, out: &Path, quiet: bool) -> Resu
         );
     }
     let names: Vec<&str> = files.iter().map(|(n, _)| *n).collect();
-    println!("wrote {} ({})", out.display(), names.join(", "));
+    say!("wrote {} ({})", out.display(), names.join(", "));
     Ok(Exit::Success)
 }
 
@@ -1098,7 +1230,7 @@ fn pareto(file: &Path, out: &Path, shard: Option<String>, quiet: bool) -> Result
         .iter()
         .filter(|p| p.design.result.status == linkopt::optim::Status::Converged)
         .count();
-    println!(
+    say!(
         "{}: {} of {} points converged ({} to {}); wrote {} ({})",
         file.display(),
         converged,
@@ -1132,7 +1264,7 @@ fn merge(pieces: &[PathBuf], out: &Path) -> Result<Exit> {
         let inputs: Vec<&Path> = pieces.iter().map(PathBuf::as_path).collect();
         let t = target(out, "--out", &inputs)?;
         write_output(&t, &linkopt::sweep::merge_sweep_csvs(pieces)?)?;
-        println!("merged {} sweep pieces → {}", pieces.len(), out.display());
+        say!("merged {} sweep pieces → {}", pieces.len(), out.display());
         return Ok(Exit::Success);
     }
     let files = if pieces[0].join("pareto.json").is_file() {
@@ -1141,6 +1273,6 @@ fn merge(pieces: &[PathBuf], out: &Path) -> Result<Exit> {
         linkopt::study::multistart::merge_multistart(pieces)?
     };
     linkopt::result_set::write_result_set(out, &files)?;
-    println!("merged {} pieces → {}", pieces.len(), out.display());
+    say!("merged {} pieces → {}", pieces.len(), out.display());
     Ok(Exit::Success)
 }

@@ -256,6 +256,14 @@ pub fn optimise_multistart(
         distinct_optima,
         best_start,
         outcomes,
+        study: (!shard.is_whole()).then(|| {
+            crate::shard::StudyIdentity::new(
+                &problem.source_sha256,
+                problem.link.n_elements(),
+                shard.count,
+            )
+        }),
+        files_sha256: None,
     });
     Ok(chosen)
 }

@@ -2,14 +2,20 @@
 //!
 //! A reader of the directory sees either the previous complete set or the new complete
 //! set, never a mixture: the new files are written (and flushed) into a staging directory
-//! beside the target, `.NAME.staging-PID`, which is then exchanged with the target in one
+//! beside the target, `.NAME.staging-TOKEN`, which is then exchanged with the target in one
 //! atomic `renameat2(RENAME_EXCHANGE)`; the old set, now under the staging name, is
 //! removed. Where the file system cannot exchange (not Linux, or a file system without the
-//! call), the target is renamed aside and the staging directory renamed in its place:
-//! between those two renames the directory is briefly absent, but never mixed.
+//! call), the target is renamed aside (`.NAME.old-TOKEN`) and the staging directory renamed
+//! in its place: between those two renames the directory is briefly absent, but never
+//! mixed. The new directory gets the mode, owner and group of the one it replaces.
 //!
-//! A run killed part-way leaves at most a staging directory behind; the next run into the
-//! same target removes those of processes that no longer exist.
+//! TOKEN is random, and the run first creates `.NAME.lock-TOKEN` exclusively and holds an
+//! exclusive `flock` on it until its staging and old directories are gone. A run killed
+//! part-way leaves at most those behind; the next run into the same target removes the
+//! staging and old directories whose lock file exists and is no longer locked. Liveness is
+//! the lock's, not a process id's, so a live run in another PID namespace (or on another
+//! host of a file system with working locks) is never cleaned up under it, and a
+//! directory without a lock file, which linkopt did not make, is never removed.
 //!
 //! # Fault injection
 //! For tests, the environment variable `LINKOPT_FAULT=fail:K` makes the K-th step of the
@@ -43,9 +49,15 @@ pub fn write_result_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
         })?;
     }
     remove_stale_staging(&parent, &name);
-    let staging = parent.join(format!(".{name}.staging-{}", std::process::id()));
+    let lock = RunLock::create(&parent, &name)?;
+    let staging = lock.path("staging");
+    let previous = std::fs::metadata(&target).ok();
     let mut faults = Faults::from_env();
-    let written = write_staging(&staging, files, &mut faults);
+    let written = write_staging(&staging, files, &mut faults).map(|()| {
+        if let Some(old) = &previous {
+            keep_directory_ownership(&staging, old);
+        }
+    });
     if let Err(e) = written {
         let _ = std::fs::remove_dir_all(&staging);
         return Err(e);
@@ -54,7 +66,9 @@ pub fn write_result_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
         path: target.clone(),
         cause,
     };
-    let swapped = faults.step("swap").and_then(|_| swap_in(&staging, &target));
+    let swapped = faults
+        .step("swap")
+        .and_then(|_| swap_in(&staging, &target, &lock.path("old")));
     // The new set is in place: a previous set that cannot be removed now is left for the
     // next run's clean-up, not reported as a failure of this one.
     match swapped {
@@ -203,7 +217,7 @@ enum Swap {
     Renamed(PathBuf),
 }
 
-fn swap_in(staging: &Path, target: &Path) -> std::io::Result<Swap> {
+fn swap_in(staging: &Path, target: &Path, old: &Path) -> std::io::Result<Swap> {
     if !target.exists() {
         std::fs::rename(staging, target)?;
         return Ok(Swap::Fresh);
@@ -217,44 +231,146 @@ fn swap_in(staging: &Path, target: &Path) -> std::io::Result<Swap> {
             Err(e) => return Err(e.into()),
         }
     }
-    let name = target
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let old = parent_of(target).join(format!(".{name}.old-{}", std::process::id()));
-    std::fs::rename(target, &old)?;
+    std::fs::rename(target, old)?;
     if let Err(e) = std::fs::rename(staging, target) {
-        let _ = std::fs::rename(&old, target);
+        let _ = std::fs::rename(old, target);
         return Err(e);
     }
-    Ok(Swap::Renamed(old))
+    Ok(Swap::Renamed(old.to_path_buf()))
 }
 
-/// Remove `.NAME.staging-PID` and `.NAME.old-PID` directories of processes that are gone.
+/// The lock a run holds on its staging names: the file `.NAME.lock-TOKEN`, created
+/// exclusively and locked with `flock` until the run's staging (`.NAME.staging-TOKEN`) and
+/// old (`.NAME.old-TOKEN`) directories are gone. Dropping it removes the lock file, then
+/// the lock is released with the file's descriptor.
+struct RunLock {
+    parent: PathBuf,
+    name: String,
+    token: String,
+    file: Option<std::fs::File>,
+}
+
+impl RunLock {
+    fn create(parent: &Path, name: &str) -> Result<RunLock> {
+        let prefix = format!(".{name}.lock-");
+        let (file, path) = tempfile::Builder::new()
+            .prefix(&prefix)
+            .rand_bytes(12)
+            .tempfile_in(parent)
+            .and_then(|t| t.keep().map_err(|e| e.error))
+            .map_err(|cause| Error::Io {
+                path: parent.to_path_buf(),
+                cause,
+            })?;
+        let token = path
+            .file_name()
+            .and_then(|f| f.to_str())
+            .and_then(|f| f.strip_prefix(&prefix))
+            .unwrap_or_default()
+            .to_string();
+        let lock = RunLock {
+            parent: parent.to_path_buf(),
+            name: name.to_string(),
+            token,
+            file: Some(file),
+        };
+        #[cfg(unix)]
+        if let Some(f) = &lock.file {
+            use rustix::fs::{flock, FlockOperation};
+            flock(f, FlockOperation::NonBlockingLockExclusive).map_err(|e| Error::Io {
+                path: path.clone(),
+                cause: e.into(),
+            })?;
+        }
+        Ok(lock)
+    }
+
+    /// `.NAME.KIND-TOKEN` beside the target.
+    fn path(&self, kind: &str) -> PathBuf {
+        self.parent
+            .join(format!(".{}.{kind}-{}", self.name, self.token))
+    }
+}
+
+impl Drop for RunLock {
+    /// The lock file goes once nothing is left under its token; a staging or old directory
+    /// that could not be removed keeps its (then unlocked) lock file, so that the next run
+    /// into the same target recognises it as linkopt's and removes it.
+    fn drop(&mut self) {
+        let left = ["staging", "old"]
+            .iter()
+            .any(|kind| std::fs::symlink_metadata(self.path(kind)).is_ok());
+        if !left {
+            let _ = std::fs::remove_file(self.path("lock"));
+        }
+        self.file.take();
+    }
+}
+
+/// Remove the staging and old directories of runs into `parent/name` that have ended: those
+/// whose lock file exists and can be locked now. A directory without its lock file was not
+/// made by linkopt (or by an earlier version that named it by process id) and is left.
 fn remove_stale_staging(parent: &Path, name: &str) {
     let Ok(entries) = std::fs::read_dir(parent) else {
         return;
     };
+    let prefix = format!(".{name}.lock-");
     for entry in entries.flatten() {
         let file = entry.file_name().to_string_lossy().into_owned();
-        let pid = [".staging-", ".old-"].iter().find_map(|tag| {
-            file.strip_prefix(&format!(".{name}{tag}"))
-                .and_then(|p| p.parse::<u32>().ok())
-        });
-        if let Some(pid) = pid {
-            if pid != std::process::id() && !process_alive(pid) {
-                let _ = std::fs::remove_dir_all(entry.path());
+        let Some(token) = file.strip_prefix(&prefix) else {
+            continue;
+        };
+        if token.is_empty() || token.contains('/') {
+            continue;
+        }
+        if let Some(lock) = take_abandoned_lock(&entry.path()) {
+            for kind in ["staging", "old"] {
+                let dir = parent.join(format!(".{name}.{kind}-{token}"));
+                // Only a real directory: a link planted under the name is not followed.
+                if std::fs::symlink_metadata(&dir).is_ok_and(|m| m.file_type().is_dir()) {
+                    let _ = std::fs::remove_dir_all(&dir);
+                }
             }
+            let _ = std::fs::remove_file(entry.path());
+            drop(lock);
         }
     }
 }
 
-fn process_alive(pid: u32) -> bool {
-    if cfg!(target_os = "linux") {
-        Path::new("/proc").join(pid.to_string()).exists()
-    } else {
-        // Without a way to tell, a staging directory is left alone.
-        true
+/// The lock file at `path` opened and locked, if it is a regular file that no live run
+/// holds.
+fn take_abandoned_lock(path: &Path) -> Option<std::fs::File> {
+    #[cfg(unix)]
+    {
+        use rustix::fs::{flock, FlockOperation};
+        use std::os::unix::fs::OpenOptionsExt;
+        let file = std::fs::OpenOptions::new()
+            .read(true)
+            .custom_flags(
+                (rustix::fs::OFlags::NOFOLLOW | rustix::fs::OFlags::NONBLOCK).bits() as i32,
+            )
+            .open(path)
+            .ok()?;
+        if !file.metadata().ok()?.is_file() {
+            return None;
+        }
+        flock(&file, FlockOperation::NonBlockingLockExclusive).ok()?;
+        Some(file)
+    }
+    #[cfg(not(unix))]
+    {
+        // Without a lock to test, a staging directory is left alone.
+        let _ = path;
+        None
+    }
+}
+
+/// Give the new directory `dir` the mode, owner and group of the one it replaces (best
+/// effort: the owner only where the process may give it away). The owner goes first, since
+/// a change of owner may clear the set-group-id bit.
+fn keep_directory_ownership(dir: &Path, old: &std::fs::Metadata) {
+    if let Ok(f) = std::fs::File::open(dir) {
+        crate::io::keep_ownership(&f, old);
     }
 }
 

@@ -72,6 +72,85 @@ pub fn check_shards(shards: &[Shard]) -> Result<()> {
     Ok(())
 }
 
+/// What makes two shards pieces of one study, recorded in every shard's output and
+/// compared by `merge`: the problem file's content (not its path, so that `./p.toml` and
+/// `p.toml` agree and a file edited between shards is caught), the design files a sweep
+/// reads, the element count, the shard count and the linkopt version that computed it.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct StudyIdentity {
+    /// SHA-256 of the problem file's text, hexadecimal.
+    pub problem_sha256: String,
+    /// SHA-256 of each design file (`sweep --design`), in the order given.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub designs_sha256: Vec<String>,
+    pub elements: usize,
+    pub shards: usize,
+    pub linkopt_version: String,
+}
+
+impl StudyIdentity {
+    pub fn new(problem_sha256: &str, elements: usize, shards: usize) -> StudyIdentity {
+        StudyIdentity {
+            problem_sha256: problem_sha256.to_string(),
+            designs_sha256: Vec::new(),
+            elements,
+            shards,
+            linkopt_version: env!("CARGO_PKG_VERSION").to_string(),
+        }
+    }
+}
+
+/// SHA-256 of `bytes`, as lower-case hexadecimal.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    use sha2::Digest;
+    let digest = sha2::Sha256::digest(bytes);
+    let mut hex = String::with_capacity(64);
+    for b in digest {
+        hex.push_str(&format!("{b:02x}"));
+    }
+    hex
+}
+
+/// Check that every piece records the same study as the first; `pieces` are (name of the
+/// piece for messages, its identity if it records one).
+pub fn check_same_study(pieces: &[(String, Option<StudyIdentity>)]) -> Result<()> {
+    let mut first: Option<(&str, &StudyIdentity)> = None;
+    for (name, id) in pieces {
+        let Some(id) = id else {
+            return Err(Error::argument(
+                "merge",
+                format!(
+                    "{name} records no study identity (a piece written by an older linkopt, \
+                     or not a shard's output): run the shard again"
+                ),
+            ));
+        };
+        match first {
+            None => first = Some((name, id)),
+            Some((first_name, f)) if f != id => {
+                let what = if f.problem_sha256 != id.problem_sha256 {
+                    "problem files of different content"
+                } else if f.designs_sha256 != id.designs_sha256 {
+                    "different design files"
+                } else if f.elements != id.elements {
+                    "different element counts"
+                } else if f.shards != id.shards {
+                    "different shard counts"
+                } else {
+                    "different linkopt versions"
+                };
+                return Err(Error::argument(
+                    "merge",
+                    format!("{name} and {first_name} are shards of different studies: {what}"),
+                ));
+            }
+            Some(_) => {}
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

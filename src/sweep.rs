@@ -92,13 +92,8 @@ pub fn read_profile_rows(path: &Path) -> Result<Vec<ProfileRow>> {
         file: file.clone(),
         message: e.to_string(),
     };
-    let mut reader = csv::Reader::from_path(path).map_err(|e| match e.kind() {
-        csv::ErrorKind::Io(_) => Error::Io {
-            path: path.to_path_buf(),
-            cause: std::io::Error::other(e.to_string()),
-        },
-        _ => parse(e),
-    })?;
+    let bytes = crate::io::read_input_bytes(path)?;
+    let mut reader = csv::Reader::from_reader(bytes.as_slice());
     let mut rows = Vec::new();
     for (i, row) in reader.deserialize::<ProfileRow>().enumerate() {
         let row = row.map_err(parse)?;
@@ -257,18 +252,97 @@ pub fn sweep_designs_csv(curves: &[(String, Vec<CaseReport>)]) -> Result<Vec<u8>
     w.into_inner().map_err(csv_error)
 }
 
+/// What a sweep shard records beside its CSV (`PIECE.csv` → `PIECE.shard.json`, see
+/// [`seal_path`]): the study it is a piece of, its share, and its CSV's row count and
+/// SHA-256, so that `merge` combines only the pieces of one study, all of them, each as its
+/// shard wrote it.
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepSeal {
+    pub study: crate::shard::StudyIdentity,
+    pub shard: crate::shard::Shard,
+    /// Payload ratios of the whole sweep.
+    pub payload_ratios: usize,
+    /// Rows of the piece's CSV (without the header).
+    pub rows: usize,
+    pub csv_sha256: String,
+}
+
+/// Where a sweep shard's CSV records its [`SweepSeal`]: `NAME.shard.json` beside it.
+pub fn seal_path(csv: &Path) -> std::path::PathBuf {
+    csv.with_extension("shard.json")
+}
+
+/// The identity of a sweep of `problem` over the designs in `designs` (their bytes), cut
+/// into `shards`.
+pub fn study_identity(
+    problem: &Problem,
+    designs: &[std::path::PathBuf],
+    shards: usize,
+) -> Result<crate::shard::StudyIdentity> {
+    let mut id =
+        crate::shard::StudyIdentity::new(&problem.source_sha256, problem.link.n_elements(), shards);
+    for d in designs {
+        id.designs_sha256
+            .push(crate::shard::sha256_hex(&crate::io::read_input_bytes(d)?));
+    }
+    Ok(id)
+}
+
 /// Merge the CSVs of a sweep's shards into the whole sweep's CSV: the same header, each
 /// design's rows (the `design` column) in the order the designs first appear, each in
-/// ascending payload ratio; a row that two shards both hold is refused.
+/// ascending payload ratio. Every piece must carry its shard's seal ([`SweepSeal`]) and
+/// match it; shards of different studies, a missing or repeated shard, and a row that two
+/// shards both hold are refused.
 pub fn merge_sweep_csvs(files: &[std::path::PathBuf]) -> Result<Vec<u8>> {
     let mut header: Option<String> = None;
     // design → rows (ratio, line), in first-seen order.
     let mut groups: Vec<(String, Vec<(f64, String)>)> = Vec::new();
+    let mut studies = Vec::new();
+    let mut shards = Vec::new();
     for path in files {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
-            path: path.clone(),
-            cause,
+        let bytes = crate::io::read_piece_bytes(path)?;
+        let seal_file = seal_path(path);
+        let seal: SweepSeal = match crate::io::read_piece_bytes(&seal_file) {
+            Ok(json) => serde_json::from_slice(&json).map_err(|e| Error::Parse {
+                file: seal_file.display().to_string(),
+                message: e.to_string(),
+            })?,
+            Err(Error::Io { cause, .. }) if cause.kind() == std::io::ErrorKind::NotFound => {
+                return Err(Error::argument(
+                    "merge",
+                    format!(
+                        "{file} has no {} beside it: not the piece of a `sweep --shard` run (or \
+                         written by an older linkopt); run the shard again",
+                        seal_file.display()
+                    ),
+                ))
+            }
+            Err(e) => return Err(e),
+        };
+        let rows = bytes
+            .split(|b| *b == b'\n')
+            .filter(|l| !l.is_empty())
+            .count()
+            .saturating_sub(1);
+        if rows != seal.rows || crate::shard::sha256_hex(&bytes) != seal.csv_sha256 {
+            return Err(Error::Invalid {
+                file: Some(file),
+                field: "rows".into(),
+                reason: format!(
+                    "the piece is not the file its shard wrote ({rows} rows where {} records \
+                     {}, or altered): run the shard again",
+                    seal_file.display(),
+                    seal.rows
+                ),
+            });
+        }
+        studies.push((file.clone(), Some(seal.study.clone())));
+        shards.push(seal.shard);
+        let text = String::from_utf8(bytes).map_err(|e| Error::Parse {
+            file: file.clone(),
+            message: e.to_string(),
         })?;
         let mut lines = text.lines();
         let h = lines.next().unwrap_or_default().to_string();
@@ -324,6 +398,8 @@ pub fn merge_sweep_csvs(files: &[std::path::PathBuf]) -> Result<Vec<u8>> {
             group.push((ratio, line.to_string()));
         }
     }
+    crate::shard::check_same_study(&studies)?;
+    crate::shard::check_shards(&shards)?;
     let mut out = header
         .ok_or_else(|| Error::argument("merge", "needs at least one shard"))?
         .into_bytes();

@@ -200,7 +200,32 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             ));
         }
         let layout = reference.design_layout(lower_ratio, upper_ratio)?;
-        let reference_mass = layout.mass_per_ratio.iter().sum();
+        let reference_mass: f64 = layout.mass_per_ratio.iter().sum();
+        // The budget must be reachable within the bounds: the mass is linear in the
+        // ratios, so its range is that of the all-lower and all-upper designs.
+        let at = |v: &[f64]| -> f64 {
+            v.iter()
+                .zip(&layout.mass_per_ratio)
+                .map(|(a, b)| a * b)
+                .sum()
+        };
+        let (lightest, heaviest) = (at(&layout.lower), at(&layout.upper));
+        let budget = mass_factor * reference_mass;
+        if !(mass_factor.is_finite() && mass_factor > 0.0)
+            || budget > heaviest * (1.0 + 1e-12)
+            || budget < lightest * (1.0 - 1e-12)
+        {
+            return Err(Error::invalid(
+                format!("{}.optimise.mass_factor", A::FILE_SECTION),
+                format!(
+                    "{mass_factor} × the arm's {reference_mass:.6} kg cannot be reached within \
+                     the size bounds, which allow {:.4} … {:.4} × ({lightest:.6} … \
+                     {heaviest:.6} kg): give a factor in that range or widen the bounds",
+                    lightest / reference_mass,
+                    heaviest / reference_mass
+                ),
+            ));
+        }
         let payloads = vec![reference.payload()];
         let mut problem = ArmDesignProblem {
             reference,

@@ -333,6 +333,18 @@ pub fn optimise_spatial(problem: &SpatialArmProblem) -> Result<Option<ArmDesignR
     optimise_arm(&problem.arm, o, &problem.file, sweep).map(Some)
 }
 
+/// The status of the optimisation whose result set `dir` holds, if it holds a complete
+/// arm result set with an optimised design: every file of `names` present and
+/// `summary.json` readable with `optimised.status`. Anything less gives `None`.
+pub fn existing_design_status(dir: &std::path::Path, names: &[&str]) -> Option<String> {
+    if !names.iter().all(|n| dir.join(n).is_file()) {
+        return None;
+    }
+    let text = crate::io::read_input(&dir.join("summary.json")).ok()?;
+    let value: serde_json::Value = serde_json::from_str(&text).ok()?;
+    Some(value.get("optimised")?.get("status")?.as_str()?.to_string())
+}
+
 /// `design.csv`: link, element, x_start_m, x_end_m, design_m of the optimised arm.
 pub fn design_csv(design: &ArmDesignRun) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());

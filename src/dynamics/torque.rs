@@ -129,7 +129,11 @@ impl TorqueInput {
     pub fn table_from_csv(path: &std::path::Path, field: &str) -> Result<TorqueInput> {
         let file = path.display().to_string();
         let bad = |reason: String| Error::invalid(field, format!("{file}: {reason}"));
-        let mut reader = csv::Reader::from_path(path).map_err(|e| bad(e.to_string()))?;
+        let bytes = crate::io::read_input_bytes(path).map_err(|e| match e {
+            Error::Io { cause, .. } => bad(cause.to_string()),
+            other => other,
+        })?;
+        let mut reader = csv::Reader::from_reader(bytes.as_slice());
         let headers = reader.headers().map_err(|e| bad(e.to_string()))?.clone();
         let col = |name: &str| {
             headers

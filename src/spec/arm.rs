@@ -826,10 +826,7 @@ pub(super) fn angles_of(
 
 /// A file's text and its name as errors give it.
 pub(super) fn read_file(path: &Path) -> Result<(String, String)> {
-    let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
-        path: path.to_path_buf(),
-        cause,
-    })?;
+    let text = crate::io::read_input(path)?;
     Ok((text, path.display().to_string()))
 }
 

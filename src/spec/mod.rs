@@ -275,6 +275,8 @@ pub struct Problem {
     pub frequency_response: Option<FrequencyResponseSettings>,
     /// What the file says that linkopt accepts but does not act on (shown to the user).
     pub warnings: Vec<String>,
+    /// SHA-256 of the file's text: the identity of the problem that shards record.
+    pub source_sha256: String,
 }
 
 impl Problem {
@@ -298,10 +300,7 @@ impl Problem {
     /// Read and validate a problem file.
     pub fn from_path(path: &Path) -> Result<Problem> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|cause| Error::Io {
-            path: path.to_path_buf(),
-            cause,
-        })?;
+        let text = crate::io::read_input(path)?;
         Problem::from_toml(&text, &file)
     }
 
@@ -316,6 +315,7 @@ impl Problem {
             .map_err(|e| e.in_file(file))
             .map(|mut p| {
                 p.file = file.to_string();
+                p.source_sha256 = crate::shard::sha256_hex(text.as_bytes());
                 p
             })
     }
@@ -630,6 +630,7 @@ impl ProblemFile {
             simulation,
             frequency_response,
             warnings,
+            source_sha256: String::new(),
         })
     }
 }

@@ -40,9 +40,12 @@ pub struct OptimiseSpec {
     /// General form: the response to maximise or to minimise.
     pub maximise: Option<String>,
     pub minimise: Option<String>,
-    /// The payload cases as ratios µ, or as a range.
+    /// The payload cases as ratios µ, or as a range of them.
     pub payload_ratios: Option<Vec<f64>>,
     pub payload_range: Option<RangeSpec>,
+    /// The payload cases as tip masses in kg, or as a range of them (µ = mass / M).
+    pub payload_masses_kg: Option<Vec<f64>>,
+    pub payload_range_kg: Option<RangeSpec>,
     /// "worst-case" (default) or "weighted-sum".
     pub over_cases: Option<OverCasesKind>,
     pub weights: Option<Vec<f64>>,
@@ -283,74 +286,78 @@ impl Problem {
     }
 
     /// The payload cases: the short form's one `payload_ratio`, or the general form's list
-    /// or range (one case of µ = 0 by default).
+    /// or range of ratios or of masses in kg. Where `[optimise]` names none, the cases of
+    /// the file's `[payload]` section (µ = 0 alone without one): a payload the file states
+    /// is optimised for, never silently dropped.
     fn cases_of(&self, o: &OptimiseSpec) -> Result<Vec<AnalysisCase>> {
-        let ratios: Vec<(f64, String)> = match (
-            o.payload_ratio,
-            &o.payload_ratios,
-            &o.payload_range,
-        ) {
-            (Some(_), Some(_), _) | (Some(_), _, Some(_)) | (_, Some(_), Some(_)) => {
-                return Err(invalid(
-                    "optimise.payload_ratios",
-                    "give one of `payload_ratio`, `payload_ratios` and `payload_range`",
-                ))
-            }
-            (Some(mu), None, None) => vec![(mu, "optimise.payload_ratio".into())],
-            (None, Some(list), None) => {
-                if list.is_empty() {
-                    return Err(invalid(
-                        "optimise.payload_ratios",
-                        "must list at least one case",
-                    ));
-                }
-                list.iter()
-                    .enumerate()
-                    .map(|(i, &mu)| (mu, format!("optimise.payload_ratios[{i}]")))
-                    .collect()
-            }
-            (None, None, Some(r)) => {
-                let field = "optimise.payload_range";
-                let (from, to) = (finite(field, r.from)?, finite(field, r.to)?);
-                if r.samples == 0 || (r.samples == 1 && from != to) || to < from {
-                    return Err(invalid(
-                        field,
-                        format!(
-                            "needs from ≤ to and at least 2 samples (1 when from = to), got from = {from}, to = {to}, samples = {}",
-                            r.samples
-                        ),
-                    ));
-                }
-                if r.samples > 1000 {
-                    return Err(invalid(field, "more than 1000 samples"));
-                }
-                (0..r.samples)
-                    .map(|i| {
-                        let t = if r.samples == 1 {
-                            0.0
-                        } else {
-                            i as f64 / (r.samples - 1) as f64
-                        };
-                        (from + t * (to - from), field.to_string())
-                    })
-                    .collect()
-            }
-            (None, None, None) => vec![(0.0, "optimise.payload_ratio".into())],
-        };
         let reference_mass = self.link.mass_kg();
+        let given: Vec<&str> = [
+            ("payload_ratio", o.payload_ratio.is_some()),
+            ("payload_ratios", o.payload_ratios.is_some()),
+            ("payload_range", o.payload_range.is_some()),
+            ("payload_masses_kg", o.payload_masses_kg.is_some()),
+            ("payload_range_kg", o.payload_range_kg.is_some()),
+        ]
+        .iter()
+        .filter(|(_, g)| *g)
+        .map(|(n, _)| *n)
+        .collect();
+        if given.len() > 1 {
+            return Err(invalid(
+                &format!("optimise.{}", given[1]),
+                format!(
+                    "give one of `payload_ratio`, `payload_ratios`, `payload_range`, \
+                     `payload_masses_kg` and `payload_range_kg`; the section has {}",
+                    given
+                        .iter()
+                        .map(|g| format!("`{g}`"))
+                        .collect::<Vec<_>>()
+                        .join(" and ")
+                ),
+            ));
+        }
+        // (value, whether it is a mass in kg, field)
+        let values: Vec<(f64, bool, String)> = if let Some(mu) = o.payload_ratio {
+            vec![(mu, false, "optimise.payload_ratio".into())]
+        } else if let Some(list) = &o.payload_ratios {
+            listed(list, false, "optimise.payload_ratios")?
+        } else if let Some(list) = &o.payload_masses_kg {
+            listed(list, true, "optimise.payload_masses_kg")?
+        } else if let Some(r) = &o.payload_range {
+            ranged(r, false, "optimise.payload_range")?
+        } else if let Some(r) = &o.payload_range_kg {
+            ranged(r, true, "optimise.payload_range_kg")?
+        } else {
+            // The [payload] section's cases, already validated with its fields.
+            return Ok(self
+                .payloads
+                .iter()
+                .map(|c| AnalysisCase {
+                    payload_ratio: c.ratio,
+                    payload: c.payload,
+                })
+                .collect());
+        };
         let base = self.payloads.first().map(|c| c.payload).unwrap_or_default();
-        ratios
+        values
             .into_iter()
-            .map(|(mu, field)| {
-                let mu = finite(&field, mu)?;
-                if mu < 0.0 {
-                    return Err(invalid(&field, format!("must not be negative, got {mu}")));
+            .map(|(v, in_kg, field)| {
+                let v = finite(&field, v)?;
+                if v < 0.0 {
+                    return Err(invalid(&field, format!("must not be negative, got {v}")));
                 }
-                let mass = mu * reference_mass;
-                if !mass.is_finite() {
+                let (mu, mass) = if in_kg {
+                    (v / reference_mass, v)
+                } else {
+                    (v, v * reference_mass)
+                };
+                if !(mu.is_finite() && mass.is_finite()) {
                     return Err(invalid(
                         &field,
-                        format!("{mu:e} gives a payload of {mass:e} kg"),
+                        format!(
+                            "{v:e} gives a payload of {mass:e} kg, {mu:e} times the link's \
+                             {reference_mass:e} kg: outside the range of double precision"
+                        ),
                     ));
                 }
                 Ok(AnalysisCase {
@@ -711,4 +718,44 @@ fn constraint_of(c: &ConstraintSpec, i: usize, n_cases: usize) -> Result<Constra
         cases,
         field: bound_field,
     })
+}
+
+/// The cases of a `payload_ratios` or `payload_masses_kg` list, each with its field.
+fn listed(list: &[f64], in_kg: bool, field: &str) -> Result<Vec<(f64, bool, String)>> {
+    if list.is_empty() {
+        return Err(invalid(field, "must list at least one case"));
+    }
+    Ok(list
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| (v, in_kg, format!("{field}[{i}]")))
+        .collect())
+}
+
+/// The equally spaced cases of a `payload_range` or `payload_range_kg`.
+fn ranged(r: &RangeSpec, in_kg: bool, field: &str) -> Result<Vec<(f64, bool, String)>> {
+    let (from, to) = (finite(field, r.from)?, finite(field, r.to)?);
+    if r.samples == 0 || (r.samples == 1 && from != to) || to < from {
+        return Err(invalid(
+            field,
+            format!(
+                "needs from ≤ to and at least 2 samples (1 when from = to), got from = {from}, \
+                 to = {to}, samples = {}",
+                r.samples
+            ),
+        ));
+    }
+    if r.samples > 1000 {
+        return Err(invalid(field, "more than 1000 samples"));
+    }
+    Ok((0..r.samples)
+        .map(|i| {
+            let t = if r.samples == 1 {
+                0.0
+            } else {
+                i as f64 / (r.samples - 1) as f64
+            };
+            (from + t * (to - from), in_kg, field.to_string())
+        })
+        .collect())
 }

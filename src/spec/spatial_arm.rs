@@ -98,8 +98,8 @@ struct LinkSpec {
     elements: usize,
     theory: Option<Theory>,
     shear_coefficient: Option<f64>,
-    direction: [f64; 3],
-    z_axis: Option<[f64; 3]>,
+    direction: Vec<f64>,
+    z_axis: Option<Vec<f64>>,
     material: MaterialSpec,
     section: SectionSpec,
 }
@@ -134,7 +134,7 @@ enum JointKind {
 #[serde(deny_unknown_fields)]
 struct JointSpec {
     link: usize,
-    axis: [f64; 3],
+    axis: Vec<f64>,
     kind: JointKind,
     translational_stiffness_n_per_m: Option<f64>,
     drive_stiffness_nm_per_rad: Option<f64>,
@@ -207,7 +207,17 @@ pub fn is_arm_file(text: &str) -> bool {
     toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("arm"))
 }
 
-fn vector3(field: &str, v: [f64; 3]) -> Result<[f64; 3]> {
+/// A direction in space: exactly three finite components, not all zero.
+fn vector3(field: &str, v: &[f64]) -> Result<[f64; 3]> {
+    let v: [f64; 3] = v.try_into().map_err(|_| {
+        invalid(
+            field,
+            format!(
+                "a direction in space has 3 components (x, y, z), got {}",
+                v.len()
+            ),
+        )
+    })?;
     for (i, x) in v.iter().enumerate() {
         finite(&format!("{field}[{i}]"), *x)?;
     }
@@ -215,6 +225,60 @@ fn vector3(field: &str, v: [f64; 3]) -> Result<[f64; 3]> {
         return Err(invalid(field, "must not be the zero vector"));
     }
     Ok(v)
+}
+
+/// Every element's stiffness and mass terms must be representable, as for single links:
+/// a torsion constant of 1e300 m⁴ overflows G·J and made every frequency 0 Hz. The error
+/// names the section or material field whose value pushed the term out of range.
+fn check_frame_scales(spec: &LinkSpec, f: &dyn Fn(&str) -> String) -> Result<()> {
+    let usable = |v: f64| v.is_finite() && v >= f64::MIN_POSITIVE;
+    let (m, s) = (&spec.material, &spec.section);
+    let h = spec.length_m / spec.elements as f64;
+    let terms = [
+        (
+            "axial stiffness E·A/h",
+            m.youngs_modulus_pa * s.area_m2 / h,
+            "section.area_m2",
+        ),
+        (
+            "bending stiffness 12·E·Iy/h³",
+            12.0 * m.youngs_modulus_pa * s.iy_m4 / (h * h * h),
+            "section.iy_m4",
+        ),
+        (
+            "bending stiffness 12·E·Iz/h³",
+            12.0 * m.youngs_modulus_pa * s.iz_m4 / (h * h * h),
+            "section.iz_m4",
+        ),
+        (
+            "torsional stiffness G·J/h",
+            m.shear_modulus_pa * s.torsion_m4 / h,
+            "section.torsion_m4",
+        ),
+        (
+            "mass ρ·A·h",
+            m.density_kg_m3 * s.area_m2 * h,
+            "material.density_kg_m3",
+        ),
+        (
+            "rotary inertia ρ·(Iy + Iz)·h",
+            m.density_kg_m3 * (s.iy_m4 + s.iz_m4) * h,
+            "material.density_kg_m3",
+        ),
+    ];
+    for (what, v, field) in terms {
+        if !usable(v) {
+            return Err(invalid(
+                &f(field),
+                format!(
+                    "gives an element {what} of {v:e} (E = {:e} Pa, G = {:e} Pa, ρ = {:e} \
+                     kg/m³, h = {h:e} m), outside the range of double precision",
+                    m.youngs_modulus_pa, m.shear_modulus_pa, m.density_kg_m3
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl LinkSpec {
@@ -257,8 +321,8 @@ impl LinkSpec {
                 }
             }
         };
-        let direction = vector3(&f("direction"), self.direction)?;
-        let z_axis = match self.z_axis {
+        let direction = vector3(&f("direction"), &self.direction)?;
+        let z_axis = match &self.z_axis {
             Some(z) => vector3(&f("z_axis"), z)?,
             None => {
                 let norm = direction.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -285,6 +349,7 @@ impl LinkSpec {
                 return Err(invalid(&f(name), format!("must be positive, got {v}")));
             }
         }
+        check_frame_scales(self, &f)?;
         let fibre_m = match (s.fibre_y_m, s.fibre_z_m) {
             (None, None) => None,
             (Some(y), Some(z)) => {
@@ -350,7 +415,7 @@ impl JointSpec {
                 format!("links run from 1 to {links}, got {}", self.link),
             ));
         }
-        let axis = vector3(&f("axis"), self.axis)?;
+        let axis = vector3(&f("axis"), &self.axis)?;
         let springs = [
             (
                 "translational_stiffness_n_per_m",

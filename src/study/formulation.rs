@@ -328,18 +328,35 @@ impl Formulation {
                 "a system frequency needs a [hub] section",
             ));
         }
-        if self.tip_force_n <= 0.0
-            && self.static_gravity_m_s2 == 0.0
-            && (self.objective.response.is_static()
-                || self.constraints.iter().any(|c| c.response.is_static()))
-        {
+        // The compliance fᵀu = F²/k is the same for ±F (OpenMDAO's beam example pulls
+        // with −1 N), so it needs a load, of either sign; the tip deflection and the
+        // stresses are measured along a positive force.
+        let static_responses: Vec<&Response> = std::iter::once(&self.objective.response)
+            .chain(self.constraints.iter().map(|c| &c.response))
+            .filter(|r| r.is_static())
+            .collect();
+        let signed = static_responses
+            .iter()
+            .any(|r| !matches!(r, Response::Compliance));
+        let unloaded = if signed {
+            self.tip_force_n <= 0.0
+        } else {
+            self.tip_force_n == 0.0
+        };
+        if !static_responses.is_empty() && unloaded && self.static_gravity_m_s2 == 0.0 {
             return Err(Error::invalid(
                 "analysis.tip_force_n",
-                format!(
-                    "is {} N, but a tip deflection or compliance of the [optimise] section is \
-                     measured under this force: give a positive force (1 N by default)",
-                    self.tip_force_n
-                ),
+                if signed {
+                    format!(
+                        "is {} N, but a tip deflection or stress of the [optimise] section is \
+                         measured along this force: give a positive force (1 N by default)",
+                        self.tip_force_n
+                    )
+                } else {
+                    "is 0 N, but the compliance of the [optimise] section is the work of this \
+                     force: give a non-zero force (1 N by default)"
+                        .to_string()
+                },
             ));
         }
         let responses = || {

@@ -50,6 +50,13 @@ pub struct MultiStartSummary {
     /// The start (1-based) whose optimum is reported.
     pub best_start: usize,
     pub outcomes: Vec<StartOutcome>,
+    /// A shard's study, which `merge` checks the shards against each other by.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub study: Option<crate::shard::StudyIdentity>,
+    /// A shard's other result files and their SHA-256, which `merge` checks the piece it
+    /// copies against.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub files_sha256: Option<std::collections::BTreeMap<String, String>>,
 }
 
 /// The index (into `outcomes`) of the best outcome and the number of distinct converged
@@ -98,10 +105,7 @@ pub fn merge_multistart(
     let mut summaries = Vec::new();
     for dir in dirs {
         let path = dir.join("summary.json");
-        let text = std::fs::read_to_string(&path).map_err(|cause| Error::Io {
-            path: path.clone(),
-            cause,
-        })?;
+        let text = crate::io::read_input(&path)?;
         let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Parse {
             file: path.display().to_string(),
             message: e.to_string(),
@@ -126,11 +130,17 @@ pub fn merge_multistart(
         .iter()
         .map(|(_, _, m)| m.shard.unwrap_or(crate::shard::Shard::WHOLE))
         .collect();
+    let studies: Vec<(String, Option<crate::shard::StudyIdentity>)> = summaries
+        .iter()
+        .map(|(d, _, m)| (d.display().to_string(), m.study.clone()))
+        .collect();
+    crate::shard::check_same_study(&studies)?;
     crate::shard::check_shards(&shards)?;
     let (starts, seed) = (summaries[0].2.starts, summaries[0].2.seed);
-    if summaries.iter().any(|(_, v, m)| {
-        m.starts != starts || m.seed != seed || v.get("problem") != summaries[0].1.get("problem")
-    }) {
+    if summaries
+        .iter()
+        .any(|(_, _, m)| m.starts != starts || m.seed != seed)
+    {
         return Err(Error::argument(
             "merge",
             "the directories are shards of different multi-start runs",
@@ -149,7 +159,7 @@ pub fn merge_multistart(
     }
     let (best, distinct) = best_and_distinct(&outcomes);
     let best_start = outcomes[best].start;
-    let (dir, mut summary, _) = summaries
+    let (dir, mut summary, best_shard) = summaries
         .into_iter()
         .find(|(_, _, m)| m.outcomes.iter().any(|o| o.start == best_start))
         .expect("a shard holds the best start");
@@ -160,6 +170,8 @@ pub fn merge_multistart(
         distinct_optima: distinct,
         best_start,
         outcomes,
+        study: None,
+        files_sha256: None,
     };
     let object = summary.as_object_mut().expect("summary.json is an object");
     object.insert("distinct_optima".into(), distinct.into());
@@ -168,15 +180,51 @@ pub fn merge_multistart(
         "multistart".into(),
         serde_json::to_value(&merged).expect("serialisable"),
     );
+    // The piece copied must be the one its shard wrote: each file against its recorded
+    // checksum, and the profile against the element count.
+    let sealed = best_shard.files_sha256.unwrap_or_default();
+    let n_elements = summary.get("n_elements").and_then(|n| n.as_u64());
     let mut files = Vec::new();
     for name in crate::export::RESULT_FILES {
         let bytes = if name == "summary.json" {
             crate::io::to_json(&summary).into_bytes()
         } else {
-            std::fs::read(dir.join(name)).map_err(|cause| Error::Io {
-                path: dir.join(name),
-                cause,
-            })?
+            let path = dir.join(name);
+            let bytes = crate::io::read_piece_bytes(&path)?;
+            let refuse = |reason: String| Error::Invalid {
+                file: Some(path.display().to_string()),
+                field: name.to_string(),
+                reason,
+            };
+            match sealed.get(name) {
+                Some(sha) if *sha == crate::shard::sha256_hex(&bytes) => {}
+                Some(_) => {
+                    return Err(refuse(
+                        "differs from the file its shard wrote (truncated or altered): run \
+                         the shard again"
+                            .into(),
+                    ))
+                }
+                None => {
+                    return Err(refuse(
+                        "has no checksum in the shard's summary.json: run the shard again".into(),
+                    ))
+                }
+            }
+            if name == "profile.csv" {
+                let rows = bytes
+                    .split(|b| *b == b'\n')
+                    .filter(|l| !l.is_empty())
+                    .count();
+                if n_elements.is_none_or(|n| rows as u64 != n + 1) {
+                    return Err(refuse(format!(
+                        "has {} rows for the {} elements of the shard's summary.json",
+                        rows.saturating_sub(1),
+                        n_elements.map_or("(unstated)".into(), |n| n.to_string())
+                    )));
+                }
+            }
+            bytes
         };
         files.push((name, bytes));
     }

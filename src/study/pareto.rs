@@ -263,6 +263,14 @@ pub struct ParetoInfo {
     pub points: usize,
     #[serde(skip_serializing_if = "Option::is_none", default)]
     pub shard: Option<crate::shard::Shard>,
+    /// A shard's study (what `merge` checks the shards against each other by) and its
+    /// `pareto.csv`'s row count and SHA-256 (what it checks the piece against).
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub study: Option<crate::shard::StudyIdentity>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub csv_rows: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub csv_sha256: Option<String>,
 }
 
 /// The names of a Pareto result set, in the order written.
@@ -282,7 +290,7 @@ pub fn pareto_files(
     points: &[ParetoPoint],
     shard: crate::shard::Shard,
 ) -> Result<Vec<(&'static str, Vec<u8>)>> {
-    let info = ParetoInfo {
+    let mut info = ParetoInfo {
         problem: problem.file.clone(),
         title: problem.display_title(),
         first: study.first.response.name(),
@@ -291,8 +299,21 @@ pub fn pareto_files(
         second_sense: sense_name(study.second.sense),
         points: study.points,
         shard: (!shard.is_whole()).then_some(shard),
+        study: None,
+        csv_rows: None,
+        csv_sha256: None,
     };
-    files_of(&info, pareto_csv(study, points)?)
+    let csv = pareto_csv(study, points)?;
+    if !shard.is_whole() {
+        info.study = Some(crate::shard::StudyIdentity::new(
+            &problem.source_sha256,
+            problem.link.n_elements(),
+            shard.count,
+        ));
+        info.csv_rows = Some(points.len());
+        info.csv_sha256 = Some(crate::shard::sha256_hex(&csv));
+    }
+    files_of(&info, csv)
 }
 
 fn files_of(info: &ParetoInfo, csv: Vec<u8>) -> Result<Vec<(&'static str, Vec<u8>)>> {
@@ -335,17 +356,13 @@ fn read_rows(csv: &[u8], file: &str) -> Result<Vec<(usize, f64, f64, bool)>> {
 /// Merge the result sets of a front's shards (directories) into the whole front's files:
 /// every point once, in order, from shards of the same study.
 pub fn merge_pareto(dirs: &[std::path::PathBuf]) -> Result<Vec<(&'static str, Vec<u8>)>> {
-    let mut info: Option<ParetoInfo> = None;
+    let mut info: Option<(String, ParetoInfo)> = None;
     let mut header: Option<String> = None;
     let mut rows: Vec<(usize, String)> = Vec::new();
     let mut shards = Vec::new();
+    let mut studies = Vec::new();
     for dir in dirs {
-        let read = |name: &str| -> Result<Vec<u8>> {
-            std::fs::read(dir.join(name)).map_err(|cause| Error::Io {
-                path: dir.join(name),
-                cause,
-            })
-        };
+        let read = |name: &str| -> Result<Vec<u8>> { crate::io::read_piece_bytes(&dir.join(name)) };
         let json = read("pareto.json")?;
         let file = dir.join("pareto.json").display().to_string();
         let mut this: ParetoInfo = serde_json::from_slice(&json).map_err(|e| Error::Parse {
@@ -353,9 +370,44 @@ pub fn merge_pareto(dirs: &[std::path::PathBuf]) -> Result<Vec<(&'static str, Ve
             message: e.to_string(),
         })?;
         shards.push(this.shard.take().unwrap_or(crate::shard::Shard::WHOLE));
+        studies.push((dir.display().to_string(), this.study.take()));
+        let seal = (this.csv_rows.take(), this.csv_sha256.take());
+        let csv_path = dir.join("pareto.csv").display().to_string();
+        let csv_bytes = read("pareto.csv")?;
+        match seal {
+            (Some(rows), Some(sha)) => {
+                let lines = csv_bytes
+                    .split(|b| *b == b'\n')
+                    .filter(|l| !l.is_empty())
+                    .count();
+                if lines != rows + 1 || crate::shard::sha256_hex(&csv_bytes) != sha {
+                    return Err(Error::Invalid {
+                        file: Some(csv_path),
+                        field: "pareto.csv".into(),
+                        reason: format!(
+                            "is not the file its shard wrote ({} rows where pareto.json records \
+                             {rows}, or altered): run the shard again",
+                            lines.saturating_sub(1)
+                        ),
+                    });
+                }
+            }
+            _ => {
+                return Err(Error::Invalid {
+                    file: Some(file),
+                    field: "csv_sha256".into(),
+                    reason: "missing: not a shard's output, or written by an older linkopt; \
+                             run the shard again"
+                        .into(),
+                })
+            }
+        }
+        // The path a shard was given may be spelt differently (`./p.toml`): the content
+        // hash in `study` decides whether it is the same problem.
+        let path = std::mem::take(&mut this.problem);
         match &info {
-            None => info = Some(this),
-            Some(i) if *i == this => {}
+            None => info = Some((path, this)),
+            Some((_, i)) if *i == this => {}
             Some(_) => {
                 return Err(Error::Invalid {
                     file: Some(file),
@@ -364,15 +416,15 @@ pub fn merge_pareto(dirs: &[std::path::PathBuf]) -> Result<Vec<(&'static str, Ve
                 })
             }
         }
-        let csv = String::from_utf8(read("pareto.csv")?).map_err(|e| Error::Parse {
-            file: dir.join("pareto.csv").display().to_string(),
+        let csv = String::from_utf8(csv_bytes).map_err(|e| Error::Parse {
+            file: csv_path.clone(),
             message: e.to_string(),
         })?;
         let mut lines = csv.lines();
         let h = lines.next().unwrap_or_default().to_string();
         if header.get_or_insert_with(|| h.clone()) != &h {
             return Err(Error::Invalid {
-                file: Some(dir.join("pareto.csv").display().to_string()),
+                file: Some(csv_path),
                 field: "header".into(),
                 reason: "differs from the first shard's".into(),
             });
@@ -383,12 +435,17 @@ pub fn merge_pareto(dirs: &[std::path::PathBuf]) -> Result<Vec<(&'static str, Ve
                 .next()
                 .and_then(|p| p.parse().ok())
                 .ok_or_else(|| Error::Parse {
-                    file: dir.join("pareto.csv").display().to_string(),
+                    file: csv_path.clone(),
                     message: format!("no point number in `{line}`"),
                 })?;
             rows.push((point, line.to_string()));
         }
     }
+    crate::shard::check_same_study(&studies)?;
+    let info = info.map(|(path, mut i)| {
+        i.problem = path;
+        i
+    });
     let info = info.ok_or_else(|| Error::argument("merge", "needs at least one shard"))?;
     crate::shard::check_shards(&shards)?;
     rows.sort_by_key(|r| r.0);

@@ -1,0 +1,285 @@
+//! Inputs that once gave a wrong answer with exit 0: a payload the optimisation ignored, an
+//! arm whose failed optimisation replaced a converged result, spatial sections whose
+//! stiffness overflowed to 0 Hz, directions with extra components, and a compliance
+//! refused for the sign of its load.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn linkopt(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_linkopt"))
+        .args(args)
+        .env_remove("LINKOPT_FAULT")
+        .output()
+        .unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("linkopt-silent-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+/// A shipped problem with `from` replaced by `to`, written to `dir/name`.
+fn variant(dir: &Path, name: &str, problem: &str, edits: &[(&str, &str)]) -> PathBuf {
+    let mut text = std::fs::read_to_string(format!("problems/{problem}.toml")).unwrap();
+    for (from, to) in edits {
+        assert!(text.contains(from), "{problem} has no `{from}`");
+        text = text.replacen(from, to, 1);
+    }
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+fn case_ratios(summary: &serde_json::Value) -> Vec<f64> {
+    summary["cases"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c["payload_ratio"].as_f64().unwrap())
+        .collect()
+}
+
+#[test]
+fn an_optimisation_is_for_the_payloads_the_file_states() {
+    let dir = scratch("payload");
+    // Prob-II (max beam f1) with a [payload] section and no payload in [optimise].
+    let with_payload = variant(
+        &dir,
+        "payload.toml",
+        "thesis-prob2-max-beam-f1",
+        &[
+            ("[optimise]", "[payload]\nratios = [0.0, 0.2]\n\n[optimise]"),
+            ("payload_ratio = 0.0\n", ""),
+        ],
+    );
+    let out = dir.join("a");
+    let o = linkopt(&["optimise", s(&with_payload), "--quiet", "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let got = summary(&out);
+    assert_eq!(case_ratios(&got), vec![0.0, 0.2]);
+    // Its worst case is the µ = 0.2 optimum of the thesis (µ = 0.2 lowers f1).
+    let reference = linkopt(&[
+        "optimise",
+        "problems/thesis-prob2-max-beam-f1-mu0.2.toml",
+        "--quiet",
+        "--out",
+        s(&dir.join("ref")),
+    ]);
+    assert!(reference.status.success(), "{}", stderr(&reference));
+    let r = summary(&dir.join("ref"));
+    let (a, b) = (
+        got["objective"].as_f64().unwrap(),
+        r["objective"].as_f64().unwrap(),
+    );
+    assert!((a - b).abs() <= 1e-6 * b.abs(), "{a} against {b}");
+
+    // Payloads in kilograms: the same cases as ratios of the link's mass.
+    let mass = r["mass_budget_kg"].as_f64().unwrap();
+    let kg = variant(
+        &dir,
+        "kg.toml",
+        "thesis-prob2-max-beam-f1",
+        &[
+            (
+                "[optimise]",
+                &format!("[optimise]\npayload_masses_kg = [0.0, {}]", 0.2 * mass),
+            ),
+            ("payload_ratio = 0.0\n", ""),
+        ],
+    );
+    let out = dir.join("kg");
+    let o = linkopt(&["optimise", s(&kg), "--quiet", "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let ratios = case_ratios(&summary(&out));
+    assert_eq!(ratios.len(), 2);
+    assert!((ratios[1] - 0.2).abs() < 1e-3, "{ratios:?}");
+    let range = variant(
+        &dir,
+        "range.toml",
+        "thesis-prob2-max-beam-f1",
+        &[
+            (
+                "[optimise]",
+                "[optimise]\npayload_range_kg = { from = 0.0, to = 2.0, samples = 5 }",
+            ),
+            ("payload_ratio = 0.0\n", ""),
+        ],
+    );
+    let out = dir.join("range");
+    let o = linkopt(&["optimise", s(&range), "--quiet", "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(case_ratios(&summary(&out)).len(), 5);
+    // Two forms at once are refused by field.
+    let both = variant(
+        &dir,
+        "both.toml",
+        "thesis-prob2-max-beam-f1",
+        &[
+            (
+                "[optimise]",
+                "[optimise]\npayload_masses_kg = [1.0]\npayload_ratios = [0.1]",
+            ),
+            ("payload_ratio = 0.0\n", ""),
+        ],
+    );
+    let o = linkopt(&["optimise", s(&both), "--quiet", "--out", s(&dir.join("x"))]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("payload_masses_kg"), "{}", stderr(&o));
+}
+
+#[test]
+fn a_failed_arm_optimisation_exits_3_and_never_replaces_a_converged_set() {
+    let dir = scratch("arm");
+    let out = dir.join("arm");
+    let o = linkopt(&[
+        "arm",
+        "problems/two-link-arm-deflection-limit.toml",
+        "--out",
+        s(&out),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before = std::fs::read(out.join("design.csv")).unwrap();
+    // A frequency floor no design within the bounds reaches.
+    let infeasible = variant(
+        &dir,
+        "floor.toml",
+        "two-link-arm-deflection-limit",
+        &[("min_f1_hz = 1.278", "min_f1_hz = 50.0")],
+    );
+    let o = linkopt(&["arm", s(&infeasible), "--out", s(&out)]);
+    assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+    assert!(stderr(&o).contains("kept"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(out.join("design.csv")).unwrap(), before);
+    let fresh = dir.join("fresh");
+    let o = linkopt(&["arm", s(&infeasible), "--out", s(&fresh)]);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    assert_eq!(summary(&fresh)["optimised"]["status"], "infeasible");
+    // A mass budget the size bounds cannot reach is refused before the run, by field.
+    let heavy = variant(
+        &dir,
+        "heavy.toml",
+        "two-link-arm-square-20mm",
+        &[("mass_factor = 1.0", "mass_factor = 100.0")],
+    );
+    let o = linkopt(&["arm", s(&heavy), "--out", s(&dir.join("heavy"))]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("arm.optimise.mass_factor") && err.contains("3.0000"),
+        "{err}"
+    );
+    assert!(!dir.join("heavy").exists());
+}
+
+#[test]
+fn spatial_values_that_overflow_and_vectors_of_the_wrong_length_are_refused_by_field() {
+    let dir = scratch("spatial");
+    for (name, from, to, field) in [
+        (
+            "torsion",
+            "torsion_m4 = 2.9367e-5",
+            "torsion_m4 = 1e300",
+            "spatial_arm.links[0].section.torsion_m4",
+        ),
+        (
+            "area",
+            "area_m2 = 4.48e-3",
+            "area_m2 = 1e300",
+            "spatial_arm.links[0].section.area_m2",
+        ),
+        (
+            "direction",
+            "direction = [1.0, 0.0, 0.0]",
+            "direction = [1.0, 0.0, 0.0, 77.0]",
+            "spatial_arm.links[0].direction",
+        ),
+        (
+            "axis",
+            "axis = [0.0, 1.0, 0.0]",
+            "axis = [0.0, 1.0, 0.0, 5.0, 6.0]",
+            "spatial_arm.joints[0].axis",
+        ),
+    ] {
+        let file = variant(
+            &dir,
+            &format!("{name}.toml"),
+            "rrr-spatial-arm",
+            &[(from, to)],
+        );
+        let out = dir.join(name);
+        let o = linkopt(&["arm", s(&file), "--out", s(&out)]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+        assert!(
+            err.contains(field),
+            "{name}: `{err}` does not name `{field}`"
+        );
+        assert!(!out.exists(), "{name}");
+    }
+    // 1e200 is still representable and gives the right answer (as before).
+    let file = variant(
+        &dir,
+        "big.toml",
+        "rrr-spatial-arm",
+        &[("torsion_m4 = 2.9367e-5", "torsion_m4 = 1e200")],
+    );
+    let o = linkopt(&["arm", s(&file), "--out", s(&dir.join("big"))]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn a_negative_load_is_accepted_where_the_compliance_is_optimised() {
+    let dir = scratch("force");
+    let file = variant(
+        &dir,
+        "pull.toml",
+        "openmdao-beam-50",
+        &[("tip_force_n = 1.0", "tip_force_n = -1.0")],
+    );
+    let out = dir.join("pull");
+    let o = linkopt(&["optimise", s(&file), "--quiet", "--out", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let pulled = summary(&out)["objective"].as_f64().unwrap();
+    let o = linkopt(&[
+        "optimise",
+        "problems/openmdao-beam-50.toml",
+        "--quiet",
+        "--out",
+        s(&dir.join("push")),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let pushed = summary(&dir.join("push"))["objective"].as_f64().unwrap();
+    assert!(
+        (pulled - pushed).abs() <= 1e-9 * pushed.abs(),
+        "{pulled} against {pushed}"
+    );
+    // A zero load has no compliance to minimise.
+    let zero = variant(
+        &dir,
+        "zero.toml",
+        "openmdao-beam-50",
+        &[("tip_force_n = 1.0", "tip_force_n = 0.0")],
+    );
+    let o = linkopt(&["optimise", s(&zero), "--quiet", "--out", s(&dir.join("z"))]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("analysis.tip_force_n"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -113,6 +113,23 @@ impl Error {
     }
 }
 
+/// The largest magnitude of a stiffness, mass or inertia term (and the inverse of the
+/// smallest) that linkopt computes with. Within it the product of any two such terms, as
+/// eigensolvers and norms form them, stays finite; a real structure's terms in SI units are
+/// within 1e-30 … 1e30. A value outside is refused by its field, instead of overflowing in
+/// the middle of an analysis (a torsion constant of 1e300 m⁴ gave 0 Hz, an elastic modulus
+/// of 1e300 Pa a field-less eigensolver failure).
+pub const SCALE_LIMIT: f64 = 1e150;
+
+/// Whether `v` is a finite magnitude within [1/SCALE_LIMIT, SCALE_LIMIT].
+pub fn representable(v: f64) -> bool {
+    v.is_finite() && v.abs() >= 1.0 / SCALE_LIMIT && v.abs() <= SCALE_LIMIT
+}
+
+/// The words for a value outside [`SCALE_LIMIT`] in messages.
+pub const OUT_OF_SCALE: &str = "outside the range linkopt computes with (1e-150 … 1e150, \
+                                where products of two terms stay finite in double precision)";
+
 /// Shorthand for results in this crate.
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 

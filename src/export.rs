@@ -67,8 +67,27 @@ fn outline(link_nodes: &[f64], depth: &[f64]) -> Vec<(f64, f64)> {
     pts
 }
 
+/// 1900-01-01 00:00, the origin of DXF's Julian-day stamps, universal time.
+fn utc_origin_1900() -> chrono::DateTime<chrono::Utc> {
+    use chrono::TimeZone;
+    chrono::Utc
+        .with_ymd_and_hms(1900, 1, 1, 0, 0, 0)
+        .single()
+        .expect("a valid date")
+}
+
+/// The same origin in local time, as the dxf crate takes it.
+fn local_origin_1900() -> chrono::DateTime<chrono::Local> {
+    use chrono::TimeZone;
+    chrono::Local
+        .with_ymd_and_hms(1900, 1, 1, 0, 0, 0)
+        .earliest()
+        .unwrap_or_else(|| utc_origin_1900().with_timezone(&chrono::Local))
+}
+
 /// `profile.dxf`: the closed half-profile as one LWPOLYLINE in millimetres, ready to be
-/// revolved about the x axis in a CAD tool.
+/// revolved about the x axis in a CAD tool. Its bytes depend on nothing but the design
+/// (no clock, no random GUID, no time zone).
 pub fn profile_dxf(design: &OptimisedDesign) -> Result<Vec<u8>> {
     use dxf::entities::{Entity, EntityType, LwPolyline};
     use dxf::enums::{AcadVersion, Units};
@@ -78,8 +97,14 @@ pub fn profile_dxf(design: &OptimisedDesign) -> Result<Vec<u8>> {
     drawing.header.default_drawing_units = Units::Millimeters;
     // Fixed stamps instead of the clock and random GUIDs: reproducible files.
     let epoch = chrono::DateTime::from_timestamp(946_684_800, 0).expect("valid timestamp");
-    drawing.header.creation_date = epoch.with_timezone(&chrono::Local);
-    drawing.header.update_date = epoch.with_timezone(&chrono::Local);
+    // The local stamps are written as the time since 1900-01-01 00:00 *local* time, whose
+    // instant depends on the time zone (and its history): the same span after the local
+    // 1900 origin as the universal stamp has after the universal one gives the same bytes
+    // in every zone.
+    let since_1900 = epoch - utc_origin_1900();
+    let local = local_origin_1900() + since_1900;
+    drawing.header.creation_date = local;
+    drawing.header.update_date = local;
     drawing.header.creation_date_universal = epoch;
     drawing.header.update_date_universal = epoch;
     drawing.header.fingerprint_guid = uuid::Uuid::nil();

@@ -19,6 +19,57 @@ pub struct QuantityCheck {
     pub note: Option<String>,
     /// The largest relative error this check may show and pass.
     pub tolerance: f64,
+    /// Where the reference differences needed a larger step than the one asked for (the
+    /// value's rounding at this design, magnified by the small step), that step.
+    pub reference_step: Option<f64>,
+}
+
+/// The largest relative step the reference differences may fall back to.
+const LARGEST_REFERENCE_STEP: f64 = 1e-2;
+
+/// Central differences of `f` against `g` at `step` (extrapolated where `extrapolate`),
+/// and, where that exceeds `tolerance`, again with Richardson-extrapolated differences at
+/// 10 and 100 times the step (up to [`LARGEST_REFERENCE_STEP`]); the smallest error wins,
+/// with the step that gave it when it was not `step`.
+///
+/// Why: the reference's own error is its truncation, which grows with the step, plus the
+/// value's rounding divided by the step. At strongly graded designs (spread 0.9 gives 19×
+/// size ratios, 10⁵× stiffness ratios) a static tip deflection carries rounding of about
+/// 1e-12 of itself and a 20 000-step simulation about 1e-9, which a step of 1e-6 (1e-4)
+/// turns into errors of 2e-6 (1e-5) although the analytic gradient is right: the error
+/// fell as 1/step (1e-7: 2.7e-5, 1e-6: 2.4e-6, 1e-5: 1.8e-7, 1e-4: 1.7e-8 on
+/// `sprung-link-min-tip-deflection --seed 2 --spread 0.9`). A wrong gradient fails at
+/// every step: the smallest error over the steps is still at least its own error less
+/// the reference's.
+fn check_with_fallback(
+    mut f: impl FnMut(&[f64]) -> Result<f64>,
+    x: &[f64],
+    g: &[f64],
+    step: f64,
+    extrapolate: bool,
+    tolerance: f64,
+) -> Result<(crate::sensitivity::GradientCheck, Option<f64>)> {
+    let first = if extrapolate {
+        check_gradient_extrapolated(&mut f, x, g, step)?
+    } else {
+        check_gradient(&mut f, x, g, step)?
+    };
+    let mut best = (first, None);
+    for factor in [10.0, 100.0] {
+        if best.0.relative_error <= tolerance {
+            break;
+        }
+        let larger = step * factor;
+        if larger > LARGEST_REFERENCE_STEP * (1.0 + 1e-12) {
+            break;
+        }
+        let c = check_gradient_extrapolated(&mut f, x, g, larger)?;
+        // NaN never wins, and never hides a NaN first check.
+        if c.relative_error < best.0.relative_error {
+            best = (c, Some(larger));
+        }
+    }
+    Ok(best)
 }
 
 /// The largest relative error a check may show and pass.
@@ -270,24 +321,43 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
         // analysis: its differences need a larger step, extrapolated (measured: central
         // differences of the dynamic responses settle at a step of 1e-4, to about 1e-7).
         let step = if r.is_dynamic() { step.max(1e-4) } else { step };
-        let c = match r {
-            Response::DynamicTipDeflection => {
-                check_gradient_extrapolated(|x| dynamic_value(x, false), design, &g, step)?
-            }
-            Response::ResidualVibration => {
-                check_gradient_extrapolated(|x| dynamic_value(x, true), design, &g, step)?
-            }
-            r => check_gradient(|x| Ok(r.value(&analysed(x)?)), design, &g, step)?,
+        let tolerance = if r.is_dynamic() {
+            DYNAMIC_TOLERANCE
+        } else {
+            TOLERANCE
+        };
+        let (c, reference_step) = match r {
+            Response::DynamicTipDeflection => check_with_fallback(
+                |x| dynamic_value(x, false),
+                design,
+                &g,
+                step,
+                true,
+                tolerance,
+            )?,
+            Response::ResidualVibration => check_with_fallback(
+                |x| dynamic_value(x, true),
+                design,
+                &g,
+                step,
+                true,
+                tolerance,
+            )?,
+            r => check_with_fallback(
+                |x| Ok(r.value(&analysed(x)?)),
+                design,
+                &g,
+                step,
+                false,
+                tolerance,
+            )?,
         };
         out.push(QuantityCheck {
             quantity: quantity_of(r),
             relative_error: c.relative_error,
-            tolerance: if r.is_dynamic() {
-                DYNAMIC_TOLERANCE
-            } else {
-                TOLERANCE
-            },
+            tolerance,
             note: gap_note(&at, r),
+            reference_step,
         });
     }
     // Second-order sensitivities (the SQP's exact curvature) against central differences
@@ -322,6 +392,7 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
             relative_error: (e2 / h.norm_squared()).sqrt(),
             tolerance: TOLERANCE,
             note: gap_note(&at, *r),
+            reference_step: None,
         });
     }
     if let Some(w0) = &widths {
@@ -334,7 +405,7 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
         at.set_derivative_variable(crate::fem::DesignVariable::Second);
         for r in &out_responses {
             let g = r.gradient(&at)?;
-            let c = check_gradient(
+            let (c, reference_step) = check_with_fallback(
                 |w| {
                     let l = link.with_widths(Some(w.to_vec()))?;
                     Ok(r.value(&analysed_on(&l, design, static_needs)?))
@@ -342,12 +413,15 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
                 w0,
                 &g,
                 step,
+                false,
+                TOLERANCE,
             )?;
             out.push(QuantityCheck {
                 quantity: format!("{} (second sizes)", r.name()),
                 relative_error: c.relative_error,
                 tolerance: TOLERANCE,
                 note: None,
+                reference_step,
             });
         }
     }
@@ -384,4 +458,81 @@ fn gap_note(at: &CaseAnalysis, r: Response) -> Option<String> {
     gap.filter(|&g| g < 1e-4).map(|g| {
         format!("relative eigenvalue gap {g:.1e}: a simple-eigenvalue gradient is unreliable")
     })
+}
+
+/// The gradients of a design program (objective and every constraint row) against central
+/// differences of its values at `x`, with the fallback to larger extrapolated steps of
+/// [`check_with_fallback`] for a row its step does not resolve. This checks the arm
+/// programs, whose responses (worst frequencies over configurations, deflection and
+/// stress limits) enter only through the program.
+pub fn check_program(
+    nlp: &mut dyn crate::optim::NlpProblem,
+    x: &[f64],
+    step: f64,
+) -> Result<Vec<QuantityCheck>> {
+    let gradients = nlp.gradients(x)?;
+    let rows = 1 + gradients.jacobian.len();
+    let mut out = Vec::with_capacity(rows);
+    for row in 0..rows {
+        let (g, name) = if row == 0 {
+            (gradients.objective.clone(), "objective".to_string())
+        } else {
+            (
+                gradients.jacobian[row - 1].clone(),
+                format!("constraint {row}"),
+            )
+        };
+        let (c, reference_step) = check_with_fallback(
+            |v| {
+                let values = nlp.values(v)?;
+                Ok(if row == 0 {
+                    values.objective
+                } else {
+                    values.constraints[row - 1]
+                })
+            },
+            x,
+            &g,
+            step,
+            false,
+            TOLERANCE,
+        )?;
+        // A row that does not depend on the variables (a bound on β alone, say) has
+        // nothing to check.
+        if g.iter().all(|v| *v == 0.0) && c.finite_difference.iter().all(|v| v.abs() < 1e-12) {
+            continue;
+        }
+        out.push(QuantityCheck {
+            quantity: name,
+            relative_error: c.relative_error,
+            tolerance: TOLERANCE,
+            note: None,
+            reference_step,
+        });
+    }
+    Ok(out)
+}
+
+/// A perturbed point of an arm program: each of the first `n_design` variables (the
+/// section ratios) multiplied by a factor drawn uniformly from [1 − spread, 1 + spread]
+/// and kept within its bounds; the auxiliary variables (the bound β) as they are.
+pub fn perturbed_point(
+    start: &[f64],
+    n_design: usize,
+    bounds: &(Vec<f64>, Vec<f64>),
+    spread: f64,
+    seed: u64,
+) -> Vec<f64> {
+    let mut rng = crate::rng::XorShift::new(seed);
+    start
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            if i >= n_design {
+                return v;
+            }
+            let factor = 1.0 + spread * (2.0 * rng.unit() - 1.0);
+            (v * factor).clamp(bounds.0[i], bounds.1[i])
+        })
+        .collect()
 }

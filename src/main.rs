@@ -400,6 +400,7 @@ fn run() -> Result<Exit> {
             }
             let ratios = linkopt::sweep::ratio_range(parts[0], parts[1], parts[2])?;
             let all_ratios = ratios.len();
+            shard.check_items(all_ratios, "payload ratios")?;
             let ratios = ratios[shard.range(ratios.len())].to_vec();
             // A shard's piece carries its seal in a file beside it, for `merge`.
             let seal = match (&out, shard.is_whole()) {
@@ -555,11 +556,21 @@ fn run() -> Result<Exit> {
             seed,
             step,
         } => {
-            let problem = load(&file, elements)?;
-            linkopt::gradcheck::validate_options(&problem.link, step, spread)?;
-            let design = linkopt::gradcheck::perturbed_design(&problem.link, spread, seed);
-            let checks = linkopt::gradcheck::check_problem(&problem, &design, step)
-                .map_err(|e| explain(e, "checking the gradients of", &file))?;
+            let text = linkopt::io::read_input(&file)?;
+            let checks = if linkopt::spec::is_arm_file(&text)
+                || linkopt::spec::is_spatial_arm_file(&text)
+            {
+                if elements.is_some() {
+                    bail!("argument --elements: re-meshes a single link; an arm file gives each link's elements");
+                }
+                arm_gradient_checks(&file, &text, spread, seed, step)?
+            } else {
+                let problem = load(&file, elements)?;
+                linkopt::gradcheck::validate_options(&problem.link, step, spread)?;
+                let design = linkopt::gradcheck::perturbed_design(&problem.link, spread, seed);
+                linkopt::gradcheck::check_problem(&problem, &design, step)
+                    .map_err(|e| explain(e, "checking the gradients of", &file))?
+            };
             let width = checks
                 .iter()
                 .map(|c| c.quantity.chars().count())
@@ -568,6 +579,12 @@ fn run() -> Result<Exit> {
                 .max(28);
             say!("{:<width$} {:>14}", "quantity", "relative error");
             for c in &checks {
+                let reference = c
+                    .reference_step
+                    .map(|h| {
+                        format!("  (differences at step {h:.0e}, extrapolated: the value's rounding at this design needs it)")
+                    })
+                    .unwrap_or_default();
                 let tolerance = if c.tolerance != linkopt::gradcheck::TOLERANCE {
                     format!(
                         "  (passes up to {:.0e}: a simulation's rounding)",
@@ -577,7 +594,7 @@ fn run() -> Result<Exit> {
                     String::new()
                 };
                 say!(
-                    "{:<width$} {:>14.2e}{}{tolerance}",
+                    "{:<width$} {:>14.2e}{}{tolerance}{reference}",
                     c.quantity,
                     c.relative_error,
                     c.note
@@ -597,6 +614,59 @@ fn run() -> Result<Exit> {
     }
 }
 
+/// `check-gradients` on an arm file: the gradients of its `[arm.optimise]` (or
+/// `[spatial_arm.optimise]`) program at a perturbed design.
+fn arm_gradient_checks(
+    file: &Path,
+    text: &str,
+    spread: f64,
+    seed: u64,
+    step: f64,
+) -> Result<Vec<linkopt::gradcheck::QuantityCheck>> {
+    use linkopt::arm::outputs::arm_program;
+    use linkopt::optim::NlpProblem;
+    if !(step.is_finite() && step > 0.0 && step <= 0.1) {
+        bail!("argument --step: must be a relative step in (0, 0.1], got {step}");
+    }
+    if !(spread.is_finite() && (0.0..1.0).contains(&spread)) {
+        bail!("argument --spread: must lie in [0, 1), got {spread}");
+    }
+    let name = file.display().to_string();
+    let missing = |section: &str| {
+        anyhow::anyhow!(
+            "{name}: field `{section}.optimise`: missing: check-gradients checks the gradients \
+             of the arm's design program"
+        )
+    };
+    let run = |nlp: &mut dyn NlpProblem,
+               start: Vec<f64>,
+               n_design: usize|
+     -> Result<Vec<linkopt::gradcheck::QuantityCheck>> {
+        let bounds = nlp.bounds();
+        let x = linkopt::gradcheck::perturbed_point(&start, n_design, &bounds, spread, seed);
+        linkopt::gradcheck::check_program(nlp, &x, step)
+            .map_err(|e| explain(e, "checking the gradients of", file))
+    };
+    if linkopt::spec::is_spatial_arm_file(text) {
+        let problem = linkopt::spec::SpatialArmProblem::from_toml(text, &name)?;
+        let o = problem
+            .optimise
+            .as_ref()
+            .ok_or_else(|| missing("spatial_arm"))?;
+        let mut nlp = arm_program(&problem.arm, o, &problem.file)?;
+        let start = nlp.start_point()?;
+        let n = nlp.n_design();
+        run(&mut nlp, start, n)
+    } else {
+        let problem = linkopt::spec::ArmProblem::from_toml(text, &name)?;
+        let o = problem.optimise.as_ref().ok_or_else(|| missing("arm"))?;
+        let mut nlp = arm_program(&problem.arm, o, &problem.file)?;
+        let start = nlp.start_point()?;
+        let n = nlp.n_design();
+        run(&mut nlp, start, n)
+    }
+}
+
 fn optimise(
     file: &Path,
     out: &Path,
@@ -613,6 +683,7 @@ fn optimise(
         bail!("argument --shard: shares the starts of a multi-start run; give --starts N");
     }
     let shard = shard_of(shard)?;
+    shard.check_items(starts, "starts")?;
     linkopt::result_set::check_target(out, file)?;
     let problem = load(file, elements)?;
     let bar = progress(
@@ -777,6 +848,19 @@ fn comparison_problems(
     Ok(problems)
 }
 
+/// A scaling problem at `n` elements, an element count that cannot be meshed blamed on
+/// `--scaling` (the re-meshing names `--elements`, which this command does not have).
+fn remesh_for_scaling(p: &mut Problem, n: usize) -> Result<()> {
+    p.remesh(n).map_err(|e| match e {
+        linkopt::Error::Invalid { reason, .. }
+        | linkopt::Error::TooLarge { reason, .. }
+        | linkopt::Error::Argument { reason, .. } => {
+            anyhow::anyhow!("argument --scaling {n}: {reason}")
+        }
+        other => other.into(),
+    })
+}
+
 /// `bench --out DIR`: the solver comparison.
 fn bench_solvers(
     files: Vec<PathBuf>,
@@ -806,7 +890,7 @@ fn bench_solvers(
         for (name, p) in linkopt::bench::scaling_problems()? {
             for &n in &scaling {
                 let mut p = p.clone();
-                p.remesh(n)?;
+                remesh_for_scaling(&mut p, n)?;
                 problems.push((format!("{name}@{n}"), BenchProblem::Link(Box::new(p))));
             }
         }
@@ -883,7 +967,7 @@ fn bench(
     };
     for &n in &scaling {
         for (_, p) in &scaling_problems {
-            p.clone().remesh(n)?;
+            remesh_for_scaling(&mut p.clone(), n)?;
         }
     }
     let mut rows = Vec::new();
@@ -1200,6 +1284,7 @@ fn pareto(file: &Path, out: &Path, shard: Option<String>, quiet: bool) -> Result
     linkopt::result_set::check_target(out, file)?;
     let problem = load(file, None)?;
     let study = ParetoStudy::of(&problem)?;
+    shard.check_items(study.points, "points")?;
     let which: Vec<usize> = shard.range(study.points).map(|i| i + 1).collect();
     if which.is_empty() {
         bail!(

@@ -85,6 +85,17 @@ pub fn write_result_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
         }
         Err(cause) => {
             let _ = std::fs::remove_dir_all(&staging);
+            // A fresh target that appeared during the run: another run got there first.
+            if previous.is_none()
+                && matches!(cause.raw_os_error(), Some(e) if e == rustix::io::Errno::NOTEMPTY.raw_os_error() || e == rustix::io::Errno::EXIST.raw_os_error())
+            {
+                return Err(Error::argument(
+                    format!("--out {}", dir.display()),
+                    "was created by another run (another linkopt writing the same directory) \
+                     while this one ran; nothing of this run was written: run it again to \
+                     replace that set, or give a directory of its own",
+                ));
+            }
             return Err(io_err(cause));
         }
     }
@@ -154,8 +165,52 @@ fn parent_of(path: &Path) -> PathBuf {
     }
 }
 
-/// Refuse a directory that holds anything but the files of a result set (and temporary
-/// files that earlier versions of linkopt may have left).
+/// The files each kind of result set may hold, the optional ones included (a simulation
+/// with and without `[frequency_response]`, an arm with and without a design): a
+/// directory that holds only the files of the kind being written is linkopt's own, and is
+/// replaced whatever optional files the earlier run wrote.
+const KINDS: &[&[&str]] = &[
+    // optimise
+    &[
+        "profile.csv",
+        "history.csv",
+        "summary.json",
+        "profile.svg",
+        "profile.dxf",
+    ],
+    // simulate
+    &[
+        "response.csv",
+        "response.svg",
+        "frf.csv",
+        "frf.svg",
+        "summary.json",
+    ],
+    // pareto
+    &["pareto.csv", "pareto.svg", "pareto.json"],
+    // arm
+    &[
+        "frequencies.csv",
+        "frequencies.svg",
+        "summary.json",
+        "damping.csv",
+        "response.csv",
+        "response.svg",
+        "design.csv",
+        "optimised_damping.csv",
+        "optimised_response.csv",
+        "optimised_frequencies.csv",
+        "tip_deflections.csv",
+        "stresses.csv",
+        "convergence.csv",
+        "convergence.svg",
+    ],
+    // bench --solvers
+    &["bench.csv", "bench.md", "bench.svg"],
+];
+
+/// Refuse a directory that holds anything but the files of a result set of the kind being
+/// written (and temporary files that earlier versions of linkopt may have left).
 fn check_only_results(dir: &Path, names: &[&str]) -> Result<()> {
     let entries = std::fs::read_dir(dir).map_err(|cause| Error::Io {
         path: dir.to_path_buf(),
@@ -171,6 +226,12 @@ fn check_only_results(dir: &Path, names: &[&str]) -> Result<()> {
     }
     foreign.sort();
     if foreign.is_empty() {
+        return Ok(());
+    }
+    let own = KINDS.iter().any(|kind| {
+        names.iter().all(|n| kind.contains(n)) && foreign.iter().all(|f| kind.contains(&f.as_str()))
+    });
+    if own {
         return Ok(());
     }
     Err(Error::argument(

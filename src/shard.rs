@@ -42,6 +42,23 @@ impl Shard {
         self.count == 1
     }
 
+    /// Refuse a split into more shares than there are items (`what`, plural): some
+    /// shares would be empty and the pieces could never be merged. With N ≤ total every
+    /// share holds at least one item.
+    pub fn check_items(&self, total: usize, what: &str) -> Result<()> {
+        if self.count > total {
+            return Err(Error::argument(
+                format!("--shard {}/{}", self.index, self.count),
+                format!(
+                    "{} shares of {total} {what} leave some empty, and the pieces of such a \
+                     split could never be merged: use at most {total} shards",
+                    self.count
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     /// The items (0-based) of `total` this shard computes: a contiguous share, the shares
     /// of all shards covering 0 … total − 1 once.
     pub fn range(&self, total: usize) -> std::ops::Range<usize> {

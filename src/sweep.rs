@@ -185,7 +185,8 @@ pub fn link_with_profile(link: &Link, path: &Path) -> Result<Link> {
             }
         }
     }
-    link.with_design(rows.iter().map(|r| r.design_m).collect())
+    let designed = link
+        .with_design(rows.iter().map(|r| r.design_m).collect())
         .map_err(|e| match e {
             Error::Invalid { reason, field, .. } => Error::Invalid {
                 file: Some(file.clone()),
@@ -193,7 +194,14 @@ pub fn link_with_profile(link: &Link, path: &Path) -> Result<Link> {
                 reason,
             },
             other => other,
-        })
+        })?;
+    // A profile value of 1e300 m is a valid number but no section linkopt can compute.
+    crate::spec::link::check_scales(
+        &designed,
+        &crate::spec::link::DesignField::per_element("design_m"),
+    )
+    .map_err(|e| e.in_file(&file))?;
+    Ok(designed)
 }
 
 /// CSV of a sweep: one row per payload ratio.

@@ -222,7 +222,8 @@ fn minimum_mass_over_a_payload_range_meets_the_floor_at_every_case() {
 #[test]
 fn problem_file_errors_of_the_general_form_name_their_field() {
     let cases = [
-        ("[optimise]\nmaximise = \"beam_f40_hz\"\n", "optimise.mode"),
+        // The mode is part of the response's name in the general form.
+        ("[optimise]\nmaximise = \"beam_f40_hz\"\n", "optimise.maximise"),
         ("[optimise]\nmaximise = \"weight\"\n", "optimise.maximise"),
         ("[optimise]\nmaximise = \"beam_f1_hz\"\nminimise = \"mass_kg\"\n", "optimise.maximise"),
         ("[optimise]\nobjective = \"max-frequency\"\nmaximise = \"beam_f1_hz\"\n", "optimise.objective"),

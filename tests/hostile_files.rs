@@ -279,3 +279,71 @@ fn a_closed_pipe_on_standard_output_ends_quietly() {
         assert_eq!(o.status.code(), Some(0), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn the_drawing_is_the_same_bytes_in_every_time_zone() {
+    let root = scratch("tz");
+    let mut drawings = Vec::new();
+    for (k, tz) in [
+        "UTC",
+        "Asia/Tokyo",
+        "JST-9",
+        "America/New_York",
+        "NZST-12NZDT",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let out = root.join(format!("run{k}"));
+        let o = linkopt()
+            .env("TZ", tz)
+            .args(["optimise", PROBLEM, "--quiet", "--elements", "10", "--out"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{tz}: {}", stderr(&o));
+        drawings.push((tz, std::fs::read(out.join("profile.dxf")).unwrap()));
+    }
+    for (tz, d) in &drawings[1..] {
+        assert!(*d == drawings[0].1, "profile.dxf differs under TZ={tz}");
+    }
+}
+
+#[test]
+fn a_set_with_optional_files_of_an_earlier_run_is_linkopts_own() {
+    let root = scratch("optional");
+    let out = root.join("sim");
+    let with_frf = "problems/thesis-3.6-sine-torque.toml";
+    let o = linkopt()
+        .args(["simulate", with_frf, "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(out.join("frf.csv").is_file());
+    let text = std::fs::read_to_string(with_frf).unwrap();
+    let cut = text.find("[frequency_response]").unwrap();
+    let without = root.join("no-frf.toml");
+    std::fs::write(&without, &text[..cut]).unwrap();
+    let o = linkopt()
+        .args(["simulate"])
+        .arg(&without)
+        .args(["--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!out.join("frf.csv").exists());
+    assert!(out.join("response.csv").is_file());
+    // Files of another kind of result set are still refused as foreign.
+    std::fs::write(out.join("profile.dxf"), "a drawing").unwrap();
+    let o = linkopt()
+        .args(["simulate"])
+        .arg(&without)
+        .args(["--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("profile.dxf"), "{}", stderr(&o));
+}

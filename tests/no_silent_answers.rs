@@ -231,12 +231,38 @@ fn spatial_values_that_overflow_and_vectors_of_the_wrong_length_are_refused_by_f
         );
         assert!(!out.exists(), "{name}");
     }
-    // 1e200 is still representable and gives the right answer (as before).
+    // So are an elastic modulus and a density of 1e300 (a field-less eigensolver failure
+    // before).
+    for (name, from, to, field) in [
+        (
+            "modulus",
+            "youngs_modulus_pa = 69.0e9",
+            "youngs_modulus_pa = 1e300",
+            "spatial_arm.links[0].material.youngs_modulus_pa",
+        ),
+        (
+            "density",
+            "density_kg_m3 = 2710.0",
+            "density_kg_m3 = 1e300",
+            "spatial_arm.links[0].material.density_kg_m3",
+        ),
+    ] {
+        let file = variant(
+            &dir,
+            &format!("{name}.toml"),
+            "rrr-spatial-arm",
+            &[(from, to)],
+        );
+        let o = linkopt(&["arm", s(&file), "--out", s(&dir.join(name))]);
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(field), "{name}: {}", stderr(&o));
+    }
+    // A large but computable value still gives an answer.
     let file = variant(
         &dir,
         "big.toml",
         "rrr-spatial-arm",
-        &[("torsion_m4 = 2.9367e-5", "torsion_m4 = 1e200")],
+        &[("torsion_m4 = 2.9367e-5", "torsion_m4 = 1e100")],
     );
     let o = linkopt(&["arm", s(&file), "--out", s(&dir.join("big"))]);
     assert!(o.status.success(), "{}", stderr(&o));
@@ -282,4 +308,119 @@ fn a_negative_load_is_accepted_where_the_compliance_is_optimised() {
         "{}",
         stderr(&o)
     );
+}
+
+#[test]
+fn messages_name_the_field_that_is_out_of_range() {
+    let dir = scratch("messages");
+    let cases: Vec<(Vec<&str>, PathBuf, &str)> = vec![
+        (
+            vec!["analyse"],
+            variant(
+                &dir,
+                "hub.toml",
+                "thesis-3.6-sine-torque",
+                &[("radius_m = 0.015", "radius_m = 1e300")],
+            ),
+            "hub.radius_m",
+        ),
+        (
+            vec!["analyse"],
+            variant(
+                &dir,
+                "density.toml",
+                "thesis-3.6-sine-torque",
+                &[("density_kg_m3 = 2710.0", "density_kg_m3 = 1e-300")],
+            ),
+            "link.material.density_kg_m3",
+        ),
+        (
+            vec!["optimise", "--out", "/nonexistent/never-written"],
+            variant(
+                &dir,
+                "f99.toml",
+                "payload-range-max-min-f1",
+                &[("maximise = \"beam_f1_hz\"", "maximise = \"beam_f99_hz\"")],
+            ),
+            "optimise.maximise",
+        ),
+        (
+            vec!["arm", "--out", "/nonexistent/never-written"],
+            variant(
+                &dir,
+                "payload.toml",
+                "two-link-arm-deflection-limit",
+                &[("mass_kg = 5.0", "mass_kg = 1e300")],
+            ),
+            "arm.payload.mass_kg",
+        ),
+        (
+            vec!["arm", "--out", "/nonexistent/never-written"],
+            variant(
+                &dir,
+                "elements.toml",
+                "two-link-arm-deflection-limit",
+                &[("elements = 50", "elements = 10000000")],
+            ),
+            "arm.links[0].elements",
+        ),
+        (
+            vec!["arm", "--out", "/nonexistent/never-written"],
+            variant(
+                &dir,
+                "amplitude.toml",
+                "rigid-flexible-double-link",
+                &[("amplitude_nm = 0.5", "amplitude_nm = 1e300")],
+            ),
+            "arm.simulation.torque.amplitude_nm",
+        ),
+    ];
+    for (args, file, field) in cases {
+        let mut all = vec![args[0], s(&file)];
+        all.extend(&args[1..]);
+        let o = linkopt(&all);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{field}: {err}");
+        assert!(err.contains(field), "`{err}` does not name `{field}`");
+        assert!(!err.contains("numerical failure"), "{err}");
+    }
+    // A profile value no section can have.
+    let profile = dir.join("profile.csv");
+    let text =
+        std::fs::read_to_string("results/thesis-prob1-min-tip-deflection/profile.csv").unwrap();
+    let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let column = header.iter().position(|h| *h == "design_m").unwrap();
+    let mut row: Vec<String> = lines[3].split(',').map(str::to_string).collect();
+    row[column] = "1e300".into();
+    lines[3] = row.join(",");
+    std::fs::write(&profile, lines.join("\n") + "\n").unwrap();
+    let o = linkopt(&[
+        "sweep",
+        "problems/thesis-prob1-min-tip-deflection.toml",
+        "--design",
+        s(&profile),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("profile.csv") && stderr(&o).contains("design_m[2]"),
+        "{}",
+        stderr(&o)
+    );
+    // Command-line arguments named as typed.
+    let o = linkopt(&["bench", "--scaling", "0"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--scaling"), "{}", stderr(&o));
+    let o = linkopt(&[
+        "optimise",
+        "problems/thesis-prob1-min-tip-deflection.toml",
+        "--starts",
+        "2",
+        "--shard",
+        "2/3",
+        "--out",
+        s(&dir.join("never")),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("at most 2 shards"), "{}", stderr(&o));
 }

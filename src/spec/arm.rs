@@ -295,6 +295,13 @@ impl ArmFile {
             })?;
             links.push(link);
         }
+        // Each link fits on its own; the arm's one model holds them all.
+        let total: usize = links.iter().map(|l| l.n_elements()).sum();
+        crate::fem::memory::check_model_size(total, modes).map_err(|reason| Error::TooLarge {
+            file: None,
+            field: "arm.links".into(),
+            reason: format!("the links' {reason}"),
+        })?;
         if a.joints.len() + 1 != links.len() {
             return Err(invalid(
                 "arm.joints",
@@ -664,6 +671,12 @@ pub(super) fn optimise_of(
         if finite(&field, m)? < 0.0 {
             return Err(invalid(&field, format!("must not be negative, got {m}")));
         }
+        if m > crate::error::SCALE_LIMIT {
+            return Err(invalid(
+                &field,
+                format!("{m:e} kg is {}", crate::error::OUT_OF_SCALE),
+            ));
+        }
         payloads_kg.push(m);
     }
     if o.payloads_kg.as_ref().is_some_and(|p| p.is_empty()) {
@@ -791,6 +804,12 @@ pub(super) fn payload_of(p: Option<&ArmPayloadSpec>, prefix: &str) -> Result<Pay
         let field = format!("{prefix}.payload.{name}");
         if finite(&field, v)? < 0.0 {
             return Err(invalid(&field, format!("must not be negative, got {v}")));
+        }
+        if v > crate::error::SCALE_LIMIT {
+            return Err(invalid(
+                &field,
+                format!("{v:e} is {}", crate::error::OUT_OF_SCALE),
+            ));
         }
     }
     Ok(Payload {

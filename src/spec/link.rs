@@ -16,6 +16,14 @@ pub(crate) struct DesignField {
 }
 
 impl DesignField {
+    /// A design given per element under `name` (a profile's `design_m` column).
+    pub(crate) fn per_element(name: &str) -> DesignField {
+        DesignField {
+            name: name.to_string(),
+            per_element: true,
+        }
+    }
+
     pub(crate) fn of(&self, e: usize) -> String {
         if self.per_element {
             format!("{}[{e}]", self.name)
@@ -236,8 +244,8 @@ fn section_of(s: &SectionSpec, n: usize) -> Result<(Section, Vec<f64>, DesignFie
 /// Every element's section, stiffness and mass must be representable: a diameter of
 /// 1e200 m overflows the area, a length of 1e-300 m the stiffness EI/h³. The error names
 /// the field whose value pushed the quantity out of range.
-fn check_scales(link: &Link, design: &DesignField) -> Result<()> {
-    let usable = |v: f64| v.is_finite() && v >= f64::MIN_POSITIVE;
+pub(crate) fn check_scales(link: &Link, design: &DesignField) -> Result<()> {
+    let usable = crate::error::representable;
     for e in 0..link.n_elements() {
         let p = link.element_properties(e);
         let (a, i) = (p.section.area_m2, p.section.inertia_m4);
@@ -246,8 +254,9 @@ fn check_scales(link: &Link, design: &DesignField) -> Result<()> {
                 &design.of(e),
                 format!(
                     "{:e} m gives a section area of {a:e} m² and second moment {i:e} m⁴, \
-                     outside the range of double precision",
-                    link.design[e]
+                     {}",
+                    link.design[e],
+                    crate::error::OUT_OF_SCALE
                 ),
             ));
         }
@@ -265,8 +274,8 @@ fn check_scales(link: &Link, design: &DesignField) -> Result<()> {
                 return Err(invalid(
                     field,
                     format!(
-                        "with element {e}'s section the {what} is {v:e}, outside the range \
-                         of double precision"
+                        "with element {e}'s section the {what} is {v:e}, {}",
+                        crate::error::OUT_OF_SCALE
                     ),
                 ));
             }
@@ -278,7 +287,8 @@ fn check_scales(link: &Link, design: &DesignField) -> Result<()> {
                 "link.length_m",
                 format!(
                     "element {e} of {h:e} m gives an element stiffness EI/h³ = {k:e} N/m and \
-                     mass ρAh = {m:e} kg, outside the range of double precision"
+                     mass ρAh = {m:e} kg, {}",
+                    crate::error::OUT_OF_SCALE
                 ),
             ));
         }
@@ -301,6 +311,15 @@ pub(crate) fn rename(e: Error, f: impl Fn(&str) -> String) -> Error {
             field,
             reason,
         } => Error::Invalid {
+            file,
+            field: f(&field),
+            reason,
+        },
+        Error::TooLarge {
+            file,
+            field,
+            reason,
+        } => Error::TooLarge {
             file,
             field: f(&field),
             reason,

@@ -32,7 +32,7 @@ use serde::Deserialize;
 use std::path::Path;
 
 mod arm;
-mod link;
+pub(crate) mod link;
 pub use arm::{AngleSweep, ArmOptimise, ArmProblem};
 mod spatial_arm;
 pub use spatial_arm::{is_arm_file, is_spatial_arm_file, SpatialArmProblem};
@@ -525,6 +525,53 @@ impl ProblemFile {
                 cases
             }
         };
+        // The payloads and the hub enter the mass matrix beside the link's own terms.
+        for (i, c) in payloads.iter().enumerate() {
+            let field = match &self.payload {
+                Some(p) if p.ratios.is_some() => format!("payload.ratios[{i}]"),
+                _ => format!("payload.masses_kg[{i}]"),
+            };
+            let m = c.payload.mass_kg;
+            let j = c.payload.inertia_kg_m2 + m * c.payload.offset_m * c.payload.offset_m;
+            if m > crate::error::SCALE_LIMIT || j > crate::error::SCALE_LIMIT {
+                return Err(invalid(
+                    &field,
+                    format!(
+                        "gives a payload of {m:e} kg (rotary inertia {j:e} kg m²), {}",
+                        crate::error::OUT_OF_SCALE
+                    ),
+                ));
+            }
+        }
+        if let Some(h) = &hub {
+            let heaviest = payloads
+                .iter()
+                .map(|c| c.payload.mass_kg)
+                .fold(0.0, f64::max);
+            let reach = h.radius_m + link.length_m();
+            let about_axis = (link_mass + heaviest) * reach * reach;
+            if !(about_axis.is_finite() && about_axis <= crate::error::SCALE_LIMIT) {
+                return Err(invalid(
+                    "hub.radius_m",
+                    format!(
+                        "{:e} m puts the link's tip {reach:e} m from the hub's axis: its rotary \
+                         inertia about the axis, {about_axis:e} kg m², is {}",
+                        h.radius_m,
+                        crate::error::OUT_OF_SCALE
+                    ),
+                ));
+            }
+            if h.inertia_kg_m2 > crate::error::SCALE_LIMIT {
+                return Err(invalid(
+                    "hub.inertia_kg_m2",
+                    format!(
+                        "{:e} kg m² is {}",
+                        h.inertia_kg_m2,
+                        crate::error::OUT_OF_SCALE
+                    ),
+                ));
+            }
+        }
         // The cantilever has the fewest elastic DOFs (2 per element) of the configurations.
         crate::analysis::modal::check_mode_count(modes, 2 * n).map_err(|e| match e {
             Error::Invalid { reason, .. } => invalid("analysis.modes", reason),

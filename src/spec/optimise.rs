@@ -281,7 +281,30 @@ impl Problem {
             dynamics,
             widths,
         };
-        formulation.validate()?;
+        // The formulation names the objective's mode `optimise.mode`, the short form's
+        // field; in the general form the mode is part of the response's name.
+        let objective_field = match (&o.maximise, &o.minimise) {
+            (Some(_), _) => Some("optimise.maximise"),
+            (_, Some(_)) => Some("optimise.minimise"),
+            _ => None,
+        };
+        formulation
+            .validate()
+            .map_err(|e| match (e, objective_field) {
+                (
+                    crate::Error::Invalid {
+                        file,
+                        field,
+                        reason,
+                    },
+                    Some(name),
+                ) if field == "optimise.mode" => crate::Error::Invalid {
+                    file,
+                    field: name.to_string(),
+                    reason,
+                },
+                (e, _) => e,
+            })?;
         Ok((formulation, start))
     }
 

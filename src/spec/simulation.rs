@@ -246,6 +246,14 @@ impl TorqueSpec {
                 ))
             }
         };
+        // The response is linear in the amplitude; one beyond the computable range gives
+        // displacements that overflow into null figures.
+        if amplitude.abs() > crate::error::SCALE_LIMIT {
+            return Err(invalid(
+                &format!("{table}.{amplitude_key}"),
+                format!("{amplitude:e} is {}", crate::error::OUT_OF_SCALE),
+            ));
+        }
         Ok(match kind {
             TorqueKind::Sine => TorqueInput::Sine {
                 amplitude_nm: amplitude,

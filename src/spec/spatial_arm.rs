@@ -231,8 +231,25 @@ fn vector3(field: &str, v: &[f64]) -> Result<[f64; 3]> {
 /// a torsion constant of 1e300 m⁴ overflows G·J and made every frequency 0 Hz. The error
 /// names the section or material field whose value pushed the term out of range.
 fn check_frame_scales(spec: &LinkSpec, f: &dyn Fn(&str) -> String) -> Result<()> {
-    let usable = |v: f64| v.is_finite() && v >= f64::MIN_POSITIVE;
+    let usable = crate::error::representable;
     let (m, s) = (&spec.material, &spec.section);
+    for (name, v) in [
+        ("length_m", spec.length_m),
+        ("material.youngs_modulus_pa", m.youngs_modulus_pa),
+        ("material.shear_modulus_pa", m.shear_modulus_pa),
+        ("material.density_kg_m3", m.density_kg_m3),
+        ("section.area_m2", s.area_m2),
+        ("section.iy_m4", s.iy_m4),
+        ("section.iz_m4", s.iz_m4),
+        ("section.torsion_m4", s.torsion_m4),
+    ] {
+        if !usable(v) {
+            return Err(invalid(
+                &f(name),
+                format!("{v:e} is {}", crate::error::OUT_OF_SCALE),
+            ));
+        }
+    }
     let h = spec.length_m / spec.elements as f64;
     let terms = [
         (
@@ -272,8 +289,11 @@ fn check_frame_scales(spec: &LinkSpec, f: &dyn Fn(&str) -> String) -> Result<()>
                 &f(field),
                 format!(
                     "gives an element {what} of {v:e} (E = {:e} Pa, G = {:e} Pa, ρ = {:e} \
-                     kg/m³, h = {h:e} m), outside the range of double precision",
-                    m.youngs_modulus_pa, m.shear_modulus_pa, m.density_kg_m3
+                     kg/m³, h = {h:e} m), {}",
+                    m.youngs_modulus_pa,
+                    m.shear_modulus_pa,
+                    m.density_kg_m3,
+                    crate::error::OUT_OF_SCALE
                 ),
             ));
         }

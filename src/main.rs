@@ -328,7 +328,8 @@ fn run() -> Result<Exit> {
             let json = json.map(|p| target(&p, "--json", &[&file])).transpose()?;
             let problem = load(&file, elements)?;
             let bar = progress(
-                problem.link.n_elements() >= 2000,
+                // Long runs: a large mesh, or many payload cases (1e5 took 80 s).
+                problem.link.n_elements() >= 2000 || problem.payloads.len() >= 100,
                 "{spinner} analysing {msg} ({elapsed})",
             );
             let cases = problem.payloads.len();
@@ -1197,6 +1198,7 @@ fn simulate(file: &Path, design: Option<&Path>, out: &Path, quiet: bool) -> Resu
     let designed = design
         .map(|d| linkopt::sweep::link_with_profile(&problem.link, d))
         .transpose()?;
+    linkopt::simulate::check_memory(&problem, 1 + usize::from(designed.is_some()))?;
     let bar = progress(
         !quiet,
         "{spinner} simulating: {percent}% of the time steps ({elapsed})",

@@ -33,6 +33,38 @@ pub struct LinkRun {
     pub cases: Vec<CaseRun>,
 }
 
+/// Bytes a simulation keeps per time step and payload case (its histories): measured 97 B
+/// (peak resident memory of 200 000 and 800 000 steps, two cases, 76 and 192 MB), with a
+/// quarter again as margin.
+const BYTES_PER_STEP_AND_CASE: f64 = 120.0;
+
+/// Refuse, before anything runs, a simulation of `runs` links (the file's, and a design
+/// beside it) whose histories would not fit in the memory the machine has: 20 million
+/// steps of two cases need about 4 GB.
+pub fn check_memory(problem: &Problem, runs: usize) -> Result<()> {
+    let Some(settings) = &problem.simulation else {
+        return Ok(());
+    };
+    let sim = &settings.simulation;
+    let steps = (sim.duration_s / sim.time_step_s).ceil();
+    let cases = problem.payloads.len() as f64;
+    let need = steps * cases * runs as f64 * BYTES_PER_STEP_AND_CASE;
+    match crate::fem::memory::available_bytes() {
+        Some(have) if need > have => Err(crate::Error::TooLarge {
+            file: Some(problem.file.clone()),
+            field: "simulation.time_step_s".into(),
+            reason: format!(
+                "{steps:.0} steps × {cases} payload cases × {runs} run(s) would need about {} \
+                 of memory for their histories, more than the {} this machine has available: \
+                 take a longer step or a shorter duration_s",
+                crate::fem::memory::human(need),
+                crate::fem::memory::human(have)
+            ),
+        }),
+        _ => Ok(()),
+    }
+}
+
 /// Simulate `link` (the file's or a design on the same mesh) in every payload case of
 /// `problem`. `progress(done, total)` counts time steps over all cases.
 pub fn run_link(

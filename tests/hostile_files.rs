@@ -347,3 +347,29 @@ fn a_set_with_optional_files_of_an_earlier_run_is_linkopts_own() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("profile.dxf"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_simulation_whose_histories_cannot_fit_is_refused_before_it_runs() {
+    let dir = scratch("sim-memory");
+    let text = std::fs::read_to_string("problems/thesis-3.6-sine-torque.toml").unwrap();
+    let ratios: Vec<String> = (0..50).map(|i| format!("{}", i as f64 / 100.0)).collect();
+    let text = text
+        .replace(
+            "ratios = [0.0, 0.2]",
+            &format!("ratios = [{}]", ratios.join(", ")),
+        )
+        .replace("duration_s = 2.0", "duration_s = 2000.0");
+    let file = dir.join("huge.toml");
+    std::fs::write(&file, &text[..text.find("[frequency_response]").unwrap()]).unwrap();
+    assert_refused_quickly(
+        &[
+            "simulate",
+            file.to_str().unwrap(),
+            "--quiet",
+            "--out",
+            dir.join("out").to_str().unwrap(),
+        ],
+        &["simulation.time_step_s", "of memory"],
+    );
+    assert!(!dir.join("out").exists());
+}

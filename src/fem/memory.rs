@@ -57,7 +57,7 @@ pub fn check_model_size(n_elements: usize, modes: usize) -> Result<(), String> {
 }
 
 /// Bytes in kB, MB, GB or TB (powers of 1000), three significant digits.
-fn human(bytes: f64) -> String {
+pub fn human(bytes: f64) -> String {
     let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
     let mut v = bytes;
     let mut u = 0;

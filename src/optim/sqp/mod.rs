@@ -307,7 +307,13 @@ impl Sqp {
                     &mut effort,
                 )?;
                 let Some((accepted, last)) = searched else {
-                    break 'step Err(Stop::Unrecorded(Status::LineSearchFailed));
+                    // As `acceptable_tolerance` says: a point that meets the acceptable
+                    // tolerances where no step reduces the merit function is converged
+                    // (bounds 1e-9 apart ended `line-search-failed` at their optimum).
+                    break 'step Err(match stalled_status(&sol, &kkt, s) {
+                        Status::Converged => Stop::Recorded(Status::Converged),
+                        _ => Stop::Unrecorded(Status::LineSearchFailed),
+                    });
                 };
                 // A step too small to change x measurably is no progress either: at the
                 // precision of the function values the merit function is flat here.

@@ -238,3 +238,24 @@ fn a_multistart_merge_copies_only_regular_files_its_shard_wrote() {
     );
     assert!(!dir.join("bad1").exists() && !dir.join("bad2").exists());
 }
+
+#[test]
+fn a_problem_is_identified_with_the_torque_table_it_reads() {
+    let dir = scratch("table");
+    let text = std::fs::read_to_string("problems/thesis-3.6-sine-torque.toml").unwrap();
+    let with_table = text.replace(
+        "kind = \"sine\"\namplitude_nm = 0.5\nduration_s = 0.2",
+        "kind = \"table\"\nfile = \"torque.csv\"",
+    );
+    assert_ne!(with_table, text);
+    let problem = dir.join("p.toml");
+    std::fs::write(&problem, &with_table).unwrap();
+    let table = dir.join("torque.csv");
+    std::fs::write(&table, "time_s,torque_nm\n0,0\n0.1,0.5\n0.2,0\n").unwrap();
+    let first = linkopt::spec::Problem::from_path(&problem).unwrap();
+    let again = linkopt::spec::Problem::from_path(&problem).unwrap();
+    assert_eq!(first.source_sha256, again.source_sha256);
+    std::fs::write(&table, "time_s,torque_nm\n0,0\n0.1,0.6\n0.2,0\n").unwrap();
+    let edited = linkopt::spec::Problem::from_path(&problem).unwrap();
+    assert_ne!(first.source_sha256, edited.source_sha256);
+}

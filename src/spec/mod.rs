@@ -315,7 +315,7 @@ impl Problem {
             .map_err(|e| e.in_file(file))
             .map(|mut p| {
                 p.file = file.to_string();
-                p.source_sha256 = crate::shard::sha256_hex(text.as_bytes());
+                p.source_sha256 = source_identity(text, &p);
                 p
             })
     }
@@ -680,4 +680,23 @@ impl ProblemFile {
             source_sha256: String::new(),
         })
     }
+}
+
+/// SHA-256 of what a problem is: the file's text and the data of the files it reads (a
+/// torque table's points, as read), so that a table edited between two shards makes them
+/// pieces of different studies.
+fn source_identity(text: &str, problem: &Problem) -> String {
+    let mut bytes = text.as_bytes().to_vec();
+    let table = problem
+        .simulation
+        .as_ref()
+        .and_then(|s| s.simulation.torque.as_ref());
+    if let Some(crate::dynamics::TorqueInput::Table { points }) = table {
+        bytes.extend_from_slice(b"\0torque table");
+        for (t, v) in points {
+            bytes.extend_from_slice(&t.to_le_bytes());
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+    crate::shard::sha256_hex(&bytes)
 }

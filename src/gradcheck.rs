@@ -327,22 +327,17 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
             TOLERANCE
         };
         let (c, reference_step) = match r {
-            Response::DynamicTipDeflection => check_with_fallback(
-                |x| dynamic_value(x, false),
-                design,
-                &g,
-                step,
-                true,
-                tolerance,
-            )?,
-            Response::ResidualVibration => check_with_fallback(
-                |x| dynamic_value(x, true),
-                design,
-                &g,
-                step,
-                true,
-                tolerance,
-            )?,
+            Response::DynamicTipDeflection | Response::ResidualVibration => {
+                let residual = r == Response::ResidualVibration;
+                check_with_fallback(
+                    |x| dynamic_value(x, residual),
+                    design,
+                    &g,
+                    step,
+                    true,
+                    tolerance,
+                )?
+            }
             r => check_with_fallback(
                 |x| Ok(r.value(&analysed(x)?)),
                 design,

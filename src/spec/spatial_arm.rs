@@ -233,16 +233,7 @@ fn vector3(field: &str, v: &[f64]) -> Result<[f64; 3]> {
 fn check_frame_scales(spec: &LinkSpec, f: &dyn Fn(&str) -> String) -> Result<()> {
     let usable = crate::error::representable;
     let (m, s) = (&spec.material, &spec.section);
-    for (name, v) in [
-        ("length_m", spec.length_m),
-        ("material.youngs_modulus_pa", m.youngs_modulus_pa),
-        ("material.shear_modulus_pa", m.shear_modulus_pa),
-        ("material.density_kg_m3", m.density_kg_m3),
-        ("section.area_m2", s.area_m2),
-        ("section.iy_m4", s.iy_m4),
-        ("section.iz_m4", s.iz_m4),
-        ("section.torsion_m4", s.torsion_m4),
-    ] {
+    for (name, v) in spec.positive_fields() {
         if !usable(v) {
             return Err(invalid(
                 &f(name),
@@ -302,6 +293,22 @@ fn check_frame_scales(spec: &LinkSpec, f: &dyn Fn(&str) -> String) -> Result<()>
 }
 
 impl LinkSpec {
+    /// The link's scalar fields that must be positive (and within the computable range),
+    /// by their names under the link's table.
+    fn positive_fields(&self) -> [(&'static str, f64); 8] {
+        let (m, s) = (&self.material, &self.section);
+        [
+            ("length_m", self.length_m),
+            ("material.youngs_modulus_pa", m.youngs_modulus_pa),
+            ("material.shear_modulus_pa", m.shear_modulus_pa),
+            ("material.density_kg_m3", m.density_kg_m3),
+            ("section.area_m2", s.area_m2),
+            ("section.iy_m4", s.iy_m4),
+            ("section.iz_m4", s.iz_m4),
+            ("section.torsion_m4", s.torsion_m4),
+        ]
+    }
+
     fn link(&self, i: usize) -> Result<SpatialLink> {
         let f = |name: &str| format!("spatial_arm.links[{i}].{name}");
         if self.elements == 0 || self.elements > 100_000 {
@@ -353,18 +360,8 @@ impl LinkSpec {
                 }
             }
         };
-        let m = &self.material;
-        let s = &self.section;
-        for (name, v) in [
-            ("length_m", self.length_m),
-            ("material.youngs_modulus_pa", m.youngs_modulus_pa),
-            ("material.shear_modulus_pa", m.shear_modulus_pa),
-            ("material.density_kg_m3", m.density_kg_m3),
-            ("section.area_m2", s.area_m2),
-            ("section.iy_m4", s.iy_m4),
-            ("section.iz_m4", s.iz_m4),
-            ("section.torsion_m4", s.torsion_m4),
-        ] {
+        let (m, s) = (&self.material, &self.section);
+        for (name, v) in self.positive_fields() {
             if finite(&f(name), v)? <= 0.0 {
                 return Err(invalid(&f(name), format!("must be positive, got {v}")));
             }

@@ -104,18 +104,7 @@ pub fn verdict(checks: &[QuantityCheck]) -> (f64, bool) {
 /// finite step small enough to keep the differenced designs admissible (≤ 0.1), and a
 /// spread in [0, 1) that keeps every perturbed design value admissible.
 pub fn validate_options(link: &Link, step: f64, spread: f64) -> Result<()> {
-    if !(step.is_finite() && step > 0.0 && step <= 0.1) {
-        return Err(Error::argument(
-            "--step",
-            format!("must be a relative step in (0, 0.1], got {step}"),
-        ));
-    }
-    if !(spread.is_finite() && (0.0..1.0).contains(&spread)) {
-        return Err(Error::argument(
-            "--spread",
-            format!("must lie in [0, 1) so that every diameter stays positive, got {spread}"),
-        ));
-    }
+    validate_step_and_spread(step, spread)?;
     let min = link.section.min_design();
     let smallest = link.design.iter().cloned().fold(f64::INFINITY, f64::min);
     // The smallest value a perturbed, then differenced design can take.
@@ -133,13 +122,35 @@ pub fn validate_options(link: &Link, step: f64, spread: f64) -> Result<()> {
     Ok(())
 }
 
+/// The options every check shares: a finite relative step in (0, 0.1] and a spread in
+/// [0, 1).
+pub fn validate_step_and_spread(step: f64, spread: f64) -> Result<()> {
+    if !(step.is_finite() && step > 0.0 && step <= 0.1) {
+        return Err(Error::argument(
+            "--step",
+            format!("must be a relative step in (0, 0.1], got {step}"),
+        ));
+    }
+    if !(spread.is_finite() && (0.0..1.0).contains(&spread)) {
+        return Err(Error::argument(
+            "--spread",
+            format!("must lie in [0, 1) so that every diameter stays positive, got {spread}"),
+        ));
+    }
+    Ok(())
+}
+
+/// The factors 1 + spread·(2u − 1), u uniform on [0, 1) from a fixed pseudo-random
+/// sequence, that perturb a design value by value.
+fn perturbation_factors(spread: f64, seed: u64) -> impl FnMut() -> f64 {
+    let mut rng = crate::rng::XorShift::new(seed);
+    move || 1.0 + spread * (2.0 * rng.unit() - 1.0)
+}
+
 /// A design within ±`spread` of the problem's, from a fixed pseudo-random sequence.
 pub fn perturbed_design(link: &Link, spread: f64, seed: u64) -> Vec<f64> {
-    let mut rng = crate::rng::XorShift::new(seed);
-    link.design
-        .iter()
-        .map(|&x| x * (1.0 + spread * (2.0 * rng.unit() - 1.0)))
-        .collect()
+    let mut factor = perturbation_factors(spread, seed);
+    link.design.iter().map(|&x| x * factor()).collect()
 }
 
 /// Check every response of [`crate::study::response`] at `design` on the first payload
@@ -508,26 +519,35 @@ pub fn check_program(
     Ok(out)
 }
 
-/// A perturbed point of an arm program: each of the first `n_design` variables (the
-/// section ratios) multiplied by a factor drawn uniformly from [1 − spread, 1 + spread]
-/// and kept within its bounds; the auxiliary variables (the bound β) as they are.
-pub fn perturbed_point(
-    start: &[f64],
-    n_design: usize,
-    bounds: &(Vec<f64>, Vec<f64>),
+/// Check an arm file's design program (`[arm.optimise]` or `[spatial_arm.optimise]` of
+/// `reference`) at a perturbed point: each section ratio of its start multiplied as
+/// [`perturbed_design`] multiplies a link's sizes and kept within its bounds, the
+/// auxiliary variables (the bound β) as they are.
+pub fn check_arm_program<A: crate::arm::design::DesignableArm>(
+    reference: &A,
+    o: &crate::spec::ArmOptimise,
+    file: &str,
     spread: f64,
     seed: u64,
-) -> Vec<f64> {
-    let mut rng = crate::rng::XorShift::new(seed);
-    start
+    step: f64,
+) -> Result<Vec<QuantityCheck>> {
+    use crate::optim::NlpProblem;
+    validate_step_and_spread(step, spread)?;
+    let mut nlp = crate::arm::outputs::arm_program(reference, o, file)?;
+    let start = nlp.start_point()?;
+    let n_design = nlp.n_design();
+    let (lower, upper) = nlp.bounds();
+    let mut factor = perturbation_factors(spread, seed);
+    let x: Vec<f64> = start
         .iter()
         .enumerate()
         .map(|(i, &v)| {
-            if i >= n_design {
-                return v;
+            if i < n_design {
+                (v * factor()).clamp(lower[i], upper[i])
+            } else {
+                v
             }
-            let factor = 1.0 + spread * (2.0 * rng.unit() - 1.0);
-            (v * factor).clamp(bounds.0[i], bounds.1[i])
         })
-        .collect()
+        .collect();
+    check_program(&mut nlp, &x, step)
 }

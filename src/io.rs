@@ -98,11 +98,7 @@ impl Staged {
         match self.temporary {
             #[cfg(target_os = "linux")]
             Temporary::Unnamed(file) => {
-                let linked = link_unnamed(&file, &self.dir, &self.name).map_err(io_err)?;
-                std::fs::rename(&linked, &self.target).map_err(|cause| {
-                    let _ = std::fs::remove_file(&linked);
-                    io_err(cause)
-                })
+                link_unnamed(&file, &self.dir, &self.name, &self.target).map_err(io_err)
             }
             Temporary::Named(tmp) => tmp
                 .persist(&self.target)
@@ -155,51 +151,37 @@ impl Temporary {
     }
 }
 
-/// Give an unnamed file a name in `dir`: `.NAME.TOKEN.tmp`, TOKEN random. `linkat` never
-/// replaces an existing name and never follows a link there.
+/// Give an unnamed file a name in `dir`, `.NAME.RANDOM.tmp` (tempfile's names, retried
+/// where one exists), and rename it over `target`. `linkat` never replaces an existing
+/// name and never follows a link there; the name is removed again if the rename fails.
 #[cfg(target_os = "linux")]
-fn link_unnamed(file: &std::fs::File, dir: &Path, name: &str) -> std::io::Result<PathBuf> {
+fn link_unnamed(
+    file: &std::fs::File,
+    dir: &Path,
+    name: &str,
+    target: &Path,
+) -> std::io::Result<()> {
     use rustix::fs::{linkat, AtFlags, CWD};
     use std::os::fd::AsRawFd;
     let proc_path = format!("/proc/self/fd/{}", file.as_raw_fd());
-    let mut last = None;
-    for _ in 0..8 {
-        let linked = dir.join(format!(".{name}.{}.tmp", random_token()));
-        // Through /proc (any user); with AT_EMPTY_PATH where /proc is not mounted (needs
-        // CAP_DAC_READ_SEARCH).
-        let result = linkat(
-            CWD,
-            proc_path.as_str(),
-            CWD,
-            &linked,
-            AtFlags::SYMLINK_FOLLOW,
-        )
-        .or_else(|e| {
-            if e == rustix::io::Errno::EXIST {
-                Err(e)
-            } else {
-                linkat(file, "", CWD, &linked, AtFlags::EMPTY_PATH)
-            }
-        });
-        match result {
-            Ok(()) => return Ok(linked),
-            Err(e) if e == rustix::io::Errno::EXIST => last = Some(e),
-            Err(e) => return Err(e.into()),
-        }
-    }
-    Err(last.map_or_else(|| std::io::Error::other("no free name"), Into::into))
-}
-
-/// 64 unpredictable bits as hexadecimal: std's hasher keys come from the operating
-/// system's random source, fresh for every hasher, and a counter keeps two calls apart.
-#[cfg(target_os = "linux")]
-fn random_token() -> String {
-    use std::hash::{BuildHasher, Hasher};
-    static COUNTER: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
-    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
-    h.write_u64(COUNTER.fetch_add(1, std::sync::atomic::Ordering::Relaxed));
-    h.write_u32(std::process::id());
-    format!("{:016x}", h.finish())
+    let prefix = format!(".{name}.");
+    let linked = tempfile::Builder::new()
+        .prefix(&prefix)
+        .suffix(".tmp")
+        .make_in(dir, |path| {
+            // Through /proc (any user); with AT_EMPTY_PATH where /proc is not mounted
+            // (needs CAP_DAC_READ_SEARCH).
+            linkat(CWD, proc_path.as_str(), CWD, path, AtFlags::SYMLINK_FOLLOW)
+                .or_else(|e| {
+                    if e == rustix::io::Errno::EXIST {
+                        Err(e)
+                    } else {
+                        linkat(file, "", CWD, path, AtFlags::EMPTY_PATH)
+                    }
+                })
+                .map_err(std::io::Error::from)
+        })?;
+    linked.persist(target).map(|_| ()).map_err(|e| e.error)
 }
 
 /// Give `file` the owner, group and mode of `old` (best effort: only a privileged process

@@ -416,13 +416,6 @@ fn run() -> Result<Exit> {
                      --out FILE.csv (its seal goes beside it as FILE.shard.json)"
                 ),
             };
-            if ratios.is_empty() {
-                bail!(
-                    "argument --shard {}/{}: this share of the payload ratios is empty",
-                    shard.index,
-                    shard.count
-                );
-            }
             let problem = load(&file, None)?;
             // The rows: the file's link, or each design; the plot adds the uniform link.
             let mut links = Vec::new();
@@ -454,6 +447,7 @@ fn run() -> Result<Exit> {
             let skip = usize::from(with_designs && uniform_added);
             let rows = &curves[skip..];
             let csv = linkopt::sweep::sweep_designs_csv(rows)?;
+            let cases: usize = rows.iter().map(|(_, r)| r.len()).sum();
             let mut plot_bytes = None;
             if plot.is_some() {
                 let title = problem.display_title();
@@ -492,7 +486,7 @@ fn run() -> Result<Exit> {
                         study,
                         shard,
                         payload_ratios: all_ratios,
-                        rows: rows.iter().map(|(_, r)| r.len()).sum(),
+                        rows: cases,
                         csv_sha256: linkopt::shard::sha256_hex(&csv),
                     };
                     Some(linkopt::io::to_json(&record).into_bytes())
@@ -514,7 +508,6 @@ fn run() -> Result<Exit> {
             }
             linkopt::io::write_atomic_group(&group)?;
             if let OutputTarget::File(p) | OutputTarget::Stream(p) = &out {
-                let cases: usize = rows.iter().map(|(_, r)| r.len()).sum();
                 say!("{cases} payload cases → {}", p.display());
             }
             if let Some(OutputTarget::File(p)) = &plot {
@@ -624,14 +617,7 @@ fn arm_gradient_checks(
     seed: u64,
     step: f64,
 ) -> Result<Vec<linkopt::gradcheck::QuantityCheck>> {
-    use linkopt::arm::outputs::arm_program;
-    use linkopt::optim::NlpProblem;
-    if !(step.is_finite() && step > 0.0 && step <= 0.1) {
-        bail!("argument --step: must be a relative step in (0, 0.1], got {step}");
-    }
-    if !(spread.is_finite() && (0.0..1.0).contains(&spread)) {
-        bail!("argument --spread: must lie in [0, 1), got {spread}");
-    }
+    use linkopt::gradcheck::check_arm_program;
     let name = file.display().to_string();
     let missing = |section: &str| {
         anyhow::anyhow!(
@@ -639,33 +625,19 @@ fn arm_gradient_checks(
              of the arm's design program"
         )
     };
-    let run = |nlp: &mut dyn NlpProblem,
-               start: Vec<f64>,
-               n_design: usize|
-     -> Result<Vec<linkopt::gradcheck::QuantityCheck>> {
-        let bounds = nlp.bounds();
-        let x = linkopt::gradcheck::perturbed_point(&start, n_design, &bounds, spread, seed);
-        linkopt::gradcheck::check_program(nlp, &x, step)
-            .map_err(|e| explain(e, "checking the gradients of", file))
-    };
-    if linkopt::spec::is_spatial_arm_file(text) {
+    let checks = if linkopt::spec::is_spatial_arm_file(text) {
         let problem = linkopt::spec::SpatialArmProblem::from_toml(text, &name)?;
         let o = problem
             .optimise
             .as_ref()
             .ok_or_else(|| missing("spatial_arm"))?;
-        let mut nlp = arm_program(&problem.arm, o, &problem.file)?;
-        let start = nlp.start_point()?;
-        let n = nlp.n_design();
-        run(&mut nlp, start, n)
+        check_arm_program(&problem.arm, o, &problem.file, spread, seed, step)
     } else {
         let problem = linkopt::spec::ArmProblem::from_toml(text, &name)?;
         let o = problem.optimise.as_ref().ok_or_else(|| missing("arm"))?;
-        let mut nlp = arm_program(&problem.arm, o, &problem.file)?;
-        let start = nlp.start_point()?;
-        let n = nlp.n_design();
-        run(&mut nlp, start, n)
-    }
+        check_arm_program(&problem.arm, o, &problem.file, spread, seed, step)
+    };
+    checks.map_err(|e| explain(e, "checking the gradients of", file))
 }
 
 fn optimise(
@@ -684,7 +656,6 @@ fn optimise(
         bail!("argument --shard: shares the starts of a multi-start run; give --starts N");
     }
     let shard = shard_of(shard)?;
-    shard.check_items(starts, "starts")?;
     linkopt::result_set::check_target(out, file)?;
     let problem = load(file, elements)?;
     let bar = progress(
@@ -1288,14 +1259,6 @@ fn pareto(file: &Path, out: &Path, shard: Option<String>, quiet: bool) -> Result
     let study = ParetoStudy::of(&problem)?;
     shard.check_items(study.points, "points")?;
     let which: Vec<usize> = shard.range(study.points).map(|i| i + 1).collect();
-    if which.is_empty() {
-        bail!(
-            "argument --shard {}/{}: this share of the {} points is empty",
-            shard.index,
-            shard.count,
-            study.points
-        );
-    }
     // One level of parallelism: the points, not the small dense products inside them.
     faer::set_global_parallelism(faer::Par::Seq);
     let bar = progress(

@@ -216,16 +216,8 @@ pub fn optimise_multistart(
     let settings = problem.sqp_settings();
     // One level of parallelism: the starts, not the small dense products inside them.
     faer::set_global_parallelism(faer::Par::Seq);
+    shard.check_items(starts, "starts")?;
     let share = shard.range(starts);
-    if share.is_empty() {
-        return Err(crate::Error::argument(
-            "--shard",
-            format!(
-                "shard {}/{} of {starts} starts holds none",
-                shard.index, shard.count
-            ),
-        ));
-    }
     let runs: Vec<Result<OptimisedDesign>> = (share.start + 1..=share.end)
         .into_par_iter()
         .map(|k| {

@@ -303,12 +303,13 @@ fn swap_in(staging: &Path, target: &Path, old: &Path) -> std::io::Result<Swap> {
 /// The lock a run holds on its staging names: the file `.NAME.lock-TOKEN`, created
 /// exclusively and locked with `flock` until the run's staging (`.NAME.staging-TOKEN`) and
 /// old (`.NAME.old-TOKEN`) directories are gone. Dropping it removes the lock file, then
-/// the lock is released with the file's descriptor.
+/// the lock is released when the descriptor closes with the struct.
 struct RunLock {
     parent: PathBuf,
     name: String,
     token: String,
-    file: Option<std::fs::File>,
+    /// Held open (and locked) until the lock is dropped.
+    file: std::fs::File,
 }
 
 impl RunLock {
@@ -333,12 +334,12 @@ impl RunLock {
             parent: parent.to_path_buf(),
             name: name.to_string(),
             token,
-            file: Some(file),
+            file,
         };
         #[cfg(unix)]
-        if let Some(f) = &lock.file {
+        {
             use rustix::fs::{flock, FlockOperation};
-            flock(f, FlockOperation::NonBlockingLockExclusive).map_err(|e| Error::Io {
+            flock(&lock.file, FlockOperation::NonBlockingLockExclusive).map_err(|e| Error::Io {
                 path: path.clone(),
                 cause: e.into(),
             })?;
@@ -364,7 +365,6 @@ impl Drop for RunLock {
         if !left {
             let _ = std::fs::remove_file(self.path("lock"));
         }
-        self.file.take();
     }
 }
 
@@ -381,7 +381,7 @@ fn remove_stale_staging(parent: &Path, name: &str) {
         let Some(token) = file.strip_prefix(&prefix) else {
             continue;
         };
-        if token.is_empty() || token.contains('/') {
+        if token.is_empty() {
             continue;
         }
         if let Some(lock) = take_abandoned_lock(&entry.path()) {

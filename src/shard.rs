@@ -121,12 +121,26 @@ impl StudyIdentity {
 /// SHA-256 of `bytes`, as lower-case hexadecimal.
 pub fn sha256_hex(bytes: &[u8]) -> String {
     use sha2::Digest;
-    let digest = sha2::Sha256::digest(bytes);
+    use std::fmt::Write;
     let mut hex = String::with_capacity(64);
-    for b in digest {
-        hex.push_str(&format!("{b:02x}"));
+    for b in sha2::Sha256::digest(bytes) {
+        let _ = write!(hex, "{b:02x}");
     }
     hex
+}
+
+/// Whether `bytes` are the piece whose seal records SHA-256 `sha256`; `Err` carries the
+/// data rows (lines below the header) found, for a message beside the rows the seal
+/// records. The checksum decides: a piece with the recorded bytes has the recorded rows.
+pub fn check_seal(bytes: &[u8], sha256: &str) -> std::result::Result<(), usize> {
+    if sha256_hex(bytes) == sha256 {
+        return Ok(());
+    }
+    let lines = bytes
+        .split(|b| *b == b'\n')
+        .filter(|l| !l.is_empty())
+        .count();
+    Err(lines.saturating_sub(1))
 }
 
 /// Check that every piece records the same study as the first; `pieces` are (name of the

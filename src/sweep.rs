@@ -329,12 +329,7 @@ pub fn merge_sweep_csvs(files: &[std::path::PathBuf]) -> Result<Vec<u8>> {
             }
             Err(e) => return Err(e),
         };
-        let rows = bytes
-            .split(|b| *b == b'\n')
-            .filter(|l| !l.is_empty())
-            .count()
-            .saturating_sub(1);
-        if rows != seal.rows || crate::shard::sha256_hex(&bytes) != seal.csv_sha256 {
+        if let Err(rows) = crate::shard::check_seal(&bytes, &seal.csv_sha256) {
             return Err(Error::Invalid {
                 file: Some(file),
                 field: "rows".into(),

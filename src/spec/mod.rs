@@ -410,6 +410,16 @@ impl ProblemFile {
                         return Err(invalid(field, format!("must not be negative, got {v}")));
                     }
                 }
+                if h.inertia_kg_m2 > crate::error::SCALE_LIMIT {
+                    return Err(invalid(
+                        "hub.inertia_kg_m2",
+                        format!(
+                            "{:e} kg m² is {}",
+                            h.inertia_kg_m2,
+                            crate::error::OUT_OF_SCALE
+                        ),
+                    ));
+                }
                 Some(Hub {
                     inertia_kg_m2: h.inertia_kg_m2,
                     radius_m: h.radius_m,
@@ -513,6 +523,18 @@ impl ProblemFile {
                             ),
                         ));
                     }
+                    // The payload enters the mass matrix beside the link's own terms.
+                    let rotary = p.inertia_kg_m2 + mass * p.offset_m * p.offset_m;
+                    if mass > crate::error::SCALE_LIMIT || rotary > crate::error::SCALE_LIMIT {
+                        return Err(invalid(
+                            &field,
+                            format!(
+                                "gives a payload of {mass:e} kg (rotary inertia {rotary:e} \
+                                 kg m²), {}",
+                                crate::error::OUT_OF_SCALE
+                            ),
+                        ));
+                    }
                     cases.push(PayloadCase {
                         ratio,
                         payload: Payload {
@@ -525,24 +547,7 @@ impl ProblemFile {
                 cases
             }
         };
-        // The payloads and the hub enter the mass matrix beside the link's own terms.
-        for (i, c) in payloads.iter().enumerate() {
-            let field = match &self.payload {
-                Some(p) if p.ratios.is_some() => format!("payload.ratios[{i}]"),
-                _ => format!("payload.masses_kg[{i}]"),
-            };
-            let m = c.payload.mass_kg;
-            let j = c.payload.inertia_kg_m2 + m * c.payload.offset_m * c.payload.offset_m;
-            if m > crate::error::SCALE_LIMIT || j > crate::error::SCALE_LIMIT {
-                return Err(invalid(
-                    &field,
-                    format!(
-                        "gives a payload of {m:e} kg (rotary inertia {j:e} kg m²), {}",
-                        crate::error::OUT_OF_SCALE
-                    ),
-                ));
-            }
-        }
+        // The hub's reach enters the mass matrix beside the link's own terms.
         if let Some(h) = &hub {
             let heaviest = payloads
                 .iter()
@@ -557,16 +562,6 @@ impl ProblemFile {
                         "{:e} m puts the link's tip {reach:e} m from the hub's axis: its rotary \
                          inertia about the axis, {about_axis:e} kg m², is {}",
                         h.radius_m,
-                        crate::error::OUT_OF_SCALE
-                    ),
-                ));
-            }
-            if h.inertia_kg_m2 > crate::error::SCALE_LIMIT {
-                return Err(invalid(
-                    "hub.inertia_kg_m2",
-                    format!(
-                        "{:e} kg m² is {}",
-                        h.inertia_kg_m2,
                         crate::error::OUT_OF_SCALE
                     ),
                 ));

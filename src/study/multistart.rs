@@ -105,8 +105,8 @@ pub fn merge_multistart(
     let mut summaries = Vec::new();
     for dir in dirs {
         let path = dir.join("summary.json");
-        let text = crate::io::read_input(&path)?;
-        let value: serde_json::Value = serde_json::from_str(&text).map_err(|e| Error::Parse {
+        let text = crate::io::read_piece_bytes(&path)?;
+        let value: serde_json::Value = serde_json::from_slice(&text).map_err(|e| Error::Parse {
             file: path.display().to_string(),
             message: e.to_string(),
         })?;
@@ -181,9 +181,8 @@ pub fn merge_multistart(
         serde_json::to_value(&merged).expect("serialisable"),
     );
     // The piece copied must be the one its shard wrote: each file against its recorded
-    // checksum, and the profile against the element count.
+    // checksum (a profile with the recorded bytes has a row per element).
     let sealed = best_shard.files_sha256.unwrap_or_default();
-    let n_elements = summary.get("n_elements").and_then(|n| n.as_u64());
     let mut files = Vec::new();
     for name in crate::export::RESULT_FILES {
         let bytes = if name == "summary.json" {
@@ -196,32 +195,21 @@ pub fn merge_multistart(
                 field: name.to_string(),
                 reason,
             };
-            match sealed.get(name) {
-                Some(sha) if *sha == crate::shard::sha256_hex(&bytes) => {}
-                Some(_) => {
-                    return Err(refuse(
-                        "differs from the file its shard wrote (truncated or altered): run \
-                         the shard again"
-                            .into(),
-                    ))
+            match sealed
+                .get(name)
+                .map(|sha| crate::shard::check_seal(&bytes, sha))
+            {
+                Some(Ok(())) => {}
+                Some(Err(rows)) => {
+                    return Err(refuse(format!(
+                        "differs from the file its shard wrote (truncated or altered; {rows} \
+                         rows below its header): run the shard again"
+                    )))
                 }
                 None => {
                     return Err(refuse(
                         "has no checksum in the shard's summary.json: run the shard again".into(),
                     ))
-                }
-            }
-            if name == "profile.csv" {
-                let rows = bytes
-                    .split(|b| *b == b'\n')
-                    .filter(|l| !l.is_empty())
-                    .count();
-                if n_elements.is_none_or(|n| rows as u64 != n + 1) {
-                    return Err(refuse(format!(
-                        "has {} rows for the {} elements of the shard's summary.json",
-                        rows.saturating_sub(1),
-                        n_elements.map_or("(unstated)".into(), |n| n.to_string())
-                    )));
                 }
             }
             bytes

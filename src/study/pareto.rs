@@ -376,18 +376,13 @@ pub fn merge_pareto(dirs: &[std::path::PathBuf]) -> Result<Vec<(&'static str, Ve
         let csv_bytes = read("pareto.csv")?;
         match seal {
             (Some(rows), Some(sha)) => {
-                let lines = csv_bytes
-                    .split(|b| *b == b'\n')
-                    .filter(|l| !l.is_empty())
-                    .count();
-                if lines != rows + 1 || crate::shard::sha256_hex(&csv_bytes) != sha {
+                if let Err(found) = crate::shard::check_seal(&csv_bytes, &sha) {
                     return Err(Error::Invalid {
                         file: Some(csv_path),
                         field: "pareto.csv".into(),
                         reason: format!(
-                            "is not the file its shard wrote ({} rows where pareto.json records \
-                             {rows}, or altered): run the shard again",
-                            lines.saturating_sub(1)
+                            "is not the file its shard wrote ({found} rows where pareto.json \
+                             records {rows}, or altered): run the shard again"
                         ),
                     });
                 }

@@ -4,7 +4,7 @@
 //! measures the wall time); `linkopt bench` prints the same table without criterion.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use linkopt::bench::solve;
+use linkopt::app::bench::solve;
 use linkopt::spec::Problem;
 use std::path::Path;
 

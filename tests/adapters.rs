@@ -1,7 +1,7 @@
 //! Other optimisers behind the same `Optimizer` trait reach the same optima as linkopt's
 //! SQP where they converge.
 
-use linkopt::bench::{solve, solve_with};
+use linkopt::app::bench::{solve, solve_with};
 use linkopt::optim::adapters::Slsqp;
 use linkopt::optim::{Optimizer, Status};
 use linkopt::spec::Problem;

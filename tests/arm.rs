@@ -271,8 +271,8 @@ fn the_committed_arm_sweep_is_what_the_code_produces() {
         "problems/two-link-arm-square-20mm.toml",
     ))
     .unwrap();
-    let run = linkopt::arm::outputs::run(&p).unwrap();
-    let fresh = linkopt::arm::outputs::frequencies_csv(&run).unwrap();
+    let run = linkopt::app::arm::run(&p).unwrap();
+    let fresh = linkopt::output::arm::frequencies_csv(&run).unwrap();
     let saved = std::fs::read("results/arm/two-link-arm-square-20mm/frequencies.csv").unwrap();
     assert_eq!(
         String::from_utf8(fresh).unwrap(),
@@ -292,10 +292,10 @@ fn the_committed_arm_sweep_is_what_the_code_produces() {
     assert_eq!(f1[straight], lo);
     // The optimised arm: converged, its worst f1 over the four elbow angles raised, its
     // committed design what the code produces.
-    let design = linkopt::arm::outputs::optimise(&p).unwrap().unwrap();
+    let design = linkopt::app::arm::optimise(&p).unwrap().unwrap();
     assert_eq!(design.result.status, linkopt::optim::Status::Converged);
     assert!(design.worst_f1_hz > 1.3 * design.reference_worst_f1_hz);
-    let fresh = linkopt::arm::outputs::design_csv(&design).unwrap();
+    let fresh = linkopt::output::arm::design_csv(&design).unwrap();
     let saved = std::fs::read("results/arm/two-link-arm-square-20mm/design.csv").unwrap();
     assert_eq!(
         String::from_utf8(fresh).unwrap(),

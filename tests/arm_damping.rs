@@ -218,9 +218,9 @@ fn a_damped_arm_file_writes_its_damping_table_and_refuses_bad_dampers() {
         1,
     );
     let p = linkopt::spec::ArmProblem::from_toml(&sprung, "damped.toml").unwrap();
-    let run = linkopt::arm::outputs::run(&p).unwrap();
+    let run = linkopt::app::arm::run(&p).unwrap();
     let files =
-        linkopt::arm::outputs::arm_files::<Arm>(&p.view(), &run, None, |_| unreachable!()).unwrap();
+        linkopt::output::arm::arm_files::<Arm>(&p.view(), &run, None, |_| unreachable!()).unwrap();
     let (_, table) = files
         .iter()
         .find(|(name, _)| *name == "damping.csv")

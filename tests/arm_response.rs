@@ -202,9 +202,9 @@ fn elbow_move_file() -> String {
 #[test]
 fn an_arm_file_with_a_simulation_writes_its_response() {
     let p = linkopt::spec::ArmProblem::from_toml(&elbow_move_file(), "move.toml").unwrap();
-    let run = linkopt::arm::outputs::run(&p).unwrap();
+    let run = linkopt::app::arm::run(&p).unwrap();
     let files =
-        linkopt::arm::outputs::arm_files::<Arm>(&p.view(), &run, None, |_| unreachable!()).unwrap();
+        linkopt::output::arm::arm_files::<Arm>(&p.view(), &run, None, |_| unreachable!()).unwrap();
     let table = |name: &str| {
         let (_, bytes) = files.iter().find(|(n, _)| *n == name).unwrap();
         String::from_utf8(bytes.clone()).unwrap()
@@ -223,9 +223,9 @@ fn an_arm_file_with_a_simulation_writes_its_response() {
         assert!(summary.contains(key), "{key}");
     }
     // The same bytes on a second run.
-    let again = linkopt::arm::outputs::run(&p).unwrap();
+    let again = linkopt::app::arm::run(&p).unwrap();
     let files_again =
-        linkopt::arm::outputs::arm_files::<Arm>(&p.view(), &again, None, |_| unreachable!())
+        linkopt::output::arm::arm_files::<Arm>(&p.view(), &again, None, |_| unreachable!())
             .unwrap();
     assert_eq!(files, files_again);
 }
@@ -261,7 +261,7 @@ fn bad_simulations_are_refused_by_field() {
         ],
         |t| {
             linkopt::spec::ArmProblem::from_toml(t, "bad.toml")
-                .and_then(|p| linkopt::arm::outputs::run(&p).map(|_| ()))
+                .and_then(|p| linkopt::app::arm::run(&p).map(|_| ()))
         },
     );
     // Driving a welded elbow: nothing to drive.
@@ -272,7 +272,7 @@ fn bad_simulations_are_refused_by_field() {
          kind = \"sine\"\namplitude_nm = 1.0\nduration_s = 0.5\n"
     );
     let p = linkopt::spec::ArmProblem::from_toml(&welded, "bad.toml").unwrap();
-    let err = linkopt::arm::outputs::run(&p).unwrap_err().to_string();
+    let err = linkopt::app::arm::run(&p).unwrap_err().to_string();
     assert!(
         err.contains("arm.simulation.joint") && err.contains("rigid"),
         "{err}"
@@ -280,7 +280,7 @@ fn bad_simulations_are_refused_by_field() {
     // Driving the base of a clamped arm: no hub to drive.
     let clamped = text.replacen("joint = 2", "joint = 1", 1);
     let p = linkopt::spec::ArmProblem::from_toml(&clamped, "bad.toml").unwrap();
-    let err = linkopt::arm::outputs::run(&p).unwrap_err().to_string();
+    let err = linkopt::app::arm::run(&p).unwrap_err().to_string();
     assert!(
         err.contains("arm.simulation.joint") && err.contains("hub"),
         "{err}"
@@ -291,14 +291,14 @@ fn bad_simulations_are_refused_by_field() {
 fn the_committed_elbow_move_is_what_the_code_produces() {
     let file = "problems/two-link-arm-elbow-move.toml";
     let p = linkopt::spec::ArmProblem::from_path(std::path::Path::new(file)).unwrap();
-    let run = linkopt::arm::outputs::run(&p).unwrap();
-    let design = linkopt::arm::outputs::optimise(&p).unwrap().unwrap();
+    let run = linkopt::app::arm::run(&p).unwrap();
+    let design = linkopt::app::arm::optimise(&p).unwrap().unwrap();
     assert_eq!(design.result.status, linkopt::optim::Status::Converged);
-    let files = linkopt::arm::outputs::arm_files(
+    let files = linkopt::output::arm::arm_files(
         &p.view(),
         &run,
         Some(&design),
-        linkopt::arm::outputs::design_csv,
+        linkopt::output::arm::design_csv,
     )
     .unwrap();
     let dir = std::path::Path::new("results/arm/two-link-arm-elbow-move");
@@ -357,7 +357,7 @@ fn a_link_on_a_free_hub_moves_as_the_thesis_link_under_its_hub_torque() {
     let error_at = |step: &str| {
         let edited = text.replace("time_step_s = 1e-4", &format!("time_step_s = {step}"));
         let p = linkopt::spec::Problem::from_toml(&edited, "sine.toml").unwrap();
-        let run = linkopt::simulate::run_link(&p, &p.link, "link", &mut |_, _| {}).unwrap();
+        let run = linkopt::app::simulate::run_link(&p, &p.link, "link", &mut |_, _| {}).unwrap();
         let h = run.cases[0].history.as_ref().unwrap();
         let (mut hub, mut tip, mut hub_peak, mut tip_peak) = (0.0_f64, 0.0_f64, 0.0_f64, 0.0_f64);
         for (k, t) in r.time_s.iter().enumerate() {
@@ -521,9 +521,9 @@ fn a_file_with_a_tip_force_writes_its_response() {
             direction: vec![0.0, -1.0]
         }
     );
-    let run = linkopt::arm::outputs::run(&p).unwrap();
+    let run = linkopt::app::arm::run(&p).unwrap();
     let files =
-        linkopt::arm::outputs::arm_files::<Arm>(&p.view(), &run, None, |_| unreachable!()).unwrap();
+        linkopt::output::arm::arm_files::<Arm>(&p.view(), &run, None, |_| unreachable!()).unwrap();
     let (_, csv) = files.iter().find(|(n, _)| *n == "response.csv").unwrap();
     let csv = String::from_utf8(csv.clone()).unwrap();
     assert!(
@@ -584,7 +584,7 @@ fn an_absurd_damper_neither_stalls_nor_breaks_the_step() {
     );
     let p = linkopt::spec::ArmProblem::from_toml(&text, "locked.toml").unwrap();
     let start = std::time::Instant::now();
-    let run = linkopt::arm::outputs::run(&p).unwrap();
+    let run = linkopt::app::arm::run(&p).unwrap();
     assert!(start.elapsed().as_secs_f64() < 10.0);
     let response = run.response.unwrap();
     let (largest, _) = response.tip_maxima_m();

@@ -403,7 +403,7 @@ fn designs_keep_the_deflection_limit() {
 fn the_committed_deflection_limited_arm_is_what_the_code_produces() {
     let file = "problems/two-link-arm-deflection-limit.toml";
     let p = linkopt::spec::ArmProblem::from_path(std::path::Path::new(file)).unwrap();
-    let design = linkopt::arm::outputs::optimise(&p).unwrap().unwrap();
+    let design = linkopt::app::arm::optimise(&p).unwrap().unwrap();
     assert_eq!(design.result.status, Status::Converged);
     let [limit, before, after] = design.tip_deflection_m.unwrap();
     // The uniform arm sags 138 mm; the design holds the 100 mm limit, lighter than the
@@ -413,7 +413,7 @@ fn the_committed_deflection_limited_arm_is_what_the_code_produces() {
         "{before} {after} {limit}"
     );
     assert!(design.worst_f1_hz >= 1.278 * (1.0 - 1e-9));
-    let fresh = linkopt::arm::outputs::design_csv(&design).unwrap();
+    let fresh = linkopt::output::arm::design_csv(&design).unwrap();
     let saved = std::fs::read("results/arm/two-link-arm-deflection-limit/design.csv").unwrap();
     assert_eq!(
         String::from_utf8(fresh).unwrap(),
@@ -513,9 +513,7 @@ fn the_spatial_arm_takes_a_three_component_tip_force() {
     // 0.13 mm (the uniform arm sags 0.14 mm, the unconstrained optimum 0.16 mm) while the
     // worst f1 is maximised at the same mass.
     let p = SpatialArmProblem::from_toml(&with("[0.0, 0.0, -100.0]"), "ok.toml").unwrap();
-    let design = linkopt::arm::outputs::optimise_spatial(&p)
-        .unwrap()
-        .unwrap();
+    let design = linkopt::app::arm::optimise_spatial(&p).unwrap().unwrap();
     let [limit, before, after] = design.tip_deflection_m.unwrap();
     println!(
         "R-R-R: sag {:.4} -> {:.4} mm (limit {:.4} mm), worst f1 {:.2} -> {:.2} Hz, {:?} in {} iterations",
@@ -619,7 +617,7 @@ fn eight_angle_sag_problem(objective: &str, limit_m: f64) -> linkopt::spec::ArmP
 
 #[test]
 fn a_sag_limit_at_a_fixed_mass_is_kept_where_it_can_be_and_called_infeasible_where_not() {
-    use linkopt::arm::outputs::optimise;
+    use linkopt::app::arm::optimise;
     // Inactive at the optimum (the best f1 design sags 89.0 mm): converged, to the
     // design without a limit.
     let loose = optimise(&eight_angle_sag_problem(

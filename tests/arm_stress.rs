@@ -285,7 +285,7 @@ fn the_stress_rows_of_the_design_problem_match_central_differences() {
 fn the_committed_stress_limited_arm_is_what_the_code_produces() {
     let file = "problems/two-link-arm-stress-limit.toml";
     let p = linkopt::spec::ArmProblem::from_path(std::path::Path::new(file)).unwrap();
-    let design = linkopt::arm::outputs::optimise(&p).unwrap().unwrap();
+    let design = linkopt::app::arm::optimise(&p).unwrap().unwrap();
     assert_eq!(design.result.status, linkopt::optim::Status::Converged);
     assert!(design.result.kkt.error() < 1e-8);
     let ([limit, before, after], rho) = design.stress_pa.unwrap();
@@ -301,14 +301,14 @@ fn the_committed_stress_limited_arm_is_what_the_code_produces() {
     assert!(mass(&design.arm) < 0.9 * mass(&p.arm));
     let dir = std::path::Path::new("results/arm/two-link-arm-stress-limit");
     let saved = std::fs::read_to_string(dir.join("design.csv")).unwrap();
-    let fresh = linkopt::arm::outputs::design_csv(&design).unwrap();
+    let fresh = linkopt::output::arm::design_csv(&design).unwrap();
     assert_eq!(String::from_utf8(fresh).unwrap(), saved);
     let view = p.view();
-    let files = linkopt::arm::outputs::arm_files(
+    let files = linkopt::output::arm::arm_files(
         &view,
         &design.sweep,
         Some(&design),
-        linkopt::arm::outputs::design_csv,
+        linkopt::output::arm::design_csv,
     )
     .unwrap();
     assert_committed_stresses(&files, dir);

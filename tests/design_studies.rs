@@ -2,9 +2,9 @@
 //! duality between minimum mass and maximum frequency, robust designs against
 //! single-payload optima, and the thesis' payload finding.
 
+use linkopt::app::analyse::analyse_link;
+use linkopt::app::optimise::{optimise, OptimisedDesign};
 use linkopt::optim::Status;
-use linkopt::optimise::{optimise, OptimisedDesign};
-use linkopt::report::analyse_link;
 use linkopt::spec::Problem;
 use linkopt::study::Response;
 use std::path::Path;

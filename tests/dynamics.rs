@@ -157,7 +157,7 @@ fn feedback_and_an_optimised_link_suppress_residual_vibration() {
     let uniform_open = residual(&p, &open, &p.link);
     let uniform_pd = residual(&p, &pd, &p.link);
     // Prob-II of the same link: maximum beam f1 at the same mass.
-    let r = linkopt::bench::solve(&p).unwrap();
+    let r = linkopt::app::bench::solve(&p).unwrap();
     let (spec, _) = p.design_problem().unwrap();
     let nlp = linkopt::study::StudyProblem::new(spec).unwrap();
     let optimised = p.link.with_design(nlp.design_of(&r.x).unwrap()).unwrap();
@@ -202,10 +202,10 @@ fn committed_simulations_are_what_the_code_produces() {
                 .unwrap();
         let p = Problem::from_path(Path::new(saved["problem"].as_str().unwrap())).unwrap();
         let link = match saved["design"].as_str() {
-            Some(d) => linkopt::sweep::link_with_profile(&p.link, Path::new(d)).unwrap(),
+            Some(d) => linkopt::app::sweep::link_with_profile(&p.link, Path::new(d)).unwrap(),
             None => p.link.clone(),
         };
-        let run = linkopt::simulate::run_link(&p, &link, "x", &mut |_, _| {}).unwrap();
+        let run = linkopt::app::simulate::run_link(&p, &link, "x", &mut |_, _| {}).unwrap();
         let cases = saved["cases"].as_array().unwrap();
         assert_eq!(cases.len(), run.cases.len(), "{name}");
         for (c, saved) in run.cases.iter().zip(cases) {

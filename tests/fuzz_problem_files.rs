@@ -129,14 +129,14 @@ fn check(text: &str) -> Result<(), TestCaseError> {
         Ok(problem) => {
             // A valid problem of modest size must also analyse, or fail with an error.
             if problem.link.n_elements() <= 400 {
-                let _ = linkopt::report::analyse(&problem);
+                let _ = linkopt::app::analyse::analyse(&problem);
                 // A short simulation (every DOF, Newmark) of a small link, too.
                 let short = problem.simulation.as_ref().is_some_and(|s| {
                     problem.link.n_elements() <= 60
                         && s.simulation.duration_s / s.simulation.time_step_s <= 2e4
                 });
                 if short {
-                    let _ = linkopt::simulate::run_link(
+                    let _ = linkopt::app::simulate::run_link(
                         &problem,
                         &problem.link,
                         "link",
@@ -289,7 +289,7 @@ fn check_arm(text: &str) -> Result<(), TestCaseError> {
                         .simulate(&p.drive_damping_nms_per_rad, &angles, p.modes, sim);
                 }
                 if let Some(o) = &p.optimise {
-                    first_evaluation(linkopt::arm::outputs::arm_program(&p.arm, o, "fuzz.toml"))?;
+                    first_evaluation(linkopt::app::arm::arm_program(&p.arm, o, "fuzz.toml"))?;
                 }
             }
             Ok(_) => {}
@@ -307,7 +307,7 @@ fn check_arm(text: &str) -> Result<(), TestCaseError> {
                     let _ = p.arm.simulate(&p.damping, &angles, p.modes, sim);
                 }
                 if let Some(o) = &p.optimise {
-                    first_evaluation(linkopt::arm::outputs::arm_program(&p.arm, o, "fuzz.toml"))?;
+                    first_evaluation(linkopt::app::arm::arm_program(&p.arm, o, "fuzz.toml"))?;
                 }
             }
             Ok(_) => {}

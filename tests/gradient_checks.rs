@@ -100,7 +100,8 @@ impl NlpProblem for WrongGradient {
 #[test]
 fn a_wrong_gradient_fails_at_every_reference_step() {
     let checks =
-        linkopt::gradcheck::check_program(&mut WrongGradient, &[1.0, 2.0, 3.0], 1e-6).unwrap();
+        linkopt::app::check_gradients::check_program(&mut WrongGradient, &[1.0, 2.0, 3.0], 1e-6)
+            .unwrap();
     let objective = &checks[0];
     assert_eq!(objective.quantity, "objective");
     assert!(
@@ -114,5 +115,5 @@ fn a_wrong_gradient_fails_at_every_reference_step() {
         "{}",
         checks[1].relative_error
     );
-    assert!(!linkopt::gradcheck::verdict(&checks).1);
+    assert!(!linkopt::app::check_gradients::verdict(&checks).1);
 }

@@ -3,8 +3,8 @@
 //! iterations, switches to the problem's exact Hessian. Each must converge within the
 //! default iteration limit to the full tolerance.
 
+use linkopt::app::optimise::{optimise, OptimisedDesign};
 use linkopt::optim::{SqpSettings, Status};
-use linkopt::optimise::{optimise, OptimisedDesign};
 use linkopt::spec::Problem;
 
 fn problem(name: &str, elements: usize, edits: &[(&str, &str)]) -> Problem {

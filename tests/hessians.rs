@@ -320,7 +320,7 @@ fn exact_curvature_reaches_the_committed_thesis_optima_in_fewer_iterations() {
     ] {
         let problem = linkopt::spec::Problem::from_path(std::path::Path::new(file)).unwrap();
         let settings = problem.sqp_settings();
-        let exact = linkopt::bench::solve_with(
+        let exact = linkopt::app::bench::solve_with(
             &problem,
             &Sqp::new(SqpSettings {
                 hessian: HessianKind::Exact,
@@ -328,7 +328,7 @@ fn exact_curvature_reaches_the_committed_thesis_optima_in_fewer_iterations() {
             }),
         )
         .unwrap();
-        let bfgs = linkopt::bench::solve_with(
+        let bfgs = linkopt::app::bench::solve_with(
             &problem,
             &Sqp::new(SqpSettings {
                 hessian: HessianKind::Bfgs,

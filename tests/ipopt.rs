@@ -2,7 +2,7 @@
 //! ipopt --test ipopt`; `.ci/run` runs it where the system's IPOPT can be installed).
 #![cfg(feature = "ipopt")]
 
-use linkopt::bench::{solve, solve_with};
+use linkopt::app::bench::{solve, solve_with};
 use linkopt::optim::adapters::ipopt::IpoptSolver;
 use linkopt::optim::Status;
 use linkopt::spec::Problem;

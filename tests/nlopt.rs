@@ -2,7 +2,7 @@
 //! --features nlopt`; `.ci/run` runs it where cmake can be installed).
 #![cfg(feature = "nlopt")]
 
-use linkopt::bench::{solve, solve_with};
+use linkopt::app::bench::{solve, solve_with};
 use linkopt::optim::adapters::nlopt::{NloptMethod, NloptSolver};
 use linkopt::optim::Status;
 use linkopt::spec::Problem;

@@ -6,8 +6,8 @@
 //! volume in every element above its lower bound: h_e ∝ (a_e / l_e)^{1/4} there, the
 //! others at the bound (found by fixing the elements that fall below it until none do).
 
+use linkopt::app::optimise::optimise;
 use linkopt::optim::Status;
-use linkopt::optimise::optimise;
 use linkopt::spec::Problem;
 use std::path::Path;
 
@@ -79,7 +79,7 @@ fn the_optimality_criteria_update_reaches_the_same_optimum() {
     use linkopt::optim::Optimizer;
     let p = Problem::from_path(Path::new("problems/openmdao-beam-50.toml")).unwrap();
     let oc = OptimalityCriteria::default();
-    let r = linkopt::bench::solve_with(&p, &oc).unwrap();
+    let r = linkopt::app::bench::solve_with(&p, &oc).unwrap();
     assert_eq!(oc.name(), "optimality-criteria");
     assert_eq!(r.status, Status::Converged);
     // The program's objective is the compliance over the uniform link's (40 000).
@@ -92,5 +92,5 @@ fn the_optimality_criteria_update_reaches_the_same_optimum() {
     assert!(r.max_violation <= 1e-12);
     // It refuses a problem outside its reach (the bound form of a frequency objective).
     let f1 = Problem::from_path(Path::new("problems/thesis-prob2-max-beam-f1.toml")).unwrap();
-    assert!(linkopt::bench::solve_with(&f1, &oc).is_err());
+    assert!(linkopt::app::bench::solve_with(&f1, &oc).is_err());
 }

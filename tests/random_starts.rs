@@ -1,7 +1,7 @@
 //! The unimodal thesis problems reach the same optimum from random feasible starts.
 
+use linkopt::app::optimise::optimise_spec;
 use linkopt::optim::{SqpSettings, Status};
-use linkopt::optimise::optimise_spec;
 use linkopt::spec::Problem;
 use std::path::Path;
 

@@ -135,7 +135,8 @@ fn rigid_links_belong_to_arms() {
 
 #[test]
 fn the_committed_double_link_results_are_what_the_code_produces() {
-    use linkopt::arm::outputs::{design_csv, frequencies_csv, optimise, run};
+    use linkopt::app::arm::{optimise, run};
+    use linkopt::output::arm::{design_csv, frequencies_csv};
     let p = linkopt::spec::ArmProblem::from_path(std::path::Path::new(
         "problems/rigid-flexible-double-link.toml",
     ))

@@ -1,8 +1,8 @@
 //! The solver comparison: the solver-independent KKT measure, Svanberg's cantilever against
 //! its closed form, the augmented-Lagrangian solver, and `bench --out`.
 
-use linkopt::bench::compare::{compare_solvers, BenchProblem, SolverChoice};
-use linkopt::bench::{solve, solve_with};
+use linkopt::app::bench::compare::{compare_solvers, BenchProblem, SolverChoice};
+use linkopt::app::bench::{solve, solve_with};
 use linkopt::optim::adapters::AugmentedLagrangian;
 use linkopt::optim::{kkt_measure, ConstraintKind, Gradients, NlpProblem, Status, Values};
 use linkopt::spec::Problem;

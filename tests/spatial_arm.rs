@@ -314,10 +314,8 @@ const RRR: &str = "problems/rrr-spatial-arm.toml";
 
 #[test]
 fn the_committed_rrr_arm_results_are_what_the_code_produces() {
-    use linkopt::arm::outputs::{
-        convergence, convergence_csv, frequencies_csv, optimise_spatial, run_spatial,
-        spatial_design_csv,
-    };
+    use linkopt::app::arm::{convergence, optimise_spatial, run_spatial};
+    use linkopt::output::arm::{convergence_csv, frequencies_csv, spatial_design_csv};
     let p = linkopt::spec::SpatialArmProblem::from_path(std::path::Path::new(RRR)).unwrap();
     let dir = std::path::Path::new("results/arm/rrr-spatial-arm");
     let same = |fresh: Vec<u8>, name: &str| {
@@ -497,7 +495,8 @@ fn assert_free_elbows_agree(mut bent: SpatialArm, mut flat: Arm, bound: f64) {
 
 #[test]
 fn the_lightest_rrr_arm_keeps_100_hz() {
-    use linkopt::arm::outputs::{frequencies_csv, optimise_spatial, spatial_design_csv};
+    use linkopt::app::arm::optimise_spatial;
+    use linkopt::output::arm::{frequencies_csv, spatial_design_csv};
     let p = linkopt::spec::SpatialArmProblem::from_path(std::path::Path::new(
         "problems/rrr-spatial-arm-min-mass.toml",
     ))
@@ -739,7 +738,7 @@ fn a_spatial_file_with_drive_dampers_writes_its_damping_table() {
         1,
     );
     let p = linkopt::spec::SpatialArmProblem::from_toml(&damped, "damped.toml").unwrap();
-    let run = linkopt::arm::outputs::run_spatial(&p, &p.arm).unwrap();
+    let run = linkopt::app::arm::run_spatial(&p, &p.arm).unwrap();
     let damped_modes = run.damped.as_ref().unwrap();
     assert_eq!(damped_modes.len(), run.frequencies_hz.len());
     // The damped modes' natural frequencies stay near the undamped ones; modes the elbow
@@ -780,7 +779,7 @@ fn a_spatial_file_with_drive_dampers_writes_its_damping_table() {
         1,
     );
     let p = linkopt::spec::SpatialArmProblem::from_toml(&free, "free.toml").unwrap();
-    let run = linkopt::arm::outputs::run_spatial(&p, &p.arm).unwrap();
+    let run = linkopt::app::arm::run_spatial(&p, &p.arm).unwrap();
     for d in run.damped.as_ref().unwrap() {
         assert!(d.natural_hz.iter().all(|&f| f > 1.0), "{:?}", d.natural_hz);
         assert!(
@@ -852,9 +851,9 @@ fn a_spatial_file_with_a_simulation_writes_its_response() {
          [spatial_arm.simulation.torque]\nkind = \"bang-bang\"\namplitude_nm = 50.0\nduration_s = 0.05\n"
     );
     let p = linkopt::spec::SpatialArmProblem::from_toml(&file, "move.toml").unwrap();
-    let run = linkopt::arm::outputs::run_spatial(&p, &p.arm).unwrap();
+    let run = linkopt::app::arm::run_spatial(&p, &p.arm).unwrap();
     let files =
-        linkopt::arm::outputs::arm_files::<SpatialArm>(&p.view(), &run, None, |_| unreachable!())
+        linkopt::output::arm::arm_files::<SpatialArm>(&p.view(), &run, None, |_| unreachable!())
             .unwrap();
     let (_, csv) = files.iter().find(|(n, _)| *n == "response.csv").unwrap();
     let csv = String::from_utf8(csv.clone()).unwrap();

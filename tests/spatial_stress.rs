@@ -216,7 +216,8 @@ const FILE: &str = "problems/spatial-two-link-arm-stress-limit.toml";
 
 #[test]
 fn the_committed_stress_limited_spatial_arm_is_what_the_code_produces() {
-    use linkopt::arm::outputs::{arm_files, optimise_spatial, spatial_design_csv};
+    use linkopt::app::arm::optimise_spatial;
+    use linkopt::output::arm::{arm_files, spatial_design_csv};
     let p = linkopt::spec::SpatialArmProblem::from_path(std::path::Path::new(FILE)).unwrap();
     let design = optimise_spatial(&p).unwrap().unwrap();
     assert_eq!(design.result.status, linkopt::optim::Status::Converged);

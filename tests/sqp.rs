@@ -351,7 +351,7 @@ fn the_warm_started_qp_takes_the_same_path_on_the_thesis_problems() {
                 ..settings
             });
             let optimizer: &dyn Optimizer = &sqp;
-            linkopt::bench::solve_with(&problem, optimizer).unwrap()
+            linkopt::app::bench::solve_with(&problem, optimizer).unwrap()
         };
         let (cold, warm) = (run(false), run(true));
         assert_eq!(cold.effort.iterations, warm.effort.iterations, "{file}");

@@ -137,7 +137,8 @@ fn the_model_equals_the_closed_form_segments() {
             .unwrap()
             .with_widths(Some(widths.clone()))
             .unwrap();
-        let report = linkopt::report::analyse_link(&p, &link, 0.0, Default::default()).unwrap();
+        let report =
+            linkopt::app::analyse::analyse_link(&p, &link, 0.0, Default::default()).unwrap();
         let fe_tip = report.tip_deflection_m * 100.0;
         assert!(
             ((fe_tip - tip) / tip).abs() < 1e-10,

@@ -40,7 +40,7 @@ fn uniform_cantilever_root_stress_is_32_p_l_over_pi_d3() {
 #[test]
 fn stress_limited_minimum_mass_is_the_fully_stressed_beam() {
     let p = Problem::from_path(Path::new("problems/min-mass-stress-limit.toml")).unwrap();
-    let r = linkopt::bench::solve(&p).unwrap();
+    let r = linkopt::app::bench::solve(&p).unwrap();
     assert_eq!(r.status, linkopt::optim::Status::Converged);
     let (spec, _) = p.design_problem().unwrap();
     let nlp = linkopt::study::StudyProblem::new(spec).unwrap();

@@ -1,9 +1,9 @@
 //! Payload sweeps: the thesis' finding that a link optimised at a higher payload also
 //! improves lower payloads, not the reverse; reproducible output whatever the thread count.
 
-use linkopt::optimise::optimise;
+use linkopt::app::optimise::optimise;
+use linkopt::app::sweep::{ratio_range, sweep};
 use linkopt::spec::Problem;
-use linkopt::sweep::{ratio_range, sweep};
 use std::path::Path;
 use std::process::Command;
 
@@ -21,7 +21,7 @@ fn optimised_at_a_higher_payload_helps_lower_payloads_not_the_reverse() {
     let uniform = sweep(&p0, &p0.link, &ratios).unwrap();
     let opt0 = sweep(&p0, &at0.link, &ratios).unwrap();
     let opt2 = sweep(&p2, &at2.link, &ratios).unwrap();
-    let f1 = |r: &linkopt::report::CaseReport| r.beam_frequencies_hz[0];
+    let f1 = |r: &linkopt::app::analyse::CaseReport| r.beam_frequencies_hz[0];
     for i in 0..ratios.len() {
         // The µ = 0.2 design beats the uniform link at every payload of the range.
         assert!(f1(&opt2[i]) > f1(&uniform[i]), "µ = {}", ratios[i]);

@@ -12,7 +12,7 @@ fn problem() -> Problem {
 #[test]
 fn shipped_problem_reproduces_the_reference_values() {
     let p = problem();
-    let reports = linkopt::report::analyse(&p).unwrap();
+    let reports = linkopt::app::analyse::analyse(&p).unwrap();
     assert_eq!(reports.len(), 3);
     let r0 = &reports[0];
     assert_eq!(r0.n_elements, 20);
@@ -46,7 +46,7 @@ fn thesis_frequencies_carry_a_constant_offset() {
     // The thesis prints 12.731 / 9.461 Hz (beam) and 36.227 / 31.559 Hz (system): all
     // 0.064 % below the exact values, as if E were 71.01 GPa.
     let p = problem();
-    let reports = linkopt::report::analyse(&p).unwrap();
+    let reports = linkopt::app::analyse::analyse(&p).unwrap();
     let pairs = [
         (reports[0].beam_frequencies_hz[0], 12.731),
         (reports[2].beam_frequencies_hz[0], 9.461),
@@ -72,7 +72,7 @@ fn thesis_frequencies_carry_a_constant_offset() {
 fn elements_override_keeps_the_link() {
     let mut p = problem();
     p.remesh(40).unwrap();
-    let r = linkopt::report::analyse(&p).unwrap();
+    let r = linkopt::app::analyse::analyse(&p).unwrap();
     assert_eq!(r[0].n_elements, 40);
     assert!((r[0].mass_kg - 0.159632).abs() <= 5e-7);
     // Payload masses keep their values (they were fixed from the file's link).

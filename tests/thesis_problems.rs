@@ -2,8 +2,8 @@
 //! and reaches or beats the thesis' optimised figures (Tables 3.6, 3.7), compared as ratios
 //! to the uniform link because the thesis' frequencies carry a constant 0.064 % offset.
 
+use linkopt::app::optimise::{optimise, OptimisedDesign};
 use linkopt::optim::Status;
-use linkopt::optimise::{optimise, OptimisedDesign};
 use linkopt::spec::Problem;
 use std::path::Path;
 
@@ -105,7 +105,7 @@ fn prob2_max_beam_frequency() {
 fn prob3_max_system_frequency() {
     let (_, d) = run("thesis-prob3-max-system-f1");
     assert_converged("prob3", &d, true);
-    let f = |r: &linkopt::report::CaseReport| r.system_frequencies_hz.as_ref().unwrap()[0];
+    let f = |r: &linkopt::app::analyse::CaseReport| r.system_frequencies_hz.as_ref().unwrap()[0];
     let ours = f(&d.report) / f(&d.uniform);
     // Thesis: 74.029 Hz against 36.227 Hz (ratio 2.0435); we reach 2.0955.
     assert!(ours > 74.029 / 36.227, "{ours}");
@@ -135,7 +135,8 @@ fn section_3_7_5_higher_modes_and_bandwidth() {
     }
     let (_, d) = run("thesis-3.7.5-max-bandwidth");
     assert_converged("bandwidth", &d, true);
-    let bw = |r: &linkopt::report::CaseReport| r.beam_frequencies_hz[1] - r.beam_frequencies_hz[0];
+    let bw =
+        |r: &linkopt::app::analyse::CaseReport| r.beam_frequencies_hz[1] - r.beam_frequencies_hz[0];
     assert!(bw(&d.report) > 1.3 * bw(&d.uniform));
 }
 
@@ -178,7 +179,7 @@ fn committed_results_are_what_the_code_produces() {
             k
         };
         assert_eq!(keys(&saved), keys(&fresh), "{name}: summary keys");
-        let profile = linkopt::sweep::read_profile(&dir.join("profile.csv")).unwrap();
+        let profile = linkopt::app::sweep::read_profile(&dir.join("profile.csv")).unwrap();
         assert_eq!(profile.len(), d.design_m.len(), "{name}");
         for (a, b) in profile.iter().zip(&d.design_m) {
             assert!(((a - b) / b).abs() <= 1e-6, "{name}: profile {a} vs {b}");

@@ -143,7 +143,7 @@ fn committed_timoshenko_analysis_is_what_the_code_produces() {
         "problems/timoshenko-square-20mm-1m.toml",
     ))
     .unwrap();
-    let fresh = linkopt::report::analyse(&p).unwrap();
+    let fresh = linkopt::app::analyse::analyse(&p).unwrap();
     let saved: serde_json::Value = serde_json::from_str(
         &std::fs::read_to_string("results/timoshenko-square-20mm-1m.json").unwrap(),
     )
@@ -163,7 +163,7 @@ fn committed_timoshenko_analysis_is_what_the_code_produces() {
     }
     // Shear and rotary inertia lower every frequency of this L/h = 50 link.
     p.link.theory = BeamTheory::EulerBernoulli;
-    let eb = linkopt::report::analyse(&p).unwrap();
+    let eb = linkopt::app::analyse::analyse(&p).unwrap();
     for (t, e) in fresh.iter().zip(&eb) {
         let pairs = t
             .beam_frequencies_hz

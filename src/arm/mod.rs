@@ -36,7 +36,6 @@ pub mod damping;
 pub mod design;
 pub(crate) mod eigen;
 pub mod frame3d;
-pub mod outputs;
 pub mod response;
 pub mod spatial;
 pub mod spatial_stress;

@@ -95,7 +95,7 @@ pub trait NlpProblem {
 }
 
 /// How an optimisation run ended.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Status {
     /// Stationarity, feasibility and complementarity below their tolerances (or below the
@@ -124,6 +124,12 @@ impl Status {
             Status::QpFailed => "qp-failed",
             Status::EvaluationFailed => "evaluation-failed",
         }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
     }
 }
 

@@ -32,6 +32,8 @@ use serde::Deserialize;
 use std::path::Path;
 
 mod arm;
+mod file;
+pub use file::AnyProblem;
 pub(crate) mod link;
 pub use arm::{AngleSweep, ArmOptimise, ArmProblem};
 mod spatial_arm;
@@ -693,5 +695,5 @@ fn source_identity(text: &str, problem: &Problem) -> String {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
     }
-    crate::shard::sha256_hex(&bytes)
+    crate::study::shard::sha256_hex(&bytes)
 }

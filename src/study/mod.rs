@@ -13,8 +13,8 @@ pub mod cases;
 pub mod formulation;
 pub mod multistart;
 pub mod nlp;
-pub mod pareto;
 pub mod response;
+pub mod shard;
 
 pub use cases::{AnalysisCase, CaseAnalysis, Needs};
 pub use formulation::{

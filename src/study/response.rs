@@ -27,7 +27,7 @@ use crate::sensitivity::{frequency_gradient, tip_deflection_gradient};
 use nalgebra::DMatrix;
 
 /// What a response's value is read from: the analyses of a case, during an optimisation
-/// ([`CaseAnalysis`]) or in a report ([`crate::report::CaseReport`]).
+/// ([`CaseAnalysis`]) or in a report of a problem's cases (`app::analyse::CaseReport`).
 pub trait Analysed {
     fn link_mass_kg(&self) -> f64;
     /// Elastic frequencies (Hz) of a configuration, ascending (empty where not analysed).
@@ -81,38 +81,6 @@ impl Analysed for CaseAnalysis {
         } else {
             d.tip_deflection.value
         }
-    }
-}
-
-impl Analysed for crate::report::CaseReport {
-    fn link_mass_kg(&self) -> f64 {
-        self.mass_kg
-    }
-    fn frequencies_hz(&self, c: Configuration) -> Vec<f64> {
-        match c {
-            Configuration::Beam => self.beam_frequencies_hz.clone(),
-            Configuration::System => self.system_frequencies_hz.clone().unwrap_or_default(),
-        }
-    }
-    fn tip_deflection_m(&self) -> f64 {
-        self.tip_deflection_m
-    }
-    fn compliance_j(&self) -> f64 {
-        self.tip_force_n * self.tip_deflection_m
-    }
-    fn bending_stress_pa(&self) -> f64 {
-        self.bending_stress_pa.unwrap_or(f64::NAN)
-    }
-    fn buckling_load_factor(&self) -> f64 {
-        self.buckling_load_factor.unwrap_or(f64::NAN)
-    }
-    fn dynamic_response_m(&self, residual: bool) -> f64 {
-        if residual {
-            self.residual_vibration_m
-        } else {
-            self.dynamic_tip_deflection_m
-        }
-        .unwrap_or(f64::NAN)
     }
 }
 

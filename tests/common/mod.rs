@@ -152,7 +152,7 @@ pub fn assert_arm_edits_refused(file: &str, edits: &[(&str, &str, &str)]) {
     let text = std::fs::read_to_string(file).unwrap();
     assert_edits_refused(&text, edits, |t| {
         linkopt::spec::ArmProblem::from_toml(t, "bad.toml")
-            .and_then(|p| linkopt::arm::outputs::optimise(&p).map(|_| ()))
+            .and_then(|p| linkopt::app::arm::optimise(&p).map(|_| ()))
     });
 }
 

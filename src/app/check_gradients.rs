@@ -533,7 +533,7 @@ pub fn check_arm_program<A: crate::arm::design::DesignableArm>(
 ) -> Result<Vec<QuantityCheck>> {
     use crate::optim::NlpProblem;
     validate_step_and_spread(step, spread)?;
-    let mut nlp = crate::arm::outputs::arm_program(reference, o, file)?;
+    let mut nlp = crate::app::arm::arm_program(reference, o, file)?;
     let start = nlp.start_point()?;
     let n_design = nlp.n_design();
     let (lower, upper) = nlp.bounds();

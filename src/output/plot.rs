@@ -1,12 +1,12 @@
 //! SVG plots of sweeps and Pareto fronts (plotters, with an embedded font so that a fresh
 //! machine needs no system fonts).
 
+use crate::app::analyse::CaseReport;
 use crate::error::{Error, Result};
-use crate::report::CaseReport;
 use plotters::prelude::*;
 
 /// The DejaVu Sans font (see `assets/DejaVuSans-LICENSE.txt`).
-const FONT: &[u8] = include_bytes!("assets/DejaVuSans.ttf");
+const FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
 /// Register the embedded font under "sans-serif".
 pub(crate) fn register_font() -> Result<()> {

@@ -2,13 +2,15 @@
 //! `profile.svg` and `profile.dxf`.
 //!
 //! All five are generated in memory first and then written as one result set
-//! ([`crate::result_set`]): a failure or a kill leaves the previous complete set, never a
+//! ([`crate::output::result_set`]): a failure or a kill leaves the previous complete set, never a
 //! mixture. Every byte is a function of the input except `wall_time_s` in
 //! `summary.json`.
 
+use crate::app::optimise::OptimisedDesign;
 use crate::error::{Error, Result};
 use crate::io::{csv_error, to_json};
-use crate::optimise::OptimisedDesign;
+use crate::optim::Status;
+use crate::output::result_set::{replace_unless_a_converged_result_is_lost, Replacement};
 use crate::spec::Problem;
 use std::path::Path;
 
@@ -140,7 +142,7 @@ pub fn profile_svg(design: &OptimisedDesign, title: &str) -> Result<Vec<u8>> {
         routine: "SVG plot",
         reason: e,
     };
-    crate::plot::register_font()?;
+    crate::output::plot::register_font()?;
     let nodes_mm: Vec<f64> = design
         .link
         .node_positions_m()
@@ -234,11 +236,13 @@ pub const RESULT_FILES: [&str; 5] = [
     "profile.dxf",
 ];
 
-/// Write the five result files into `dir` as one unit ([`crate::result_set`]): a reader
-/// sees the previous complete set or the new one, never a mixture.
-pub fn write_results(dir: &Path, design: &OptimisedDesign, problem: &Problem) -> Result<()> {
+/// The five result files of an optimised design, every byte generated before any is
+/// written.
+pub fn result_files(
+    design: &OptimisedDesign,
+    problem: &Problem,
+) -> Result<[(&'static str, Vec<u8>); 5]> {
     let title = problem.display_title();
-    // Everything is generated before the first byte is written.
     let mut files = [
         (RESULT_FILES[0], profile_csv(design)?),
         (RESULT_FILES[1], history_csv(design)?),
@@ -254,16 +258,34 @@ pub fn write_results(dir: &Path, design: &OptimisedDesign, problem: &Problem) ->
             files
                 .iter()
                 .filter(|(name, _)| *name != RESULT_FILES[2])
-                .map(|(name, bytes)| (name.to_string(), crate::shard::sha256_hex(bytes)))
+                .map(|(name, bytes)| (name.to_string(), crate::study::shard::sha256_hex(bytes)))
                 .collect(),
         );
     }
     files[2].1 = to_json(&summary).into_bytes();
-    crate::result_set::write_result_set(dir, &files)
+    Ok(files)
+}
+
+/// Write the five result files into `dir` as one unit ([`crate::output::result_set`]): a
+/// reader sees the previous complete set or the new one, never a mixture.
+pub fn write_results(dir: &Path, design: &OptimisedDesign, problem: &Problem) -> Result<()> {
+    crate::output::result_set::write_result_set(dir, &result_files(design, problem)?)
+}
+
+/// Write an optimised design's result set into `dir` unless the run did not converge and
+/// `dir` holds a complete converged result, which is then kept
+/// ([`replace_unless_a_converged_result_is_lost`]).
+pub fn write_optimised(
+    dir: &Path,
+    design: &OptimisedDesign,
+    problem: &Problem,
+) -> Result<Replacement> {
+    let files = result_files(design, problem)?;
+    replace_unless_a_converged_result_is_lost(dir, &files, design.result.status, existing_status)
 }
 
 /// The status recorded in the result set in `dir`, if `dir` holds a complete one (a
 /// partial or damaged set is not trusted).
-pub fn existing_status(dir: &Path) -> Option<String> {
-    crate::result_set::complete_status(dir, &RESULT_FILES)
+pub fn existing_status(dir: &Path) -> Option<Status> {
+    crate::output::result_set::complete_status(dir, &RESULT_FILES)
 }

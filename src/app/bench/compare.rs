@@ -14,11 +14,9 @@ use crate::optim::adapters::{AugmentedLagrangian, Cobyla, OptimalityCriteria, Sl
 use crate::optim::{
     kkt_measure, HessianKind, NlpProblem, OptimisationResult, Optimizer, Sqp, SqpSettings,
 };
-use crate::plot::{Panel, Series};
 use crate::spec::{ArmProblem, Problem, SpatialArmProblem};
 use crate::study::StudyProblem;
 use serde::Serialize;
-use std::fmt::Write as _;
 use std::time::Instant;
 
 /// Relative gap to the best objective under which a feasible result counts as solved.
@@ -62,7 +60,7 @@ impl BenchProblem {
 
     /// A fresh program and its start point.
     pub fn program(&self) -> Result<(Box<dyn NlpProblem>, Vec<f64>)> {
-        use crate::arm::outputs::arm_program;
+        use crate::app::arm::arm_program;
         let missing = |table: &str| Error::invalid(table, "missing: nothing to optimise");
         Ok(match self {
             BenchProblem::Link(p) => {
@@ -464,175 +462,4 @@ fn measured_kkt_error(problem: &BenchProblem, x: &[f64]) -> f64 {
         Ok(kkt_measure::measure(nlp.as_mut(), x)?.error())
     };
     measure().unwrap_or(f64::NAN)
-}
-
-/// `bench.csv`.
-pub fn csv(rows: &[SolverRow]) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r).map_err(|e| Error::Numerical {
-            routine: "bench.csv",
-            reason: e.to_string(),
-        })?;
-    }
-    w.into_inner().map_err(|e| Error::Numerical {
-        routine: "bench.csv",
-        reason: e.to_string(),
-    })
-}
-
-/// A number for the Markdown table: `–` for NaN.
-fn cell(v: f64, digits: usize) -> String {
-    if v.is_nan() {
-        "–".into()
-    } else {
-        format!("{v:.digits$e}")
-    }
-}
-
-/// `bench.md`: one table row per solver and problem, and per solver the share of problems
-/// solved and the median time ratio to the fastest solver that solved each problem.
-pub fn markdown(rows: &[SolverRow]) -> String {
-    let mut s = String::new();
-    s.push_str("| problem | n | solver | status | gap | KKT error | max violation | iterations | evaluations | gradients | time (ms) |\n");
-    s.push_str("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
-    for r in rows {
-        let _ = writeln!(
-            s,
-            "| {} | {} | {} | {}{} | {} | {} | {} | {} | {} | {} | {} |",
-            r.problem,
-            r.n_elements,
-            r.solver,
-            r.status,
-            if r.solved { "" } else { " ✗" },
-            cell(r.gap, 1),
-            cell(r.kkt_error, 1),
-            cell(r.max_violation, 1),
-            r.iterations,
-            r.evaluations,
-            r.gradient_evaluations,
-            if r.wall_time_s.is_nan() {
-                "–".into()
-            } else {
-                format!("{:.3}", r.wall_time_s * 1e3)
-            }
-        );
-    }
-    s.push_str(
-        "\n✗: not solved (infeasible, or more than 1e-6 above the best objective of the run).\n\n",
-    );
-    s.push_str("| solver | solved | median time / fastest |\n|---|---:|---:|\n");
-    let ratios = time_ratios(rows);
-    for solver in solvers_in(rows) {
-        let total = problems_in(rows).len();
-        let mut own: Vec<f64> = ratios
-            .iter()
-            .filter(|(s, _, _)| *s == solver)
-            .filter_map(|(_, _, r)| r.filter(|r| r.is_finite()))
-            .collect();
-        let solved = own.len();
-        let _ = writeln!(
-            s,
-            "| {solver} | {solved}/{total} | {} |",
-            if own.is_empty() {
-                "–".into()
-            } else {
-                format!("{:.2}", median(&mut own))
-            }
-        );
-    }
-    s
-}
-
-fn solvers_in(rows: &[SolverRow]) -> Vec<String> {
-    let mut v: Vec<String> = Vec::new();
-    for r in rows {
-        if !v.contains(&r.solver) {
-            v.push(r.solver.clone());
-        }
-    }
-    v
-}
-
-/// (problem, n) pairs in order of appearance.
-fn problems_in(rows: &[SolverRow]) -> Vec<(String, usize)> {
-    let mut v: Vec<(String, usize)> = Vec::new();
-    for r in rows {
-        let key = (r.problem.clone(), r.n_elements);
-        if !v.contains(&key) {
-            v.push(key);
-        }
-    }
-    v
-}
-
-/// (solver, problem index, t / fastest solved time) with None where not solved.
-fn time_ratios(rows: &[SolverRow]) -> Vec<(String, usize, Option<f64>)> {
-    let problems = problems_in(rows);
-    let mut out = Vec::new();
-    for (k, (p, n)) in problems.iter().enumerate() {
-        let these: Vec<&SolverRow> = rows
-            .iter()
-            .filter(|r| &r.problem == p && r.n_elements == *n)
-            .collect();
-        let fastest = these
-            .iter()
-            .filter(|r| r.solved)
-            .map(|r| r.wall_time_s)
-            .fold(f64::INFINITY, f64::min);
-        for r in these {
-            out.push((
-                r.solver.clone(),
-                k,
-                r.solved.then(|| r.wall_time_s / fastest),
-            ));
-        }
-    }
-    out
-}
-
-/// The performance profile ρ_s(τ) = share of problems solver s solved within τ × the
-/// fastest solved time, as steps over log₂ τ, one curve per solver.
-pub fn performance_profile(rows: &[SolverRow]) -> Vec<Series> {
-    let total = problems_in(rows).len().max(1) as f64;
-    let ratios = time_ratios(rows);
-    let tau_max = ratios
-        .iter()
-        .filter_map(|(_, _, r)| *r)
-        .fold(2.0f64, f64::max)
-        * 1.5;
-    solvers_in(rows)
-        .into_iter()
-        .map(|solver| {
-            let mut own: Vec<f64> = ratios
-                .iter()
-                .filter(|(s, _, _)| *s == solver)
-                .filter_map(|(_, _, r)| *r)
-                .collect();
-            own.sort_by(f64::total_cmp);
-            let mut points = vec![(0.0, 0.0)];
-            for (i, r) in own.iter().enumerate() {
-                let x = r.log2();
-                points.push((x, i as f64 / total));
-                points.push((x, (i + 1) as f64 / total));
-            }
-            points.push((tau_max.log2(), own.len() as f64 / total));
-            Series {
-                label: solver,
-                points,
-            }
-        })
-        .collect()
-}
-
-/// `bench.svg`.
-pub fn profile_svg(rows: &[SolverRow]) -> Result<Vec<u8>> {
-    crate::plot::panels_svg(
-        "Performance profile (wall time)",
-        &[Panel {
-            x_desc: "log₂ τ (time within τ × the fastest that solved the problem)".into(),
-            y_desc: "share of problems solved".into(),
-            series: performance_profile(rows),
-        }],
-    )
 }

@@ -1,10 +1,10 @@
 //! Optimising the link of a problem file: the study's program, the SQP run and the
 //! analyses of the optimised and the reference link on every case.
 
+use crate::app::analyse::{analyse_link, CaseReport};
 use crate::error::Result;
 use crate::fem::Link;
 use crate::optim::{Iteration, OptimisationResult, Optimizer, Sqp, SqpSettings};
-use crate::report::{analyse_link, CaseReport};
 use crate::spec::Problem;
 use crate::study::{Formulation, MassRule, OverCases, Response, Sense, StudyProblem};
 use serde::Serialize;
@@ -199,7 +199,7 @@ pub fn optimise_multistart(
     problem: &Problem,
     starts: usize,
     seed: u64,
-    shard: crate::shard::Shard,
+    shard: crate::study::shard::Shard,
     on_done: &(dyn Fn() + Sync),
 ) -> Result<OptimisedDesign> {
     use crate::study::multistart::{
@@ -214,8 +214,7 @@ pub fn optimise_multistart(
     }
     let (spec, file_start) = problem.design_problem()?;
     let settings = problem.sqp_settings();
-    // One level of parallelism: the starts, not the small dense products inside them.
-    faer::set_global_parallelism(faer::Par::Seq);
+    super::parallel_outer_loop();
     shard.check_items(starts, "starts")?;
     let share = shard.range(starts);
     let runs: Vec<Result<OptimisedDesign>> = (share.start + 1..=share.end)
@@ -233,7 +232,7 @@ pub fn optimise_multistart(
         .enumerate()
         .map(|(i, d)| StartOutcome {
             start: share.start + i + 1,
-            status: d.result.status.as_str().to_string(),
+            status: d.result.status,
             objective: d.result.objective,
             iterations: d.result.effort.iterations,
         })
@@ -249,7 +248,7 @@ pub fn optimise_multistart(
         best_start,
         outcomes,
         study: (!shard.is_whole()).then(|| {
-            crate::shard::StudyIdentity::new(
+            crate::study::shard::StudyIdentity::new(
                 &problem.source_sha256,
                 problem.link.n_elements(),
                 shard.count,
@@ -315,7 +314,7 @@ pub struct AnalysisSummary {
 pub struct Summary {
     pub problem: String,
     pub title: String,
-    pub status: String,
+    pub status: crate::optim::Status,
     /// The objective's value at the optimum (its unit is that of the response; see
     /// `objective_name`).
     pub objective: f64,
@@ -416,7 +415,7 @@ impl OptimisedDesign {
         Summary {
             problem: problem.file.clone(),
             title: problem.title.clone(),
-            status: r.status.as_str().to_string(),
+            status: r.status,
             objective: value,
             objective_name: objective_name(&self.spec, &self.reported_response()),
             uniform_objective: uniform_value,

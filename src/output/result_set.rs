@@ -24,6 +24,7 @@
 //! `LINKOPT_FAULT=abort:K` kills the process there.
 
 use crate::error::{Error, Result};
+use crate::optim::Status;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
@@ -104,16 +105,16 @@ pub fn write_result_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
 }
 
 /// The `status` of the result set in `dir`, if `dir` holds a complete one: every file of
-/// `names` present, `summary.json` readable with a status, and `profile.csv` with one row
-/// per element of the summary. A partial or damaged set gives `None`, so it is never
-/// trusted.
-pub fn complete_status(dir: &Path, names: &[&str]) -> Option<String> {
+/// `names` present, `summary.json` readable with a status linkopt knows, and `profile.csv`
+/// with one row per element of the summary. A partial or damaged set gives `None`, so it
+/// is never trusted.
+pub fn complete_status(dir: &Path, names: &[&str]) -> Option<Status> {
     if !names.iter().all(|n| dir.join(n).is_file()) {
         return None;
     }
     let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
     let value: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let status = value.get("status")?.as_str()?.to_string();
+    let status = serde_json::from_value(value.get("status")?.clone()).ok()?;
     if names.contains(&"profile.csv") {
         let n = value.get("n_elements")?.as_u64()? as usize;
         let profile = std::fs::read_to_string(dir.join("profile.csv")).ok()?;
@@ -122,6 +123,33 @@ pub fn complete_status(dir: &Path, names: &[&str]) -> Option<String> {
         }
     }
     Some(status)
+}
+
+/// What [`replace_unless_a_converged_result_is_lost`] did with a result set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Replacement {
+    /// The new result set replaced the directory's content.
+    Written,
+    /// The run did not converge and the directory held a complete converged result, which
+    /// was kept: nothing was written.
+    KeptConverged,
+}
+
+/// The rule of every optimising command: a run that did not converge never replaces a
+/// directory's complete converged result (`existing` reads that result's status, and is
+/// asked only when the new run did not converge). Anything else replaces the directory's
+/// content as one unit ([`write_result_set`]).
+pub fn replace_unless_a_converged_result_is_lost(
+    dir: &Path,
+    files: &[(&str, Vec<u8>)],
+    status: Status,
+    existing: impl FnOnce(&Path) -> Option<Status>,
+) -> Result<Replacement> {
+    if status != Status::Converged && existing(dir) == Some(Status::Converged) {
+        return Ok(Replacement::KeptConverged);
+    }
+    write_result_set(dir, files)?;
+    Ok(Replacement::Written)
 }
 
 /// Check, before a run, that `dir` can take a result set: not `-`, not an existing

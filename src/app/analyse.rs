@@ -156,101 +156,37 @@ pub fn analyse_with_progress(
     Ok(out)
 }
 
-/// A plain-text table of the reports, for the terminal.
-pub fn format_table(problem: &Problem, reports: &[CaseReport]) -> String {
-    use std::fmt::Write;
-    let mut out = String::new();
-    let first = &reports[0];
-    let title = problem.display_title();
-    let _ = writeln!(out, "{title}");
-    let load = if problem.static_gravity_m_s2 != 0.0 {
-        format!(
-            "{} N and its weight at {} m/s²",
-            first.tip_force_n, problem.static_gravity_m_s2
-        )
-    } else {
-        format!("{} N", first.tip_force_n)
-    };
-    let _ = writeln!(
-        out,
-        "  {} elements, {} section; link mass {:.6} kg; tip deflection under {load}: {:.6} mm",
-        first.n_elements,
-        problem.link.section.design_name().trim_end_matches("_m"),
-        first.mass_kg,
-        first.tip_deflection_m * 1e3
-    );
-    if !problem.supports.is_cantilever() {
-        let _ = writeln!(
-            out,
-            "  beam configuration: {}",
-            describe_supports(&problem.supports)
-        );
+/// A report answers every response as the analysis it was made from does.
+impl crate::study::Analysed for CaseReport {
+    fn link_mass_kg(&self) -> f64 {
+        self.mass_kg
     }
-    let _ = writeln!(out);
-    let _ = writeln!(
-        out,
-        "  {:>6}  {:>11}  {:>43}  {:>43}",
-        "µ", "payload kg", "beam frequencies (Hz)", "system frequencies (Hz)"
-    );
-    for r in reports {
-        let beam: Vec<String> = r.beam_frequencies_hz.iter().map(|f| fmt_hz(*f)).collect();
-        let system = match &r.system_frequencies_hz {
-            Some(s) => s.iter().map(|f| fmt_hz(*f)).collect::<Vec<_>>().join(" "),
-            None => "(no hub)".to_string(),
-        };
-        // Fixed decimals while they fit the columns, exponents beyond.
-        let ratio = if r.payload_ratio < 100.0 {
-            format!("{:.3}", r.payload_ratio)
-        } else {
-            format!("{:.1e}", r.payload_ratio)
-        };
-        let mass = if r.payload_mass_kg < 1000.0 {
-            format!("{:.6}", r.payload_mass_kg)
-        } else {
-            format!("{:.4e}", r.payload_mass_kg)
-        };
-        let _ = writeln!(
-            out,
-            "  {:>6}  {:>11}  {:>43}  {:>43}",
-            ratio,
-            mass,
-            beam.join(" "),
-            system
-        );
+    fn frequencies_hz(&self, c: crate::study::Configuration) -> Vec<f64> {
+        match c {
+            crate::study::Configuration::Beam => self.beam_frequencies_hz.clone(),
+            crate::study::Configuration::System => {
+                self.system_frequencies_hz.clone().unwrap_or_default()
+            }
+        }
     }
-    out
-}
-
-/// Six significant digits, right-aligned in ten columns.
-fn fmt_hz(f: f64) -> String {
-    let digits = if f >= 1.0 {
-        (5 - f.log10().floor() as i32).max(0) as usize
-    } else {
-        6
-    };
-    format!("{:>10.*}", digits, f)
-}
-
-/// "pinned root (spring 50 N·m/rad), tip on springs (200 N/m, 0 N·m/rad)" and the like.
-pub fn describe_supports(s: &crate::fem::EndSupports) -> String {
-    use crate::fem::{Support, Tip};
-    let root = match s.root {
-        Support::Clamped => "clamped root".to_string(),
-        Support::Hub { joint: None, .. } => "pinned root".to_string(),
-        Support::Hub { joint: Some(j), .. } => {
-            format!("pinned root (spring {} N·m/rad)", j.stiffness_nm_per_rad)
+    fn tip_deflection_m(&self) -> f64 {
+        self.tip_deflection_m
+    }
+    fn compliance_j(&self) -> f64 {
+        self.tip_force_n * self.tip_deflection_m
+    }
+    fn bending_stress_pa(&self) -> f64 {
+        self.bending_stress_pa.unwrap_or(f64::NAN)
+    }
+    fn buckling_load_factor(&self) -> f64 {
+        self.buckling_load_factor.unwrap_or(f64::NAN)
+    }
+    fn dynamic_response_m(&self, residual: bool) -> f64 {
+        if residual {
+            self.residual_vibration_m
+        } else {
+            self.dynamic_tip_deflection_m
         }
-    };
-    let tip = match s.tip {
-        Tip::Free => "free tip".to_string(),
-        Tip::Pinned => "pinned tip".to_string(),
-        Tip::Clamped => "clamped tip".to_string(),
-        Tip::Springs {
-            translational_n_per_m,
-            rotational_nm_per_rad,
-        } => {
-            format!("tip on springs ({translational_n_per_m} N/m, {rotational_nm_per_rad} N·m/rad)")
-        }
-    };
-    format!("{root}, {tip}")
+        .unwrap_or(f64::NAN)
+    }
 }

@@ -1,0 +1,295 @@
+//! `linkopt arm`: the frequencies of a planar or spatial arm in every configuration of its
+//! sweep, its damped modes and time responses, and with `[*.optimise]` its links optimised
+//! for the worst configuration.
+
+use crate::arm::damping::DampedModes;
+use crate::arm::design::{ArmDesignProblem, DesignableArm};
+use crate::arm::response::{ArmResponse, ArmSimulation};
+use crate::arm::spatial::SpatialArm;
+use crate::arm::Arm;
+use crate::error::Result;
+use crate::spec::{ArmOptimise, ArmProblem, SpatialArmProblem};
+
+/// The frequencies of an arm over its configurations.
+#[derive(Clone, Debug)]
+pub struct ArmRun {
+    /// Joint angles of each configuration, degrees.
+    pub configurations_deg: Vec<Vec<f64>>,
+    /// The lowest frequencies of each configuration, Hz.
+    pub frequencies_hz: Vec<Vec<f64>>,
+    /// With dampers: the damped modes of each configuration.
+    pub damped: Option<Vec<crate::arm::damping::DampedModes>>,
+    /// With an `[arm.simulation]`: the motion about the file's configuration.
+    pub response: Option<crate::arm::response::ArmResponse>,
+}
+
+impl ArmRun {
+    fn new(configurations: &[Vec<f64>], frequencies_hz: Vec<Vec<f64>>) -> ArmRun {
+        ArmRun {
+            configurations_deg: configurations
+                .iter()
+                .map(|c| c.iter().map(|a| a.to_degrees()).collect())
+                .collect(),
+            frequencies_hz,
+            damped: None,
+            response: None,
+        }
+    }
+}
+
+/// Analyse every configuration of `problem` (in parallel, in order).
+pub fn run(problem: &ArmProblem) -> Result<ArmRun> {
+    let configurations = problem.configurations();
+    let frequencies_hz = problem
+        .arm
+        .configuration_sweep(&configurations, problem.modes)
+        .map_err(|e| e.in_file(&problem.file))?;
+    let mut run = ArmRun::new(&configurations, frequencies_hz);
+    let (arm, damping, modes) = (&problem.arm, &problem.damping, problem.modes);
+    let damped = |angles: &[f64]| arm.damped_modes(damping, angles, modes);
+    let simulate = |angles: &[f64], sim: &ArmSimulation| arm.simulate(damping, angles, modes, sim);
+    add_dynamics(
+        &mut run,
+        (&configurations, &problem.angles_deg, &problem.file),
+        (!damping.is_none()).then_some(&damped),
+        problem
+            .simulation
+            .as_ref()
+            .map(|sim| (sim, &simulate as &Simulate)),
+    )?;
+    Ok(run)
+}
+
+/// Analyse every configuration of a spatial arm file with `arm` (in parallel, in order).
+pub fn run_spatial(problem: &SpatialArmProblem, arm: &SpatialArm) -> Result<ArmRun> {
+    let configurations = problem.configurations();
+    let mut run = spatial_sweep(problem, arm, &configurations)?;
+    let (damping, modes) = (&problem.drive_damping_nms_per_rad, problem.modes);
+    let damped = |angles: &[f64]| arm.damped_modes(damping, angles, modes);
+    let simulate = |angles: &[f64], sim: &ArmSimulation| arm.simulate(damping, angles, modes, sim);
+    add_dynamics(
+        &mut run,
+        (&configurations, &problem.angles_deg, &problem.file),
+        damping.iter().any(|&c| c > 0.0).then_some(&damped),
+        problem
+            .simulation
+            .as_ref()
+            .map(|sim| (sim, &simulate as &Simulate)),
+    )?;
+    Ok(run)
+}
+
+/// The frequencies of a spatial arm file's configurations with `arm`.
+fn spatial_sweep(
+    problem: &SpatialArmProblem,
+    arm: &SpatialArm,
+    configurations: &[Vec<f64>],
+) -> Result<ArmRun> {
+    let frequencies_hz = arm
+        .configuration_sweep(configurations, problem.modes)
+        .map_err(|e| e.in_file(&problem.file))?;
+    Ok(ArmRun::new(configurations, frequencies_hz))
+}
+
+/// The damped modes of an arm kind at the angles (rad).
+type Damped<'a> = dyn Fn(&[f64]) -> Result<DampedModes> + Sync + 'a;
+
+/// A simulation of an arm kind: the motion about the angles (rad) under a simulation.
+type Simulate<'a> = dyn Fn(&[f64], &ArmSimulation) -> Result<ArmResponse> + 'a;
+
+/// Add to `run` the damped modes of every configuration (in parallel, in order) where
+/// `damped` is given, and the motion about the file's angles where a simulation is;
+/// `(configurations, angles_deg, file)` of the file, whose name the errors carry.
+fn add_dynamics(
+    run: &mut ArmRun,
+    (configurations, angles_deg, file): (&[Vec<f64>], &[f64], &str),
+    damped: Option<&Damped>,
+    simulation: Option<(&ArmSimulation, &Simulate)>,
+) -> Result<()> {
+    use rayon::prelude::*;
+    if let Some(damped) = damped {
+        let modes = configurations
+            .par_iter()
+            .map(|angles| damped(angles))
+            .collect::<Result<Vec<_>>>()
+            .map_err(|e| e.in_file(file))?;
+        run.damped = Some(modes);
+    }
+    if let Some((sim, simulate)) = simulation {
+        let angles: Vec<f64> = angles_deg.iter().map(|a| a.to_radians()).collect();
+        run.response = Some(simulate(&angles, sim).map_err(|e| e.in_file(file))?);
+    }
+    Ok(())
+}
+
+/// The sweep of a spatial arm file at every element count of its convergence study.
+pub fn convergence(problem: &SpatialArmProblem) -> Result<Vec<(usize, ArmRun)>> {
+    problem
+        .convergence_elements
+        .iter()
+        .map(|&n| {
+            let arm = problem.arm_with_elements(n);
+            Ok((n, spatial_sweep(problem, &arm, &problem.configurations())?))
+        })
+        .collect()
+}
+
+/// The outcome of `[arm.optimise]` (or `[spatial_arm.optimise]`).
+#[derive(Clone, Debug)]
+pub struct ArmDesignRun<A = Arm> {
+    pub result: crate::optim::OptimisationResult,
+    /// The optimised arm.
+    pub arm: A,
+    /// The lowest f1 over the optimised configurations, reference and optimised arm, Hz.
+    pub reference_worst_f1_hz: f64,
+    pub worst_f1_hz: f64,
+    /// The reference arm's mass (of the links the design sizes), kg.
+    pub reference_mass_kg: f64,
+    /// The frequency floor of a minimum-mass design, Hz.
+    pub min_f1_hz: Option<f64>,
+    /// With a deflection limit: the limit (m) and the largest static tip deflection over
+    /// the cases, reference and optimised arm (m).
+    pub tip_deflection_m: Option<[f64; 3]>,
+    /// With a deflection limit, every case (joint angles in degrees, payload in kg) with
+    /// its tip deflection, reference and optimised arm (m).
+    pub case_deflections: Vec<(Vec<f64>, f64, f64, f64)>,
+    /// With a stress limit: the limit and the largest stress over the cases, reference and
+    /// optimised arm (Pa), and the KS parameter of its aggregate.
+    pub stress_pa: Option<([f64; 3], f64)>,
+    /// With a stress limit, every case with its largest stress, reference and optimised
+    /// arm (Pa).
+    pub case_stresses: Vec<(Vec<f64>, f64, f64, f64)>,
+    /// The optimised arm over the file's configurations (as `frequencies.csv`).
+    pub sweep: ArmRun,
+}
+
+/// The worst-case program of `o` for `reference` (errors name `file`).
+pub fn arm_program<A: DesignableArm>(
+    reference: &A,
+    o: &ArmOptimise,
+    file: &str,
+) -> Result<ArmDesignProblem<A>> {
+    let mut nlp = ArmDesignProblem::new(
+        reference.clone(),
+        o.configurations_rad.clone(),
+        o.mass_factor,
+        o.lower_bound_ratio,
+        o.upper_bound_ratio,
+    )
+    .map_err(|e| e.in_file(file))?;
+    if !o.payloads_kg.is_empty() {
+        let payloads = o
+            .payloads_kg
+            .iter()
+            .map(|&mass_kg| crate::fem::Payload {
+                mass_kg,
+                ..reference.payload()
+            })
+            .collect();
+        nlp = nlp.with_payloads(payloads).map_err(|e| e.in_file(file))?;
+    }
+    if let Some(f) = o.min_f1_hz {
+        nlp = nlp.with_frequency_floor(f).map_err(|e| e.in_file(file))?;
+    }
+    if let Some((load, max)) = &o.deflection_limit {
+        nlp = nlp
+            .with_deflection_limit(load.clone(), *max)
+            .map_err(|e| e.in_file(file))?;
+    }
+    if let Some((load, max, rho)) = &o.stress_limit {
+        nlp = nlp
+            .with_stress_limit(load.clone(), *max, *rho)
+            .map_err(|e| e.in_file(file))?;
+    }
+    Ok(nlp)
+}
+
+/// Optimise `reference` for `o` with linkopt's SQP; `sweep` analyses the optimised arm
+/// over the file's configurations.
+fn optimise_arm<A: DesignableArm>(
+    reference: &A,
+    o: &ArmOptimise,
+    file: &str,
+    sweep: impl FnOnce(&A) -> Result<ArmRun>,
+) -> Result<ArmDesignRun<A>> {
+    use crate::optim::{Optimizer, Sqp, SqpSettings};
+    let mut nlp = arm_program(reference, o, file)?;
+    let x0 = nlp.start_point()?;
+    let n = nlp.n_design();
+    let reference_worst_f1_hz = nlp.worst_f1_hz(&vec![1.0; n])?;
+    let reference_cases = nlp.case_tip_deflections_m(&vec![1.0; n])?;
+    let reference_stresses = nlp.case_stresses_pa(&vec![1.0; n])?;
+    let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {})?;
+    let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
+    // A limited response: [limit, worst before, worst after] and every case (angles in
+    // degrees, payload, before, after).
+    let cases = nlp.case_list();
+    let limited = |limit: Option<f64>, before: Option<Vec<f64>>, after: Option<Vec<f64>>| {
+        let (Some(limit), Some(before), Some(after)) = (limit, before, after) else {
+            return (None, Vec::new());
+        };
+        let worst = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let summary = [limit, worst(&before), worst(&after)];
+        let rows = cases
+            .iter()
+            .zip(before.into_iter().zip(after))
+            .map(|((angles, payload), (b, a))| {
+                (
+                    angles.iter().map(|x| x.to_degrees()).collect(),
+                    *payload,
+                    b,
+                    a,
+                )
+            })
+            .collect();
+        (Some(summary), rows)
+    };
+    let (tip_deflection_m, case_deflections) = limited(
+        o.deflection_limit.as_ref().map(|(_, max)| *max),
+        reference_cases,
+        nlp.case_tip_deflections_m(&result.x[..n])?,
+    );
+    let (stress_summary, case_stresses) = limited(
+        o.stress_limit.as_ref().map(|(_, max, _)| *max),
+        reference_stresses,
+        nlp.case_stresses_pa(&result.x[..n])?,
+    );
+    let stress_pa = stress_summary.zip(o.stress_limit.as_ref().map(|(_, _, rho)| *rho));
+    let arm = nlp.arm_at(&result.x[..n])?;
+    Ok(ArmDesignRun {
+        result,
+        reference_mass_kg: reference.mass_kg(),
+        min_f1_hz: o.min_f1_hz,
+        tip_deflection_m,
+        case_deflections,
+        stress_pa,
+        case_stresses,
+        sweep: sweep(&arm)?,
+        arm,
+        reference_worst_f1_hz,
+        worst_f1_hz,
+    })
+}
+
+/// Run `[arm.optimise]`, if the file has one, with linkopt's SQP.
+pub fn optimise(problem: &ArmProblem) -> Result<Option<ArmDesignRun>> {
+    let Some(o) = &problem.optimise else {
+        return Ok(None);
+    };
+    let sweep = |arm: &Arm| {
+        run(&ArmProblem {
+            arm: arm.clone(),
+            ..problem.clone()
+        })
+    };
+    optimise_arm(&problem.arm, o, &problem.file, sweep).map(Some)
+}
+
+/// Run `[spatial_arm.optimise]`, if the file has one, with linkopt's SQP.
+pub fn optimise_spatial(problem: &SpatialArmProblem) -> Result<Option<ArmDesignRun<SpatialArm>>> {
+    let Some(o) = &problem.optimise else {
+        return Ok(None);
+    };
+    let sweep = |arm: &SpatialArm| run_spatial(problem, arm);
+    optimise_arm(&problem.arm, o, &problem.file, sweep).map(Some)
+}

@@ -239,6 +239,81 @@ pub struct ArmProblem {
     pub simulation: Option<crate::arm::response::ArmSimulation>,
 }
 
+/// Arm problems built in code: an [`Arm`] of links and joints, the defaults of a file
+/// that sets nothing else.
+///
+/// ```
+/// use linkopt::arm::{Arm, ArmBase, ArmJoint};
+/// use linkopt::fem::{Link, Material, Payload, Section};
+/// use linkopt::spec::{ArmOptimise, ArmProblem};
+///
+/// let material = Material {
+///     youngs_modulus_pa: 71.1e9,
+///     density_kg_m3: 2710.0,
+///     shear_modulus_pa: None,
+/// };
+/// let link = Link::uniform(0.5, material, Section::SolidCircular, 10, 0.010).unwrap();
+/// let arm = Arm {
+///     base: ArmBase::Clamped,
+///     links: vec![link.clone(), link],
+///     joints: vec![ArmJoint::Rigid],
+///     payload: Payload::default(),
+/// };
+/// let problem = ArmProblem::new("two welded links", arm)
+///     .unwrap()
+///     .with_optimise(ArmOptimise::max_worst_f1(&[vec![0.0, 0.0]]));
+/// assert_eq!(problem.angles_deg, [0.0, 0.0]);
+/// ```
+impl ArmProblem {
+    /// The arm in its straight configuration (every joint angle 0), four modes, no sweep,
+    /// no optimisation, no damping, no simulation; `title` names it in messages and
+    /// outputs.
+    pub fn new(title: &str, arm: Arm) -> Result<ArmProblem> {
+        arm.validate().map_err(|e| e.in_file(title))?;
+        let angles = arm.links.len();
+        Ok(ArmProblem {
+            file: title.to_string(),
+            title: title.to_string(),
+            arm,
+            modes: 4,
+            angles_deg: vec![0.0; angles],
+            sweep: None,
+            optimise: None,
+            damping: crate::arm::damping::ArmDamping::default(),
+            simulation: None,
+        })
+    }
+
+    /// The same problem with this optimisation.
+    pub fn with_optimise(self, optimise: ArmOptimise) -> ArmProblem {
+        ArmProblem {
+            optimise: Some(optimise),
+            ..self
+        }
+    }
+}
+
+impl ArmOptimise {
+    /// The highest worst first frequency over `configurations_deg` (joint angles, degrees)
+    /// at the arm's own mass and payload, each element's size between 0.2 and 3 times the
+    /// reference's: the defaults of `[arm.optimise]`.
+    pub fn max_worst_f1(configurations_deg: &[Vec<f64>]) -> ArmOptimise {
+        ArmOptimise {
+            configurations_rad: configurations_deg
+                .iter()
+                .map(|c| c.iter().map(|a| a.to_radians()).collect())
+                .collect(),
+            payloads_kg: Vec::new(),
+            min_f1_hz: None,
+            mass_factor: 1.0,
+            lower_bound_ratio: 0.2,
+            upper_bound_ratio: 3.0,
+            deflection_limit: None,
+            stress_limit: None,
+        }
+    }
+}
+
 impl ArmProblem {
     pub fn from_path(path: &Path) -> Result<ArmProblem> {
         let (text, file) = read_file(path)?;

@@ -66,7 +66,7 @@ pub struct ParetoGoal {
     pub minimise: Option<String>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ProblemFile {
     pub title: Option<String>,
@@ -82,7 +82,7 @@ pub struct ProblemFile {
     pub frequency_response: Option<FrequencyResponseSpec>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct LinkSpec {
     pub length_m: f64,
@@ -105,7 +105,7 @@ pub enum BeamKind {
     Rigid,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
     pub youngs_modulus_pa: f64,
@@ -116,7 +116,7 @@ pub struct MaterialSpec {
 /// `[link.section]`. One flat table (rather than a serde enum tagged by `kind`) so that
 /// a misspelt key is reported at its own line; which keys belong to which kind is
 /// checked in validation.
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SectionSpec {
     pub kind: SectionKind,
@@ -131,9 +131,10 @@ pub struct SectionSpec {
     pub heights_m: Option<Vec<f64>>,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum SectionKind {
+    #[default]
     SolidCircular,
     HollowCircular,
     Rectangular,
@@ -185,7 +186,7 @@ impl SectionSpec {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HubSpec {
     pub inertia_kg_m2: f64,
@@ -208,7 +209,7 @@ pub struct JointSpec {
     pub rotor_inertia_kg_m2: Option<f64>,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PayloadSpec {
     pub ratios: Option<Vec<f64>>,
@@ -219,7 +220,7 @@ pub struct PayloadSpec {
     pub offset_m: f64,
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct AnalysisSpec {
     pub modes: Option<usize>,
@@ -279,6 +280,78 @@ pub struct Problem {
     pub warnings: Vec<String>,
     /// SHA-256 of the file's text: the identity of the problem that shards record.
     pub source_sha256: String,
+}
+
+/// Problems built in code rather than read from a file: the file's tables as plain data,
+/// every field not set left at its default (what an absent key means in a file).
+///
+/// ```
+/// use linkopt::spec::{HubSpec, LinkSpec, MaterialSpec, ProblemFile};
+///
+/// let mut file = ProblemFile::new(LinkSpec::solid_circular(
+///     0.75,
+///     20,
+///     0.010,
+///     MaterialSpec::new(71.1e9, 2710.0),
+/// ));
+/// file.hub = Some(HubSpec { inertia_kg_m2: 0.003, radius_m: 0.015 });
+/// let problem = file.into_problem("uniform link").unwrap();
+/// assert_eq!(problem.link.n_elements(), 20);
+/// // 0.75 m × π (5 mm)² × 2710 kg/m³
+/// assert!((problem.link.mass_kg() - 0.159_632_18).abs() < 1e-8);
+/// ```
+impl ProblemFile {
+    /// A problem of one link, nothing else set (a clamped cantilever, no payload).
+    pub fn new(link: LinkSpec) -> ProblemFile {
+        ProblemFile {
+            link,
+            ..ProblemFile::default()
+        }
+    }
+
+    /// Validate the problem as a file with these tables would be; `name` stands for the
+    /// file in messages and outputs. Its identity (what shards record) is the SHA-256 of
+    /// the tables as given.
+    pub fn into_problem(self, name: &str) -> Result<Problem> {
+        let identity = crate::study::shard::sha256_hex(format!("{self:?}").as_bytes());
+        let mut problem = self.validate(None).map_err(|e| e.in_file(name))?;
+        problem.file = name.to_string();
+        problem.source_sha256 = identity;
+        Ok(problem)
+    }
+}
+
+impl LinkSpec {
+    /// A solid circular link of `elements` equal elements and one diameter.
+    pub fn solid_circular(
+        length_m: f64,
+        elements: usize,
+        diameter_m: f64,
+        material: MaterialSpec,
+    ) -> LinkSpec {
+        LinkSpec {
+            length_m,
+            elements: Some(elements),
+            material,
+            section: SectionSpec {
+                kind: SectionKind::SolidCircular,
+                diameter_m: Some(diameter_m),
+                ..SectionSpec::default()
+            },
+            ..LinkSpec::default()
+        }
+    }
+}
+
+impl MaterialSpec {
+    /// An isotropic material of Young's modulus E (Pa) and density ρ (kg/m³).
+    pub fn new(youngs_modulus_pa: f64, density_kg_m3: f64) -> MaterialSpec {
+        MaterialSpec {
+            youngs_modulus_pa,
+            density_kg_m3,
+            shear_modulus_pa: None,
+        }
+    }
 }
 
 impl Problem {

@@ -25,7 +25,7 @@ use crate::study::{
 use serde::Deserialize;
 
 /// The `[optimise]` section.
-#[derive(Clone, Debug, Deserialize)]
+#[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct OptimiseSpec {
     /// Short form: the goal.

@@ -1,7 +1,7 @@
 //! The library's layer order, checked: a module may use its own layer and the layers
 //! below it, never one above. The order (lowest first):
 //!
-//! 0. `error`, `rng`, `io`, `shipped`: the error type, the seeded generator, file
+//! 0. `error`, `linalg`, `io`, `shipped`: the error type, the shared vector kernels and seeded generator, file
 //!    primitives and the shipped problem texts;
 //! 1. `optim` (nonlinear programs and their solvers) and `fem` (elements, assembly, chain
 //!    coordinates): neither knows the other;
@@ -18,7 +18,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 const LAYERS: &[&[&str]] = &[
-    &["error", "rng", "io", "shipped"],
+    &["error", "linalg", "io", "shipped"],
     &["optim", "fem"],
     &["analysis", "sensitivity", "hessian", "dynamics"],
     &["arm"],

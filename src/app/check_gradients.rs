@@ -143,7 +143,7 @@ pub fn validate_step_and_spread(step: f64, spread: f64) -> Result<()> {
 /// The factors 1 + spread·(2u − 1), u uniform on [0, 1) from a fixed pseudo-random
 /// sequence, that perturb a design value by value.
 fn perturbation_factors(spread: f64, seed: u64) -> impl FnMut() -> f64 {
-    let mut rng = crate::rng::XorShift::new(seed);
+    let mut rng = crate::linalg::XorShift::new(seed);
     move || 1.0 + spread * (2.0 * rng.unit() - 1.0)
 }
 

@@ -25,6 +25,7 @@
 
 use super::Arm;
 use crate::error::{Error, Result};
+use crate::linalg::dot;
 use nalgebra::DMatrix;
 
 /// Dampers on the joints' relative rotations and on the hub's rotation, N·m·s/rad.
@@ -458,8 +459,4 @@ pub(crate) fn state_matrix(stiffness: &DMatrix<f64>, damping: &DMatrix<f64>) -> 
         }
     }
     a
-}
-
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

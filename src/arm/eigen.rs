@@ -166,13 +166,8 @@ impl Pencil {
         let mul_m = |x: &DMatrix<f64>| self.mass_times(x);
         let mul_k = |x: &DMatrix<f64>| self.stiffness_times(x);
         // Deterministic, well-spread start vectors.
-        let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
-        let mut next = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
+        let mut seed = crate::linalg::XorShift::from_state(0x9E37_79B9_7F4A_7C15);
+        let mut next = || seed.centred();
         let mut x = DMatrix::<f64>::from_fn(n, width, |_, _| next());
         self.constrain(&mut x);
         // The rigid modes M-orthonormalised (Gram-Schmidt): q_k with M q_k.

@@ -19,10 +19,11 @@
 //! them (the trapezoidal, triangular and bang-bang moves and tables on the step grid), and
 //! second order in h otherwise. Tip displacements are in the base frame.
 
-use super::damping::{dot, ArmDamping};
+use super::damping::ArmDamping;
 use super::Arm;
 use crate::dynamics::TorqueInput;
 use crate::error::Result;
+use crate::linalg::dot;
 use nalgebra::{DMatrix, DVector};
 
 /// What drives an arm in a simulation.

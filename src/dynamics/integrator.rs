@@ -29,6 +29,7 @@
 use super::{History, Simulation};
 use crate::error::{Error, Result};
 use crate::fem::System;
+use crate::linalg::dot;
 use faer::linalg::solvers::SolveCore;
 use faer::sparse::{SparseColMat, Triplet};
 use faer::{Conj, MatMut, Side};
@@ -145,10 +146,6 @@ impl Operators<'_> {
         self.c_rayleigh(x, y);
         y[self.hub] += self.kv * x[self.hub];
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }
 
 /// One step of the scheme on a factorised step matrix, for any state: the simulation's

@@ -26,6 +26,7 @@
 
 use super::system::System;
 use crate::error::{Error, Result};
+use crate::linalg::dot;
 use nalgebra::DMatrix;
 
 /// The most rows an update has: the tip's two directions and one grounded rigid-body
@@ -248,8 +249,4 @@ impl TipSupports {
             })
             .sum()
     }
-}
-
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
 }

@@ -85,7 +85,9 @@ impl Data {
             }
         };
         let v = match (column(i), column(j)) {
-            (Column::Lambda(a), Column::Lambda(b)) => super::dot(&self.jac[a], &self.jac[b]),
+            (Column::Lambda(a), Column::Lambda(b)) => {
+                crate::linalg::dot(&self.jac[a], &self.jac[b])
+            }
             (Column::Lambda(a), Column::Bound(k, sign))
             | (Column::Bound(k, sign), Column::Lambda(a)) => sign * self.jac[a][k],
             (Column::Bound(a, sa), Column::Bound(b, sb)) => {
@@ -108,7 +110,7 @@ impl Data {
         let mut q: Vec<f64> = self
             .jac
             .iter()
-            .map(|row| super::dot(row, &self.g))
+            .map(|row| crate::linalg::dot(row, &self.g))
             .collect();
         q.extend(self.g.iter().map(|g| -g));
         q.extend(self.g.iter().copied());

@@ -28,11 +28,6 @@ pub use sqp::{Sqp, SqpSettings};
 use crate::error::Result;
 use serde::Serialize;
 
-/// aᵀb.
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
 /// Whether a constraint is c(x) = 0 or c(x) ≤ 0.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "kebab-case")]

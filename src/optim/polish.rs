@@ -15,9 +15,9 @@
 //! consistent: free variables inside their bounds, inactive constraints satisfied and all
 //! multipliers of the right sign; otherwise the interior-point solution is kept.
 
-use super::dot;
 use super::hessian::Curvature;
 use super::qp::{QpData, QpSolution};
+use crate::linalg::dot;
 use nalgebra::{DMatrix, DVector};
 
 /// The polished solution, or `None` when the active-set solve is not consistent.

@@ -19,7 +19,8 @@ pub fn start_design(file_start: &[f64], reference: &[f64], seed: u64, k: usize) 
     if k == 1 {
         return file_start.to_vec();
     }
-    let mut rng = crate::rng::XorShift::new(seed ^ (k as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
+    let mut rng =
+        crate::linalg::XorShift::new(seed ^ (k as u64).wrapping_mul(0xD1B5_4A32_D192_ED03));
     reference
         .iter()
         .map(|&x| x * (0.4 + 1.4 * rng.unit()))

@@ -20,9 +20,10 @@
 //! accuracy of ε. The eigenvalues are then taken as Rayleigh quotients of element
 //! energies, like those of the subspace iteration.
 
-use super::{axpy, dot, remove_rigid, Found};
+use super::{remove_rigid, Found};
 use crate::error::{Error, Result};
 use crate::fem::System;
+use crate::linalg::{axpy, dot};
 use nalgebra::DMatrix;
 
 /// Chain vectors of the `count` lowest elastic modes, and of the lowest

@@ -20,9 +20,10 @@
 //! weighs by λ_high/λ. The subspace iteration started from them removes both in its one
 //! or two iterations and certifies convergence by its own test.
 
-use super::{axpy, dot, next_random, remove_rigid, subspace_width, Found, ModalSettings};
+use super::{remove_rigid, subspace_width, Found, ModalSettings};
 use crate::error::{Error, Result};
 use crate::fem::System;
+use crate::linalg::{axpy, dot};
 use nalgebra::DMatrix;
 
 /// The chain vectors of the `count` lowest elastic modes by Lanczos, with the largest
@@ -43,8 +44,8 @@ pub(super) fn lanczos(
         system.chain_mass_mul_with(x, out, scratch);
     };
     // q₀: the same deterministic start as the subspace iteration's first vector.
-    let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
-    let mut w: Vec<f64> = (0..n).map(|_| next_random(&mut seed)).collect();
+    let mut seed = crate::linalg::XorShift::from_state(0x9E37_79B9_7F4A_7C15);
+    let mut w: Vec<f64> = (0..n).map(|_| seed.centred()).collect();
     system.project_onto_supports(&mut w);
     remove_rigid(&mut w, rigid, m_rigid);
     let mut mw = Vec::new();

@@ -24,6 +24,7 @@
 
 use crate::error::{Error, Result};
 use crate::fem::System;
+use crate::linalg::{axpy, dot};
 use faer::linalg::matmul::matmul;
 use faer::{Accum, Mat, Par};
 use nalgebra::DMatrix;
@@ -252,8 +253,8 @@ fn subspace_iteration(
     let p = subspace_width(count).min(n - r);
 
     // Deterministic, well-spread start vectors.
-    let mut seed = 0x9E37_79B9_7F4A_7C15_u64;
-    let mut x = Mat::<f64>::from_fn(n, p, |_, _| next_random(&mut seed));
+    let mut seed = crate::linalg::XorShift::from_state(0x9E37_79B9_7F4A_7C15);
+    let mut x = Mat::<f64>::from_fn(n, p, |_, _| seed.centred());
     if let Some(start) = start {
         for (c, v) in start.iter().take(p).enumerate() {
             if v.len() == n && v.iter().all(|a| a.is_finite()) {
@@ -554,7 +555,7 @@ fn orthonormalise(
     my: &mut Mat<f64>,
     rigid: &[Vec<f64>],
     m_rigid: &[Vec<f64>],
-    seed: &mut u64,
+    seed: &mut crate::linalg::XorShift,
 ) -> Result<()> {
     let p = y.ncols();
     // Against the finished columns k < c, whose M y_k is exact to rounding.
@@ -586,7 +587,7 @@ fn orthonormalise(
         // Nothing of its own left: less than rounding of what was projected away.
         if left <= 1e-13 * before || left == 0.0 {
             let col = y.col_as_slice_mut(c);
-            col.iter_mut().for_each(|v| *v = next_random(seed));
+            col.iter_mut().for_each(|v| *v = seed.centred());
             system.project_onto_supports(col);
             remove_rigid(col, rigid, m_rigid);
             project_out(y, my, c);
@@ -634,14 +635,6 @@ fn to_nodal(system: &System, mut c: Vec<f64>) -> (Vec<f64>, Vec<f64>) {
     (q, c)
 }
 
-/// A uniform pseudo-random number in [−½, ½) (xorshift), for reproducible start vectors.
-fn next_random(seed: &mut u64) -> f64 {
-    *seed ^= *seed << 13;
-    *seed ^= *seed >> 7;
-    *seed ^= *seed << 17;
-    (*seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-}
-
 /// The model's rigid-body modes in chain coordinates, made M-orthonormal.
 fn mass_orthonormal_rigid_modes(system: &System) -> Vec<Vec<f64>> {
     let n = system.n_dofs();
@@ -671,15 +664,5 @@ pub(crate) fn remove_rigid(v: &mut [f64], rigid: &[Vec<f64>], m_rigid: &[Vec<f64
     for (r, mr) in rigid.iter().zip(m_rigid) {
         let a = dot(mr, v);
         axpy(-a, r, v);
-    }
-}
-
-pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-pub(crate) fn axpy(a: f64, x: &[f64], y: &mut [f64]) {
-    for (yi, xi) in y.iter_mut().zip(x) {
-        *yi += a * xi;
     }
 }

@@ -12,9 +12,10 @@
 
 use super::{result_without_multipliers, start};
 use crate::error::{Error, Result};
+use crate::linalg::dot;
 use crate::optim::merit::max_violation;
 use crate::optim::{
-    dot, ConstraintKind, Effort, Iteration, NlpProblem, OptimisationResult, Optimizer, Status,
+    ConstraintKind, Effort, Iteration, NlpProblem, OptimisationResult, Optimizer, Status,
 };
 use std::time::Instant;
 

@@ -31,10 +31,11 @@ use super::merit::{max_violation, Scaling};
 use super::qp::{QpSolution, QpSubproblems};
 pub use super::settings::SqpSettings;
 use super::{
-    dot, ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
+    ConstraintKind, Effort, Iteration, Kkt, NlpProblem, OptimisationResult, Optimizer, Status,
     Values,
 };
 use crate::error::{Error, Result};
+use crate::linalg::dot;
 use finish::finish;
 use kkt::{measure_kkt, stalled_status};
 use point::Point;

@@ -4,11 +4,12 @@
 
 use super::point::Point;
 use crate::error::Result;
+use crate::linalg::dot;
 use crate::optim::hessian::Curvature;
 use crate::optim::merit::violation;
 use crate::optim::merit::Scaling;
 use crate::optim::qp::{QpData, QpSolution, QpSubproblems};
-use crate::optim::{dot, ConstraintKind, Effort, NlpProblem};
+use crate::optim::{ConstraintKind, Effort, NlpProblem};
 use std::time::Instant;
 
 /// Bounds on the step d: the variable bounds, and for curved variables the move limit

@@ -4,7 +4,8 @@
 //! R-R-R arm (2 × 10 Timoshenko frame elements, three sprung joints): one configuration and
 //! its sweep of 73 elbow angles. Also the two-link arm's static tip deflection under gravity
 //! in one configuration (beside its modes), and with a sprung, damped elbow its damped modes
-//! in one configuration and 3 s of an elbow move.
+//! in one configuration and 3 s of an elbow move; and one assembled configuration's modes
+//! by the arm's own eigensolver and by the link's.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use linkopt::spec::ArmProblem;
@@ -23,6 +24,17 @@ fn arm(c: &mut Criterion) {
     group.bench_function("one configuration", |b| {
         b.iter(|| black_box(p.arm.modes(&configurations[30], 4).unwrap()))
     });
+    // The same assembled configuration through the arm's own eigensolver and through the
+    // link's (the one both models are to share), back to back.
+    let assembled = p.arm.assemble(&configurations[30]).unwrap();
+    for solver in [
+        linkopt::arm::eigen::ArmEigensolver::Own,
+        linkopt::arm::eigen::ArmEigensolver::Shared,
+    ] {
+        group.bench_function(format!("eigensolver {solver:?}, one configuration"), |b| {
+            b.iter(|| black_box(assembled.lowest_modes_by(4, solver).unwrap()))
+        });
+    }
     group.bench_function("sweep of 100 configurations", |b| {
         b.iter(|| black_box(p.arm.configuration_sweep(&configurations, 4).unwrap()))
     });

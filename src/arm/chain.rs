@@ -151,6 +151,13 @@ impl Chain {
     /// q = T c for one vector.
     pub fn to_nodal(&self, c: &[f64]) -> Vec<f64> {
         let mut q = vec![0.0; c.len()];
+        self.to_nodal_into(c, &mut q);
+        q
+    }
+
+    /// q = T c into `q` (every entry written).
+    pub fn to_nodal_into(&self, c: &[f64], q: &mut [f64]) {
+        q.iter_mut().for_each(|v| *v = 0.0);
         for step in &self.steps {
             match step {
                 Step::Node {
@@ -160,16 +167,16 @@ impl Chain {
                     dofs: [x, y, t],
                 } => {
                     let (x1, y1, t1) = (
-                        combine(&q, &root[0]),
-                        combine(&q, &root[1]),
-                        combine(&q, &root[2]),
+                        combine(q, &root[0]),
+                        combine(q, &root[1]),
+                        combine(q, &root[2]),
                     );
                     let (du, dw) = (c[*x], c[*y]);
                     q[*x] = x1 - span[1] * t1 + (axis[0] * du - axis[1] * dw);
                     q[*y] = y1 + span[0] * t1 + (axis[1] * du + axis[0] * dw);
                     q[*t] = t1 + c[*t];
                 }
-                Step::Rotation { before, dof } => q[*dof] = combine(&q, before) + c[*dof],
+                Step::Rotation { before, dof } => q[*dof] = combine(q, before) + c[*dof],
                 Step::Body {
                     root,
                     span,
@@ -177,7 +184,7 @@ impl Chain {
                     node,
                 } => {
                     let (t1, r1) = match root {
-                        Some(r) => (triple(&q, 6 * r), triple(&q, 6 * r + 3)),
+                        Some(r) => (triple(q, 6 * r), triple(q, 6 * r + 3)),
                         None => (Vector3::zeros(), Vector3::zeros()),
                     };
                     let t = t1 + r1.cross(span) + rotation.tr_mul(&triple(c, 6 * node));
@@ -187,7 +194,6 @@ impl Chain {
                 }
             }
         }
-        q
     }
 
     /// g_c = Tᵀ g: the generalised forces on the chain coordinates of nodal forces g (a
@@ -195,6 +201,14 @@ impl Chain {
     pub fn to_chain_forces(&self, g: &[f64]) -> Vec<f64> {
         let mut work = g.to_vec();
         let mut out = vec![0.0; g.len()];
+        self.to_chain_forces_in(&mut work, &mut out);
+        out
+    }
+
+    /// g_c = Tᵀ g into `out`, `work` holding g on entry (overwritten: the loads as they
+    /// are passed inwards).
+    pub fn to_chain_forces_in(&self, work: &mut [f64], out: &mut [f64]) {
+        out.iter_mut().for_each(|v| *v = 0.0);
         for step in self.steps.iter().rev() {
             match step {
                 Step::Node {
@@ -227,7 +241,7 @@ impl Chain {
                     rotation,
                     node,
                 } => {
-                    let (force, moment) = (triple(&work, 6 * node), triple(&work, 6 * node + 3));
+                    let (force, moment) = (triple(work, 6 * node), triple(work, 6 * node + 3));
                     out[6 * node..6 * node + 3].copy_from_slice((rotation * force).as_slice());
                     out[6 * node + 3..6 * node + 6].copy_from_slice((rotation * moment).as_slice());
                     if let Some(r) = root {
@@ -242,7 +256,6 @@ impl Chain {
                 }
             }
         }
-        out
     }
 
     /// K_c c.
@@ -271,6 +284,30 @@ impl Chain {
             }
         }
         out
+    }
+
+    /// cᵀ K_c c as a sum of the blocks' energies (each non-negative: an element's strain
+    /// energy, a spring's), free of the cancellation a product with K_c would carry.
+    pub fn strain_energy2(&self, c: &[f64]) -> f64 {
+        self.blocks
+            .iter()
+            .map(|block| match block {
+                Block::Element {
+                    dofs, stiffness, ..
+                } => {
+                    let v = Vector3::new(c[dofs[0]], c[dofs[1]], c[dofs[2]]);
+                    v.dot(&(stiffness * v))
+                }
+                Block::Element6 {
+                    dofs, stiffness, ..
+                } => {
+                    let v = Vector6::from_fn(|i, _| c[dofs[i]]);
+                    v.dot(&(**stiffness * v))
+                }
+                Block::Spring { dof, stiffness } => stiffness * c[*dof] * c[*dof],
+                Block::Rigid6 { .. } => 0.0,
+            })
+            .sum()
     }
 
     /// K_c⁻¹ g in place, mechanisms' coordinates (springs of stiffness 0) held at zero.

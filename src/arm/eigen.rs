@@ -12,6 +12,17 @@ use super::ArmModes;
 use crate::error::{Error, Result};
 use nalgebra::{DMatrix, DVector};
 
+/// Which eigensolver an arm's modes come from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ArmEigensolver {
+    /// The arm's own subspace iteration (nalgebra), the default.
+    #[default]
+    Own,
+    /// The link's solver ([`crate::analysis::modal::solve_pencil_modes`]) on the arm's
+    /// pencil: the one solver both models are to share.
+    Shared,
+}
+
 /// An arm's M as nodal (row, column, value) entries (duplicates summed) over `n` DOFs,
 /// with the chain coordinates its solves work in (K is the chain's block-diagonal K_c).
 pub(crate) struct Pencil {
@@ -94,7 +105,15 @@ impl Pencil {
     /// The lowest `count` modes: subspace iteration on K⁻¹M for all but the smallest
     /// models, which the dense inverse form solves directly; shapes in nodal DOFs.
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
-        let mut modes = self.lowest_chain_modes(count)?;
+        self.lowest_modes_by(count, ArmEigensolver::Own)
+    }
+
+    /// [`Pencil::lowest_modes`] by the solver chosen.
+    pub fn lowest_modes_by(&self, count: usize, solver: ArmEigensolver) -> Result<ArmModes> {
+        let mut modes = match solver {
+            ArmEigensolver::Own => self.lowest_chain_modes(count)?,
+            ArmEigensolver::Shared => self.lowest_chain_modes_shared(count)?,
+        };
         for shape in &mut modes.shapes {
             *shape = self.chain.to_nodal(shape);
         }
@@ -125,6 +144,26 @@ impl Pencil {
             ));
         }
         self.lowest_modes_subspace(count, width)
+    }
+
+    /// The lowest `count` modes by the modal solver of links
+    /// ([`crate::analysis::modal::solve_pencil_modes`]), shapes in chain coordinates: the
+    /// same pencil through the one solver both models are to share. It agrees with
+    /// [`Pencil::lowest_chain_modes`] to rounding (`tests/one_modal_solver.rs`: eigenvalues
+    /// to 1e-12) but takes 1.22 times as long on the two-link arm (300 DOFs, 4 modes:
+    /// criterion medians 630 µs against 517 µs in one run of `benches/arm.rs`), so the
+    /// arm's own iteration stays the default until it is as fast.
+    pub(crate) fn lowest_chain_modes_shared(&self, count: usize) -> Result<ArmModes> {
+        let settings = crate::analysis::modal::ModalSettings {
+            tolerance: 1e-10,
+            ..Default::default()
+        };
+        let modes = crate::analysis::modal::solve_pencil_modes(self, count, &settings, None)?;
+        let r = modes.rigid_body_modes;
+        Ok(ArmModes {
+            eigenvalues: modes.eigenvalues[r..].to_vec(),
+            shapes: modes.chain_shapes[r..].to_vec(),
+        })
     }
 
     /// The static displacements u = T K_c⁻¹ Tᵀ f of K u = f for each right-hand side f,
@@ -456,4 +495,87 @@ fn ritz_independent(kr: &DMatrix<f64>, mr: &DMatrix<f64>) -> (DMatrix<f64>, Vec<
         (&b * eig.eigenvectors.column(order[c]))[r]
     });
     (z, order.iter().map(|&i| eig.eigenvalues[i]).collect())
+}
+
+/// y = M q for an entry list (duplicates merged).
+fn entries_mul(entries: &[(usize, usize, f64)], q: &[f64], y: &mut [f64]) {
+    y.iter_mut().for_each(|v| *v = 0.0);
+    for &(r, c, v) in entries {
+        y[r] += v * q[c];
+    }
+}
+
+/// The arm in the one modal solver's terms: its rigid-body modes are the free hubs' and
+/// joints' coordinates, its held directions the rigid bodies' coordinates.
+impl crate::analysis::modal::ChainPencil for Pencil {
+    fn n_dofs(&self) -> usize {
+        self.n
+    }
+    fn rigid_chain_dofs(&self) -> &[usize] {
+        &self.held
+    }
+    fn held_directions(&self) -> usize {
+        self.fixed.len()
+    }
+    fn project_onto_supports(&self, c: &mut [f64]) {
+        self.fixed.iter().for_each(|&d| c[d] = 0.0);
+    }
+    fn chain_stiffness_solve_in_place(&self, c: &mut [f64]) {
+        self.chain.solve_in_place(c);
+    }
+    fn chain_stiffness_mul(&self, c: &[f64], y: &mut [f64]) {
+        y.copy_from_slice(&self.chain.stiffness_times(c));
+    }
+    fn chain_mass_mul_with(&self, c: &[f64], y: &mut [f64], scratch: &mut [f64]) {
+        let (q, f) = scratch.split_at_mut(self.n);
+        self.chain.to_nodal_into(c, q);
+        entries_mul(&self.mass, q, f);
+        self.chain.to_chain_forces_in(f, y);
+    }
+    fn chain_mass_mul_rows(&self, x: &[f64], y: &mut [f64], width: usize, scratch: &mut [f64]) {
+        // Column by column through the chain recursions, all columns at once through M (each
+        // entry loaded once for every column).
+        let n = self.n;
+        let (q, f) = scratch.split_at_mut(n * width);
+        let mut column = vec![0.0; n];
+        let mut nodal = vec![0.0; n];
+        for j in 0..width {
+            for i in 0..n {
+                column[i] = x[i * width + j];
+            }
+            self.chain.to_nodal_into(&column, &mut nodal);
+            for i in 0..n {
+                q[i * width + j] = nodal[i];
+            }
+        }
+        f.iter_mut().for_each(|v| *v = 0.0);
+        for &(r, c, v) in &self.mass {
+            let (row, col) = (
+                &mut f[r * width..(r + 1) * width],
+                &q[c * width..(c + 1) * width],
+            );
+            for (a, b) in row.iter_mut().zip(col) {
+                *a += v * b;
+            }
+        }
+        for j in 0..width {
+            for i in 0..n {
+                column[i] = f[i * width + j];
+            }
+            self.chain.to_chain_forces_in(&mut column, &mut nodal);
+            for i in 0..n {
+                y[i * width + j] = nodal[i];
+            }
+        }
+    }
+    fn chain_stiffness_energy2(&self, c: &[f64]) -> f64 {
+        self.chain.strain_energy2(c)
+    }
+    fn chain_mass_energy2(&self, c: &[f64]) -> f64 {
+        let q = self.chain.to_nodal(c);
+        self.mass.iter().map(|&(r, k, v)| q[r] * v * q[k]).sum()
+    }
+    fn chain_to_nodal(&self, c: &[f64], q: &mut [f64]) {
+        self.chain.to_nodal_into(c, q);
+    }
 }

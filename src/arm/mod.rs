@@ -34,7 +34,7 @@
 pub(crate) mod chain;
 pub mod damping;
 pub mod design;
-pub(crate) mod eigen;
+pub mod eigen;
 pub mod frame3d;
 pub mod response;
 pub mod spatial;
@@ -660,6 +660,11 @@ impl ArmSystem {
     /// The lowest `count` modes (see [`eigen::Pencil::lowest_modes`]).
     pub fn lowest_modes(&self, count: usize) -> Result<ArmModes> {
         self.pencil.lowest_modes(count)
+    }
+
+    /// The lowest `count` modes by the solver chosen (see [`eigen::ArmEigensolver`]).
+    pub fn lowest_modes_by(&self, count: usize, solver: eigen::ArmEigensolver) -> Result<ArmModes> {
+        self.pencil.lowest_modes_by(count, solver)
     }
 
     /// The static tip deflection under `load`: the tip's displacement along the load's

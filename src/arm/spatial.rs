@@ -681,6 +681,15 @@ impl SpatialSystem {
         self.pencil.lowest_modes(count)
     }
 
+    /// The lowest `count` modes by the solver chosen (see [`super::eigen::ArmEigensolver`]).
+    pub fn lowest_modes_by(
+        &self,
+        count: usize,
+        solver: super::eigen::ArmEigensolver,
+    ) -> Result<ArmModes> {
+        self.pencil.lowest_modes_by(count, solver)
+    }
+
     /// K and M in nodal DOFs, dense, K assembled from the elements and joint springs (for
     /// tests and small exports: the solves work with the chain's blocks). A rigid link
     /// adds nothing to this K: its nodes are held to its root by the chain, not by K.

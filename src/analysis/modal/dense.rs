@@ -20,16 +20,16 @@
 //! accuracy of ε. The eigenvalues are then taken as Rayleigh quotients of element
 //! energies, like those of the subspace iteration.
 
+use super::ChainPencil;
 use super::{remove_rigid, Found};
 use crate::error::{Error, Result};
-use crate::fem::System;
 use crate::linalg::{axpy, dot};
 use nalgebra::DMatrix;
 
 /// Chain vectors of the `count` lowest elastic modes, and of the lowest
 /// `min(2·count, all)` as a warm start for a later subspace iteration.
-pub(super) fn lowest_modes(
-    system: &System,
+pub(super) fn lowest_modes<P: ChainPencil + ?Sized>(
+    system: &P,
     count: usize,
     rigid: &[Vec<f64>],
     m_rigid: &[Vec<f64>],
@@ -68,7 +68,7 @@ pub(super) fn lowest_modes(
     }
     let flexibility = (&flexibility + flexibility.transpose()) * 0.5;
     let mass = (&mass + mass.transpose()) * 0.5;
-    let held = system.held_tip_directions();
+    let held = system.held_directions();
     let g = if held == 0 {
         nalgebra::Cholesky::new(flexibility)
             .ok_or_else(|| failure("the flexibility matrix is not positive definite".into()))?

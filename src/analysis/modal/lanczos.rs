@@ -20,23 +20,23 @@
 //! weighs by λ_high/λ. The subspace iteration started from them removes both in its one
 //! or two iterations and certifies convergence by its own test.
 
+use super::ChainPencil;
 use super::{remove_rigid, subspace_width, Found, ModalSettings};
 use crate::error::{Error, Result};
-use crate::fem::System;
 use crate::linalg::{axpy, dot};
 use nalgebra::DMatrix;
 
 /// The chain vectors of the `count` lowest elastic modes by Lanczos, with the largest
 /// true residual of the wanted pairs (see the end of the recurrence).
-pub(super) fn lanczos(
-    system: &System,
+pub(super) fn lanczos<P: ChainPencil + ?Sized>(
+    system: &P,
     count: usize,
     settings: &ModalSettings,
     rigid: &[Vec<f64>],
     m_rigid: &[Vec<f64>],
 ) -> Result<(Found, f64)> {
     let n = system.n_dofs();
-    let elastic = n - rigid.len() - system.held_tip_directions();
+    let elastic = n - rigid.len() - system.held_directions();
     let max_steps = elastic.min(40 * count + 60);
     let mut scratch = vec![0.0; 2 * n];
     let mass = |x: &[f64], out: &mut Vec<f64>, scratch: &mut Vec<f64>| {

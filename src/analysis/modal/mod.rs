@@ -31,6 +31,8 @@ use nalgebra::DMatrix;
 
 mod dense;
 mod lanczos;
+mod pencil;
+pub use pencil::ChainPencil;
 
 /// How a cold start (no warm-start subspace) begins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -133,10 +135,22 @@ pub fn solve_modes_from(
     settings: &ModalSettings,
     start: Option<&[Vec<f64>]>,
 ) -> Result<Modes> {
+    solve_pencil_modes(system, count, settings, start)
+}
+
+/// The rigid-body modes and the lowest `count` elastic modes of any model in chain
+/// coordinates (a link's [`System`], an arm's pencil), optionally from the start subspace
+/// `start`: the one modal solver of linkopt.
+pub fn solve_pencil_modes<P: ChainPencil + ?Sized>(
+    system: &P,
+    count: usize,
+    settings: &ModalSettings,
+    start: Option<&[Vec<f64>]>,
+) -> Result<Modes> {
     let n = system.n_dofs();
     let rigid = mass_orthonormal_rigid_modes(system);
     // Rigid-body modes and held tip directions take DOFs from the elastic spectrum.
-    let r = rigid.len() + system.held_tip_directions();
+    let r = rigid.len() + system.held_directions();
     check_mode_count(count, n - r)?;
     let m_rigid: Vec<Vec<f64>> = rigid.iter().map(|v| chain_mass(system, v)).collect();
     if uses_dense_solver(count, n - r) {
@@ -240,8 +254,8 @@ struct Found {
 }
 
 /// Subspace iteration: the chain vectors of the `count` wanted modes.
-fn subspace_iteration(
-    system: &System,
+fn subspace_iteration<P: ChainPencil + ?Sized>(
+    system: &P,
     count: usize,
     settings: &ModalSettings,
     start: Option<&[Vec<f64>]>,
@@ -249,7 +263,7 @@ fn subspace_iteration(
     m_rigid: &[Vec<f64>],
 ) -> Result<Found> {
     let n = system.n_dofs();
-    let r = rigid.len() + system.held_tip_directions();
+    let r = rigid.len() + system.held_directions();
     let p = subspace_width(count).min(n - r);
 
     // Deterministic, well-spread start vectors.
@@ -387,7 +401,7 @@ fn subspace_iteration(
 
 /// The modes from converged chain vectors of the elastic modes: eigenvalues as
 /// Rayleigh quotients of element energies, shapes M-normalised, in nodal coordinates.
-fn finish(system: &System, found: Found, rigid: &[Vec<f64>]) -> Result<Modes> {
+fn finish<P: ChainPencil + ?Sized>(system: &P, found: Found, rigid: &[Vec<f64>]) -> Result<Modes> {
     let Found {
         vectors,
         iterations,
@@ -526,7 +540,7 @@ impl BlockBuffers {
     }
 
     /// out = M_c a for column-major n × width matrices.
-    fn mass_mul(&mut self, system: &System, a: &Mat<f64>, out: &mut Mat<f64>) {
+    fn mass_mul<P: ChainPencil + ?Sized>(&mut self, system: &P, a: &Mat<f64>, out: &mut Mat<f64>) {
         let w = self.width;
         for c in 0..w {
             for (i, v) in a.col_as_slice(c).iter().enumerate() {
@@ -548,8 +562,8 @@ impl BlockBuffers {
 /// first mode dominate every trial vector by a factor λ₂/λ₁ of 10⁸), carried products
 /// keep that dominant part's rounding and the orthogonalised remainder is lost. A column
 /// with no direction of its own left is replaced by a fresh pseudo-random one.
-fn orthonormalise(
-    system: &System,
+fn orthonormalise<P: ChainPencil + ?Sized>(
+    system: &P,
     y: &mut Mat<f64>,
     ky: &mut Mat<f64>,
     my: &mut Mat<f64>,
@@ -622,7 +636,7 @@ fn two_columns(m: &mut Mat<f64>, k: usize, c: usize) -> (&[f64], &mut [f64]) {
 
 /// Nodal coordinates of chain vector `c`, with the sign of both fixed so that the nodal
 /// entry of largest magnitude is positive.
-fn to_nodal(system: &System, mut c: Vec<f64>) -> (Vec<f64>, Vec<f64>) {
+fn to_nodal<P: ChainPencil + ?Sized>(system: &P, mut c: Vec<f64>) -> (Vec<f64>, Vec<f64>) {
     let mut q = vec![0.0; c.len()];
     system.chain_to_nodal(&c, &mut q);
     let big = q
@@ -636,7 +650,7 @@ fn to_nodal(system: &System, mut c: Vec<f64>) -> (Vec<f64>, Vec<f64>) {
 }
 
 /// The model's rigid-body modes in chain coordinates, made M-orthonormal.
-fn mass_orthonormal_rigid_modes(system: &System) -> Vec<Vec<f64>> {
+fn mass_orthonormal_rigid_modes<P: ChainPencil + ?Sized>(system: &P) -> Vec<Vec<f64>> {
     let n = system.n_dofs();
     let mut out: Vec<Vec<f64>> = Vec::new();
     for &dof in system.rigid_chain_dofs() {
@@ -653,7 +667,7 @@ fn mass_orthonormal_rigid_modes(system: &System) -> Vec<Vec<f64>> {
     out
 }
 
-pub(crate) fn chain_mass(system: &System, v: &[f64]) -> Vec<f64> {
+pub(crate) fn chain_mass<P: ChainPencil + ?Sized>(system: &P, v: &[f64]) -> Vec<f64> {
     let mut out = vec![0.0; v.len()];
     system.chain_mass_mul(v, &mut out);
     out

@@ -456,10 +456,9 @@ fn sweep(
         )?),
         _ => None,
     };
-    let ratios = linkopt::app::sweep::parse_ratio_range(payload_ratios)?;
-    let all_ratios = ratios.len();
-    shard.check_items(all_ratios, "payload ratios")?;
-    let ratios = &ratios[shard.range(all_ratios)];
+    let all_ratios = linkopt::app::sweep::parse_ratio_range(payload_ratios)?;
+    shard.check_items(all_ratios.len(), "payload ratios")?;
+    let ratios = &all_ratios[shard.range(all_ratios.len())];
     // A shard's piece carries its seal in a file beside it, for `merge`.
     let seal = match (&out, shard.is_whole()) {
         (_, true) => None,
@@ -494,7 +493,7 @@ fn sweep(
     let seal_bytes = match &seal {
         Some(_) => {
             let study = linkopt::app::sweep::study_identity(&problem, design, shard.count)?;
-            Some(seal_json(study, shard, all_ratios, cases, &csv))
+            Some(seal_json(study, shard, &all_ratios, cases, &csv))
         }
         None => None,
     };

@@ -25,9 +25,8 @@ fn element_vectors(
     chain: &[f64],
     nodal: &[f64],
 ) -> (Vector4<f64>, Vector4<f64>) {
-    let i = system.first_node_dof + 2 * e;
     (
-        Vector4::new(0.0, 0.0, chain[i], chain[i + 1]),
+        system.element_chain_vector(e, chain),
         system.mass_maps()[e].gather(nodal),
     )
 }
@@ -76,15 +75,13 @@ pub fn frequency_gradient(system: &System, modes: &Modes, k: usize) -> Result<Ve
 /// `psi` (K ψ = g), both in chain coordinates.
 pub fn adjoint_gradient(system: &System, u_chain: &[f64], psi_chain: &[f64]) -> Vec<f64> {
     let element = system.element();
-    let first = system.first_node_dof;
     system
         .element_properties()
         .iter()
         .enumerate()
         .map(|(e, p)| {
-            let i = first + 2 * e;
-            let u = Vector4::new(0.0, 0.0, u_chain[i], u_chain[i + 1]);
-            let psi = Vector4::new(0.0, 0.0, psi_chain[i], psi_chain[i + 1]);
+            let u = system.element_chain_vector(e, u_chain);
+            let psi = system.element_chain_vector(e, psi_chain);
             -element.stiffness_derivative_form(p, &psi, &u)
         })
         .collect()

@@ -259,3 +259,33 @@ fn a_problem_is_identified_with_the_torque_table_it_reads() {
     let edited = linkopt::spec::Problem::from_path(&problem).unwrap();
     assert_ne!(first.source_sha256, edited.source_sha256);
 }
+
+#[test]
+fn sweep_shards_of_other_payload_ratios_are_pieces_of_another_sweep() {
+    let dir = scratch("ratios");
+    let problem = "problems/thesis-3.6-uniform.toml";
+    let (a, b) = (dir.join("a.csv"), dir.join("b.csv"));
+    sweep_piece(problem, 1, 2, &a);
+    // The second half of a sweep at half the step: 0.1 and 0.2 both fall in it, so only
+    // the ratio list tells the pieces apart.
+    ok(&[
+        "sweep",
+        problem,
+        "--payload-ratios",
+        "0:0.2:0.025",
+        "--shard",
+        "2/2",
+        "--out",
+        s(&b),
+    ]);
+    let merged = dir.join("merged.csv");
+    refused(
+        &["merge", s(&a), s(&b), "--out", s(&merged)],
+        &["payload_ratios", "--payload-ratios"],
+    );
+    assert!(!merged.exists());
+    // The same ratios merge.
+    sweep_piece(problem, 2, 2, &b);
+    ok(&["merge", s(&a), s(&b), "--out", s(&merged)]);
+    let _ = std::fs::remove_dir_all(&dir);
+}

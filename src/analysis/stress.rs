@@ -60,7 +60,6 @@ fn end_stresses(
     gravity_m_s2: f64,
     derivatives: bool,
 ) -> Vec<(f64, [f64; 2], usize, f64)> {
-    let first = system.first_node_dof;
     let c = &statics.chain_displacements;
     let element = system.element();
     let mut out = Vec::with_capacity(2 * system.link().n_elements());
@@ -81,7 +80,7 @@ fn end_stresses(
         } else {
             nalgebra::Matrix4::zeros()
         };
-        let u = nalgebra::Vector4::new(0.0, 0.0, c[first + 2 * e], c[first + 2 * e + 1]);
+        let u = system.element_chain_vector(e, c);
         // The load's fixed-end moment q h²/12 at both ends (with the signs of M).
         let q = p.density_kg_m3 * p.section.area_m2 * gravity_m_s2;
         let dq = p.density_kg_m3 * p.section.d_area * gravity_m_s2;
@@ -148,10 +147,10 @@ pub fn element_stress_gradient(
     let (a, b) = (&ends[2 * element], &ends[2 * element + 1]);
     let end = if a.0.abs() >= b.0.abs() { a } else { b };
     let sign = if end.0 < 0.0 { -1.0 } else { 1.0 };
-    let first = system.first_node_dof;
     let mut psi = vec![0.0; system.n_dofs()];
-    psi[first + 2 * element] = sign * end.1[0];
-    psi[first + 2 * element + 1] = sign * end.1[1];
+    let [w, t] = system.element_chain_dofs(element);
+    psi[w] = sign * end.1[0];
+    psi[t] = sign * end.1[1];
     system.chain_stiffness_solve_in_place(&mut psi);
     let mut g = implicit_gradient(system, statics, &psi, gravity_m_s2);
     g[element] += sign * end.3;
@@ -171,14 +170,14 @@ pub fn bending_stress_gradient(
     let s: Vec<f64> = ends.iter().map(|e| e.0 / sigma_ref).collect();
     let (_, w) = ks(&s, rho);
     let n = system.link().n_elements();
-    let first = system.first_node_dof;
     let mut explicit = vec![0.0; n];
     let mut psi = vec![0.0; system.n_dofs()];
     for ((_, dc, e, dx), w) in ends.iter().zip(&w) {
         // ∂σ_KS/∂σ_j = w_j (the σ_ref of s_j cancels the one in front).
         explicit[*e] += w * dx;
-        psi[first + 2 * e] += w * dc[0];
-        psi[first + 2 * e + 1] += w * dc[1];
+        let [deflection, slope] = system.element_chain_dofs(*e);
+        psi[deflection] += w * dc[0];
+        psi[slope] += w * dc[1];
     }
     system.chain_stiffness_solve_in_place(&mut psi);
     let implicit = implicit_gradient(system, statics, &psi, gravity_m_s2);

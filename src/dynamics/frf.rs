@@ -149,8 +149,8 @@ pub fn hub_motion_response(
     let hub = on_hub.hub_dof().ok_or_else(|| {
         Error::invalid("hub", "the response to a hub motion needs a [hub] section")
     })?;
-    let first = on_hub.first_node_dof;
-    if on_hub.n_dofs() - first != clamped.n_dofs() {
+    let nodes = on_hub.node_dofs();
+    if nodes.len() != clamped.n_dofs() {
         return Err(Error::invalid(
             "frequency_response.excitation",
             "hub motion is prescribed for a link clamped to its hub (no joint)",
@@ -162,7 +162,7 @@ pub fn hub_motion_response(
     on_hub.mass_mul(&unit, &mut column);
     // M_eh on the elastic DOFs, which are the clamped system's in the same order; the load
     // is −M_eh θ̈ = ω² M_eh Θ.
-    let load: Vec<f64> = column[first..].to_vec();
+    let load: Vec<f64> = column[nodes].to_vec();
     let modes = solve_modes(
         clamped,
         max_mode_count(clamped.n_dofs()),

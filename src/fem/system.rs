@@ -522,6 +522,27 @@ impl System {
         self.tip_dofs
     }
 
+    /// The chain coordinates of element `e` (0-based): its end node's (deflection, slope)
+    /// relative to the rigid extension of its root node, the element's only elastic
+    /// motion in chain coordinates.
+    pub fn element_chain_dofs(&self, e: usize) -> [usize; 2] {
+        let i = self.first_node_dof + 2 * e;
+        [i, i + 1]
+    }
+
+    /// An element's local displacements in chain coordinates (root clamped: 0, 0, then
+    /// its end's deflection and slope), from a chain vector `c`.
+    pub fn element_chain_vector(&self, e: usize, c: &[f64]) -> nalgebra::Vector4<f64> {
+        let [w, t] = self.element_chain_dofs(e);
+        nalgebra::Vector4::new(0.0, 0.0, c[w], c[t])
+    }
+
+    /// The DOFs of the link's nodes (after the hub's and the joint's), in the order of the
+    /// same mesh clamped at its root.
+    pub fn node_dofs(&self) -> std::ops::Range<usize> {
+        self.first_node_dof..self.n_dofs
+    }
+
     /// Generalised forces of physical loads: `forces_n[i]` (transverse force, N) and
     /// `moments_nm[i]` (N·m) at node i = 0..n, plus `hub_torque_nm` on the hub.
     ///

@@ -77,6 +77,20 @@ pub struct SweepSeal {
     /// Rows of the piece's CSV (without the header).
     pub rows: usize,
     pub csv_sha256: String,
+    /// SHA-256 of the whole sweep's payload ratios (their bits, in order): shards of
+    /// different `--payload-ratios` are pieces of different sweeps. Absent in the seals of
+    /// older versions.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ratios_sha256: Option<String>,
+}
+
+/// The identity of a sweep's payload ratios: SHA-256 of their bits, in order.
+pub fn ratios_sha256(ratios: &[f64]) -> String {
+    let bytes: Vec<u8> = ratios
+        .iter()
+        .flat_map(|r| r.to_bits().to_le_bytes())
+        .collect();
+    crate::study::shard::sha256_hex(&bytes)
 }
 
 /// Where a sweep shard's CSV records its [`SweepSeal`]: `NAME.shard.json` beside it.
@@ -95,6 +109,8 @@ pub fn merge_sweep_csvs(files: &[std::path::PathBuf]) -> Result<Vec<u8>> {
     let mut groups: Vec<(String, Vec<(f64, String)>)> = Vec::new();
     let mut studies = Vec::new();
     let mut shards = Vec::new();
+    // (count, SHA-256) of the first piece's sweep ratios.
+    let mut sweep_ratios: Option<(usize, Option<String>)> = None;
     for path in files {
         let file = path.display().to_string();
         let bytes = crate::io::read_piece_bytes(path)?;
@@ -127,6 +143,23 @@ pub fn merge_sweep_csvs(files: &[std::path::PathBuf]) -> Result<Vec<u8>> {
                     seal.rows
                 ),
             });
+        }
+        let ratios = (seal.payload_ratios, seal.ratios_sha256.clone());
+        match &sweep_ratios {
+            None => sweep_ratios = Some(ratios),
+            Some(first) if *first != ratios => {
+                return Err(Error::Invalid {
+                    file: Some(file),
+                    field: "payload_ratios".into(),
+                    reason: format!(
+                        "the piece of a sweep over other payload ratios ({} where the first \
+                         piece's sweep has {}): every shard must be run with the same \
+                         --payload-ratios",
+                        ratios.0, first.0
+                    ),
+                });
+            }
+            Some(_) => {}
         }
         studies.push((file.clone(), Some(seal.study.clone())));
         shards.push(seal.shard);
@@ -190,6 +223,18 @@ pub fn merge_sweep_csvs(files: &[std::path::PathBuf]) -> Result<Vec<u8>> {
     }
     crate::study::shard::check_same_study(&studies)?;
     crate::study::shard::check_shards(&shards)?;
+    // Every shard present and none repeated: each design has every ratio of the sweep.
+    if let Some((count, _)) = sweep_ratios {
+        if let Some((design, rows)) = groups.iter().find(|(_, rows)| rows.len() != count) {
+            return Err(Error::argument(
+                "merge",
+                format!(
+                    "design `{design}` has {} rows where the sweep has {count} payload ratios",
+                    rows.len()
+                ),
+            ));
+        }
+    }
     let mut out = header
         .ok_or_else(|| Error::argument("merge", "needs at least one shard"))?
         .into_bytes();
@@ -231,20 +276,21 @@ pub fn plot_curves(outcome: &SweepOutcome) -> Vec<(String, Vec<CaseReport>)> {
         .collect()
 }
 
-/// The seal a sweep shard writes beside its CSV.
+/// The seal a sweep shard writes beside its CSV; `ratios` are the whole sweep's.
 pub fn seal_json(
     study: crate::study::shard::StudyIdentity,
     shard: crate::study::shard::Shard,
-    payload_ratios: usize,
+    ratios: &[f64],
     rows: usize,
     csv: &[u8],
 ) -> Vec<u8> {
     let record = SweepSeal {
         study,
         shard,
-        payload_ratios,
+        payload_ratios: ratios.len(),
         rows,
         csv_sha256: crate::study::shard::sha256_hex(csv),
+        ratios_sha256: Some(ratios_sha256(ratios)),
     };
     crate::io::to_json(&record).into_bytes()
 }

@@ -474,78 +474,10 @@ impl ProblemFile {
             );
         }
 
-        let hub = match &self.hub {
-            None => None,
-            Some(h) => {
-                for (field, v) in [
-                    ("hub.inertia_kg_m2", h.inertia_kg_m2),
-                    ("hub.radius_m", h.radius_m),
-                ] {
-                    if finite(field, v)? < 0.0 {
-                        return Err(invalid(field, format!("must not be negative, got {v}")));
-                    }
-                }
-                if h.inertia_kg_m2 > crate::error::SCALE_LIMIT {
-                    return Err(invalid(
-                        "hub.inertia_kg_m2",
-                        format!(
-                            "{:e} kg m² is {}",
-                            h.inertia_kg_m2,
-                            crate::error::OUT_OF_SCALE
-                        ),
-                    ));
-                }
-                Some(Hub {
-                    inertia_kg_m2: h.inertia_kg_m2,
-                    radius_m: h.radius_m,
-                })
-            }
-        };
+        let hub = self.hub.as_ref().map(HubSpec::validate).transpose()?;
         let joint = match &self.joint {
             None => None,
-            Some(j) => {
-                if hub.is_none() {
-                    return Err(invalid(
-                        "joint",
-                        "a joint drives the hub: add a [hub] section",
-                    ));
-                }
-                let k = finite("joint.stiffness_nm_per_rad", j.stiffness_nm_per_rad)?;
-                if k <= 0.0 {
-                    return Err(invalid(
-                        "joint.stiffness_nm_per_rad",
-                        format!("must be positive (leave out [joint] for a free hub), got {k}"),
-                    ));
-                }
-                let rotor = match (&j.rotor, j.rotor_inertia_kg_m2) {
-                    (RotorKind::Fixed, None) => Rotor::Fixed,
-                    (RotorKind::Fixed, Some(_)) => {
-                        return Err(invalid(
-                            "joint.rotor_inertia_kg_m2",
-                            "a fixed rotor has no inertia to give",
-                        ))
-                    }
-                    (RotorKind::Free, None) => {
-                        return Err(invalid(
-                            "joint.rotor_inertia_kg_m2",
-                            "missing: a free rotor needs its inertia",
-                        ))
-                    }
-                    (RotorKind::Free, Some(i)) => {
-                        if finite("joint.rotor_inertia_kg_m2", i)? <= 0.0 {
-                            return Err(invalid(
-                                "joint.rotor_inertia_kg_m2",
-                                format!("must be positive, got {i}"),
-                            ));
-                        }
-                        Rotor::Free { inertia_kg_m2: i }
-                    }
-                };
-                Some(Joint {
-                    stiffness_nm_per_rad: k,
-                    rotor,
-                })
-            }
+            Some(j) => Some(j.validate(hub.is_some())?),
         };
 
         let supports = match &self.supports {
@@ -558,69 +490,7 @@ impl ProblemFile {
                 ratio: 0.0,
                 payload: Payload::default(),
             }],
-            Some(p) => {
-                for (field, v) in [
-                    ("payload.inertia_kg_m2", p.inertia_kg_m2),
-                    ("payload.offset_m", p.offset_m),
-                ] {
-                    if finite(field, v)? < 0.0 {
-                        return Err(invalid(field, format!("must not be negative, got {v}")));
-                    }
-                }
-                let (values, as_ratio, name) = match (&p.ratios, &p.masses_kg) {
-                    (Some(r), None) => (r, true, "payload.ratios"),
-                    (None, Some(m)) => (m, false, "payload.masses_kg"),
-                    _ => return Err(invalid(
-                        "payload.ratios",
-                        "give exactly one of `ratios` (µ = tip mass / link mass) and `masses_kg`",
-                    )),
-                };
-                if values.is_empty() {
-                    return Err(invalid(name, "must list at least one case"));
-                }
-                let mut cases = Vec::with_capacity(values.len());
-                for (i, &v) in values.iter().enumerate() {
-                    let field = format!("{name}[{i}]");
-                    if finite(&field, v)? < 0.0 {
-                        return Err(invalid(&field, format!("must not be negative, got {v}")));
-                    }
-                    let (ratio, mass) = if as_ratio {
-                        (v, v * link_mass)
-                    } else {
-                        (v / link_mass, v)
-                    };
-                    if !(ratio.is_finite() && mass.is_finite()) {
-                        return Err(invalid(
-                            &field,
-                            format!(
-                                "{v:e} gives a payload of {mass:e} kg, {ratio:e} times the \
-                                 link's {link_mass:e} kg: outside the range of double precision"
-                            ),
-                        ));
-                    }
-                    // The payload enters the mass matrix beside the link's own terms.
-                    let rotary = p.inertia_kg_m2 + mass * p.offset_m * p.offset_m;
-                    if mass > crate::error::SCALE_LIMIT || rotary > crate::error::SCALE_LIMIT {
-                        return Err(invalid(
-                            &field,
-                            format!(
-                                "gives a payload of {mass:e} kg (rotary inertia {rotary:e} \
-                                 kg m²), {}",
-                                crate::error::OUT_OF_SCALE
-                            ),
-                        ));
-                    }
-                    cases.push(PayloadCase {
-                        ratio,
-                        payload: Payload {
-                            mass_kg: mass,
-                            inertia_kg_m2: p.inertia_kg_m2,
-                            offset_m: p.offset_m,
-                        },
-                    });
-                }
-                cases
-            }
+            Some(p) => p.cases(link_mass)?,
         };
         // The hub's reach enters the mass matrix beside the link's own terms.
         if let Some(h) = &hub {
@@ -647,64 +517,12 @@ impl ProblemFile {
             Error::Invalid { reason, .. } => invalid("analysis.modes", reason),
             other => other,
         })?;
-        let tip_force_n = finite(
-            "analysis.tip_force_n",
-            self.analysis
-                .as_ref()
-                .and_then(|a| a.tip_force_n)
-                .unwrap_or(1.0),
-        )?;
-        let stress_ks_parameter = match self.analysis.as_ref().and_then(|a| a.stress_ks_parameter) {
-            None => crate::study::cases::DEFAULT_STRESS_KS,
-            Some(r) => {
-                if !(finite("analysis.stress_ks_parameter", r)? >= 1.0 && r <= 1e4) {
-                    return Err(invalid(
-                        "analysis.stress_ks_parameter",
-                        format!("must be from 1 to 10000, got {r}"),
-                    ));
-                }
-                r
-            }
-        };
-        let buckling_loads = {
-            let a = self.analysis.as_ref();
-            let (tip, g) = (
-                a.and_then(|a| a.buckling_tip_load_n),
-                a.and_then(|a| a.gravity_m_s2),
-            );
-            match (tip, g) {
-                (None, None) => None,
-                (tip, g) => {
-                    let tip = finite("analysis.buckling_tip_load_n", tip.unwrap_or(0.0))?;
-                    let g = finite("analysis.gravity_m_s2", g.unwrap_or(0.0))?;
-                    if tip < 0.0 || g < 0.0 || (tip == 0.0 && g == 0.0) {
-                        return Err(invalid(
-                            "analysis.buckling_tip_load_n",
-                            "the buckling loads must be compressive: a non-negative tip load \
-                             and gravity, not both zero",
-                        ));
-                    }
-                    Some((tip, g))
-                }
-            }
-        };
-        if buckling_loads.is_some()
-            && supports.root == crate::fem::Support::pinned(None)
-            && supports.tip == crate::fem::Tip::Free
-        {
-            return Err(invalid(
-                "analysis.buckling_tip_load_n",
-                "a column on a pinned root with a free tip turns freely and has no buckling \
-                 load: hold its tip, sprung or pinned, or give the root a spring",
-            ));
-        }
-        let static_gravity_m_s2 = finite(
-            "analysis.static_gravity_m_s2",
-            self.analysis
-                .as_ref()
-                .and_then(|a| a.static_gravity_m_s2)
-                .unwrap_or(0.0),
-        )?;
+        let AnalysisSettings {
+            tip_force_n,
+            stress_ks_parameter,
+            buckling_loads,
+            static_gravity_m_s2,
+        } = analysis_settings(self.analysis.as_ref(), &supports)?;
         let simulation = match &self.simulation {
             None => None,
             Some(s) => {
@@ -750,6 +568,229 @@ impl ProblemFile {
             source_sha256: String::new(),
         })
     }
+}
+
+impl HubSpec {
+    /// The hub: non-negative inertia and radius, the inertia within scale.
+    fn validate(&self) -> Result<Hub> {
+        let h = self;
+        for (field, v) in [
+            ("hub.inertia_kg_m2", h.inertia_kg_m2),
+            ("hub.radius_m", h.radius_m),
+        ] {
+            if finite(field, v)? < 0.0 {
+                return Err(invalid(field, format!("must not be negative, got {v}")));
+            }
+        }
+        if h.inertia_kg_m2 > crate::error::SCALE_LIMIT {
+            return Err(invalid(
+                "hub.inertia_kg_m2",
+                format!(
+                    "{:e} kg m² is {}",
+                    h.inertia_kg_m2,
+                    crate::error::OUT_OF_SCALE
+                ),
+            ));
+        }
+        Ok(Hub {
+            inertia_kg_m2: h.inertia_kg_m2,
+            radius_m: h.radius_m,
+        })
+    }
+}
+
+impl JointSpec {
+    /// The joint between the hub and the link (`has_hub`: the file has a [hub]).
+    fn validate(&self, has_hub: bool) -> Result<Joint> {
+        let j = self;
+        let hub_is_none = !has_hub;
+        if hub_is_none {
+            return Err(invalid(
+                "joint",
+                "a joint drives the hub: add a [hub] section",
+            ));
+        }
+        let k = finite("joint.stiffness_nm_per_rad", j.stiffness_nm_per_rad)?;
+        if k <= 0.0 {
+            return Err(invalid(
+                "joint.stiffness_nm_per_rad",
+                format!("must be positive (leave out [joint] for a free hub), got {k}"),
+            ));
+        }
+        let rotor = match (&j.rotor, j.rotor_inertia_kg_m2) {
+            (RotorKind::Fixed, None) => Rotor::Fixed,
+            (RotorKind::Fixed, Some(_)) => {
+                return Err(invalid(
+                    "joint.rotor_inertia_kg_m2",
+                    "a fixed rotor has no inertia to give",
+                ))
+            }
+            (RotorKind::Free, None) => {
+                return Err(invalid(
+                    "joint.rotor_inertia_kg_m2",
+                    "missing: a free rotor needs its inertia",
+                ))
+            }
+            (RotorKind::Free, Some(i)) => {
+                if finite("joint.rotor_inertia_kg_m2", i)? <= 0.0 {
+                    return Err(invalid(
+                        "joint.rotor_inertia_kg_m2",
+                        format!("must be positive, got {i}"),
+                    ));
+                }
+                Rotor::Free { inertia_kg_m2: i }
+            }
+        };
+        Ok(Joint {
+            stiffness_nm_per_rad: k,
+            rotor,
+        })
+    }
+}
+
+impl PayloadSpec {
+    /// The payload cases, each as a ratio µ and a tip mass of the link of mass `link_mass`.
+    fn cases(&self, link_mass: f64) -> Result<Vec<PayloadCase>> {
+        let p = self;
+        for (field, v) in [
+            ("payload.inertia_kg_m2", p.inertia_kg_m2),
+            ("payload.offset_m", p.offset_m),
+        ] {
+            if finite(field, v)? < 0.0 {
+                return Err(invalid(field, format!("must not be negative, got {v}")));
+            }
+        }
+        let (values, as_ratio, name) = match (&p.ratios, &p.masses_kg) {
+            (Some(r), None) => (r, true, "payload.ratios"),
+            (None, Some(m)) => (m, false, "payload.masses_kg"),
+            _ => {
+                return Err(invalid(
+                    "payload.ratios",
+                    "give exactly one of `ratios` (µ = tip mass / link mass) and `masses_kg`",
+                ))
+            }
+        };
+        if values.is_empty() {
+            return Err(invalid(name, "must list at least one case"));
+        }
+        let mut cases = Vec::with_capacity(values.len());
+        for (i, &v) in values.iter().enumerate() {
+            let field = format!("{name}[{i}]");
+            if finite(&field, v)? < 0.0 {
+                return Err(invalid(&field, format!("must not be negative, got {v}")));
+            }
+            let (ratio, mass) = if as_ratio {
+                (v, v * link_mass)
+            } else {
+                (v / link_mass, v)
+            };
+            if !(ratio.is_finite() && mass.is_finite()) {
+                return Err(invalid(
+                    &field,
+                    format!(
+                        "{v:e} gives a payload of {mass:e} kg, {ratio:e} times the \
+                         link's {link_mass:e} kg: outside the range of double precision"
+                    ),
+                ));
+            }
+            // The payload enters the mass matrix beside the link's own terms.
+            let rotary = p.inertia_kg_m2 + mass * p.offset_m * p.offset_m;
+            if mass > crate::error::SCALE_LIMIT || rotary > crate::error::SCALE_LIMIT {
+                return Err(invalid(
+                    &field,
+                    format!(
+                        "gives a payload of {mass:e} kg (rotary inertia {rotary:e} \
+                         kg m²), {}",
+                        crate::error::OUT_OF_SCALE
+                    ),
+                ));
+            }
+            cases.push(PayloadCase {
+                ratio,
+                payload: Payload {
+                    mass_kg: mass,
+                    inertia_kg_m2: p.inertia_kg_m2,
+                    offset_m: p.offset_m,
+                },
+            });
+        }
+        Ok(cases)
+    }
+}
+
+/// The `[analysis]` settings: the tip force of the static case, the KS parameter of the
+/// stress aggregate, the buckling loads (refused where the supports cannot buckle) and
+/// the static gravity.
+fn analysis_settings(
+    analysis: Option<&AnalysisSpec>,
+    supports: &EndSupports,
+) -> Result<AnalysisSettings> {
+    let tip_force_n = finite(
+        "analysis.tip_force_n",
+        analysis.and_then(|a| a.tip_force_n).unwrap_or(1.0),
+    )?;
+    let stress_ks_parameter = match analysis.and_then(|a| a.stress_ks_parameter) {
+        None => crate::study::cases::DEFAULT_STRESS_KS,
+        Some(r) => {
+            if !(finite("analysis.stress_ks_parameter", r)? >= 1.0 && r <= 1e4) {
+                return Err(invalid(
+                    "analysis.stress_ks_parameter",
+                    format!("must be from 1 to 10000, got {r}"),
+                ));
+            }
+            r
+        }
+    };
+    let buckling_loads = {
+        let a = analysis;
+        let (tip, g) = (
+            a.and_then(|a| a.buckling_tip_load_n),
+            a.and_then(|a| a.gravity_m_s2),
+        );
+        match (tip, g) {
+            (None, None) => None,
+            (tip, g) => {
+                let tip = finite("analysis.buckling_tip_load_n", tip.unwrap_or(0.0))?;
+                let g = finite("analysis.gravity_m_s2", g.unwrap_or(0.0))?;
+                if tip < 0.0 || g < 0.0 || (tip == 0.0 && g == 0.0) {
+                    return Err(invalid(
+                        "analysis.buckling_tip_load_n",
+                        "the buckling loads must be compressive: a non-negative tip load \
+                             and gravity, not both zero",
+                    ));
+                }
+                Some((tip, g))
+            }
+        }
+    };
+    if buckling_loads.is_some()
+        && supports.root == crate::fem::Support::pinned(None)
+        && supports.tip == crate::fem::Tip::Free
+    {
+        return Err(invalid(
+            "analysis.buckling_tip_load_n",
+            "a column on a pinned root with a free tip turns freely and has no buckling \
+                 load: hold its tip, sprung or pinned, or give the root a spring",
+        ));
+    }
+    let static_gravity_m_s2 = finite(
+        "analysis.static_gravity_m_s2",
+        analysis.and_then(|a| a.static_gravity_m_s2).unwrap_or(0.0),
+    )?;
+    Ok(AnalysisSettings {
+        tip_force_n,
+        stress_ks_parameter,
+        buckling_loads,
+        static_gravity_m_s2,
+    })
+}
+
+/// The validated `[analysis]` settings (see [`analysis_settings`]).
+struct AnalysisSettings {
+    tip_force_n: f64,
+    stress_ks_parameter: f64,
+    buckling_loads: Option<(f64, f64)>,
+    static_gravity_m_s2: f64,
 }
 
 /// SHA-256 of what a problem is: the file's text and the data of the files it reads (a

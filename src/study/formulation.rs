@@ -223,8 +223,26 @@ impl Formulation {
     }
 
     /// Check the formulation against the link without analysing anything: bounds,
-    /// mass budget, mode counts, cases and weights. Errors name the problem-file field.
+    /// mass budget, mode counts, cases and weights. Errors name the problem-file field;
+    /// the checks run in this order, so a file with several faults is told the first.
     pub fn validate(&self) -> Result<()> {
+        self.check_cases_and_bounds()?;
+        self.check_mass_budget()?;
+        self.check_loads()?;
+        self.check_width_variables()?;
+        self.check_sections_and_cases()?;
+        self.check_mode_counts()
+    }
+
+    /// The objective's response, then every constraint's.
+    fn responses(&self) -> impl Iterator<Item = &Response> {
+        std::iter::once(&self.objective.response)
+            .chain(self.constraints.iter().map(|c| &c.response))
+    }
+
+    /// At least one case; one finite, ordered bound per element above the section's least
+    /// admissible size.
+    fn check_cases_and_bounds(&self) -> Result<()> {
         let link = &self.reference;
         let n = link.n_elements();
         if self.cases.is_empty() {
@@ -265,6 +283,13 @@ impl Formulation {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// A positive mass factor whose budget the bounds can meet.
+    fn check_mass_budget(&self) -> Result<()> {
+        let link = &self.reference;
+        let n = link.n_elements();
         if !(self.mass_factor.is_finite() && self.mass_factor > 0.0) {
             return Err(Error::invalid(
                 "optimise.mass_factor",
@@ -318,6 +343,13 @@ impl Formulation {
             }
             _ => {}
         }
+        Ok(())
+    }
+
+    /// The sections and loads the responses need: a hub for system frequencies, a tip
+    /// force (or gravity) for static responses, elements that exist for element stresses.
+    fn check_loads(&self) -> Result<()> {
+        let n = self.reference.n_elements();
         let needs_hub = |r: &Response| r.configuration() == Some(Configuration::System);
         if self.hub.is_none()
             && (needs_hub(&self.objective.response)
@@ -359,18 +391,21 @@ impl Formulation {
                 },
             ));
         }
-        let responses = || {
-            std::iter::once(&self.objective.response)
-                .chain(self.constraints.iter().map(|c| &c.response))
-        };
-        if let Some(r) =
-            responses().find(|r| matches!(r, Response::ElementStress { element } if *element >= n))
+        if let Some(r) = self
+            .responses()
+            .find(|r| matches!(r, Response::ElementStress { element } if *element >= n))
         {
             return Err(Error::invalid(
                 "optimise.constraints",
                 format!("{} names an element beyond the link's {n}", r.name()),
             ));
         }
+        Ok(())
+    }
+
+    /// Width (or wall-ratio) variables: their section, their bounds and ratio limits.
+    fn check_width_variables(&self) -> Result<()> {
+        let n = self.reference.n_elements();
         if let Some(w) = &self.widths {
             if self.reference.second_sizes.is_none() {
                 return Err(Error::invalid(
@@ -378,7 +413,7 @@ impl Formulation {
                     "width variables need a rectangular section with element widths",
                 ));
             }
-            if let Some(r) = responses().find(|r| r.is_dynamic()) {
+            if let Some(r) = self.responses().find(|r| r.is_dynamic()) {
                 return Err(Error::invalid(
                     "optimise.variables",
                     format!(
@@ -424,8 +459,14 @@ impl Formulation {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// Responses against the supports and sections they need, the weights of a weighted
+    /// sum, mode tracking's scope and the constraints' bounds and cases.
+    fn check_sections_and_cases(&self) -> Result<()> {
         if self.supports.tip.is_held() {
-            if let Some(r) = responses().find(|r| r.is_static()) {
+            if let Some(r) = self.responses().find(|r| r.is_static()) {
                 return Err(Error::invalid(
                     "optimise.objective",
                     format!(
@@ -514,6 +555,12 @@ impl Formulation {
                 ));
             }
         }
+        Ok(())
+    }
+
+    /// Mode counts, by the solver's own rule.
+    fn check_mode_counts(&self) -> Result<()> {
+        let n = self.reference.n_elements();
         // Mode counts, by the solver's own rule; the cantilever has the fewest elastic
         // DOFs (2n) of the two configurations.
         let check = |modes: usize, field: &str, why: &str| -> Result<()> {

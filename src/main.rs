@@ -284,8 +284,15 @@ fn explain(e: linkopt::Error, doing: &str, file: &Path) -> anyhow::Error {
 }
 
 fn load(file: &Path, elements: Option<usize>) -> Result<Problem> {
-    let problem = Problem::from_path(file).map_err(|e| explain(e, "reading", file))?;
-    prepared(file, problem, elements)
+    match AnyProblem::from_path(file).map_err(|e| explain(e, "reading", file))? {
+        AnyProblem::Link(problem) => prepared(file, *problem, elements),
+        AnyProblem::Arm(_) | AnyProblem::SpatialArm(_) => bail!(
+            "{}: an arm file: this command takes a single link's file so far; `linkopt arm \
+             FILE --out DIR` analyses and optimises an arm (`analyse`, `optimise`, \
+             `check-gradients` and `bench --solvers` take arm files too)",
+            file.display()
+        ),
+    }
 }
 
 /// A problem read from `file`, re-meshed to `elements`, its warnings shown.
@@ -403,7 +410,34 @@ fn exit_of(replacement: Replacement, converged: bool) -> Exit {
 
 fn analyse(file: &Path, json: Option<PathBuf>, elements: Option<usize>) -> Result<Exit> {
     let json = json.map(|p| target(&p, "--json", &[file])).transpose()?;
-    let problem = load(file, elements)?;
+    let any = AnyProblem::from_path(file).map_err(|e| explain(e, "reading", file))?;
+    if let Some(run) =
+        linkopt::app::arm::frequencies(&any).map_err(|e| explain(e, "analysing", file))?
+    {
+        if elements.is_some() {
+            bail!("argument --elements: re-meshes a single link; an arm file gives each link's elements");
+        }
+        let table = console::arm_table(&any.display_title(), &run);
+        match &json {
+            Some(OutputTarget::Stdout) => eprint!("{table}"),
+            _ => say!("{}", table.trim_end_matches('\n')),
+        }
+        if let Some(t) = json {
+            let value = serde_json::json!({
+                "configurations_deg": run.configurations_deg,
+                "frequencies_hz": run.frequencies_hz,
+            });
+            write_output(&t, linkopt::io::to_json(&value).as_bytes())?;
+            if let OutputTarget::File(p) | OutputTarget::Stream(p) = &t {
+                say!("wrote {}", p.display());
+            }
+        }
+        return Ok(Exit::Success);
+    }
+    let AnyProblem::Link(problem) = any else {
+        unreachable!("an arm file was analysed above")
+    };
+    let problem = prepared(file, *problem, elements)?;
     let bar = progress(
         // Long runs: a large mesh, or many payload cases (1e5 took 80 s).
         problem.link.n_elements() >= 2000 || problem.payloads.len() >= 100,
@@ -584,7 +618,33 @@ fn optimise(
     }
     let shard = shard_of(shard)?;
     linkopt::output::result_set::check_target(out, file)?;
-    let problem = load(file, elements)?;
+    let any = AnyProblem::from_path(file).map_err(|e| explain(e, "reading", file))?;
+    let section = match &any {
+        AnyProblem::Arm(p) => Some((p.optimise.is_some(), "arm")),
+        AnyProblem::SpatialArm(p) => Some((p.optimise.is_some(), "spatial_arm")),
+        AnyProblem::Link(_) => None,
+    };
+    if let Some((has_optimise, table)) = section {
+        // An arm's optimisation is its file's [*.optimise], written as `linkopt arm` writes it.
+        if starts != 1 {
+            bail!("argument --starts: multi-start runs take a single link's file so far");
+        }
+        if elements.is_some() {
+            bail!("argument --elements: re-meshes a single link; an arm file gives each link's elements");
+        }
+        if !has_optimise {
+            bail!(
+                "{}: field `{table}.optimise`: missing: `optimise` runs the arm's design \
+                 program (`linkopt arm` analyses an arm without one)",
+                file.display()
+            );
+        }
+        return arm(file, out);
+    }
+    let AnyProblem::Link(problem) = any else {
+        unreachable!("arm files were handled above")
+    };
+    let problem = prepared(file, *problem, elements)?;
     let design = if starts == 1 {
         let bar = progress(
             !quiet,

@@ -37,6 +37,24 @@ impl ArmRun {
     }
 }
 
+/// The frequencies of every configuration of a planar or spatial arm file, without its
+/// dampers or motion: what `linkopt analyse` reports of an arm.
+pub fn frequencies(problem: &crate::spec::AnyProblem) -> Result<Option<ArmRun>> {
+    use crate::spec::AnyProblem;
+    Ok(match problem {
+        AnyProblem::Arm(p) => {
+            let configurations = p.configurations();
+            let frequencies_hz = p
+                .arm
+                .configuration_sweep(&configurations, p.modes)
+                .map_err(|e| e.in_file(&p.file))?;
+            Some(ArmRun::new(&configurations, frequencies_hz))
+        }
+        AnyProblem::SpatialArm(p) => Some(spatial_sweep(p, &p.arm, &p.configurations())?),
+        AnyProblem::Link(_) => None,
+    })
+}
+
 /// Analyse every configuration of `problem` (in parallel, in order).
 pub fn run(problem: &ArmProblem) -> Result<ArmRun> {
     let configurations = problem.configurations();

@@ -400,3 +400,33 @@ pub fn solver_row(r: &SolverRow) -> String {
         r.wall_time_s * 1e3
     )
 }
+
+/// The frequencies of an arm's configurations, one row each: the joint angles, then the
+/// lowest frequencies.
+pub fn arm_table(title: &str, run: &ArmRun) -> String {
+    use std::fmt::Write;
+    let mut out = String::new();
+    let _ = writeln!(out, "{title}");
+    let _ = writeln!(
+        out,
+        "  {} configuration{}",
+        run.configurations_deg.len(),
+        if run.configurations_deg.len() == 1 {
+            ""
+        } else {
+            "s"
+        }
+    );
+    let _ = writeln!(out);
+    let _ = writeln!(
+        out,
+        "  {:>28}  {:>43}",
+        "joint angles (deg)", "frequencies (Hz)"
+    );
+    for (angles, f) in run.configurations_deg.iter().zip(&run.frequencies_hz) {
+        let angles: Vec<String> = angles.iter().map(|a| format!("{a:.2}")).collect();
+        let f: Vec<String> = f.iter().map(|v| fmt_hz(*v)).collect();
+        let _ = writeln!(out, "  {:>28}  {:>43}", angles.join(" "), f.join(" "));
+    }
+    out
+}

@@ -32,6 +32,20 @@ impl AnyProblem {
         })
     }
 
+    /// The title for tables and plots: the file's `title`, or its name.
+    pub fn display_title(&self) -> String {
+        let (title, file) = match self {
+            AnyProblem::Link(p) => return p.display_title(),
+            AnyProblem::Arm(p) => (&p.title, &p.file),
+            AnyProblem::SpatialArm(p) => (&p.title, &p.file),
+        };
+        if title.is_empty() {
+            file.clone()
+        } else {
+            title.clone()
+        }
+    }
+
     /// Whether the file is an arm (planar or spatial).
     pub fn is_arm(&self) -> bool {
         !matches!(self, AnyProblem::Link(_))

@@ -2,25 +2,11 @@
 //! configuration, `optimise` runs its design program and writes what `linkopt arm` writes,
 //! and the commands that take a single link's file so far say so.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod support;
+use std::path::Path;
+use support::{run as linkopt, scratch};
 
 const ARM: &str = "problems/two-link-arm-square-20mm.toml";
-
-fn linkopt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkopt"))
-        .args(args)
-        .env_remove("LINKOPT_FAULT")
-        .output()
-        .unwrap()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkopt-armcmd-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 #[test]
 fn analyse_reports_every_configuration_of_an_arm() {

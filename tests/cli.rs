@@ -1,20 +1,11 @@
 //! The command line, run as a user would.
 
-use std::process::Command;
-
-fn linkopt() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_linkopt"))
-}
-
-fn scratch_dir(name: &str) -> std::path::PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkopt-cli-{name}-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod support;
+use support::*;
 
 #[test]
 fn analyse_prints_a_table_and_writes_json() {
-    let dir = scratch_dir("analyse");
+    let dir = scratch("analyse");
     let json = dir.join("out.json");
     let out = linkopt()
         .args(["analyse", "problems/thesis-3.6-uniform.toml", "--json"])
@@ -62,7 +53,7 @@ fn analyse_prints_a_table_and_writes_json() {
 
 #[test]
 fn elements_override() {
-    let dir = scratch_dir("elements");
+    let dir = scratch("elements");
     let json = dir.join("out.json");
     let out = linkopt()
         .args([
@@ -83,7 +74,7 @@ fn elements_override() {
 
 #[test]
 fn bad_input_fails_cleanly_and_writes_nothing() {
-    let dir = scratch_dir("bad");
+    let dir = scratch("bad");
     let problem = dir.join("bad.toml");
     let text = std::fs::read_to_string("problems/thesis-3.6-uniform.toml")
         .unwrap()

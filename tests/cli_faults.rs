@@ -1,29 +1,10 @@
 //! The command line under bad input and odd output paths: a clear error naming the file,
 //! field or flag, a documented exit code, and nothing written that should not be.
 
+mod support;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn linkopt() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_linkopt"));
-    c.env_remove("LINKOPT_FAULT");
-    c
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkopt-faults-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn run(args: &[&str]) -> Output {
-    linkopt().args(args).output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use support::*;
 
 /// A shipped problem with some text replaced, written to `dir/name`.
 fn variant(dir: &Path, name: &str, problem: &str, from: &str, to: &str) -> PathBuf {

@@ -1,18 +1,8 @@
 //! `linkopt optimise` and `check-gradients` run as a user would.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn linkopt() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_linkopt"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkopt-opt-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
+mod support;
+use std::path::Path;
+use support::*;
 
 const FILES: [&str; 5] = [
     "profile.csv",

@@ -3,29 +3,14 @@
 //! result directories with their own mode and owner, inputs that never end, and standard
 //! output closed or full.
 
+mod support;
 use std::os::unix::fs::{MetadataExt, PermissionsExt};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::Path;
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
+use support::*;
 
 const PROBLEM: &str = "problems/thesis-prob1-min-tip-deflection.toml";
-
-fn linkopt() -> Command {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_linkopt"));
-    c.env_remove("LINKOPT_FAULT");
-    c
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkopt-hostile-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 fn optimise_into(out: &Path) -> Output {
     linkopt()

@@ -2,19 +2,13 @@
 //! problem's content, not its path), every shard once, each piece as its shard wrote it,
 //! and regular files only.
 
+mod support;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn linkopt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkopt"))
-        .args(args)
-        .env_remove("LINKOPT_FAULT")
-        .output()
-        .unwrap()
-}
+use std::process::Output;
+use support::*;
 
 fn ok(args: &[&str]) -> Output {
-    let o = linkopt(args);
+    let o = run(args);
     assert!(
         o.status.success(),
         "{args:?}: {}",
@@ -24,24 +18,13 @@ fn ok(args: &[&str]) -> Output {
 }
 
 fn refused(args: &[&str], parts: &[&str]) {
-    let o = linkopt(args);
+    let o = run(args);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{args:?} was not refused: {err}");
     for p in parts {
         assert!(err.contains(p), "{args:?}: `{err}` does not mention `{p}`");
     }
     assert!(!err.contains("panicked"), "{err}");
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkopt-merge-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 const PARETO: &str = "problems/pareto-f1-vs-tip-deflection.toml";

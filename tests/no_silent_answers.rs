@@ -3,31 +3,9 @@
 //! stiffness overflowed to 0 Hz, directions with extra components, and a compliance
 //! refused for the sign of its load.
 
+mod support;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn linkopt(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_linkopt"))
-        .args(args)
-        .env_remove("LINKOPT_FAULT")
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkopt-silent-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
+use support::*;
 
 /// A shipped problem with `from` replaced by `to`, written to `dir/name`.
 fn variant(dir: &Path, name: &str, problem: &str, edits: &[(&str, &str)]) -> PathBuf {
@@ -68,12 +46,12 @@ fn an_optimisation_is_for_the_payloads_the_file_states() {
         ],
     );
     let out = dir.join("a");
-    let o = linkopt(&["optimise", s(&with_payload), "--quiet", "--out", s(&out)]);
+    let o = run(&["optimise", s(&with_payload), "--quiet", "--out", s(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let got = summary(&out);
     assert_eq!(case_ratios(&got), vec![0.0, 0.2]);
     // Its worst case is the µ = 0.2 optimum of the thesis (µ = 0.2 lowers f1).
-    let reference = linkopt(&[
+    let reference = run(&[
         "optimise",
         "problems/thesis-prob2-max-beam-f1-mu0.2.toml",
         "--quiet",
@@ -103,7 +81,7 @@ fn an_optimisation_is_for_the_payloads_the_file_states() {
         ],
     );
     let out = dir.join("kg");
-    let o = linkopt(&["optimise", s(&kg), "--quiet", "--out", s(&out)]);
+    let o = run(&["optimise", s(&kg), "--quiet", "--out", s(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let ratios = case_ratios(&summary(&out));
     assert_eq!(ratios.len(), 2);
@@ -121,7 +99,7 @@ fn an_optimisation_is_for_the_payloads_the_file_states() {
         ],
     );
     let out = dir.join("range");
-    let o = linkopt(&["optimise", s(&range), "--quiet", "--out", s(&out)]);
+    let o = run(&["optimise", s(&range), "--quiet", "--out", s(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(case_ratios(&summary(&out)).len(), 5);
     // Two forms at once are refused by field.
@@ -137,7 +115,7 @@ fn an_optimisation_is_for_the_payloads_the_file_states() {
             ("payload_ratio = 0.0\n", ""),
         ],
     );
-    let o = linkopt(&["optimise", s(&both), "--quiet", "--out", s(&dir.join("x"))]);
+    let o = run(&["optimise", s(&both), "--quiet", "--out", s(&dir.join("x"))]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("payload_masses_kg"), "{}", stderr(&o));
 }
@@ -146,7 +124,7 @@ fn an_optimisation_is_for_the_payloads_the_file_states() {
 fn a_failed_arm_optimisation_exits_3_and_never_replaces_a_converged_set() {
     let dir = scratch("arm");
     let out = dir.join("arm");
-    let o = linkopt(&[
+    let o = run(&[
         "arm",
         "problems/two-link-arm-deflection-limit.toml",
         "--out",
@@ -161,12 +139,12 @@ fn a_failed_arm_optimisation_exits_3_and_never_replaces_a_converged_set() {
         "two-link-arm-deflection-limit",
         &[("min_f1_hz = 1.278", "min_f1_hz = 50.0")],
     );
-    let o = linkopt(&["arm", s(&infeasible), "--out", s(&out)]);
+    let o = run(&["arm", s(&infeasible), "--out", s(&out)]);
     assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
     assert!(stderr(&o).contains("kept"), "{}", stderr(&o));
     assert_eq!(std::fs::read(out.join("design.csv")).unwrap(), before);
     let fresh = dir.join("fresh");
-    let o = linkopt(&["arm", s(&infeasible), "--out", s(&fresh)]);
+    let o = run(&["arm", s(&infeasible), "--out", s(&fresh)]);
     assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
     assert_eq!(summary(&fresh)["optimised"]["status"], "infeasible");
     // A mass budget the size bounds cannot reach is refused before the run, by field.
@@ -176,7 +154,7 @@ fn a_failed_arm_optimisation_exits_3_and_never_replaces_a_converged_set() {
         "two-link-arm-square-20mm",
         &[("mass_factor = 1.0", "mass_factor = 100.0")],
     );
-    let o = linkopt(&["arm", s(&heavy), "--out", s(&dir.join("heavy"))]);
+    let o = run(&["arm", s(&heavy), "--out", s(&dir.join("heavy"))]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(
@@ -222,7 +200,7 @@ fn spatial_values_that_overflow_and_vectors_of_the_wrong_length_are_refused_by_f
             &[(from, to)],
         );
         let out = dir.join(name);
-        let o = linkopt(&["arm", s(&file), "--out", s(&out)]);
+        let o = run(&["arm", s(&file), "--out", s(&out)]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "{name}: {err}");
         assert!(
@@ -253,7 +231,7 @@ fn spatial_values_that_overflow_and_vectors_of_the_wrong_length_are_refused_by_f
             "rrr-spatial-arm",
             &[(from, to)],
         );
-        let o = linkopt(&["arm", s(&file), "--out", s(&dir.join(name))]);
+        let o = run(&["arm", s(&file), "--out", s(&dir.join(name))]);
         assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
         assert!(stderr(&o).contains(field), "{name}: {}", stderr(&o));
     }
@@ -264,7 +242,7 @@ fn spatial_values_that_overflow_and_vectors_of_the_wrong_length_are_refused_by_f
         "rrr-spatial-arm",
         &[("torsion_m4 = 2.9367e-5", "torsion_m4 = 1e100")],
     );
-    let o = linkopt(&["arm", s(&file), "--out", s(&dir.join("big"))]);
+    let o = run(&["arm", s(&file), "--out", s(&dir.join("big"))]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -278,10 +256,10 @@ fn a_negative_load_is_accepted_where_the_compliance_is_optimised() {
         &[("tip_force_n = 1.0", "tip_force_n = -1.0")],
     );
     let out = dir.join("pull");
-    let o = linkopt(&["optimise", s(&file), "--quiet", "--out", s(&out)]);
+    let o = run(&["optimise", s(&file), "--quiet", "--out", s(&out)]);
     assert!(o.status.success(), "{}", stderr(&o));
     let pulled = summary(&out)["objective"].as_f64().unwrap();
-    let o = linkopt(&[
+    let o = run(&[
         "optimise",
         "problems/openmdao-beam-50.toml",
         "--quiet",
@@ -301,7 +279,7 @@ fn a_negative_load_is_accepted_where_the_compliance_is_optimised() {
         "openmdao-beam-50",
         &[("tip_force_n = 1.0", "tip_force_n = 0.0")],
     );
-    let o = linkopt(&["optimise", s(&zero), "--quiet", "--out", s(&dir.join("z"))]);
+    let o = run(&["optimise", s(&zero), "--quiet", "--out", s(&dir.join("z"))]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
         stderr(&o).contains("analysis.tip_force_n"),
@@ -378,7 +356,7 @@ fn messages_name_the_field_that_is_out_of_range() {
     for (args, file, field) in cases {
         let mut all = vec![args[0], s(&file)];
         all.extend(&args[1..]);
-        let o = linkopt(&all);
+        let o = run(&all);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(1), "{field}: {err}");
         assert!(err.contains(field), "`{err}` does not name `{field}`");
@@ -395,7 +373,7 @@ fn messages_name_the_field_that_is_out_of_range() {
     row[column] = "1e300".into();
     lines[3] = row.join(",");
     std::fs::write(&profile, lines.join("\n") + "\n").unwrap();
-    let o = linkopt(&[
+    let o = run(&[
         "sweep",
         "problems/thesis-prob1-min-tip-deflection.toml",
         "--design",
@@ -408,10 +386,10 @@ fn messages_name_the_field_that_is_out_of_range() {
         stderr(&o)
     );
     // Command-line arguments named as typed.
-    let o = linkopt(&["bench", "--scaling", "0"]);
+    let o = run(&["bench", "--scaling", "0"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("--scaling"), "{}", stderr(&o));
-    let o = linkopt(&[
+    let o = run(&[
         "optimise",
         "problems/thesis-prob1-min-tip-deflection.toml",
         "--starts",

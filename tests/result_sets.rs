@@ -1,8 +1,9 @@
 //! A result directory always holds one complete result set: the previous one or the new
 //! one, whatever fails or kills the run while it writes.
 
+mod support;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+use support::*;
 
 const FILES: [&str; 5] = [
     "profile.csv",
@@ -15,17 +16,6 @@ const PROBLEM: &str = "problems/thesis-prob1-min-tip-deflection.toml";
 /// Steps of the write phase: create the staging directory, write and flush five files,
 /// flush the directory, swap, remove the previous set.
 const STEPS: usize = 14;
-
-fn linkopt() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_linkopt"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkopt-sets-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
 
 fn optimise(out: &Path, elements: usize, fault: Option<String>) -> std::process::Output {
     let mut c = linkopt();

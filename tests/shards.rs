@@ -1,8 +1,10 @@
 //! Studies split with `--shard K/N` and combined by `linkopt merge` give exactly the bytes
 //! of the whole run; Pareto fronts and their end points; thread-count independence.
 
-use std::path::{Path, PathBuf};
+mod support;
+use std::path::Path;
 use std::process::Command;
+use support::*;
 
 fn linkopt(args: &[&str], threads: &str) -> std::process::Output {
     let o = Command::new(env!("CARGO_BIN_EXE_linkopt"))
@@ -16,17 +18,6 @@ fn linkopt(args: &[&str], threads: &str) -> std::process::Output {
         String::from_utf8_lossy(&o.stderr)
     );
     o
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("linkopt-shards-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 fn read(dir: &Path, names: &[&str]) -> Vec<Vec<u8>> {

@@ -1,19 +1,9 @@
 //! `linkopt simulate`: the files it writes, several payload cases, a design against the
 //! file's link, and bad input.
 
+mod support;
 use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn linkopt() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_linkopt"))
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("linkopt-sim-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use support::*;
 
 /// `linkopt simulate FILE ARGS… --out OUT`, which must succeed; its summary.json.
 fn simulate_ok(file: &Path, args: &[&std::ffi::OsStr], out: &Path) -> serde_json::Value {

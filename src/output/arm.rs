@@ -16,6 +16,25 @@ use crate::output::result_set::{replace_unless_a_converged_result_is_lost, Repla
 use crate::spec::{ArmProblem, SpatialArmProblem};
 use serde::Serialize;
 
+/// Every file an arm's result set may hold (the optional ones: with dampers, a motion, a
+/// design, its limits, a convergence study), each written only where its run has it.
+pub const FILES: [&str; 14] = [
+    "frequencies.csv",
+    "frequencies.svg",
+    "summary.json",
+    "damping.csv",
+    "response.csv",
+    "response.svg",
+    "design.csv",
+    "optimised_damping.csv",
+    "optimised_response.csv",
+    "optimised_frequencies.csv",
+    "tip_deflections.csv",
+    "stresses.csv",
+    "convergence.csv",
+    "convergence.svg",
+];
+
 /// What the outputs need of an arm file, planar or spatial.
 pub struct FileView<'a> {
     pub file: &'a str,

@@ -178,11 +178,14 @@ pub fn profile_svg(rows: &[SolverRow]) -> Result<Vec<u8>> {
     )
 }
 
+/// The files of a solver comparison's result set, in the order written.
+pub const FILES: [&str; 3] = ["bench.csv", "bench.md", "bench.svg"];
+
 /// The comparison's result set: `bench.csv`, `bench.md`, `bench.svg`.
 pub fn files(rows: &[SolverRow]) -> Result<Vec<(&'static str, Vec<u8>)>> {
     Ok(vec![
-        ("bench.csv", csv(rows)?),
-        ("bench.md", markdown(rows).into_bytes()),
-        ("bench.svg", profile_svg(rows)?),
+        (FILES[0], csv(rows)?),
+        (FILES[1], markdown(rows).into_bytes()),
+        (FILES[2], profile_svg(rows)?),
     ])
 }

@@ -194,47 +194,16 @@ fn parent_of(path: &Path) -> PathBuf {
 }
 
 /// The files each kind of result set may hold, the optional ones included (a simulation
-/// with and without `[frequency_response]`, an arm with and without a design): a
-/// directory that holds only the files of the kind being written is linkopt's own, and is
-/// replaced whatever optional files the earlier run wrote.
+/// with and without `[frequency_response]`, an arm with and without a design), each list
+/// declared beside its writer: a directory that holds only the files of the kind being
+/// written is linkopt's own, and is replaced whatever optional files the earlier run
+/// wrote.
 const KINDS: &[&[&str]] = &[
-    // optimise
-    &[
-        "profile.csv",
-        "history.csv",
-        "summary.json",
-        "profile.svg",
-        "profile.dxf",
-    ],
-    // simulate
-    &[
-        "response.csv",
-        "response.svg",
-        "frf.csv",
-        "frf.svg",
-        "summary.json",
-    ],
-    // pareto
-    &["pareto.csv", "pareto.svg", "pareto.json"],
-    // arm
-    &[
-        "frequencies.csv",
-        "frequencies.svg",
-        "summary.json",
-        "damping.csv",
-        "response.csv",
-        "response.svg",
-        "design.csv",
-        "optimised_damping.csv",
-        "optimised_response.csv",
-        "optimised_frequencies.csv",
-        "tip_deflections.csv",
-        "stresses.csv",
-        "convergence.csv",
-        "convergence.svg",
-    ],
-    // bench --solvers
-    &["bench.csv", "bench.md", "bench.svg"],
+    &super::profile::RESULT_FILES,
+    &super::simulate::FILES,
+    &super::pareto::PARETO_FILES,
+    &super::arm::FILES,
+    &super::bench::FILES,
 ];
 
 /// Refuse a directory that holds anything but the files of a result set of the kind being

@@ -243,6 +243,15 @@ pub fn frf_svg(title: &str, runs: &[&LinkRun]) -> Result<Vec<u8>> {
     crate::output::plot::panels_svg(title, &panels)
 }
 
+/// Every file a simulation's result set may hold, in the order written.
+pub const FILES: [&str; 5] = [
+    "response.csv",
+    "response.svg",
+    "frf.csv",
+    "frf.svg",
+    "summary.json",
+];
+
 /// A simulation's result set: the time histories and their plot where the file has a
 /// `[simulation]`, the frequency responses and theirs where it has a
 /// `[frequency_response]`, and `summary.json`. `main` is the run reported (a design's, or
@@ -258,15 +267,15 @@ pub fn files(
     let mut files = Vec::new();
     if problem.simulation.is_some() {
         let stride = crate::app::simulate::output_stride(problem);
-        files.push(("response.csv", response_csv(main, stride)));
-        files.push(("response.svg", response_svg(&title, &plotted)?));
+        files.push((FILES[0], response_csv(main, stride)));
+        files.push((FILES[1], response_svg(&title, &plotted)?));
     }
     if problem.frequency_response.is_some() {
-        files.push(("frf.csv", frf_csv(main)));
-        files.push(("frf.svg", frf_svg(&title, &plotted)?));
+        files.push((FILES[2], frf_csv(main)));
+        files.push((FILES[3], frf_svg(&title, &plotted)?));
     }
     files.push((
-        "summary.json",
+        FILES[4],
         summary_json(problem, design_name, main, reference).into_bytes(),
     ));
     Ok(files)

@@ -417,22 +417,12 @@ fn analyse(file: &Path, json: Option<PathBuf>, elements: Option<usize>) -> Resul
         if elements.is_some() {
             bail!("argument --elements: re-meshes a single link; an arm file gives each link's elements");
         }
+        let value = serde_json::json!({
+            "configurations_deg": run.configurations_deg,
+            "frequencies_hz": run.frequencies_hz,
+        });
         let table = console::arm_table(&any.display_title(), &run);
-        match &json {
-            Some(OutputTarget::Stdout) => eprint!("{table}"),
-            _ => say!("{}", table.trim_end_matches('\n')),
-        }
-        if let Some(t) = json {
-            let value = serde_json::json!({
-                "configurations_deg": run.configurations_deg,
-                "frequencies_hz": run.frequencies_hz,
-            });
-            write_output(&t, linkopt::io::to_json(&value).as_bytes())?;
-            if let OutputTarget::File(p) | OutputTarget::Stream(p) = &t {
-                say!("wrote {}", p.display());
-            }
-        }
-        return Ok(Exit::Success);
+        return report_analysis(&table, json, || linkopt::io::to_json(&value));
     }
     let AnyProblem::Link(problem) = any else {
         unreachable!("an arm file was analysed above")
@@ -454,12 +444,22 @@ fn analyse(file: &Path, json: Option<PathBuf>, elements: Option<usize>) -> Resul
     .map_err(|e| explain(e, "analysing", file))?;
     bar.finish_and_clear();
     let table = console::analysis_table(&problem, &reports);
+    report_analysis(&table, json, || linkopt::io::to_json(&reports))
+}
+
+/// An analysis's table on standard output (standard error where the JSON goes to
+/// standard output) and its JSON to `json`, if asked for.
+fn report_analysis(
+    table: &str,
+    json: Option<OutputTarget>,
+    to_json: impl FnOnce() -> String,
+) -> Result<Exit> {
     match &json {
         Some(OutputTarget::Stdout) => eprint!("{table}"),
         _ => say!("{}", table.trim_end_matches('\n')),
     }
     if let Some(t) = json {
-        write_output(&t, linkopt::io::to_json(&reports).as_bytes())?;
+        write_output(&t, to_json().as_bytes())?;
         if let OutputTarget::File(p) | OutputTarget::Stream(p) = &t {
             say!("wrote {}", p.display());
         }
@@ -509,7 +509,7 @@ fn sweep(
         true,
         "{spinner} sweep: {pos}/{len} payload cases ({elapsed})",
     );
-    let curves = design.len().max(1) + usize::from(plot.is_some() && !design.is_empty());
+    let curves = linkopt::app::sweep::curves_swept(design.len(), plot.is_some());
     bar.set_length((ratios.len() * curves) as u64);
     let outcome =
         linkopt::app::sweep::run_sweep(&problem, design, ratios, plot.is_some(), &|| bar.inc(1))
@@ -639,7 +639,7 @@ fn optimise(
                 file.display()
             );
         }
-        return arm(file, out);
+        return arm_run(file, out, any);
     }
     let AnyProblem::Link(problem) = any else {
         unreachable!("arm files were handled above")
@@ -888,14 +888,19 @@ fn bench(
 }
 
 fn arm(file: &Path, out: &Path) -> Result<Exit> {
+    linkopt::output::result_set::check_target(out, file)?;
+    arm_run(file, out, AnyProblem::from_path(file)?)
+}
+
+/// `linkopt arm` on the problem read from `file` (and `optimise` on an arm file).
+fn arm_run(file: &Path, out: &Path, problem: AnyProblem) -> Result<Exit> {
     use linkopt::app::arm::{convergence, optimise, optimise_spatial, run, run_spatial};
     use linkopt::output::arm::{
         arm_files, convergence_csv, convergence_svg, design_csv, spatial_design_csv,
     };
-    linkopt::output::result_set::check_target(out, file)?;
     let name = file.display().to_string();
     let start = std::time::Instant::now();
-    let (files, result, elapsed, status) = match AnyProblem::from_path(file)? {
+    let (files, result, elapsed, status) = match problem {
         AnyProblem::SpatialArm(problem) => {
             let result = run_spatial(&problem, &problem.arm)?;
             let elapsed = start.elapsed().as_secs_f64();

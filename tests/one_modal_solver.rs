@@ -38,18 +38,28 @@ fn agree(own: &ArmModes, shared: &ArmModes, what: &str) {
     );
 }
 
+/// Both solvers on one assembled configuration of any arm kind.
+macro_rules! both_agree {
+    ($system:expr, $modes:expr, $what:expr) => {{
+        let system = $system;
+        let own = system.lowest_modes_by($modes, ArmEigensolver::Own).unwrap();
+        let shared = system
+            .lowest_modes_by($modes, ArmEigensolver::Shared)
+            .unwrap();
+        agree(&own, &shared, $what);
+        shared
+    }};
+}
+
 fn planar(file: &str, angles_deg: &[&[f64]]) {
     let p = ArmProblem::from_path(Path::new(file)).unwrap();
     for angles in angles_deg {
         let rad: Vec<f64> = angles.iter().map(|a| a.to_radians()).collect();
-        let system = p.arm.assemble(&rad).unwrap();
-        let own = system
-            .lowest_modes_by(p.modes, ArmEigensolver::Own)
-            .unwrap();
-        let shared = system
-            .lowest_modes_by(p.modes, ArmEigensolver::Shared)
-            .unwrap();
-        agree(&own, &shared, &format!("{file} at {angles:?}"));
+        both_agree!(
+            p.arm.assemble(&rad).unwrap(),
+            p.modes,
+            &format!("{file} at {angles:?}")
+        );
     }
 }
 
@@ -75,14 +85,11 @@ fn an_arm_on_its_sprung_hub_with_a_sprung_elbow() {
 fn a_spatial_rrr_arm() {
     let p = SpatialArmProblem::from_path(Path::new("problems/rrr-spatial-arm.toml")).unwrap();
     for c in p.configurations().iter().step_by(18) {
-        let system = p.arm.assemble(c).unwrap();
-        let own = system
-            .lowest_modes_by(p.modes, ArmEigensolver::Own)
-            .unwrap();
-        let shared = system
-            .lowest_modes_by(p.modes, ArmEigensolver::Shared)
-            .unwrap();
-        agree(&own, &shared, &format!("rrr arm at {c:?}"));
+        both_agree!(
+            p.arm.assemble(c).unwrap(),
+            p.modes,
+            &format!("rrr arm at {c:?}")
+        );
     }
 }
 
@@ -117,9 +124,6 @@ fn an_arm_on_a_free_hub_keeps_its_rigid_body_mode_out() {
             ..Payload::default()
         },
     };
-    let system = arm.assemble(&[0.2, 0.9]).unwrap();
-    let own = system.lowest_modes_by(4, ArmEigensolver::Own).unwrap();
-    let shared = system.lowest_modes_by(4, ArmEigensolver::Shared).unwrap();
+    let shared = both_agree!(arm.assemble(&[0.2, 0.9]).unwrap(), 4, "free hub");
     assert!(shared.eigenvalues[0] > 1.0, "{:?}", shared.eigenvalues);
-    agree(&own, &shared, "free hub");
 }

@@ -42,14 +42,7 @@ impl ArmRun {
 pub fn frequencies(problem: &crate::spec::AnyProblem) -> Result<Option<ArmRun>> {
     use crate::spec::AnyProblem;
     Ok(match problem {
-        AnyProblem::Arm(p) => {
-            let configurations = p.configurations();
-            let frequencies_hz = p
-                .arm
-                .configuration_sweep(&configurations, p.modes)
-                .map_err(|e| e.in_file(&p.file))?;
-            Some(ArmRun::new(&configurations, frequencies_hz))
-        }
+        AnyProblem::Arm(p) => Some(planar_sweep(p, &p.configurations())?),
         AnyProblem::SpatialArm(p) => Some(spatial_sweep(p, &p.arm, &p.configurations())?),
         AnyProblem::Link(_) => None,
     })
@@ -58,11 +51,7 @@ pub fn frequencies(problem: &crate::spec::AnyProblem) -> Result<Option<ArmRun>> 
 /// Analyse every configuration of `problem` (in parallel, in order).
 pub fn run(problem: &ArmProblem) -> Result<ArmRun> {
     let configurations = problem.configurations();
-    let frequencies_hz = problem
-        .arm
-        .configuration_sweep(&configurations, problem.modes)
-        .map_err(|e| e.in_file(&problem.file))?;
-    let mut run = ArmRun::new(&configurations, frequencies_hz);
+    let mut run = planar_sweep(problem, &configurations)?;
     let (arm, damping, modes) = (&problem.arm, &problem.damping, problem.modes);
     let damped = |angles: &[f64]| arm.damped_modes(damping, angles, modes);
     let simulate = |angles: &[f64], sim: &ArmSimulation| arm.simulate(damping, angles, modes, sim);
@@ -95,6 +84,15 @@ pub fn run_spatial(problem: &SpatialArmProblem, arm: &SpatialArm) -> Result<ArmR
             .map(|sim| (sim, &simulate as &Simulate)),
     )?;
     Ok(run)
+}
+
+/// The frequencies of a planar arm file's configurations.
+fn planar_sweep(problem: &ArmProblem, configurations: &[Vec<f64>]) -> Result<ArmRun> {
+    let frequencies_hz = problem
+        .arm
+        .configuration_sweep(configurations, problem.modes)
+        .map_err(|e| e.in_file(&problem.file))?;
+    Ok(ArmRun::new(configurations, frequencies_hz))
 }
 
 /// The frequencies of a spatial arm file's configurations with `arm`.

@@ -266,6 +266,18 @@ impl SweepOutcome {
     }
 }
 
+/// Whether a sweep of `designs` profiles sweeps the file's link too: when asked
+/// (`with_uniform`, for its plot) or when there are no designs.
+fn uniform_is_swept(designs: usize, with_uniform: bool) -> bool {
+    with_uniform || designs == 0
+}
+
+/// How many curves (links) a sweep of `designs` profiles analyses, each over every ratio:
+/// what a progress display counts.
+pub fn curves_swept(designs: usize, with_uniform: bool) -> usize {
+    designs + usize::from(uniform_is_swept(designs, with_uniform))
+}
+
 /// Sweep the file's link or the designs of the profiles in `designs` (each on the file's
 /// mesh) over `ratios`; the file's link is swept too when `with_uniform` (its plot
 /// compares the designs with it) or when there are no designs. `tick` counts cases.
@@ -284,7 +296,7 @@ pub fn run_sweep(
         ));
     }
     let with_designs = !links.is_empty();
-    let uniform_swept = with_uniform || !with_designs;
+    let uniform_swept = uniform_is_swept(designs.len(), with_uniform);
     if uniform_swept {
         links.insert(0, ("uniform".to_string(), problem.link.clone()));
     }

@@ -429,11 +429,7 @@ fn sweep_points(run: &ArmRun, joint: usize, mode: usize) -> Vec<(f64, f64)> {
 }
 
 fn plot_title(problem: &FileView) -> String {
-    if problem.title.is_empty() {
-        problem.file.to_string()
-    } else {
-        problem.title.to_string()
-    }
+    crate::spec::title_or_name(problem.title, problem.file)
 }
 
 #[derive(Serialize)]

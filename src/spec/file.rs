@@ -34,15 +34,10 @@ impl AnyProblem {
 
     /// The title for tables and plots: the file's `title`, or its name.
     pub fn display_title(&self) -> String {
-        let (title, file) = match self {
-            AnyProblem::Link(p) => return p.display_title(),
-            AnyProblem::Arm(p) => (&p.title, &p.file),
-            AnyProblem::SpatialArm(p) => (&p.title, &p.file),
-        };
-        if title.is_empty() {
-            file.clone()
-        } else {
-            title.clone()
+        match self {
+            AnyProblem::Link(p) => p.display_title(),
+            AnyProblem::Arm(p) => super::title_or_name(&p.title, &p.file),
+            AnyProblem::SpatialArm(p) => super::title_or_name(&p.title, &p.file),
         }
     }
 

@@ -357,11 +357,7 @@ impl MaterialSpec {
 impl Problem {
     /// The title for plots and tables: the file's `title`, or the file name without one.
     pub fn display_title(&self) -> String {
-        if self.title.is_empty() {
-            self.file.clone()
-        } else {
-            self.title.clone()
-        }
+        title_or_name(&self.title, &self.file)
     }
 
     /// The SQP settings of `[optimise.solver]`, the defaults where the file has none.
@@ -791,6 +787,11 @@ struct AnalysisSettings {
     stress_ks_parameter: f64,
     buckling_loads: Option<(f64, f64)>,
     static_gravity_m_s2: f64,
+}
+
+/// The title for plots and tables: `title`, or the file's name where it has none.
+pub fn title_or_name(title: &str, file: &str) -> String {
+    if title.is_empty() { file } else { title }.to_string()
 }
 
 /// SHA-256 of what a problem is: the file's text and the data of the files it reads (a

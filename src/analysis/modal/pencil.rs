@@ -42,22 +42,7 @@ pub trait ChainPencil {
 
     /// Y = M_c X for `width` chain vectors stored row by row (entry (i, j) at
     /// i·width + j); `scratch` holds 2·n_dofs·width values.
-    fn chain_mass_mul_rows(&self, x: &[f64], y: &mut [f64], width: usize, scratch: &mut [f64]) {
-        let n = self.n_dofs();
-        let (column, rest) = scratch.split_at_mut(n);
-        let (product, rest) = rest.split_at_mut(n);
-        let mut work = vec![0.0; 2 * n];
-        let _ = rest;
-        for j in 0..width {
-            for i in 0..n {
-                column[i] = x[i * width + j];
-            }
-            self.chain_mass_mul_with(column, product, &mut work);
-            for i in 0..n {
-                y[i * width + j] = product[i];
-            }
-        }
-    }
+    fn chain_mass_mul_rows(&self, x: &[f64], y: &mut [f64], width: usize, scratch: &mut [f64]);
 
     /// cᵀ K_c c as a sum of non-negative terms (element strain energies, springs), which
     /// keeps its relative accuracy however ill-conditioned K is.

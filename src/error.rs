@@ -56,6 +56,15 @@ pub enum Error {
         routine: &'static str,
         reason: String,
     },
+
+    /// An error met while doing something with a file whose name the error itself does not
+    /// carry (a singular model found while optimising `par.toml`, say).
+    #[error("{doing} {file}: {source}")]
+    While {
+        doing: String,
+        file: String,
+        source: Box<Error>,
+    },
 }
 
 impl Error {
@@ -102,11 +111,27 @@ impl Error {
         }
     }
 
+    /// The error as met while `doing` something with `file` ("optimising", "par.toml"):
+    /// wrapped with those words unless its message already names its file or argument.
+    pub fn while_doing(self, doing: &str, file: &std::path::Path) -> Self {
+        if self.names_its_source() {
+            return self;
+        }
+        Error::While {
+            doing: doing.to_string(),
+            file: file.display().to_string(),
+            source: Box::new(self),
+        }
+    }
+
     /// Whether the message already names a file (or a command-line argument), so that a
     /// caller adds no context that repeats it.
     pub fn names_its_source(&self) -> bool {
         match self {
-            Error::Io { .. } | Error::Parse { .. } | Error::Argument { .. } => true,
+            Error::Io { .. }
+            | Error::Parse { .. }
+            | Error::Argument { .. }
+            | Error::While { .. } => true,
             Error::Invalid { file, .. } | Error::TooLarge { file, .. } => file.is_some(),
             _ => false,
         }
@@ -184,6 +209,17 @@ mod tests {
         assert!(e.names_its_source());
         // A file already named is kept.
         assert!(e.in_file("b.toml").to_string().starts_with("a.toml"));
+        let singular = Error::Singular {
+            reason: "a mechanism".into(),
+        };
+        let e = singular.while_doing("optimising", std::path::Path::new("par.toml"));
+        assert_eq!(
+            e.to_string(),
+            "optimising par.toml: singular model: a mechanism"
+        );
+        // Context is added once.
+        let again = e.while_doing("reading", std::path::Path::new("other.toml"));
+        assert!(again.to_string().starts_with("optimising par.toml: "));
         let e = Error::argument("--elements", "must be at least 1");
         assert_eq!(e.to_string(), "argument --elements: must be at least 1");
     }

@@ -276,36 +276,26 @@ fn main() {
 /// A library error as the user reads it: with "while doing X with FILE" only where the
 /// message does not already name its file or argument.
 fn explain(e: linkopt::Error, doing: &str, file: &Path) -> anyhow::Error {
-    if e.names_its_source() {
-        anyhow::Error::new(e)
-    } else {
-        anyhow::Error::new(e).context(format!("{doing} {}", file.display()))
-    }
+    anyhow::Error::new(e.while_doing(doing, file))
 }
 
 fn load(file: &Path, elements: Option<usize>) -> Result<Problem> {
-    match AnyProblem::from_path(file).map_err(|e| explain(e, "reading", file))? {
-        AnyProblem::Link(problem) => prepared(file, *problem, elements),
-        AnyProblem::Arm(_) | AnyProblem::SpatialArm(_) => bail!(
-            "{}: an arm file: this command takes a single link's file so far; `linkopt arm \
-             FILE --out DIR` analyses and optimises an arm (`analyse`, `optimise`, \
-             `check-gradients` and `bench --solvers` take arm files too)",
-            file.display()
-        ),
-    }
+    let problem = linkopt::app::read::link_problem(file, elements)?;
+    warn(file, &problem);
+    Ok(problem)
 }
 
 /// A problem read from `file`, re-meshed to `elements`, its warnings shown.
-fn prepared(file: &Path, mut problem: Problem, elements: Option<usize>) -> Result<Problem> {
-    if let Some(n) = elements {
-        problem
-            .remesh(n)
-            .map_err(|e| explain(e, "re-meshing", file))?;
-    }
-    for w in &problem.warnings {
-        eprintln!("warning: {}: {w}", file.display());
-    }
+fn prepared(file: &Path, problem: Problem, elements: Option<usize>) -> Result<Problem> {
+    let problem = linkopt::app::read::remeshed(file, problem, elements)?;
+    warn(file, &problem);
     Ok(problem)
+}
+
+fn warn(file: &Path, problem: &Problem) {
+    for line in linkopt::app::read::warning_lines(file, problem) {
+        eprintln!("{line}");
+    }
 }
 
 /// A progress display on standard error, shown only when it is a terminal.
@@ -474,81 +464,32 @@ fn sweep(
     out: Option<PathBuf>,
     shard: Option<String>,
 ) -> Result<Exit> {
-    use linkopt::output::sweep::{plot_curves, seal_json, seal_path, sweep_designs_csv};
+    use linkopt::output::sweep::{write_sweep, SweepTargets};
     let shard = shard_of(shard)?;
     let mut inputs: Vec<&Path> = vec![file];
     inputs.extend(design.iter().map(PathBuf::as_path));
-    let out = match out {
-        Some(p) => target(&p, "--out", &inputs)?,
-        None => OutputTarget::Stdout,
-    };
-    let plot = match &out {
-        OutputTarget::File(p) if p.extension().is_none_or(|e| e != "svg") => Some(target(
-            &p.with_extension("svg"),
-            "--out (its plot)",
-            &inputs,
-        )?),
-        _ => None,
-    };
+    let targets = SweepTargets::plan(out.as_deref(), shard, &inputs)?;
     let all_ratios = linkopt::app::sweep::parse_ratio_range(payload_ratios)?;
     shard.check_items(all_ratios.len(), "payload ratios")?;
     let ratios = &all_ratios[shard.range(all_ratios.len())];
-    // A shard's piece carries its seal in a file beside it, for `merge`.
-    let seal = match (&out, shard.is_whole()) {
-        (_, true) => None,
-        (OutputTarget::File(p), false) => {
-            Some(target(&seal_path(p), "--out (its shard seal)", &inputs)?)
-        }
-        (_, false) => bail!(
-            "argument --shard: a sweep shard's piece is merged from its file: give \
-             --out FILE.csv (its seal goes beside it as FILE.shard.json)"
-        ),
-    };
     let problem = load(file, None)?;
     let bar = progress(
         true,
         "{spinner} sweep: {pos}/{len} payload cases ({elapsed})",
     );
-    let curves = linkopt::app::sweep::curves_swept(design.len(), plot.is_some());
-    bar.set_length((ratios.len() * curves) as u64);
+    let with_uniform = targets.plot.is_some();
+    bar.set_length(
+        (ratios.len() * linkopt::app::sweep::curves_swept(design.len(), with_uniform)) as u64,
+    );
     let outcome =
-        linkopt::app::sweep::run_sweep(&problem, design, ratios, plot.is_some(), &|| bar.inc(1))
+        linkopt::app::sweep::run_sweep(&problem, design, ratios, with_uniform, &|| bar.inc(1))
             .map_err(|e| explain(e, "sweeping", file))?;
     bar.finish_and_clear();
-    let csv = sweep_designs_csv(outcome.table())?;
-    let cases = outcome.cases();
-    let plot_bytes = match plot {
-        Some(_) => Some(linkopt::output::plot::sweep_svg(
-            &problem.display_title(),
-            &plot_curves(&outcome),
-        )?),
-        None => None,
-    };
-    let seal_bytes = match &seal {
-        Some(_) => {
-            let study = linkopt::app::sweep::study_identity(&problem, design, shard.count)?;
-            Some(seal_json(study, shard, &all_ratios, cases, &csv))
-        }
-        None => None,
-    };
-    // The table, its plot and a shard's seal replace the old ones as one unit.
-    let outputs = [
-        Some((&out, &csv)),
-        plot.as_ref().zip(plot_bytes.as_ref()),
-        seal.as_ref().zip(seal_bytes.as_ref()),
-    ];
-    let mut group: Vec<(&Path, &[u8])> = Vec::new();
-    for (t, bytes) in outputs.into_iter().flatten() {
-        match t {
-            OutputTarget::File(p) => group.push((p.as_path(), bytes.as_slice())),
-            other => write_output(other, bytes)?,
-        }
+    write_sweep(&targets, &problem, design, shard, &all_ratios, &outcome)?;
+    if let OutputTarget::File(p) | OutputTarget::Stream(p) = &targets.table {
+        say!("{} payload cases → {}", outcome.cases(), p.display());
     }
-    linkopt::io::write_atomic_group(&group)?;
-    if let OutputTarget::File(p) | OutputTarget::Stream(p) = &out {
-        say!("{cases} payload cases → {}", p.display());
-    }
-    if let Some(OutputTarget::File(p)) = &plot {
+    if let Some(OutputTarget::File(p)) = &targets.plot {
         say!("plot → {}", p.display());
     }
     Ok(Exit::Success)
@@ -693,95 +634,6 @@ fn optimise(
     ))
 }
 
-/// A link problem `bench` can time: one with an [optimise] section that sets up.
-fn benchable(file: &Path, problem: Problem) -> Result<Option<(String, Problem)>> {
-    if problem.optimise.is_none() {
-        eprintln!(
-            "note: {}: no [optimise] section, not benchmarked",
-            file.display()
-        );
-        return Ok(None);
-    }
-    problem
-        .design_problem()
-        .map_err(|e| explain(e, "setting up the optimisation of", file))?;
-    Ok(Some((stem(file), problem)))
-}
-
-fn stem(file: &Path) -> String {
-    file.file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_default()
-}
-
-/// The problems `bench` runs: the files given (each read and checked before anything is
-/// timed), or the shipped ones.
-fn bench_problems(files: &[PathBuf]) -> Result<Vec<(String, Problem)>> {
-    if files.is_empty() {
-        return Ok(linkopt::app::bench::shipped_optimisation_problems()?);
-    }
-    let mut problems = Vec::with_capacity(files.len());
-    for f in files {
-        problems.extend(benchable(f, load(f, None)?)?);
-    }
-    Ok(problems)
-}
-
-/// The problems the solver comparison runs: the files given, single links and arms alike
-/// (each read and checked before anything is timed), or the shipped single-link ones.
-fn comparison_problems(
-    files: &[PathBuf],
-) -> Result<Vec<(String, linkopt::app::bench::compare::BenchProblem)>> {
-    use linkopt::app::bench::compare::BenchProblem;
-    let mut problems = Vec::new();
-    if files.is_empty() {
-        problems.extend(
-            bench_problems(&[])?
-                .into_iter()
-                .map(|(n, p)| (n, BenchProblem::Link(Box::new(p)))),
-        );
-    }
-    let no_arm_section = |f: &Path| {
-        eprintln!(
-            "note: {}: no [arm.optimise] or [spatial_arm.optimise] section, not benchmarked",
-            f.display()
-        )
-    };
-    for f in files {
-        match AnyProblem::from_path(f)? {
-            AnyProblem::SpatialArm(p) if p.optimise.is_some() => {
-                problems.push((stem(f), BenchProblem::SpatialArm(p)))
-            }
-            AnyProblem::Arm(p) if p.optimise.is_some() => {
-                problems.push((stem(f), BenchProblem::Arm(p)))
-            }
-            AnyProblem::SpatialArm(_) | AnyProblem::Arm(_) => no_arm_section(f),
-            AnyProblem::Link(p) => {
-                if let Some((n, p)) = benchable(f, prepared(f, *p, None)?)? {
-                    problems.push((n, BenchProblem::Link(Box::new(p))));
-                }
-            }
-        }
-    }
-    if problems.is_empty() {
-        bail!("none of the files has an optimisation section: nothing to benchmark");
-    }
-    Ok(problems)
-}
-
-/// A scaling problem at `n` elements, an element count that cannot be meshed blamed on
-/// `--scaling` (the re-meshing names `--elements`, which this command does not have).
-fn remesh_for_scaling(p: &mut Problem, n: usize) -> Result<()> {
-    p.remesh(n).map_err(|e| match e {
-        linkopt::Error::Invalid { reason, .. }
-        | linkopt::Error::TooLarge { reason, .. }
-        | linkopt::Error::Argument { reason, .. } => {
-            anyhow::anyhow!("argument --scaling {n}: {reason}")
-        }
-        other => other.into(),
-    })
-}
-
 /// `bench --out DIR`: the solver comparison.
 fn bench_solvers(
     files: Vec<PathBuf>,
@@ -791,6 +643,7 @@ fn bench_solvers(
     out: &Path,
 ) -> Result<Exit> {
     use linkopt::app::bench::compare::{self, BenchProblem, SolverChoice};
+    use linkopt::app::bench::select;
     if repeat == 0 {
         bail!("argument --repeat: must be at least 1, got 0");
     }
@@ -806,15 +659,10 @@ fn bench_solvers(
     for f in files.iter().map(PathBuf::as_path).chain([Path::new("")]) {
         linkopt::output::result_set::check_target(out, f)?;
     }
-    let mut problems = comparison_problems(&files)?;
-    if !scaling.is_empty() {
-        for (name, p) in linkopt::app::bench::scaling_problems()? {
-            for &n in &scaling {
-                let mut p = p.clone();
-                remesh_for_scaling(&mut p, n)?;
-                problems.push((format!("{name}@{n}"), BenchProblem::Link(Box::new(p))));
-            }
-        }
+    let mut problems = select::comparison_problems(&files, &mut |l| eprintln!("{l}"))?;
+    for case in select::scaling_cases(&scaling)? {
+        let name = format!("{}@{}", case.name, case.n_elements);
+        problems.push((name, BenchProblem::Link(Box::new(case.problem))));
     }
     say!("{}", console::solver_header());
     let mut rows = Vec::new();
@@ -852,20 +700,8 @@ fn bench(
     let inputs: Vec<&Path> = files.iter().map(PathBuf::as_path).collect();
     let json = json.map(|p| target(&p, "--json", &inputs)).transpose()?;
     // Every problem is read and checked before the first run is timed.
-    let problems = bench_problems(&files)?;
-    if problems.is_empty() {
-        bail!("none of the files has an [optimise] section: nothing to benchmark");
-    }
-    let scaling_problems = if scaling.is_empty() {
-        Vec::new()
-    } else {
-        linkopt::app::bench::scaling_problems()?
-    };
-    for &n in &scaling {
-        for (_, p) in &scaling_problems {
-            remesh_for_scaling(&mut p.clone(), n)?;
-        }
-    }
+    let problems = linkopt::app::bench::select::speed_problems(&files, &mut |l| eprintln!("{l}"))?;
+    let cases = linkopt::app::bench::select::scaling_cases(&scaling)?;
     let mut rows = Vec::new();
     say!("{}", console::bench_header());
     for (name, p) in &problems {
@@ -873,13 +709,15 @@ fn bench(
         say!("{}", console::bench_row(&r));
         rows.push(r);
     }
-    for &n in &scaling {
-        for (name, p) in &scaling_problems {
-            let reps = if n <= 100 { repeat } else { 1 };
-            let r = linkopt::app::bench::bench_problem(name, p, Some(n), reps)?;
-            say!("{}", console::bench_row(&r));
-            rows.push(r);
-        }
+    // Count by count in the order given, each count's problems together (the cases come
+    // problem by problem).
+    let per_problem = scaling.len();
+    let by_count = (0..per_problem).flat_map(|k| cases.iter().skip(k).step_by(per_problem));
+    for c in by_count {
+        let reps = if c.n_elements <= 100 { repeat } else { 1 };
+        let r = linkopt::app::bench::bench_problem(&c.name, &c.problem, None, reps)?;
+        say!("{}", console::bench_row(&r));
+        rows.push(r);
     }
     if let Some(t) = json {
         write_output(&t, linkopt::io::to_json(&rows).as_bytes())?;

@@ -12,6 +12,7 @@ pub mod bench;
 pub mod check_gradients;
 pub mod optimise;
 pub mod pareto;
+pub mod read;
 pub mod simulate;
 pub mod sweep;
 

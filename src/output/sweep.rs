@@ -4,8 +4,10 @@
 use crate::app::analyse::CaseReport;
 use crate::app::sweep::SweepOutcome;
 use crate::error::{Error, Result};
-use crate::io::csv_error;
-use std::path::Path;
+use crate::io::{csv_error, output_target, write_atomic_group, write_output, OutputTarget};
+use crate::spec::Problem;
+use crate::study::shard::Shard;
+use std::path::{Path, PathBuf};
 
 /// CSV of a sweep: one row per payload ratio.
 pub fn sweep_csv(reports: &[CaseReport]) -> Result<Vec<u8>> {
@@ -293,4 +295,85 @@ pub fn seal_json(
         ratios_sha256: Some(ratios_sha256(ratios)),
     };
     crate::io::to_json(&record).into_bytes()
+}
+
+/// Where a sweep's files go: its table (a file, or standard output), the table's plot
+/// beside a table file (`FILE.svg`), and a shard's seal beside its piece.
+pub struct SweepTargets {
+    pub table: OutputTarget,
+    pub plot: Option<OutputTarget>,
+    pub seal: Option<OutputTarget>,
+}
+
+impl SweepTargets {
+    /// The targets for `--out` (standard output without it) and `shard`, each checked
+    /// against the `inputs` before anything is computed.
+    pub fn plan(out: Option<&Path>, shard: Shard, inputs: &[&Path]) -> Result<SweepTargets> {
+        let table = match out {
+            Some(p) => output_target(p, "--out", inputs)?,
+            None => OutputTarget::Stdout,
+        };
+        let plot = match &table {
+            OutputTarget::File(p) if p.extension().is_none_or(|e| e != "svg") => Some(
+                output_target(&p.with_extension("svg"), "--out (its plot)", inputs)?,
+            ),
+            _ => None,
+        };
+        let seal = match (&table, shard.is_whole()) {
+            (_, true) => None,
+            (OutputTarget::File(p), false) => Some(output_target(
+                &seal_path(p),
+                "--out (its shard seal)",
+                inputs,
+            )?),
+            (_, false) => {
+                return Err(Error::argument(
+                    "--shard",
+                    "a sweep shard's piece is merged from its file: give --out FILE.csv \
+                     (its seal goes beside it as FILE.shard.json)",
+                ))
+            }
+        };
+        Ok(SweepTargets { table, plot, seal })
+    }
+}
+
+/// Write a sweep's table, its plot and a shard's seal; the files among them replace the
+/// old ones as one unit. `ratios` are the whole sweep's, of which `shard` ran its part.
+pub fn write_sweep(
+    targets: &SweepTargets,
+    problem: &Problem,
+    designs: &[PathBuf],
+    shard: Shard,
+    ratios: &[f64],
+    outcome: &SweepOutcome,
+) -> Result<()> {
+    let csv = sweep_designs_csv(outcome.table())?;
+    let plot = match targets.plot {
+        Some(_) => Some(crate::output::plot::sweep_svg(
+            &problem.display_title(),
+            &plot_curves(outcome),
+        )?),
+        None => None,
+    };
+    let seal = match targets.seal {
+        Some(_) => {
+            let study = crate::app::sweep::study_identity(problem, designs, shard.count)?;
+            Some(seal_json(study, shard, ratios, outcome.cases(), &csv))
+        }
+        None => None,
+    };
+    let outputs = [
+        Some((&targets.table, &csv)),
+        targets.plot.as_ref().zip(plot.as_ref()),
+        targets.seal.as_ref().zip(seal.as_ref()),
+    ];
+    let mut group: Vec<(&Path, &[u8])> = Vec::new();
+    for (target, bytes) in outputs.into_iter().flatten() {
+        match target {
+            OutputTarget::File(p) => group.push((p.as_path(), bytes.as_slice())),
+            other => write_output(other, bytes)?,
+        }
+    }
+    write_atomic_group(&group)
 }

@@ -203,3 +203,4 @@ pub fn scaling_problems() -> Result<Vec<(String, Problem)>> {
 }
 
 pub mod compare;
+pub mod select;

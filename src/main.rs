@@ -233,6 +233,21 @@ enum Command {
         /// Directory of the solver comparison (default solvers: the six without a feature).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Run the solver comparison on a quality suite (`thesis`: 100 problems) instead of
+        /// files; bench.csv's gap_best_known is measured against the suite's best-known
+        /// objectives, and best_known.csv is the table after the run.
+        #[arg(long)]
+        suite: Option<String>,
+        /// With --suite: only the problems whose names contain this text.
+        #[arg(long, default_value = "")]
+        only: String,
+        /// With --suite: also run linkopt's SQP from this many seeded starts (a row
+        /// `sqp-startsN` per problem).
+        #[arg(long, default_value_t = 1)]
+        starts: usize,
+        /// The seed of the --starts starts.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
     },
     /// Compare every analytic sensitivity with central differences at a perturbed design.
     CheckGradients {
@@ -351,13 +366,31 @@ fn run() -> Result<Exit> {
             json,
             solvers,
             out,
-        } => match out {
-            Some(out) => bench_solvers(files, repeat, scaling, &solvers, &out),
-            None if !solvers.is_empty() => {
-                bail!("argument --solvers: needs --out DIR, where the comparison is written")
+            suite,
+            only,
+            starts,
+            seed,
+        } => {
+            match (out, suite) {
+                (Some(out), Some(suite)) => {
+                    if !files.is_empty() || !scaling.is_empty() {
+                        bail!("argument --suite: runs the suite's problems; give no files and no --scaling");
+                    }
+                    bench_suite(&suite, &only, repeat, &solvers, (starts, seed), &out)
+                }
+                (_, None) if starts != 1 || !only.is_empty() => {
+                    bail!("argument --starts/--only: belong to a suite run: give --suite NAME --out DIR")
+                }
+                (Some(out), None) => bench_solvers(files, repeat, scaling, &solvers, &out),
+                (None, Some(_)) => {
+                    bail!("argument --suite: needs --out DIR, where the comparison is written")
+                }
+                (None, None) if !solvers.is_empty() => {
+                    bail!("argument --solvers: needs --out DIR, where the comparison is written")
+                }
+                (None, None) => bench(files, repeat, scaling, json),
             }
-            None => bench(files, repeat, scaling, json),
-        },
+        }
         Command::Pareto {
             file,
             out,
@@ -634,6 +667,68 @@ fn optimise(
     ))
 }
 
+/// The `--solvers` choices, the default six where none is given.
+fn solver_choices(solvers: &[String]) -> Result<Vec<linkopt::app::bench::compare::SolverChoice>> {
+    use linkopt::app::bench::compare::SolverChoice;
+    Ok(if solvers.is_empty() {
+        SolverChoice::ALL.to_vec()
+    } else {
+        solvers
+            .iter()
+            .map(|s| SolverChoice::parse(s.trim()))
+            .collect::<linkopt::Result<_>>()?
+    })
+}
+
+/// A row's line, and the note of a row worse than the best of its problem.
+fn say_solver_row(row: &linkopt::app::bench::compare::SolverRow) {
+    say!("{}", console::solver_row(row));
+}
+
+fn say_gaps(rows: &[linkopt::app::bench::compare::SolverRow]) {
+    use linkopt::app::bench::compare::SOLVED_GAP;
+    for row in rows
+        .iter()
+        .filter(|r| r.gap.is_finite() && r.gap > SOLVED_GAP)
+    {
+        say!(
+            "  {} on {}: {:.2e} above the best",
+            row.solver,
+            row.problem,
+            row.gap
+        );
+    }
+}
+
+/// `bench --suite NAME --out DIR`: the solver comparison on a quality suite.
+fn bench_suite(
+    suite: &str,
+    only: &str,
+    repeat: usize,
+    solvers: &[String],
+    starts: (usize, u64),
+    out: &Path,
+) -> Result<Exit> {
+    if repeat == 0 {
+        bail!("argument --repeat: must be at least 1, got 0");
+    }
+    if starts.0 == 0 {
+        bail!("argument --starts: must be at least 1, got 0");
+    }
+    let solvers = solver_choices(solvers)?;
+    linkopt::output::result_set::check_target(out, Path::new(""))?;
+    say!("{}", console::solver_header());
+    let outcome =
+        linkopt::app::bench::suite::run_suite(suite, only, &solvers, repeat, starts, &mut |r| {
+            say_solver_row(r)
+        })?;
+    say_gaps(&outcome.rows);
+    let files = linkopt::output::bench::files(&outcome.rows, Some(&outcome.best_known))?;
+    linkopt::output::result_set::write_result_set(out, &files)?;
+    say!("wrote {}", out.display());
+    Ok(Exit::Success)
+}
+
 /// `bench --out DIR`: the solver comparison.
 fn bench_solvers(
     files: Vec<PathBuf>,
@@ -642,19 +737,12 @@ fn bench_solvers(
     solvers: &[String],
     out: &Path,
 ) -> Result<Exit> {
-    use linkopt::app::bench::compare::{self, BenchProblem, SolverChoice};
+    use linkopt::app::bench::compare::{self, BenchProblem};
     use linkopt::app::bench::select;
     if repeat == 0 {
         bail!("argument --repeat: must be at least 1, got 0");
     }
-    let solvers: Vec<SolverChoice> = if solvers.is_empty() {
-        SolverChoice::ALL.to_vec()
-    } else {
-        solvers
-            .iter()
-            .map(|s| SolverChoice::parse(s.trim()))
-            .collect::<linkopt::Result<_>>()?
-    };
+    let solvers = solver_choices(solvers)?;
     // Before anything is timed: the directory can take the files, and is no input.
     for f in files.iter().map(PathBuf::as_path).chain([Path::new("")]) {
         linkopt::output::result_set::check_target(out, f)?;
@@ -667,23 +755,12 @@ fn bench_solvers(
     say!("{}", console::solver_header());
     let mut rows = Vec::new();
     for (name, p) in &problems {
-        let r = compare::compare_solvers(name, p, &solvers, repeat, &mut |r| {
-            say!("{}", console::solver_row(r))
-        })?;
-        for row in r
-            .iter()
-            .filter(|r| r.gap.is_finite() && r.gap > compare::SOLVED_GAP)
-        {
-            say!(
-                "  {} on {}: {:.2e} above the best",
-                row.solver,
-                row.problem,
-                row.gap
-            );
-        }
+        let r = compare::compare_solvers(name, p, &solvers, repeat, &mut |r| say_solver_row(r))?;
+        say_gaps(&r);
         rows.extend(r);
     }
-    linkopt::output::result_set::write_result_set(out, &linkopt::output::bench::files(&rows)?)?;
+    let files = linkopt::output::bench::files(&rows, None)?;
+    linkopt::output::result_set::write_result_set(out, &files)?;
     say!("wrote {}", out.display());
     Ok(Exit::Success)
 }

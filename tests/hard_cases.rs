@@ -32,7 +32,10 @@ fn assert_certified(d: &OptimisedDesign) {
 
 #[test]
 fn max_f3_at_100_elements_converges_to_the_full_tolerance() {
-    let p = problem("thesis-3.7.5-max-f3", 100, &[]);
+    // From the file's uniform start: the path the switch is for (the coarse levels' start
+    // shortens it, see the last test).
+    let mut p = problem("thesis-3.7.5-max-f3", 100, &[]);
+    p.optimise.as_mut().unwrap().coarse_to_fine = Some(false);
     let switched = optimise(&p, None, &mut |_| {}).unwrap();
     assert_certified(&switched);
     // Without the switch the diagonal model takes more than 100 iterations and stops at
@@ -62,4 +65,32 @@ fn bandwidth_with_a_payload_as_heavy_as_the_link_at_200_elements() {
     assert_certified(&d);
     let hz = d.objective_values().0;
     assert!((hz - 82.33171).abs() <= 1e-4, "{hz} Hz");
+}
+
+#[test]
+fn the_coarse_levels_start_max_f3_at_100_elements_near_its_optimum() {
+    let sequenced = problem("thesis-3.7.5-max-f3", 100, &[]);
+    let mut uniform = sequenced.clone();
+    uniform.optimise.as_mut().unwrap().coarse_to_fine = Some(false);
+    let d = optimise(&sequenced, None, &mut |_| {}).unwrap();
+    let u = optimise(&uniform, None, &mut |_| {}).unwrap();
+    assert_eq!(d.result.status, Status::Converged);
+    assert!(d.result.kkt.error() <= SqpSettings::default().tolerance);
+    // 100 → 50 → 25 → 12 → 6 elements, each converged.
+    let levels: Vec<usize> = d.coarse_levels.iter().map(|l| l.elements).collect();
+    assert_eq!(levels, [6, 12, 25, 50]);
+    assert!(d
+        .coarse_levels
+        .iter()
+        .all(|l| l.status == Status::Converged));
+    assert!(u.coarse_levels.is_empty());
+    // Fewer iterations on the full mesh, and no worse an optimum.
+    assert!(
+        d.result.effort.iterations < u.result.effort.iterations,
+        "{} against {}",
+        d.result.effort.iterations,
+        u.result.effort.iterations
+    );
+    let (a, b) = (d.objective_values().0, u.objective_values().0);
+    assert!(a >= b * (1.0 - 1e-9), "{a} against {b}");
 }

@@ -10,6 +10,7 @@ pub mod analyse;
 pub mod arm;
 pub mod bench;
 pub mod check_gradients;
+pub mod coarse_to_fine;
 pub mod optimise;
 pub mod pareto;
 pub mod read;

@@ -35,6 +35,10 @@ pub struct OptimisedDesign {
     pub start_projected_elements: Vec<usize>,
     /// The runs of a multi-start, where there were several.
     pub multistart: Option<crate::study::multistart::MultiStartSummary>,
+    /// The coarse levels that placed the start (coarsest first; none where they were off
+    /// or the mesh too coarse), and their optimiser time, s.
+    pub coarse_levels: Vec<crate::app::coarse_to_fine::CoarseLevel>,
+    pub coarse_wall_time_s: f64,
 }
 
 /// Elements (1-based) of `start_m` outside the bounds of `spec`.
@@ -127,7 +131,26 @@ pub fn optimise(
 ) -> Result<OptimisedDesign> {
     let (spec, start_m) = problem.design_problem()?;
     let settings = settings.unwrap_or_else(|| problem.sqp_settings());
-    optimise_spec(problem, spec, &start_m, settings, observe)
+    optimise_sequenced(problem, spec, &start_m, settings, observe)
+}
+
+/// Optimise a formulation of `problem` from `start_m` placed by the coarse levels (see
+/// [`crate::app::coarse_to_fine`]), the levels and their time reported with the design.
+pub fn optimise_sequenced(
+    problem: &Problem,
+    spec: Formulation,
+    start_m: &[f64],
+    settings: SqpSettings,
+    observe: &mut dyn FnMut(&Iteration),
+) -> Result<OptimisedDesign> {
+    let sequenced = crate::app::coarse_to_fine::sequenced_start(problem, start_m, settings)?;
+    let projected = start_outside_bounds(&spec, start_m);
+    let mut design = optimise_spec(problem, spec, &sequenced.start_m, settings, observe)?;
+    // Projected elements are the given start's, not the coarse levels' (which are in bounds).
+    design.start_projected_elements = projected;
+    design.coarse_wall_time_s = sequenced.wall_time_s();
+    design.coarse_levels = sequenced.levels;
+    Ok(design)
 }
 
 /// Optimise a formulation from the start design `start_m`.
@@ -190,6 +213,8 @@ pub fn optimise_spec(
         goal_mode,
         start_projected_elements,
         multistart: None,
+        coarse_levels: Vec::new(),
+        coarse_wall_time_s: 0.0,
     })
 }
 
@@ -221,7 +246,15 @@ pub fn optimise_multistart(
         .into_par_iter()
         .map(|k| {
             let x0 = start_design(&file_start, &spec.reference.design, seed, k);
-            let d = optimise_spec(problem, spec.clone(), &x0, settings, &mut |_| {});
+            // Start 1 (the file's) is the single run, coarse levels and all; the random
+            // starts begin on the full mesh, where their element-by-element variety is
+            // (sampled through the coarse levels, 16 starts no longer found the bandwidth's
+            // best waist, 106.02 Hz on the ≤ 1.3 M, µ = 0.05 link).
+            let d = if k == 1 {
+                optimise_sequenced(problem, spec.clone(), &x0, settings, &mut |_| {})
+            } else {
+                optimise_spec(problem, spec.clone(), &x0, settings, &mut |_| {})
+            };
             on_done();
             d
         })
@@ -332,7 +365,8 @@ pub struct Summary {
     /// Largest constraint violation (mass relative to M; constraints relative to their
     /// bounds; bound-formulation rows relative to the reference value).
     pub max_violation: f64,
-    /// Optimiser wall time, start-up and file writing excluded.
+    /// Optimiser wall time (the coarse levels' included), start-up and file writing
+    /// excluded.
     pub wall_time_s: f64,
     pub n_elements: usize,
     /// µ of the first case.
@@ -372,6 +406,10 @@ pub struct Summary {
     pub best_start: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub multistart: Option<crate::study::multistart::MultiStartSummary>,
+    /// The coarse levels whose optimum started the run (coarsest first); `iterations`,
+    /// `evaluations` and the KKT figures above are the run's on the problem's own mesh.
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub coarse_levels: Vec<crate::app::coarse_to_fine::CoarseLevel>,
 }
 
 impl OptimisedDesign {
@@ -427,7 +465,7 @@ impl OptimisedDesign {
             stationarity: r.kkt.stationarity,
             complementarity: r.kkt.complementarity,
             max_violation: r.max_violation,
-            wall_time_s: r.effort.wall_time_s,
+            wall_time_s: r.effort.wall_time_s + self.coarse_wall_time_s,
             n_elements: self.link.n_elements(),
             payload_ratio: self.payload_ratio,
             mass_budget_kg: (self.spec.mass_rule != MassRule::Free)
@@ -464,6 +502,7 @@ impl OptimisedDesign {
             distinct_optima: self.multistart.as_ref().map(|m| m.distinct_optima),
             best_start: self.multistart.as_ref().map(|m| m.best_start),
             multistart: self.multistart.clone(),
+            coarse_levels: self.coarse_levels.clone(),
         }
     }
 }

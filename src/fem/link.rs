@@ -329,26 +329,43 @@ impl Link {
         Ok(link)
     }
 
+    /// For each position (m from the root), the element (0-based) that holds it; a
+    /// position on a node goes to the element before it, one beyond the tip to the last.
+    fn elements_holding(&self, positions: impl Iterator<Item = f64>) -> Vec<usize> {
+        let nodes = self.node_positions_m();
+        positions
+            .map(|x| {
+                nodes[1..]
+                    .partition_point(|&p| p < x)
+                    .min(self.n_elements() - 1)
+            })
+            .collect()
+    }
+
+    /// This link's design sampled at the midpoints of `other`'s elements: a design for
+    /// `other`'s mesh (the link's own length assumed the same).
+    pub fn design_at_midpoints_of(&self, other: &Link) -> Vec<f64> {
+        let nodes = other.node_positions_m();
+        let midpoints = nodes.windows(2).map(|w| 0.5 * (w[0] + w[1]));
+        self.elements_holding(midpoints)
+            .into_iter()
+            .map(|e| self.design[e])
+            .collect()
+    }
+
     /// The same link split into `n` equal elements, with the design sampled at the new
     /// element midpoints (used by `--elements` overrides).
     pub fn remeshed(&self, n: usize) -> Result<Link> {
         if n == 0 {
             return Err(Error::invalid("--elements", "must be at least 1, got 0"));
         }
-        let length = self.length_m();
-        let nodes = self.node_positions_m();
-        let h = length / n as f64;
-        let old_element = |i: usize| {
-            let mid = (i as f64 + 0.5) * h;
-            nodes[1..]
-                .partition_point(|&x| x < mid)
-                .min(self.n_elements() - 1)
-        };
-        let design = (0..n).map(|i| self.design[old_element(i)]).collect();
+        let h = self.length_m() / n as f64;
+        let elements = self.elements_holding((0..n).map(|i| (i as f64 + 0.5) * h));
+        let design = elements.iter().map(|&e| self.design[e]).collect();
         let second_sizes = self
             .second_sizes
             .as_ref()
-            .map(|w| (0..n).map(|i| w[old_element(i)]).collect());
+            .map(|w| elements.iter().map(|&e| w[e]).collect());
         let link = Link {
             material: self.material,
             section: self.section,
@@ -359,5 +376,37 @@ impl Link {
         };
         link.validate()?;
         Ok(link)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_design_sampled_onto_another_mesh_takes_the_element_at_each_midpoint() {
+        let aluminium = Material {
+            youngs_modulus_pa: 70e9,
+            density_kg_m3: 2700.0,
+            shear_modulus_pa: None,
+        };
+        let coarse = Link::uniform(1.0, aluminium, Section::SolidCircular, 2, 0.01)
+            .unwrap()
+            .with_design(vec![0.02, 0.01])
+            .unwrap();
+        // Midpoints 0.125, 0.375, 0.625, 0.875 m.
+        let fine = coarse.remeshed(4).unwrap();
+        assert_eq!(
+            coarse.design_at_midpoints_of(&fine),
+            [0.02, 0.02, 0.01, 0.01]
+        );
+        assert_eq!(fine.design, coarse.design_at_midpoints_of(&fine));
+        // Midpoints 0.3, 0.7, 0.9 m of an uneven mesh.
+        let uneven = Link {
+            element_lengths_m: vec![0.6, 0.2, 0.2],
+            design: vec![0.03; 3],
+            ..coarse.clone()
+        };
+        assert_eq!(coarse.design_at_midpoints_of(&uneven), [0.02, 0.01, 0.01]);
     }
 }

@@ -1,8 +1,9 @@
 //! The files of a solver comparison: `bench.csv` (one row per problem and solver),
 //! `bench.md` (the tables) and `bench.svg` (the performance profile).
 
-use crate::app::bench::compare::SolverRow;
+use crate::app::bench::compare::{SolverRow, FEASIBLE, SOLVED_GAP};
 use crate::app::bench::median;
+use crate::app::bench::suite::BestKnown;
 use crate::error::{Error, Result};
 use crate::output::plot::{Panel, Series};
 use std::fmt::Write as _;
@@ -35,18 +36,19 @@ fn cell(v: f64, digits: usize) -> String {
 /// solved and the median time ratio to the fastest solver that solved each problem.
 pub fn markdown(rows: &[SolverRow]) -> String {
     let mut s = String::new();
-    s.push_str("| problem | n | solver | status | gap | KKT error | max violation | iterations | evaluations | gradients | time (ms) |\n");
-    s.push_str("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n");
+    s.push_str("| problem | n | solver | status | gap | gap to best known | KKT error | max violation | iterations | evaluations | gradients | time (ms) |\n");
+    s.push_str("|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for r in rows {
         let _ = writeln!(
             s,
-            "| {} | {} | {} | {}{} | {} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {}{} | {} | {} | {} | {} | {} | {} | {} | {} |",
             r.problem,
             r.n_elements,
             r.solver,
             r.status,
             if r.solved { "" } else { " ✗" },
             cell(r.gap, 1),
+            cell(r.gap_best_known, 1),
             cell(r.kkt_error, 1),
             cell(r.max_violation, 1),
             r.iterations,
@@ -60,9 +62,14 @@ pub fn markdown(rows: &[SolverRow]) -> String {
         );
     }
     s.push_str(
-        "\n✗: not solved (infeasible, or more than 1e-6 above the best objective of the run).\n\n",
+        "\n✗: not solved (infeasible, or more than 1e-6 above the best objective of the run). \
+         gap: to the best any solver reached from the same start in the run; gap to best \
+         known: to the best objective known for the problem.\n\n",
     );
-    s.push_str("| solver | solved | median time / fastest |\n|---|---:|---:|\n");
+    s.push_str(
+        "| solver | solved | median time / fastest | below a peer by > 1e-4 | at the best known (1e-6) | worst gap to best known |\n\
+         |---|---:|---:|---:|---:|---:|\n",
+    );
     let ratios = time_ratios(rows);
     for solver in solvers_in(rows) {
         let total = problems_in(rows).len();
@@ -72,14 +79,31 @@ pub fn markdown(rows: &[SolverRow]) -> String {
             .filter_map(|(_, _, r)| r.filter(|r| r.is_finite()))
             .collect();
         let solved = own.len();
+        let run: Vec<&SolverRow> = rows.iter().filter(|r| r.solver == solver).collect();
+        let below_peer = run
+            .iter()
+            .filter(|r| r.gap_same_start.is_nan() || r.gap_same_start > QUALITY_GAP)
+            .count();
+        let at_best = run
+            .iter()
+            .filter(|r| r.max_violation <= FEASIBLE && r.gap_best_known <= SOLVED_GAP)
+            .count();
+        let worst = run
+            .iter()
+            .map(|r| r.gap_best_known)
+            .filter(|g| g.is_finite())
+            .fold(f64::NAN, f64::max);
         let _ = writeln!(
             s,
-            "| {solver} | {solved}/{total} | {} |",
+            "| {solver} | {solved}/{total} | {} | {below_peer}/{} | {at_best}/{} | {} |",
             if own.is_empty() {
                 "–".into()
             } else {
                 format!("{:.2}", median(&mut own))
-            }
+            },
+            run.len(),
+            run.len(),
+            cell(worst, 1)
         );
     }
     s
@@ -178,14 +202,50 @@ pub fn profile_svg(rows: &[SolverRow]) -> Result<Vec<u8>> {
     )
 }
 
-/// The files of a solver comparison's result set, in the order written.
-pub const FILES: [&str; 3] = ["bench.csv", "bench.md", "bench.svg"];
+/// A relative gap to a peer from the same start above which a row counts as a worse
+/// optimum (the quality goal's tolerance; a row not run counts too).
+pub const QUALITY_GAP: f64 = 1e-4;
 
-/// The comparison's result set: `bench.csv`, `bench.md`, `bench.svg`.
-pub fn files(rows: &[SolverRow]) -> Result<Vec<(&'static str, Vec<u8>)>> {
-    Ok(vec![
+/// The files of a solver comparison's result set, in the order written (`best_known.csv`
+/// for a suite only).
+pub const FILES: [&str; 4] = ["bench.csv", "bench.md", "bench.svg", "best_known.csv"];
+
+/// The comparison's result set: `bench.csv`, `bench.md`, `bench.svg`, and for a suite
+/// run its best-known table after the run, `best_known.csv` (the suite's file's format).
+pub fn files(
+    rows: &[SolverRow],
+    best_known: Option<&[BestKnown]>,
+) -> Result<Vec<(&'static str, Vec<u8>)>> {
+    let mut files = vec![
         (FILES[0], csv(rows)?),
         (FILES[1], markdown(rows).into_bytes()),
         (FILES[2], profile_svg(rows)?),
-    ])
+    ];
+    if let Some(best) = best_known {
+        files.push((FILES[3], best_known_csv(best)?));
+    }
+    Ok(files)
+}
+
+/// A suite's best-known table as CSV (objectives written to round-trip exactly).
+pub fn best_known_csv(best: &[BestKnown]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let fail = |e: csv::Error| Error::Numerical {
+        routine: "best_known.csv",
+        reason: e.to_string(),
+    };
+    w.write_record(["problem", "objective", "found_by"])
+        .map_err(fail)?;
+    for b in best {
+        w.write_record([
+            b.problem.as_str(),
+            &format!("{:?}", b.objective),
+            &b.found_by,
+        ])
+        .map_err(fail)?;
+    }
+    w.into_inner().map_err(|e| Error::Numerical {
+        routine: "best_known.csv",
+        reason: e.to_string(),
+    })
 }

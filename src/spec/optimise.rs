@@ -82,6 +82,9 @@ pub struct OptimiseSpec {
     /// Follow the objective's mode by its shape (modal assurance criterion) rather than
     /// by its place in the sorted spectrum; max-frequency of one case only.
     pub track_mode: Option<bool>,
+    /// Start from the optimum on half the elements (itself started so, down to 5
+    /// elements): on by default, see `app::coarse_to_fine`.
+    pub coarse_to_fine: Option<bool>,
     pub solver: Option<crate::optim::SqpSettings>,
 }
 

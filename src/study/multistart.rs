@@ -1,10 +1,12 @@
 //! Multi-start: the same formulation from several seeded start designs, in parallel, the
 //! best kept.
 //!
-//! Start 1 is the file's start design; starts 2 … N multiply the reference design element
-//! by element by factors drawn uniformly from [0.4, 1.8] (xorshift, seeded with `seed` and
-//! the start number, so start k is the same whatever N and the thread count). Each start is
-//! then projected onto the bounds and scaled to the mass budget as every start is. The
+//! Start 1 is the file's start design, run as the single run is (through the coarse levels
+//! of `app::coarse_to_fine`); starts 2 … N multiply the reference design element by
+//! element by factors drawn uniformly from [0.4, 1.8] (xorshift, seeded with `seed` and the
+//! start number, so start k is the same whatever N and the thread count) and begin on the
+//! full mesh. Each start is then projected onto the bounds and scaled to the mass budget as
+//! every start is. The
 //! best run is the converged one with the lowest objective (ties: the lowest start
 //! number); distinct optima are counted among converged runs whose objectives differ by
 //! more than [`DISTINCT_TOLERANCE`] relative.

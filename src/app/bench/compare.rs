@@ -88,9 +88,18 @@ impl BenchProblem {
         })
     }
 
-    /// One run of `optimizer` on a fresh program.
-    fn solve(&self, optimizer: &dyn Optimizer) -> Result<OptimisationResult> {
-        let (mut nlp, x0) = self.program()?;
+    /// One run of `optimizer` (the choice `solver`) on a fresh program. linkopt's default
+    /// SQP on a link starts where its `optimise` starts, from the coarse levels' optimum
+    /// (see [`crate::app::coarse_to_fine`]), their time included; every other solver, the
+    /// SQP's variants among them, from the file's start design.
+    fn solve(&self, solver: SolverChoice, optimizer: &dyn Optimizer) -> Result<OptimisationResult> {
+        let (mut nlp, x0) = match (self, solver) {
+            (BenchProblem::Link(p), SolverChoice::Sqp) => {
+                let (nlp, x0) = super::sqp_program(p)?;
+                (Box::new(nlp) as Box<dyn NlpProblem>, x0)
+            }
+            _ => self.program()?,
+        };
         optimizer.minimise(nlp.as_mut(), &x0, &mut |_| {})
     }
 }
@@ -301,6 +310,13 @@ pub struct SolverRow {
     pub repeats: usize,
     /// Feasible and within [`SOLVED_GAP`] of the best.
     pub solved: bool,
+    /// `gap` by its suite name: to the best objective any solver reached from the same
+    /// start in this run (a multi-start row is not one of them).
+    pub gap_same_start: f64,
+    /// (objective − best known) / |best known|: to the best objective known for the
+    /// problem, the suite's committed value or a better one found in this run (a
+    /// multi-start row's included); without a suite, the run's best.
+    pub gap_best_known: f64,
 }
 
 impl SolverRow {
@@ -321,6 +337,8 @@ impl SolverRow {
             wall_time_s: f64::NAN,
             repeats: 0,
             solved: false,
+            gap_same_start: f64::NAN,
+            gap_best_known: f64::NAN,
         }
     }
 }
@@ -389,7 +407,9 @@ pub fn compare_solvers(
             // A short run was a warm-up: the next one is timed (see `WARM_UP_BELOW_S`).
             let timed = |problem: &BenchProblem| {
                 let t = Instant::now();
-                problem.solve(optimizer.as_ref()).map(|r| (r, t.elapsed()))
+                problem
+                    .solve(run.solver, optimizer.as_ref())
+                    .map(|r| (r, t.elapsed()))
             };
             let outcome = match timed(problem) {
                 Ok((_, elapsed)) if elapsed.as_secs_f64() < WARM_UP_BELOW_S => timed(problem),
@@ -435,23 +455,96 @@ pub fn compare_solvers(
             repeats: run.times.len(),
             wall_time_s: median(&mut run.times),
             solved: false,
+            gap_same_start: f64::NAN,
+            gap_best_known: f64::NAN,
         };
         progress(&row);
         rows.push(row);
     }
-    let best = rows
-        .iter()
-        .filter(|r| r.max_violation <= FEASIBLE && r.objective.is_finite())
-        .map(|r| r.objective)
-        .fold(f64::INFINITY, f64::min);
+    let best = best_feasible(&rows);
     for r in &mut rows {
         if best.is_finite() && r.objective.is_finite() {
             r.best_known = best;
             r.gap = (r.objective - best) / best.abs().max(1e-300);
             r.solved = r.max_violation <= FEASIBLE && r.gap <= SOLVED_GAP;
+            r.gap_same_start = r.gap;
+            r.gap_best_known = r.gap;
         }
     }
     Ok(rows)
+}
+
+/// The lowest objective among the feasible rows (+∞ where none is).
+pub fn best_feasible(rows: &[SolverRow]) -> f64 {
+    rows.iter()
+        .filter(|r| r.max_violation <= FEASIBLE && r.objective.is_finite())
+        .map(|r| r.objective)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Measure every row's `gap_best_known` against `best_known` (ignored unless finite).
+pub fn set_best_known(rows: &mut [SolverRow], best_known: f64) {
+    if !best_known.is_finite() {
+        return;
+    }
+    for r in rows.iter_mut().filter(|r| r.objective.is_finite()) {
+        r.gap_best_known = (r.objective - best_known) / best_known.abs().max(1e-300);
+    }
+}
+
+/// The name of the multi-start row of `starts` starts.
+pub fn multistart_name(starts: usize) -> String {
+    format!("sqp-starts{starts}")
+}
+
+/// linkopt's SQP from `starts` seeded starts (start 1 the file's, see
+/// [`crate::study::multistart`]), the best kept, timed once: a row beside the solvers of
+/// the same problem, whose `gap_same_start` is measured against them.
+pub fn multistart_row(
+    name: &str,
+    problem: &Problem,
+    starts: usize,
+    seed: u64,
+    same_start: &[SolverRow],
+) -> Result<SolverRow> {
+    let t = Instant::now();
+    let design = crate::app::optimise::optimise_multistart(
+        problem,
+        starts,
+        seed,
+        crate::study::shard::Shard::WHOLE,
+        &|| {},
+    )?;
+    let wall_time_s = t.elapsed().as_secs_f64();
+    let r = &design.result;
+    let x = &r.x;
+    let kkt_error = measured_kkt_error(&BenchProblem::Link(Box::new(problem.clone())), x);
+    let best = best_feasible(same_start);
+    let gap = if best.is_finite() {
+        (r.objective - best) / best.abs().max(1e-300)
+    } else {
+        f64::NAN
+    };
+    Ok(SolverRow {
+        solver: multistart_name(starts),
+        problem: name.into(),
+        n_elements: problem.link.n_elements(),
+        status: r.status.as_str().into(),
+        objective: r.objective,
+        best_known: best,
+        gap,
+        kkt_error,
+        max_violation: r.max_violation,
+        // The best start's effort; the wall time is the whole run's.
+        iterations: r.effort.iterations,
+        evaluations: r.effort.evaluations,
+        gradient_evaluations: r.effort.gradient_evaluations,
+        wall_time_s,
+        repeats: 1,
+        solved: r.max_violation <= FEASIBLE && gap <= SOLVED_GAP,
+        gap_same_start: gap,
+        gap_best_known: gap,
+    })
 }
 
 /// The KKT error at `x` on a fresh copy of the problem (NaN where it cannot be measured).

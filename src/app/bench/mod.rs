@@ -9,14 +9,28 @@ use crate::study::StudyProblem;
 use serde::Serialize;
 use std::time::Instant;
 
-/// The optimiser alone on a problem: build the design problem, pick the start point, run
-/// the SQP (what `wall_time_s` in `summary.json` times, plus the set-up).
+/// The optimiser alone on a problem: build the design problem, pick the start point
+/// (through the coarse levels, see [`crate::app::coarse_to_fine`]), run the SQP (what
+/// `wall_time_s` in `summary.json` times, plus the set-up).
 pub fn solve(problem: &Problem) -> Result<OptimisationResult> {
     let settings = problem.sqp_settings();
-    solve_with(problem, &Sqp::new(settings))
+    let (mut nlp, x0) = sqp_program(problem)?;
+    Sqp::new(settings).minimise(&mut nlp, &x0, &mut |_| {})
 }
 
-/// As [`solve`] with another optimiser on the same problem object and start point.
+/// The program linkopt's SQP runs on `problem`, and its start point: the file's start
+/// design placed by the coarse levels.
+pub fn sqp_program(problem: &Problem) -> Result<(StudyProblem, Vec<f64>)> {
+    let (spec, start) = problem.design_problem()?;
+    let sequenced =
+        crate::app::coarse_to_fine::sequenced_start(problem, &start, problem.sqp_settings())?;
+    let mut nlp = StudyProblem::new(spec)?;
+    let ratios = nlp.ratios_of(&sequenced.start_m);
+    let x0 = nlp.start_point(&ratios)?;
+    Ok((nlp, x0))
+}
+
+/// Another optimiser on the same problem object, from the file's start design.
 pub fn solve_with(problem: &Problem, optimizer: &dyn Optimizer) -> Result<OptimisationResult> {
     let (spec, start) = problem.design_problem()?;
     let mut nlp = StudyProblem::new(spec)?;
@@ -204,3 +218,4 @@ pub fn scaling_problems() -> Result<Vec<(String, Problem)>> {
 
 pub mod compare;
 pub mod select;
+pub mod suite;

@@ -94,3 +94,27 @@ fn the_coarse_levels_start_max_f3_at_100_elements_near_its_optimum() {
     let (a, b) = (d.objective_values().0, u.objective_values().0);
     assert!(a >= b * (1.0 - 1e-9), "{a} against {b}");
 }
+
+#[test]
+fn coarse_levels_that_do_not_converge_cost_at_most_their_cap() {
+    // Max f1 with d ≥ 0.01 d at 400 elements: the uniform start converges (113 iterations,
+    // at the acceptable level); the 100- and 200-element levels do not, and are given up
+    // after at most 60 iterations each, leaving the start as it was.
+    let p = problem(
+        "thesis-prob2-max-beam-f1",
+        400,
+        &[("lower_bound_ratio = 0.2", "lower_bound_ratio = 0.01")],
+    );
+    let d = optimise(&p, None, &mut |_| {}).unwrap();
+    assert_eq!(d.result.status, Status::Converged);
+    assert!(d.result.kkt.error() <= SqpSettings::default().acceptable_tolerance);
+    let levels: Vec<usize> = d.coarse_levels.iter().map(|l| l.elements).collect();
+    assert_eq!(levels, [6, 12, 25, 50, 100, 200]);
+    assert!(d.coarse_levels.iter().all(|l| l.iterations <= 60));
+    assert!(d
+        .coarse_levels
+        .iter()
+        .any(|l| l.status != Status::Converged));
+    let hz = d.objective_values().0;
+    assert!((hz - 78.530).abs() <= 1e-2, "{hz} Hz");
+}

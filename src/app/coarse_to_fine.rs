@@ -48,6 +48,13 @@ pub const COARSEST_ELEMENTS: usize = 5;
 const COARSE_TOLERANCE: f64 = 1e-5;
 const COARSE_ACCEPTABLE_TOLERANCE: f64 = 1e-4;
 
+/// A coarse level gets at most this many iterations: it only places a start, and a hard
+/// one must not cost more than the run it serves. Max f1 with d ≥ 0.01 d at 400 elements
+/// converges in 113 iterations (0.9 s) from the uniform start; its 100- and 200-element
+/// levels do not converge at all, and uncapped (300 iterations each) they took 6 s more.
+/// The committed results' levels converge in at most 41.
+const COARSE_MAX_ITERATIONS: usize = 60;
+
 /// One coarse level's run.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct CoarseLevel {
@@ -121,6 +128,7 @@ pub fn sequenced_start(
         let ratios = nlp.ratios_of(&inner.start_m);
         let x0 = nlp.start_point(&ratios)?;
         let coarse_settings = SqpSettings {
+            max_iterations: settings.max_iterations.min(COARSE_MAX_ITERATIONS),
             tolerance: settings.tolerance.max(COARSE_TOLERANCE),
             acceptable_tolerance: settings
                 .acceptable_tolerance

@@ -406,6 +406,12 @@ pub struct Summary {
     pub best_start: Option<usize>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub multistart: Option<crate::study::multistart::MultiStartSummary>,
+    /// A `converged` run certified only at the acceptable level (the merit function flat
+    /// at the precision of the function values): the conditions that miss the full
+    /// tolerances, as "stationarity 8.0e-7 > 1e-8". Absent where the run is certified or
+    /// did not converge (its status says so).
+    #[serde(skip_serializing_if = "Vec::is_empty", default)]
+    pub uncertified: Vec<String>,
     /// The coarse levels whose optimum started the run (coarsest first); `iterations`,
     /// `evaluations` and the KKT figures above are the run's on the problem's own mesh.
     #[serde(skip_serializing_if = "Vec::is_empty", default)]
@@ -503,6 +509,11 @@ impl OptimisedDesign {
             best_start: self.multistart.as_ref().map(|m| m.best_start),
             multistart: self.multistart.clone(),
             coarse_levels: self.coarse_levels.clone(),
+            uncertified: if r.status == crate::optim::Status::Converged {
+                r.kkt.uncertified(&problem.sqp_settings())
+            } else {
+                Vec::new()
+            },
         }
     }
 }

@@ -140,6 +140,25 @@ pub struct Kkt {
 }
 
 impl Kkt {
+    /// The conditions that miss the full tolerances of `settings` (none at a certified
+    /// point), each with its value and tolerance: what a run that ended `converged` at the
+    /// acceptable level could not certify.
+    pub fn uncertified(&self, settings: &SqpSettings) -> Vec<String> {
+        [
+            ("stationarity", self.stationarity, settings.tolerance),
+            ("complementarity", self.complementarity, settings.tolerance),
+            (
+                "feasibility",
+                self.feasibility,
+                settings.feasibility_tolerance,
+            ),
+        ]
+        .into_iter()
+        .filter(|&(_, value, tolerance)| value.is_nan() || value > tolerance)
+        .map(|(name, value, tolerance)| format!("{name} {value:.1e} > {tolerance:.0e}"))
+        .collect()
+    }
+
     /// The largest of the three measures.
     pub fn error(&self) -> f64 {
         self.stationarity
@@ -216,4 +235,33 @@ pub trait Optimizer {
         x0: &[f64],
         observe: &mut dyn FnMut(&Iteration),
     ) -> Result<OptimisationResult>;
+}
+
+#[cfg(test)]
+mod kkt_tests {
+    use super::*;
+
+    #[test]
+    fn a_point_names_the_conditions_it_misses_at_the_full_tolerances() {
+        let s = SqpSettings::default();
+        let certified = Kkt {
+            stationarity: 1e-9,
+            feasibility: 1e-10,
+            complementarity: 0.0,
+        };
+        assert!(certified.uncertified(&s).is_empty());
+        let acceptable = Kkt {
+            stationarity: 1.9e-7,
+            feasibility: 2e-9,
+            complementarity: f64::NAN,
+        };
+        assert_eq!(
+            acceptable.uncertified(&s),
+            [
+                "stationarity 1.9e-7 > 1e-8",
+                "complementarity NaN > 1e-8",
+                "feasibility 2.0e-9 > 1e-9"
+            ]
+        );
+    }
 }

@@ -162,6 +162,13 @@ pub fn optimised(file: &str, summary: &Summary, dir: &std::path::Path) -> Vec<St
             }
         ),
     ];
+    if !summary.uncertified.is_empty() {
+        lines.push(format!(
+            "  converged at the acceptable level only (no step reduces the merit function at \
+             the precision of the function values): {}",
+            summary.uncertified.join(", ")
+        ));
+    }
     if let (Some(n), Some(distinct), Some(best)) =
         (summary.starts, summary.distinct_optima, summary.best_start)
     {

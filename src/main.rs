@@ -631,7 +631,11 @@ fn optimise(
                 it.objective, it.max_violation, it.kkt_error
             ));
         };
-        let d = linkopt::app::optimise::optimise(&problem, None, &mut observe);
+        let message = |n: usize| format!("(start: the optimum on {n} elements)");
+        let levels_bar = bar.clone();
+        let d = linkopt::app::optimise::optimise_observed(&problem, None, &mut observe, &mut |n| {
+            levels_bar.set_message(message(n))
+        });
         bar.finish_and_clear();
         d
     } else {

@@ -140,3 +140,20 @@ fn suite_arguments_that_cannot_work_are_refused() {
     let o = run(&["bench", "--suite", "thesis"]);
     assert!(stderr(&o).contains("needs --out DIR"), "{}", stderr(&o));
 }
+
+#[test]
+fn each_coarse_level_is_announced_as_it_begins_coarsest_first() {
+    let p = suite_problem("beam-f1:0.2-3d:=M:mu0.05:n100");
+    let mut announced = Vec::new();
+    let mut iterations = 0;
+    let d =
+        linkopt::app::optimise::optimise_observed(&p, None, &mut |_| iterations += 1, &mut |n| {
+            announced.push(n)
+        })
+        .unwrap();
+    let levels: Vec<usize> = d.coarse_levels.iter().map(|l| l.elements).collect();
+    assert_eq!(announced, [6, 12, 25, 50]);
+    assert_eq!(announced, levels);
+    // The iterations observed are the full mesh's.
+    assert_eq!(iterations, d.result.history.len());
+}

@@ -101,6 +101,17 @@ pub fn sequenced_start(
     start_m: &[f64],
     settings: SqpSettings,
 ) -> Result<SequencedStart> {
+    sequenced_start_observed(problem, start_m, settings, &mut |_| {})
+}
+
+/// As [`sequenced_start`], telling `on_level` each coarse level's element count as it
+/// begins (coarsest first), for a progress display.
+pub fn sequenced_start_observed(
+    problem: &Problem,
+    start_m: &[f64],
+    settings: SqpSettings,
+    on_level: &mut dyn FnMut(usize),
+) -> Result<SequencedStart> {
     let unchanged = |levels| SequencedStart {
         start_m: start_m.to_vec(),
         levels,
@@ -119,9 +130,10 @@ pub fn sequenced_start(
     else {
         return Ok(unchanged(Vec::new()));
     };
-    let inner = sequenced_start(&coarse, &coarse_start, settings)?;
+    let inner = sequenced_start_observed(&coarse, &coarse_start, settings, on_level)?;
     let mut levels = inner.levels.clone();
     let reference = spec.reference.clone();
+    on_level(n / 2);
     let t = Instant::now();
     let run = (|| {
         let mut nlp = StudyProblem::new(spec)?;

@@ -129,9 +129,24 @@ pub fn optimise(
     settings: Option<SqpSettings>,
     observe: &mut dyn FnMut(&Iteration),
 ) -> Result<OptimisedDesign> {
+    optimise_observed(problem, settings, observe, &mut |_| {})
+}
+
+/// As [`optimise`], telling `on_level` each coarse level's element count as it begins
+/// (see [`crate::app::coarse_to_fine`]); `observe` sees the iterations on the problem's
+/// own mesh.
+pub fn optimise_observed(
+    problem: &Problem,
+    settings: Option<SqpSettings>,
+    observe: &mut dyn FnMut(&Iteration),
+    on_level: &mut dyn FnMut(usize),
+) -> Result<OptimisedDesign> {
     let (spec, start_m) = problem.design_problem()?;
     let settings = settings.unwrap_or_else(|| problem.sqp_settings());
-    optimise_sequenced(problem, spec, &start_m, settings, observe)
+    let sequenced = crate::app::coarse_to_fine::sequenced_start_observed(
+        problem, &start_m, settings, on_level,
+    )?;
+    finish_sequenced(problem, spec, &start_m, sequenced, settings, observe)
 }
 
 /// Optimise a formulation of `problem` from `start_m` placed by the coarse levels (see
@@ -144,6 +159,18 @@ pub fn optimise_sequenced(
     observe: &mut dyn FnMut(&Iteration),
 ) -> Result<OptimisedDesign> {
     let sequenced = crate::app::coarse_to_fine::sequenced_start(problem, start_m, settings)?;
+    finish_sequenced(problem, spec, start_m, sequenced, settings, observe)
+}
+
+/// The run on the problem's own mesh from the coarse levels' start.
+fn finish_sequenced(
+    problem: &Problem,
+    spec: Formulation,
+    start_m: &[f64],
+    sequenced: crate::app::coarse_to_fine::SequencedStart,
+    settings: SqpSettings,
+    observe: &mut dyn FnMut(&Iteration),
+) -> Result<OptimisedDesign> {
     let projected = start_outside_bounds(&spec, start_m);
     let mut design = optimise_spec(problem, spec, &sequenced.start_m, settings, observe)?;
     // Projected elements are the given start's, not the coarse levels' (which are in bounds).

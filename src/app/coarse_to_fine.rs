@@ -50,8 +50,9 @@ const COARSE_ACCEPTABLE_TOLERANCE: f64 = 1e-4;
 
 /// A coarse level gets at most this many iterations: it only places a start, and a hard
 /// one must not cost more than the run it serves. Max f1 with d ≥ 0.01 d at 400 elements
-/// converges in 113 iterations (0.9 s) from the uniform start; its 100- and 200-element
-/// levels do not converge at all, and uncapped (300 iterations each) they took 6 s more.
+/// converges in 113 iterations (0.9 s) from the uniform start; its 100-element level ends
+/// infeasible after 42 iterations and its 200-element level used all 300, which made the
+/// run 6.9 s long (1.6 s with the cap).
 /// The committed results' levels converge in at most 41.
 const COARSE_MAX_ITERATIONS: usize = 60;
 
@@ -76,11 +77,9 @@ pub struct SequencedStart {
     pub levels: Vec<CoarseLevel>,
 }
 
-impl SequencedStart {
-    /// The optimiser time of the coarse levels, s.
-    pub fn wall_time_s(&self) -> f64 {
-        self.levels.iter().map(|l| l.wall_time_s).sum()
-    }
+/// The optimiser time of coarse levels, s.
+pub fn wall_time_s(levels: &[CoarseLevel]) -> f64 {
+    levels.iter().map(|l| l.wall_time_s).sum()
 }
 
 /// Whether the problem's runs start from the coarse optimum (`[optimise] coarse_to_fine`,
@@ -130,15 +129,15 @@ pub fn sequenced_start_observed(
     else {
         return Ok(unchanged(Vec::new()));
     };
-    let inner = sequenced_start_observed(&coarse, &coarse_start, settings, on_level)?;
-    let mut levels = inner.levels.clone();
+    let SequencedStart {
+        start_m: coarse_from,
+        mut levels,
+    } = sequenced_start_observed(&coarse, &coarse_start, settings, on_level)?;
     let reference = spec.reference.clone();
     on_level(n / 2);
     let t = Instant::now();
     let run = (|| {
-        let mut nlp = StudyProblem::new(spec)?;
-        let ratios = nlp.ratios_of(&inner.start_m);
-        let x0 = nlp.start_point(&ratios)?;
+        let (mut nlp, x0) = StudyProblem::starting_at(spec, &coarse_from)?;
         let coarse_settings = SqpSettings {
             max_iterations: settings.max_iterations.min(COARSE_MAX_ITERATIONS),
             tolerance: settings.tolerance.max(COARSE_TOLERANCE),

@@ -36,9 +36,8 @@ pub struct OptimisedDesign {
     /// The runs of a multi-start, where there were several.
     pub multistart: Option<crate::study::multistart::MultiStartSummary>,
     /// The coarse levels that placed the start (coarsest first; none where they were off
-    /// or the mesh too coarse), and their optimiser time, s.
+    /// or the mesh too coarse).
     pub coarse_levels: Vec<crate::app::coarse_to_fine::CoarseLevel>,
-    pub coarse_wall_time_s: f64,
 }
 
 /// Elements (1-based) of `start_m` outside the bounds of `spec`.
@@ -143,39 +142,26 @@ pub fn optimise_observed(
 ) -> Result<OptimisedDesign> {
     let (spec, start_m) = problem.design_problem()?;
     let settings = settings.unwrap_or_else(|| problem.sqp_settings());
-    let sequenced = crate::app::coarse_to_fine::sequenced_start_observed(
-        problem, &start_m, settings, on_level,
-    )?;
-    finish_sequenced(problem, spec, &start_m, sequenced, settings, observe)
+    optimise_sequenced(problem, spec, &start_m, settings, observe, on_level)
 }
 
 /// Optimise a formulation of `problem` from `start_m` placed by the coarse levels (see
-/// [`crate::app::coarse_to_fine`]), the levels and their time reported with the design.
+/// [`crate::app::coarse_to_fine`]; `on_level` is told each level as it begins), the levels
+/// reported with the design.
 pub fn optimise_sequenced(
     problem: &Problem,
     spec: Formulation,
     start_m: &[f64],
     settings: SqpSettings,
     observe: &mut dyn FnMut(&Iteration),
+    on_level: &mut dyn FnMut(usize),
 ) -> Result<OptimisedDesign> {
-    let sequenced = crate::app::coarse_to_fine::sequenced_start(problem, start_m, settings)?;
-    finish_sequenced(problem, spec, start_m, sequenced, settings, observe)
-}
-
-/// The run on the problem's own mesh from the coarse levels' start.
-fn finish_sequenced(
-    problem: &Problem,
-    spec: Formulation,
-    start_m: &[f64],
-    sequenced: crate::app::coarse_to_fine::SequencedStart,
-    settings: SqpSettings,
-    observe: &mut dyn FnMut(&Iteration),
-) -> Result<OptimisedDesign> {
+    let sequenced =
+        crate::app::coarse_to_fine::sequenced_start_observed(problem, start_m, settings, on_level)?;
     let projected = start_outside_bounds(&spec, start_m);
     let mut design = optimise_spec(problem, spec, &sequenced.start_m, settings, observe)?;
     // Projected elements are the given start's, not the coarse levels' (which are in bounds).
     design.start_projected_elements = projected;
-    design.coarse_wall_time_s = sequenced.wall_time_s();
     design.coarse_levels = sequenced.levels;
     Ok(design)
 }
@@ -241,7 +227,6 @@ pub fn optimise_spec(
         start_projected_elements,
         multistart: None,
         coarse_levels: Vec::new(),
-        coarse_wall_time_s: 0.0,
     })
 }
 
@@ -278,7 +263,14 @@ pub fn optimise_multistart(
             // (sampled through the coarse levels, 16 starts no longer found the bandwidth's
             // best waist, 106.02 Hz on the ≤ 1.3 M, µ = 0.05 link).
             let d = if k == 1 {
-                optimise_sequenced(problem, spec.clone(), &x0, settings, &mut |_| {})
+                optimise_sequenced(
+                    problem,
+                    spec.clone(),
+                    &x0,
+                    settings,
+                    &mut |_| {},
+                    &mut |_| {},
+                )
             } else {
                 optimise_spec(problem, spec.clone(), &x0, settings, &mut |_| {})
             };
@@ -498,7 +490,8 @@ impl OptimisedDesign {
             stationarity: r.kkt.stationarity,
             complementarity: r.kkt.complementarity,
             max_violation: r.max_violation,
-            wall_time_s: r.effort.wall_time_s + self.coarse_wall_time_s,
+            wall_time_s: r.effort.wall_time_s
+                + crate::app::coarse_to_fine::wall_time_s(&self.coarse_levels),
             n_elements: self.link.n_elements(),
             payload_ratio: self.payload_ratio,
             mass_budget_kg: (self.spec.mass_rule != MassRule::Free)

@@ -1,7 +1,7 @@
 //! The files of a solver comparison: `bench.csv` (one row per problem and solver),
 //! `bench.md` (the tables) and `bench.svg` (the performance profile).
 
-use crate::app::bench::compare::{SolverRow, FEASIBLE, SOLVED_GAP};
+use crate::app::bench::compare::{SolverRow, SOLVED_GAP};
 use crate::app::bench::median;
 use crate::app::bench::suite::BestKnown;
 use crate::error::{Error, Result};
@@ -10,17 +10,17 @@ use std::fmt::Write as _;
 
 /// `bench.csv`.
 pub fn csv(rows: &[SolverRow]) -> Result<Vec<u8>> {
+    serialized_csv(rows, "bench.csv")
+}
+
+/// One CSV row per record, headed by the field names; `routine` names the file in errors.
+fn serialized_csv<T: serde::Serialize>(records: &[T], routine: &'static str) -> Result<Vec<u8>> {
+    let fail = |reason: String| Error::Numerical { routine, reason };
     let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r).map_err(|e| Error::Numerical {
-            routine: "bench.csv",
-            reason: e.to_string(),
-        })?;
+    for r in records {
+        w.serialize(r).map_err(|e| fail(e.to_string()))?;
     }
-    w.into_inner().map_err(|e| Error::Numerical {
-        routine: "bench.csv",
-        reason: e.to_string(),
-    })
+    w.into_inner().map_err(|e| fail(e.to_string()))
 }
 
 /// A number for the Markdown table: `–` for NaN.
@@ -86,7 +86,7 @@ pub fn markdown(rows: &[SolverRow]) -> String {
             .count();
         let at_best = run
             .iter()
-            .filter(|r| r.max_violation <= FEASIBLE && r.gap_best_known <= SOLVED_GAP)
+            .filter(|r| r.is_feasible() && r.gap_best_known <= SOLVED_GAP)
             .count();
         let worst = run
             .iter()
@@ -227,25 +227,26 @@ pub fn files(
     Ok(files)
 }
 
-/// A suite's best-known table as CSV (objectives written to round-trip exactly).
+/// A suite's best-known table as CSV, in the committed file's form.
 pub fn best_known_csv(best: &[BestKnown]) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let fail = |e: csv::Error| Error::Numerical {
-        routine: "best_known.csv",
-        reason: e.to_string(),
-    };
-    w.write_record(["problem", "objective", "found_by"])
-        .map_err(fail)?;
-    for b in best {
-        w.write_record([
-            b.problem.as_str(),
-            &format!("{:?}", b.objective),
-            &b.found_by,
-        ])
-        .map_err(fail)?;
+    if best.is_empty() {
+        // The header alone (serialising writes it with the first record).
+        return Ok(b"problem,objective,found_by\n".to_vec());
     }
-    w.into_inner().map_err(|e| Error::Numerical {
-        routine: "best_known.csv",
-        reason: e.to_string(),
-    })
+    serialized_csv(best, "best_known.csv")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_committed_best_known_table_is_written_back_byte_for_byte() {
+        let committed = crate::app::bench::suite::best_known("thesis").unwrap();
+        let written = best_known_csv(&committed).unwrap();
+        assert_eq!(
+            String::from_utf8(written).unwrap(),
+            crate::shipped::THESIS_SUITE_BEST_KNOWN
+        );
+    }
 }

@@ -455,14 +455,8 @@ impl ArmFile {
                 ))
             }
             (BaseKind::Hub, Some(h)) => {
-                for (field, v) in [
-                    ("arm.hub.inertia_kg_m2", h.inertia_kg_m2),
-                    ("arm.hub.radius_m", h.radius_m),
-                ] {
-                    if finite(field, v)? < 0.0 {
-                        return Err(invalid(field, format!("must not be negative, got {v}")));
-                    }
-                }
+                non_negative("arm.hub.inertia_kg_m2", h.inertia_kg_m2)?;
+                non_negative("arm.hub.radius_m", h.radius_m)?;
                 let k = finite("arm.hub.stiffness_nm_per_rad", h.stiffness_nm_per_rad)?;
                 if k < 0.0 {
                     return Err(invalid(

@@ -570,14 +570,8 @@ impl HubSpec {
     /// The hub: non-negative inertia and radius, the inertia within scale.
     fn validate(&self) -> Result<Hub> {
         let h = self;
-        for (field, v) in [
-            ("hub.inertia_kg_m2", h.inertia_kg_m2),
-            ("hub.radius_m", h.radius_m),
-        ] {
-            if finite(field, v)? < 0.0 {
-                return Err(invalid(field, format!("must not be negative, got {v}")));
-            }
-        }
+        non_negative("hub.inertia_kg_m2", h.inertia_kg_m2)?;
+        non_negative("hub.radius_m", h.radius_m)?;
         if h.inertia_kg_m2 > crate::error::SCALE_LIMIT {
             return Err(invalid(
                 "hub.inertia_kg_m2",
@@ -648,14 +642,8 @@ impl PayloadSpec {
     /// The payload cases, each as a ratio µ and a tip mass of the link of mass `link_mass`.
     fn cases(&self, link_mass: f64) -> Result<Vec<PayloadCase>> {
         let p = self;
-        for (field, v) in [
-            ("payload.inertia_kg_m2", p.inertia_kg_m2),
-            ("payload.offset_m", p.offset_m),
-        ] {
-            if finite(field, v)? < 0.0 {
-                return Err(invalid(field, format!("must not be negative, got {v}")));
-            }
-        }
+        non_negative("payload.inertia_kg_m2", p.inertia_kg_m2)?;
+        non_negative("payload.offset_m", p.offset_m)?;
         let (values, as_ratio, name) = match (&p.ratios, &p.masses_kg) {
             (Some(r), None) => (r, true, "payload.ratios"),
             (None, Some(m)) => (m, false, "payload.masses_kg"),

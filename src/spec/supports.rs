@@ -12,7 +12,7 @@
 //! The hub configuration (`[hub]`) keeps its free tip: a hub turns the link, a support
 //! at the tip would hold it.
 
-use super::{finite, invalid};
+use super::{invalid, non_negative};
 use crate::error::Result;
 use crate::fem::{EndSupports, Support, Tip};
 use serde::Deserialize;
@@ -43,13 +43,6 @@ pub enum TipKind {
     Spring,
 }
 
-fn stiffness(field: &str, v: f64) -> Result<f64> {
-    if finite(field, v)? < 0.0 {
-        return Err(invalid(field, format!("must not be negative, got {v}")));
-    }
-    Ok(v)
-}
-
 impl SupportsSpec {
     pub fn validate(&self) -> Result<EndSupports> {
         let root = match (
@@ -65,7 +58,7 @@ impl SupportsSpec {
             }
             (RootKind::Pinned, None) => Support::pinned(None),
             (RootKind::Pinned, Some(k)) => {
-                if stiffness("supports.root_spring_nm_per_rad", k)? == 0.0 {
+                if non_negative("supports.root_spring_nm_per_rad", k)? == 0.0 {
                     Support::pinned(None)
                 } else {
                     Support::pinned(Some(k))
@@ -78,8 +71,8 @@ impl SupportsSpec {
         );
         let tip = match self.tip.unwrap_or(TipKind::Free) {
             TipKind::Spring => {
-                let kt = stiffness("supports.tip_spring_n_per_m", springs.0.unwrap_or(0.0))?;
-                let kr = stiffness(
+                let kt = non_negative("supports.tip_spring_n_per_m", springs.0.unwrap_or(0.0))?;
+                let kr = non_negative(
                     "supports.tip_rotational_spring_nm_per_rad",
                     springs.1.unwrap_or(0.0),
                 )?;

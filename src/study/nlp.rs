@@ -627,6 +627,15 @@ impl StudyProblem {
         })
     }
 
+    /// The program of `formulation` and its start point from the design `start_m` (m per
+    /// element): [`StudyProblem::new`], then [`StudyProblem::start_point`] of its ratios.
+    pub fn starting_at(formulation: Formulation, start_m: &[f64]) -> Result<(Self, Vec<f64>)> {
+        let mut nlp = Self::new(formulation)?;
+        let ratios = nlp.ratios_of(start_m);
+        let x0 = nlp.start_point(&ratios)?;
+        Ok((nlp, x0))
+    }
+
     /// Design variables of design values x (with widths: at the reference widths).
     pub fn ratios_of(&self, x: &[f64]) -> Vec<f64> {
         if let Some(space) = &self.widths {

@@ -65,9 +65,7 @@ impl BenchProblem {
         Ok(match self {
             BenchProblem::Link(p) => {
                 let (spec, start) = p.design_problem()?;
-                let mut nlp = StudyProblem::new(spec)?;
-                let ratios = nlp.ratios_of(&start);
-                let x0 = nlp.start_point(&ratios)?;
+                let (nlp, x0) = StudyProblem::starting_at(spec, &start)?;
                 (Box::new(nlp), x0)
             }
             BenchProblem::Arm(p) => {
@@ -320,6 +318,12 @@ pub struct SolverRow {
 }
 
 impl SolverRow {
+    /// Feasible (violation ≤ [`FEASIBLE`]) with a finite objective: a row that can hold
+    /// the best objective.
+    pub fn is_feasible(&self) -> bool {
+        self.max_violation <= FEASIBLE && self.objective.is_finite()
+    }
+
     fn not_run(solver: SolverChoice, problem: &str, n: usize, status: &str) -> SolverRow {
         SolverRow {
             solver: solver.name().into(),
@@ -465,8 +469,8 @@ pub fn compare_solvers(
     for r in &mut rows {
         if best.is_finite() && r.objective.is_finite() {
             r.best_known = best;
-            r.gap = (r.objective - best) / best.abs().max(1e-300);
-            r.solved = r.max_violation <= FEASIBLE && r.gap <= SOLVED_GAP;
+            r.gap = relative_gap(r.objective, best);
+            r.solved = r.is_feasible() && r.gap <= SOLVED_GAP;
             r.gap_same_start = r.gap;
             r.gap_best_known = r.gap;
         }
@@ -474,10 +478,15 @@ pub fn compare_solvers(
     Ok(rows)
 }
 
+/// (objective − best) / |best|: how far above the best an objective is, relative.
+pub fn relative_gap(objective: f64, best: f64) -> f64 {
+    (objective - best) / best.abs().max(1e-300)
+}
+
 /// The lowest objective among the feasible rows (+∞ where none is).
 pub fn best_feasible(rows: &[SolverRow]) -> f64 {
     rows.iter()
-        .filter(|r| r.max_violation <= FEASIBLE && r.objective.is_finite())
+        .filter(|r| r.is_feasible())
         .map(|r| r.objective)
         .fold(f64::INFINITY, f64::min)
 }
@@ -488,7 +497,7 @@ pub fn set_best_known(rows: &mut [SolverRow], best_known: f64) {
         return;
     }
     for r in rows.iter_mut().filter(|r| r.objective.is_finite()) {
-        r.gap_best_known = (r.objective - best_known) / best_known.abs().max(1e-300);
+        r.gap_best_known = relative_gap(r.objective, best_known);
     }
 }
 
@@ -521,7 +530,7 @@ pub fn multistart_row(
     let kkt_error = measured_kkt_error(&BenchProblem::Link(Box::new(problem.clone())), x);
     let best = best_feasible(same_start);
     let gap = if best.is_finite() {
-        (r.objective - best) / best.abs().max(1e-300)
+        relative_gap(r.objective, best)
     } else {
         f64::NAN
     };

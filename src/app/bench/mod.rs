@@ -24,18 +24,13 @@ pub fn sqp_program(problem: &Problem) -> Result<(StudyProblem, Vec<f64>)> {
     let (spec, start) = problem.design_problem()?;
     let sequenced =
         crate::app::coarse_to_fine::sequenced_start(problem, &start, problem.sqp_settings())?;
-    let mut nlp = StudyProblem::new(spec)?;
-    let ratios = nlp.ratios_of(&sequenced.start_m);
-    let x0 = nlp.start_point(&ratios)?;
-    Ok((nlp, x0))
+    StudyProblem::starting_at(spec, &sequenced.start_m)
 }
 
 /// Another optimiser on the same problem object, from the file's start design.
 pub fn solve_with(problem: &Problem, optimizer: &dyn Optimizer) -> Result<OptimisationResult> {
     let (spec, start) = problem.design_problem()?;
-    let mut nlp = StudyProblem::new(spec)?;
-    let ratios = nlp.ratios_of(&start);
-    let x0 = nlp.start_point(&ratios)?;
+    let (mut nlp, x0) = StudyProblem::starting_at(spec, &start)?;
     optimizer.minimise(&mut nlp, &x0, &mut |_| {})
 }
 
@@ -59,9 +54,7 @@ pub struct ReferenceRun {
 /// Median wall time (s) of one evaluation of values and gradients at the start design.
 pub fn evaluation_baseline(problem: &Problem, repeats: usize) -> Result<f64> {
     let (spec, start) = problem.design_problem()?;
-    let mut nlp = StudyProblem::new(spec)?;
-    let ratios = nlp.ratios_of(&start);
-    let x0 = nlp.start_point(&ratios)?;
+    let (mut nlp, x0) = StudyProblem::starting_at(spec, &start)?;
     let mut times = Vec::with_capacity(repeats);
     for k in 0..repeats {
         // Perturb the point so that no cached analysis is reused.

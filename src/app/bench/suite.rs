@@ -17,8 +17,8 @@
 //! with how it was found.
 
 use super::compare::{
-    compare_solvers, multistart_row, set_best_known, BenchProblem, SolverChoice, SolverRow,
-    FEASIBLE, SOLVED_GAP,
+    best_feasible, compare_solvers, multistart_row, set_best_known, BenchProblem, SolverChoice,
+    SolverRow, SOLVED_GAP,
 };
 use crate::error::{Error, Result};
 use crate::spec::Problem;
@@ -217,10 +217,10 @@ pub fn run_suite(
     progress: &mut dyn FnMut(&SolverRow),
 ) -> Result<SuiteOutcome> {
     let committed = best_known(name)?;
-    let problems: Vec<(String, Problem)> = suite_problems(name)?
-        .into_iter()
-        .filter(|(n, _)| n.contains(only))
-        .collect();
+    let all = suite_problems(name)?;
+    let order: Vec<String> = all.iter().map(|(n, _)| n.clone()).collect();
+    let problems: Vec<(String, Problem)> =
+        all.into_iter().filter(|(n, _)| n.contains(only)).collect();
     if problems.is_empty() {
         return Err(Error::argument(
             "--only",
@@ -238,12 +238,11 @@ pub fn run_suite(
             these.push(row);
         }
         // The best of this run, with every row that reached it (within the solved gap).
-        let best = super::compare::best_feasible(&these);
+        let best = best_feasible(&these);
         if best.is_finite() {
             let reached: Vec<String> = these
                 .iter()
-                .filter(|r| r.max_violation <= FEASIBLE && r.objective.is_finite())
-                .filter(|r| (r.objective - best) <= SOLVED_GAP * best.abs())
+                .filter(|r| r.is_feasible() && (r.objective - best) <= SOLVED_GAP * best.abs())
                 .map(|r| match r.solver.strip_prefix("sqp-starts") {
                     Some(k) => format!("sqp from {k} starts (seed {seed})"),
                     None => r.solver.clone(),
@@ -264,7 +263,6 @@ pub fn run_suite(
         set_best_known(&mut these, known);
         rows.extend(these);
     }
-    let order: Vec<String> = suite_problems(name)?.into_iter().map(|(n, _)| n).collect();
     Ok(SuiteOutcome {
         rows,
         best_known: improved_best_known(&committed, &found, &order),

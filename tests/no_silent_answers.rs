@@ -402,3 +402,34 @@ fn messages_name_the_field_that_is_out_of_range() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("at most 2 shards"), "{}", stderr(&o));
 }
+
+#[test]
+fn bounds_that_leave_no_freedom_end_converged_at_the_only_design() {
+    let dir = scratch("tight-bounds");
+    // Diameter bounds 1e-9 apart around the uniform link: the uniform design is the
+    // optimum, and the run must say so (it ended `line-search-failed`, exit 3).
+    for problem in ["thesis-prob2-max-beam-f1", "thesis-3.7.5-max-bandwidth"] {
+        let tight = variant(
+            &dir,
+            &format!("{problem}.toml"),
+            problem,
+            &[
+                (
+                    "lower_bound_ratio = 0.2",
+                    "lower_bound_ratio = 0.9999999995",
+                ),
+                (
+                    "upper_bound_ratio = 3.0",
+                    "upper_bound_ratio = 1.0000000005",
+                ),
+            ],
+        );
+        let out = dir.join(problem);
+        let o = run(&["optimise", s(&tight), "--quiet", "--out", s(&out)]);
+        assert!(o.status.success(), "{problem}: {}", stderr(&o));
+        let got = summary(&out);
+        assert_eq!(got["status"], "converged", "{problem}");
+        let ratio = got["objective_ratio"].as_f64().unwrap();
+        assert!((ratio - 1.0).abs() < 1e-8, "{problem}: {ratio}");
+    }
+}

@@ -241,3 +241,31 @@ fn a_symlinked_result_directory_keeps_its_link() {
         serde_json::from_str(&std::fs::read_to_string(real.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["n_elements"], 20);
 }
+
+#[test]
+fn a_fresh_directory_another_run_wrote_first_is_neither_replaced_nor_blamed_on_the_os() {
+    let root = scratch("race");
+    // `occupy:K` plays the other run: at write step K it creates the target with a
+    // summary.json of its own. Every step up to the swap is a moment it can win.
+    for k in 1..STEPS {
+        let dir = root.join(format!("run{k}"));
+        let o = optimise(&dir, 20, Some(format!("occupy:{k}")));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "occupy:{k}: {err}");
+        assert!(
+            err.contains("was created by another run") && !err.contains("os error"),
+            "occupy:{k}: {err}"
+        );
+        // The other run's set is what the directory holds, untouched.
+        let names: Vec<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        assert_eq!(names, ["summary.json"], "occupy:{k}");
+        assert_eq!(std::fs::read(dir.join("summary.json")).unwrap(), b"{}\n");
+        assert!(
+            staging_left(&root, &format!("run{k}")).is_empty(),
+            "occupy:{k}"
+        );
+    }
+}

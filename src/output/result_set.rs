@@ -21,7 +21,8 @@
 //! For tests, the environment variable `LINKOPT_FAULT=fail:K` makes the K-th step of the
 //! write phase (1-based: create the staging directory, write each file, flush it, flush
 //! the directory, swap, remove the old set) fail with an I/O error, and
-//! `LINKOPT_FAULT=abort:K` kills the process there.
+//! `LINKOPT_FAULT=abort:K` kills the process there; `LINKOPT_FAULT=occupy:K` plays another
+//! run that writes the target first: at step K it creates the target with a file in it.
 
 use crate::error::{Error, Result};
 use crate::optim::Status;
@@ -53,7 +54,7 @@ pub fn write_result_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
     let lock = RunLock::create(&parent, &name)?;
     let staging = lock.path("staging");
     let previous = std::fs::metadata(&target).ok();
-    let mut faults = Faults::from_env();
+    let mut faults = Faults::from_env(&target);
     let written = write_staging(&staging, files, &mut faults).map(|()| {
         if let Some(old) = &previous {
             keep_directory_ownership(&staging, old);
@@ -69,7 +70,7 @@ pub fn write_result_set(dir: &Path, files: &[(&str, Vec<u8>)]) -> Result<()> {
     };
     let swapped = faults
         .step("swap")
-        .and_then(|_| swap_in(&staging, &target, &lock.path("old")));
+        .and_then(|_| swap_in(&staging, &target, &lock.path("old"), previous.is_none()));
     // The new set is in place: a previous set that cannot be removed now is left for the
     // next run's clean-up, not reported as a failure of this one.
     match swapped {
@@ -275,8 +276,23 @@ enum Swap {
     Renamed(PathBuf),
 }
 
-fn swap_in(staging: &Path, target: &Path, old: &Path) -> std::io::Result<Swap> {
-    if !target.exists() {
+///
+/// A `fresh` target (absent when the run began) is only ever created, never replaced:
+/// a set that another run wrote there meanwhile was not seen by this run's checks (the
+/// keep-a-converged-result rule among them), so it must not be exchanged away. The rename
+/// refuses an existing target atomically (`RENAME_NOREPLACE`; elsewhere `rename`, which
+/// refuses a non-empty directory).
+fn swap_in(staging: &Path, target: &Path, old: &Path, fresh: bool) -> std::io::Result<Swap> {
+    if fresh {
+        #[cfg(target_os = "linux")]
+        {
+            use rustix::fs::{renameat_with, RenameFlags, CWD};
+            match renameat_with(CWD, staging, CWD, target, RenameFlags::NOREPLACE) {
+                Ok(()) => return Ok(Swap::Fresh),
+                Err(e) if e == rustix::io::Errno::INVAL || e == rustix::io::Errno::NOSYS => {}
+                Err(e) => return Err(e.into()),
+            }
+        }
         std::fs::rename(staging, target)?;
         return Ok(Swap::Fresh);
     }
@@ -441,35 +457,50 @@ fn sync_dir(dir: &Path) {
 
 /// The write phase's fault injection (see the module docs).
 struct Faults {
-    at: Option<(usize, bool)>,
+    at: Option<(usize, Fault)>,
     step: usize,
+    target: PathBuf,
+}
+
+#[derive(Clone, Copy)]
+enum Fault {
+    Fail,
+    Abort,
+    Occupy,
 }
 
 impl Faults {
-    fn from_env() -> Self {
+    fn from_env(target: &Path) -> Self {
         let at = std::env::var("LINKOPT_FAULT").ok().and_then(|v| {
             let (action, k) = v.split_once(':')?;
             let k: usize = k.trim().parse().ok()?;
             match action.trim() {
-                "fail" => Some((k, false)),
-                "abort" => Some((k, true)),
+                "fail" => Some((k, Fault::Fail)),
+                "abort" => Some((k, Fault::Abort)),
+                "occupy" => Some((k, Fault::Occupy)),
                 _ => None,
             }
         });
-        Faults { at, step: 0 }
+        Faults {
+            at,
+            step: 0,
+            target: target.to_path_buf(),
+        }
     }
 
     fn step(&mut self, what: &str) -> std::io::Result<()> {
         self.step += 1;
         match self.at {
-            Some((k, abort)) if k == self.step => {
-                if abort {
-                    std::process::abort();
-                }
-                Err(std::io::Error::other(format!(
+            Some((k, fault)) if k == self.step => match fault {
+                Fault::Abort => std::process::abort(),
+                Fault::Fail => Err(std::io::Error::other(format!(
                     "injected fault at step {k} ({what})"
-                )))
-            }
+                ))),
+                Fault::Occupy => {
+                    std::fs::create_dir_all(&self.target)?;
+                    std::fs::write(self.target.join("summary.json"), "{}\n")
+                }
+            },
             _ => Ok(()),
         }
     }

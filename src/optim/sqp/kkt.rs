@@ -27,6 +27,10 @@ pub(super) fn acceptable(kkt: &Kkt, s: &SqpSettings) -> bool {
         && kkt.feasibility <= s.feasibility_tolerance
 }
 
+/// Slack beyond which a bound's multiplier is read as zero (the variables are of unit
+/// size, see the module of [`super`]).
+const FAR_BOUND: f64 = 1.0;
+
 /// KKT measures at `point` with the QP's multipliers.
 pub(super) fn measure_kkt(
     point: &Point,
@@ -49,10 +53,18 @@ pub(super) fn measure_kkt(
             sol.lower_multipliers[i].max(0.0),
             sol.upper_multipliers[i].max(0.0),
         );
+        let (sl, su) = ((point.x[i] - lower[i]).abs(), (upper[i] - point.x[i]).abs());
+        // A bound farther than the variables' unit scale is inactive: its multiplier is
+        // the QP's rounding, which counts less in the stationarity (at its own size) than
+        // multiplied by the slack. (Bounds 1e-9 apart left the auxiliary bound variable's
+        // multiplier 3.6e-9 on its bound 999 away: complementarity 3.6e-6, and the trivial
+        // optimum ended `line-search-failed`.)
+        let (zl, zu) = (
+            if sl > FAR_BOUND { 0.0 } else { zl },
+            if su > FAR_BOUND { 0.0 } else { zu },
+        );
         r[i] += zu - zl;
-        complementarity = complementarity
-            .max(zl * (point.x[i] - lower[i]).abs())
-            .max(zu * (upper[i] - point.x[i]).abs());
+        complementarity = complementarity.max(zl * sl).max(zu * su);
     }
     for ((k, c), l) in kinds.iter().zip(&point.c).zip(lambda) {
         if *k == ConstraintKind::Inequality {

@@ -813,18 +813,30 @@ fn arm(file: &Path, out: &Path) -> Result<Exit> {
 
 /// `linkopt arm` on the problem read from `file` (and `optimise` on an arm file).
 fn arm_run(file: &Path, out: &Path, problem: AnyProblem) -> Result<Exit> {
-    use linkopt::app::arm::{convergence, optimise, optimise_spatial, run, run_spatial};
+    use linkopt::app::arm::{
+        convergence, optimise_observed, optimise_spatial_observed, run, run_spatial,
+    };
     use linkopt::output::arm::{
         arm_files, convergence_csv, convergence_svg, design_csv, spatial_design_csv,
     };
     let name = file.display().to_string();
     let start = std::time::Instant::now();
+    // Many configurations or payloads make an arm run long (1000 elbow angles: 50 s).
+    let bar = progress(true, "{spinner} arm: {msg} ({elapsed})");
+    bar.set_message("analysing the configurations");
+    let mut observe = |it: &linkopt::optim::Iteration| {
+        bar.set_message(format!(
+            "optimising: iteration {}  objective {:+.8e}  violation {:.1e}  kkt {:.1e}",
+            it.iteration, it.objective, it.max_violation, it.kkt_error
+        ));
+    };
     let (files, result, elapsed, status) = match problem {
         AnyProblem::SpatialArm(problem) => {
             let result = run_spatial(&problem, &problem.arm)?;
             let elapsed = start.elapsed().as_secs_f64();
             let study = convergence(&problem)?;
-            let design = optimise_spatial(&problem)?;
+            let design = optimise_spatial_observed(&problem, &mut observe)?;
+            bar.finish_and_clear();
             let view = problem.view();
             let mut files = arm_files(&view, &result, design.as_ref(), spatial_design_csv)?;
             if !study.is_empty() {
@@ -839,7 +851,8 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem) -> Result<Exit> {
         AnyProblem::Arm(problem) => {
             let result = run(&problem)?;
             let elapsed = start.elapsed().as_secs_f64();
-            let design = optimise(&problem)?;
+            let design = optimise_observed(&problem, &mut observe)?;
+            bar.finish_and_clear();
             let files = arm_files(&problem.view(), &result, design.as_ref(), design_csv)?;
             if let Some(d) = &design {
                 say!("{}", console::arm_design(&name, d));

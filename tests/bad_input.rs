@@ -222,3 +222,23 @@ fn contradictory_supports() {
     ));
     assert_mentions(&msg, &["analysis.buckling_tip_load_n", "pinned root"]);
 }
+
+#[test]
+fn payload_cases_beyond_the_memory_are_refused_before_the_optimisation_runs() {
+    // A million listed payload ratios at 20 elements: about 110 GB to optimise.
+    let ratios: Vec<String> = (0..1_000_000)
+        .map(|i| format!("{}", i as f64 * 2e-7))
+        .collect();
+    let text = format!(
+        "{}\n[optimise]\nobjective = \"max-frequency\"\nconfiguration = \"beam\"\nmode = 1\n\
+         payload_ratios = [{}]\n",
+        GOOD.replace("[payload]\nratios = [0.0, 0.2]\n", ""),
+        ratios.join(",")
+    );
+    let problem = Problem::from_toml(&text, "bad.toml").unwrap();
+    let msg = problem.design_problem().unwrap_err().to_string();
+    assert_mentions(
+        &msg,
+        &["optimise.payload_ratios", "1000000 payload cases", "memory"],
+    );
+}

@@ -227,6 +227,7 @@ fn optimise_arm<A: DesignableArm>(
     o: &ArmOptimise,
     file: &str,
     sweep: impl FnOnce(&A) -> Result<ArmRun>,
+    observe: &mut dyn FnMut(&crate::optim::Iteration),
 ) -> Result<ArmDesignRun<A>> {
     use crate::optim::{Optimizer, Sqp, SqpSettings};
     let mut nlp = arm_program(reference, o, file)?;
@@ -235,7 +236,7 @@ fn optimise_arm<A: DesignableArm>(
     let reference_worst_f1_hz = nlp.worst_f1_hz(&vec![1.0; n])?;
     let reference_cases = nlp.case_tip_deflections_m(&vec![1.0; n])?;
     let reference_stresses = nlp.case_stresses_pa(&vec![1.0; n])?;
-    let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {})?;
+    let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, observe)?;
     let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
     // A limited response: [limit, worst before, worst after] and every case (angles in
     // degrees, payload, before, after).
@@ -289,6 +290,14 @@ fn optimise_arm<A: DesignableArm>(
 
 /// Run `[arm.optimise]`, if the file has one, with linkopt's SQP.
 pub fn optimise(problem: &ArmProblem) -> Result<Option<ArmDesignRun>> {
+    optimise_observed(problem, &mut |_| {})
+}
+
+/// [`optimise`], calling `observe` after every SQP iteration (for progress display).
+pub fn optimise_observed(
+    problem: &ArmProblem,
+    observe: &mut dyn FnMut(&crate::optim::Iteration),
+) -> Result<Option<ArmDesignRun>> {
     let Some(o) = &problem.optimise else {
         return Ok(None);
     };
@@ -298,14 +307,22 @@ pub fn optimise(problem: &ArmProblem) -> Result<Option<ArmDesignRun>> {
             ..problem.clone()
         })
     };
-    optimise_arm(&problem.arm, o, &problem.file, sweep).map(Some)
+    optimise_arm(&problem.arm, o, &problem.file, sweep, observe).map(Some)
 }
 
 /// Run `[spatial_arm.optimise]`, if the file has one, with linkopt's SQP.
 pub fn optimise_spatial(problem: &SpatialArmProblem) -> Result<Option<ArmDesignRun<SpatialArm>>> {
+    optimise_spatial_observed(problem, &mut |_| {})
+}
+
+/// [`optimise_spatial`], calling `observe` after every SQP iteration.
+pub fn optimise_spatial_observed(
+    problem: &SpatialArmProblem,
+    observe: &mut dyn FnMut(&crate::optim::Iteration),
+) -> Result<Option<ArmDesignRun<SpatialArm>>> {
     let Some(o) = &problem.optimise else {
         return Ok(None);
     };
     let sweep = |arm: &SpatialArm| run_spatial(problem, arm);
-    optimise_arm(&problem.arm, o, &problem.file, sweep).map(Some)
+    optimise_arm(&problem.arm, o, &problem.file, sweep, observe).map(Some)
 }

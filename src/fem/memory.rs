@@ -56,6 +56,38 @@ pub fn check_model_size(n_elements: usize, modes: usize) -> Result<(), String> {
     }
 }
 
+/// Bytes each payload case of an optimisation adds, beyond its elements (its model's
+/// fixed parts), with margin.
+const BYTES_PER_CASE: f64 = 10_000.0;
+/// Bytes each case adds per element: its own system, modes and sensitivities. Measured
+/// as peak resident memory of `optimise`: 78 kB a case at 20 elements (1000 to 10,000
+/// cases), 300 kB at 100 elements; the constant takes half again.
+const BYTES_PER_CASE_ELEMENT: f64 = 5_000.0;
+
+/// Estimated peak memory in bytes of optimising a link of `n_elements` over `cases`
+/// payload cases.
+pub fn estimate_cases_bytes(n_elements: usize, modes: usize, cases: usize) -> f64 {
+    let n = n_elements as f64;
+    estimate_bytes(n_elements, modes) + cases as f64 * (BYTES_PER_CASE + BYTES_PER_CASE_ELEMENT * n)
+}
+
+/// `Err(reason)` when optimising over this many cases would need more memory than is
+/// available.
+pub fn check_case_count(n_elements: usize, modes: usize, cases: usize) -> Result<(), String> {
+    let need = estimate_cases_bytes(n_elements, modes, cases);
+    if need <= ALWAYS_AVAILABLE {
+        return Ok(());
+    }
+    match available_bytes() {
+        Some(have) if need > have => Err(format!(
+            "{cases} payload cases of {n_elements} elements would need about {} of memory to              optimise, more than the {} this machine has available: sample the payload              range more coarsely",
+            human(need),
+            human(have)
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// Bytes in kB, MB, GB or TB (powers of 1000), three significant digits.
 pub fn human(bytes: f64) -> String {
     let units = ["B", "kB", "MB", "GB", "TB", "PB", "EB"];
@@ -92,5 +124,12 @@ mod tests {
             .unwrap_err()
             .contains("would need about"));
         assert_eq!(human(1.5e11), "150 GB");
+        // Measured: 10,000 cases of 20 elements peaked at 811 MB.
+        let ten_thousand = estimate_cases_bytes(20, 4, 10_000);
+        assert!(ten_thousand > 811e6 && ten_thousand < 2.0 * 811e6);
+        assert!(check_case_count(20, 4, 3).is_ok());
+        assert!(check_case_count(20, 4, usize::MAX)
+            .unwrap_err()
+            .contains("payload cases"));
     }
 }

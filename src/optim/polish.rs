@@ -54,6 +54,9 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
     // pass moves the variables and constraints that the direct solve shows on the wrong
     // side, as an active-set method would, and solves again.
     for _pass in 0..10 {
+        if !independent_at_most(&fixed, &active_in, data.eq_values.len()) {
+            return None;
+        }
         match solve_on(data, sol, &fixed, &active_in) {
             Ok(p) => return Some(p),
             Err(changes) if !changes.is_empty() => {
@@ -70,6 +73,17 @@ pub fn polish(data: &QpData, sol: &QpSolution) -> Option<QpSolution> {
         }
     }
     None
+}
+
+/// Whether the active constraints are few enough to be linearly independent: no more
+/// than the free variables. More (many payload cases whose constraints nearly coincide,
+/// all judged active) make the active-set system singular, and its dense factorisation
+/// the run's cost: 1000 payload cases spent 59 % of their time in LU factorisations of
+/// systems that could not be solved. The interior-point solution serves there.
+fn independent_at_most(fixed: &[i8], active_in: &[bool], equalities: usize) -> bool {
+    let free = fixed.iter().filter(|&&f| f == 0).count();
+    let active = equalities + active_in.iter().filter(|&&a| a).count();
+    active <= free
 }
 
 /// A correction of the active set found by a direct solve.
@@ -307,4 +321,64 @@ fn solve_small(k: DMatrix<f64>, rhs: DVector<f64>) -> Option<DVector<f64>> {
         return Some(rhs);
     }
     k.lu().solve(&rhs)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::optim::hessian::Curvature;
+
+    /// min ½‖d‖² subject to `rows` copies of 1 − d₀ − d₁ ≤ 0 (optimum d = (½, ½)), from
+    /// an interior-point answer a little inside the constraint.
+    fn polish_with_copies(rows: usize) -> Option<QpSolution> {
+        let curvature = Curvature::identity(2, true);
+        let gradient = [0.0, 0.0];
+        let in_values = vec![1.0; rows];
+        let in_jacobian = vec![vec![-1.0, -1.0]; rows];
+        let (lower, upper) = ([-10.0, -10.0], [10.0, 10.0]);
+        let data = QpData {
+            curvature: &curvature,
+            gradient: &gradient,
+            eq_values: &[],
+            eq_jacobian: &[],
+            in_values: &in_values,
+            in_jacobian: &in_jacobian,
+            step_lower: &lower,
+            step_upper: &upper,
+            elastic_penalty: 1e3,
+        };
+        let sol = QpSolution {
+            step: vec![0.5 + 1e-9, 0.5 + 1e-9],
+            eq_multipliers: vec![],
+            in_multipliers: vec![0.5 / rows as f64; rows],
+            lower_multipliers: vec![0.0; 2],
+            upper_multipliers: vec![0.0; 2],
+            elastic_violation: 0.0,
+            status: clarabel::solver::SolverStatus::Solved,
+            iterations: 5,
+            route: "test",
+        };
+        polish(&data, &sol)
+    }
+
+    #[test]
+    fn one_active_row_is_polished_to_machine_precision() {
+        let p = polish_with_copies(1).expect("polished");
+        assert!(
+            p.step.iter().all(|d| (d - 0.5).abs() < 1e-15),
+            "{:?}",
+            p.step
+        );
+        assert!((p.in_multipliers[0] - 0.5).abs() < 1e-15);
+    }
+
+    #[test]
+    fn more_active_rows_than_free_variables_keep_the_interior_point_answer() {
+        // Three copies of one row are dependent: the active-set system is singular, and
+        // the polish declines at once instead of factorising it (2 + 3)² ten times.
+        assert!(polish_with_copies(3).is_none());
+        assert!(!independent_at_most(&[0, 0], &[true, true, true], 0));
+        assert!(independent_at_most(&[0, 0], &[true, true, false], 0));
+        assert!(!independent_at_most(&[1, 0], &[true, true], 0));
+    }
 }

@@ -152,6 +152,24 @@ pub enum OverCasesKind {
     WeightedSum,
 }
 
+/// The field that gives an optimisation's payload cases: `[optimise]`'s, or the
+/// `[payload]` section's where it names none.
+fn cases_field(o: &OptimiseSpec) -> &'static str {
+    if o.payload_ratios.is_some() {
+        "optimise.payload_ratios"
+    } else if o.payload_masses_kg.is_some() {
+        "optimise.payload_masses_kg"
+    } else if o.payload_range.is_some() {
+        "optimise.payload_range"
+    } else if o.payload_range_kg.is_some() {
+        "optimise.payload_range_kg"
+    } else if o.payload_ratio.is_some() {
+        "optimise.payload_ratio"
+    } else {
+        "payload"
+    }
+}
+
 impl Problem {
     /// The formulation of the `[optimise]` section and its start design (m).
     pub fn design_problem(&self) -> Result<(Formulation, Vec<f64>)> {
@@ -167,6 +185,13 @@ impl Problem {
         let n = link.n_elements();
         let objective = objective_of(o)?;
         let cases = self.cases_of(o)?;
+        crate::fem::memory::check_case_count(n, self.modes, cases.len()).map_err(|reason| {
+            crate::Error::TooLarge {
+                file: None,
+                field: cases_field(o).into(),
+                reason,
+            }
+        })?;
         let mut constraints = Vec::new();
         let tip_limit = match (o.tip_deflection_limit_m, o.tip_deflection_limit_ratio) {
             (Some(_), Some(_)) => return Err(invalid(

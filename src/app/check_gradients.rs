@@ -158,130 +158,60 @@ pub fn perturbed_design(link: &Link, spread: f64, seed: u64) -> Vec<f64> {
 /// bandwidths between adjacent ones and the ratios f_k / f_1, and with a `[simulation]` the
 /// dynamic responses.
 pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec<QuantityCheck>> {
+    let checker = Checker::new(problem, design)?;
+    let responses = responses_of(problem, checker.dynamic);
+    let at = checker.analysed_for(design, checker.needs)?;
+    let static_responses: Vec<Response> = responses
+        .iter()
+        .filter(|r| !r.is_dynamic())
+        .copied()
+        .collect();
+    let mut out = Vec::new();
+    for r in responses {
+        out.push(checker.first_order(&at, r, design, step)?);
+    }
+    out.extend(checker.second_order(&at, &static_responses, design, step)?);
+    if let Some(widths) = &checker.widths {
+        out.extend(checker.against_widths(&static_responses, design, widths, step)?);
+    }
+    Ok(out)
+}
+
+/// With widths as design variables: widths varied from element to element around the
+/// section's (deterministically), so that no symmetry hides an error.
+fn varied_widths(problem: &Problem) -> Option<Vec<f64>> {
     let n = problem.link.n_elements();
-    // With widths as design variables: widths varied from element to element around the
-    // section's (deterministically), so that no symmetry hides an error.
-    let widths: Option<Vec<f64>> = match (
+    let varied = |base: f64| {
+        (0..n)
+            .map(|e| base * (1.0 + 0.1 * ((e * 7 % 5) as f64 - 2.0)))
+            .collect()
+    };
+    match (
         problem.optimise.as_ref().and_then(|o| o.variables),
         problem.link.section,
     ) {
         (Some(VariablesKind::HeightAndWidth), crate::fem::Section::Rectangular { width_m }) => {
-            Some(
-                (0..n)
-                    .map(|e| width_m * (1.0 + 0.1 * ((e * 7 % 5) as f64 - 2.0)))
-                    .collect(),
-            )
+            Some(varied(width_m))
         }
         (
             Some(VariablesKind::DiameterAndWallRatio),
             crate::fem::Section::HollowCircular(crate::fem::Wall::ThicknessRatio(r)),
-        ) => Some(
-            (0..n)
-                .map(|e| r * (1.0 + 0.1 * ((e * 7 % 5) as f64 - 2.0)))
-                .collect(),
-        ),
+        ) => Some(varied(r)),
         _ => None,
-    };
-    let link = problem
-        .link
-        .with_design(design.to_vec())?
-        .with_widths(widths.clone())?;
-    let case = problem
-        .payloads
-        .first()
-        .map(|c| AnalysisCase {
-            payload_ratio: c.ratio,
-            payload: c.payload,
-        })
-        .unwrap_or(AnalysisCase {
-            payload_ratio: 0.0,
-            payload: Default::default(),
-        });
+    }
+}
+
+/// The responses a problem's link has: the mass; unless a held tip carries the tip force
+/// itself, the static ones (with the exact stresses of the root and tip elements); the
+/// buckling load factor and the dynamic responses where the file asks for them; and every
+/// configuration's frequencies, bandwidths and ratios to the first.
+fn responses_of(problem: &Problem, dynamic: bool) -> Vec<Response> {
+    let n = problem.link.n_elements();
     let count = problem.modes;
-    let dynamic = problem.simulation.is_some() && problem.hub.is_some();
-    let needs = Needs {
-        beam_modes: count,
-        system_modes: if problem.hub.is_some() { count } else { 0 },
-        statics: !problem.supports.tip.is_held(),
-        dynamics: dynamic,
-        buckling: problem.buckling_loads.is_some(),
-    };
-    let simulation = match &problem.simulation {
-        Some(s) if dynamic => Some((
-            problem.simulation_for(0, &problem.link)?,
-            s.aggregation_exponent,
-        )),
-        _ => None,
-    };
-    let settings = ModalSettings::default();
-    let analysed_on = |link: &Link, x: &[f64], needs: Needs| -> Result<CaseAnalysis> {
-        let mut a = CaseAnalysis::new(
-            link,
-            problem.supports,
-            problem.hub,
-            problem.joint,
-            case,
-            problem.tip_force_n,
-        )?
-        .with_stress_parameters(
-            problem.stress_ks_parameter,
-            crate::analysis::stress::stress_scale(
-                &problem.link,
-                problem.tip_force_n,
-                problem.static_gravity_m_s2,
-            ),
-        );
-        a = a.with_static_gravity(problem.static_gravity_m_s2);
-        if let Some((sim, exponent)) = &simulation {
-            a = a.with_simulation(sim.clone(), *exponent);
-        }
-        if let Some((tip, g)) = problem.buckling_loads {
-            a = a.with_buckling_loads(tip, g);
-        }
-        a.analyse(x, needs, &settings)?;
-        Ok(a)
-    };
-    let analysed_for = |x: &[f64], needs: Needs| analysed_on(&link, x, needs);
-    // Differences of the static and modal responses need no simulation; those of the
-    // dynamic ones need its values only (not the derivatives of every step).
-    let analysed = |x: &[f64]| {
-        analysed_for(
-            x,
-            Needs {
-                dynamics: false,
-                ..needs
-            },
-        )
-    };
-    let dynamic_value = |x: &[f64], residual: bool| -> Result<f64> {
-        let (sim, exponent) = simulation.as_ref().expect("a simulation");
-        let hub = problem.hub.expect("a hub");
-        let model = crate::fem::Model::new(
-            link.with_design(x.to_vec())?,
-            crate::fem::Support::Hub {
-                hub,
-                joint: problem.joint,
-            },
-            case.payload,
-        )?;
-        let d = crate::dynamics::gradient::dynamic_responses(
-            &crate::fem::System::new(&model)?,
-            sim,
-            *exponent,
-            false,
-        )?;
-        Ok(if residual {
-            d.residual.value
-        } else {
-            d.tip_deflection.value
-        })
-    };
     let mut responses = vec![Response::Mass];
-    // A held tip carries the tip force itself: nothing static to check.
     if !problem.supports.tip.is_held() {
         responses.extend([Response::TipDeflection, Response::Compliance]);
         responses.push(Response::BendingStress);
-        // The exact per-element stresses of the root and tip elements.
         responses.push(Response::ElementStress { element: 0 });
         if n > 1 {
             responses.push(Response::ElementStress { element: n - 1 });
@@ -319,29 +249,162 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
             });
         }
     }
-    let at = analysed_for(design, needs)?;
-    let mut out = Vec::new();
-    let out_responses: Vec<Response> = responses
-        .iter()
-        .filter(|r| !r.is_dynamic())
-        .copied()
-        .collect();
-    for r in responses {
-        let g = r.gradient(&at)?;
+    responses
+}
+
+/// The analyses a check differences: the problem's link at the design (with varied widths
+/// where they are variables), on the first payload case.
+struct Checker<'a> {
+    problem: &'a Problem,
+    link: Link,
+    widths: Option<Vec<f64>>,
+    case: AnalysisCase,
+    needs: Needs,
+    dynamic: bool,
+    /// The simulation of the first case and the p-norm exponent, where there is one.
+    simulation: Option<(crate::dynamics::Simulation, f64)>,
+    settings: ModalSettings,
+}
+
+impl<'a> Checker<'a> {
+    fn new(problem: &'a Problem, design: &[f64]) -> Result<Checker<'a>> {
+        let widths = varied_widths(problem);
+        let link = problem
+            .link
+            .with_design(design.to_vec())?
+            .with_widths(widths.clone())?;
+        let case = problem
+            .payloads
+            .first()
+            .map(|c| AnalysisCase {
+                payload_ratio: c.ratio,
+                payload: c.payload,
+            })
+            .unwrap_or(AnalysisCase {
+                payload_ratio: 0.0,
+                payload: Default::default(),
+            });
+        let count = problem.modes;
+        let dynamic = problem.simulation.is_some() && problem.hub.is_some();
+        let needs = Needs {
+            beam_modes: count,
+            system_modes: if problem.hub.is_some() { count } else { 0 },
+            statics: !problem.supports.tip.is_held(),
+            dynamics: dynamic,
+            buckling: problem.buckling_loads.is_some(),
+        };
+        let simulation = match &problem.simulation {
+            Some(s) if dynamic => Some((
+                problem.simulation_for(0, &problem.link)?,
+                s.aggregation_exponent,
+            )),
+            _ => None,
+        };
+        Ok(Checker {
+            problem,
+            link,
+            widths,
+            case,
+            needs,
+            dynamic,
+            simulation,
+            settings: ModalSettings::default(),
+        })
+    }
+
+    /// `link` analysed at `x` for `needs`.
+    fn analysed_on(&self, link: &Link, x: &[f64], needs: Needs) -> Result<CaseAnalysis> {
+        let problem = self.problem;
+        let mut a = CaseAnalysis::new(
+            link,
+            problem.supports,
+            problem.hub,
+            problem.joint,
+            self.case,
+            problem.tip_force_n,
+        )?
+        .with_stress_parameters(
+            problem.stress_ks_parameter,
+            crate::analysis::stress::stress_scale(
+                &problem.link,
+                problem.tip_force_n,
+                problem.static_gravity_m_s2,
+            ),
+        );
+        a = a.with_static_gravity(problem.static_gravity_m_s2);
+        if let Some((sim, exponent)) = &self.simulation {
+            a = a.with_simulation(sim.clone(), *exponent);
+        }
+        if let Some((tip, g)) = problem.buckling_loads {
+            a = a.with_buckling_loads(tip, g);
+        }
+        a.analyse(x, needs, &self.settings)?;
+        Ok(a)
+    }
+
+    fn analysed_for(&self, x: &[f64], needs: Needs) -> Result<CaseAnalysis> {
+        self.analysed_on(&self.link, x, needs)
+    }
+
+    /// Differences of the static and modal responses need no simulation.
+    fn static_needs(&self) -> Needs {
+        Needs {
+            dynamics: false,
+            ..self.needs
+        }
+    }
+
+    fn analysed(&self, x: &[f64]) -> Result<CaseAnalysis> {
+        self.analysed_for(x, self.static_needs())
+    }
+
+    /// A dynamic response's value alone (not the derivatives of every step).
+    fn dynamic_value(&self, x: &[f64], residual: bool) -> Result<f64> {
+        let (sim, exponent) = self.simulation.as_ref().expect("a simulation");
+        let hub = self.problem.hub.expect("a hub");
+        let model = crate::fem::Model::new(
+            self.link.with_design(x.to_vec())?,
+            crate::fem::Support::Hub {
+                hub,
+                joint: self.problem.joint,
+            },
+            self.case.payload,
+        )?;
+        let d = crate::dynamics::gradient::dynamic_responses(
+            &crate::fem::System::new(&model)?,
+            sim,
+            *exponent,
+            false,
+        )?;
+        Ok(if residual {
+            d.residual.value
+        } else {
+            d.tip_deflection.value
+        })
+    }
+
+    /// The gradient of `r` at `at` against central differences.
+    fn first_order(
+        &self,
+        at: &CaseAnalysis,
+        r: Response,
+        design: &[f64],
+        step: f64,
+    ) -> Result<QuantityCheck> {
+        let g = r.gradient(at)?;
         // A simulation's rounding over thousands of steps is far above that of one
         // analysis: its differences need a larger step, extrapolated (measured: central
         // differences of the dynamic responses settle at a step of 1e-4, to about 1e-7).
-        let step = if r.is_dynamic() { step.max(1e-4) } else { step };
-        let tolerance = if r.is_dynamic() {
-            DYNAMIC_TOLERANCE
+        let (step, tolerance) = if r.is_dynamic() {
+            (step.max(1e-4), DYNAMIC_TOLERANCE)
         } else {
-            TOLERANCE
+            (step, TOLERANCE)
         };
         let (c, reference_step) = match r {
             Response::DynamicTipDeflection | Response::ResidualVibration => {
                 let residual = r == Response::ResidualVibration;
                 check_with_fallback(
-                    |x| dynamic_value(x, residual),
+                    |x| self.dynamic_value(x, residual),
                     design,
                     &g,
                     step,
@@ -350,7 +413,7 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
                 )?
             }
             r => check_with_fallback(
-                |x| Ok(r.value(&analysed(x)?)),
+                |x| Ok(r.value(&self.analysed(x)?)),
                 design,
                 &g,
                 step,
@@ -358,63 +421,80 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
                 tolerance,
             )?,
         };
-        out.push(QuantityCheck {
+        Ok(QuantityCheck {
             quantity: quantity_of(r),
             relative_error: c.relative_error,
             tolerance,
-            note: gap_note(&at, r),
+            note: gap_note(at, r),
             reference_step,
-        });
+        })
     }
-    // Second-order sensitivities (the SQP's exact curvature) against central differences
-    // of the analytic gradients, ‖H − H_fd‖_F / ‖H‖_F, where the response has one (a held
-    // tip has none). The differences of gradients need a larger step than those of values;
-    // each differenced design is analysed once for all of them.
-    let hessians: Vec<(Response, nalgebra::DMatrix<f64>)> = out_responses
-        .iter()
-        .filter_map(|&r| r.hessian(&at).transpose().map(|h| h.map(|h| (r, h))))
-        .collect::<Result<_>>()?;
-    let mut error2 = vec![0.0; hessians.len()];
-    let hessian_step = step.max(1e-5);
-    for j in 0..n {
-        if hessians.is_empty() {
-            break;
-        }
-        let dx = hessian_step * design[j];
-        let (mut plus, mut minus) = (design.to_vec(), design.to_vec());
-        plus[j] += dx;
-        minus[j] -= dx;
-        let (at_plus, at_minus) = (analysed(&plus)?, analysed(&minus)?);
-        for ((r, h), e2) in hessians.iter().zip(&mut error2) {
-            let (gp, gm) = (r.gradient(&at_plus)?, r.gradient(&at_minus)?);
-            for i in 0..n {
-                *e2 += (h[(i, j)] - (gp[i] - gm[i]) / (2.0 * dx)).powi(2);
+
+    /// Second-order sensitivities (the SQP's exact curvature) against central differences
+    /// of the analytic gradients, ‖H − H_fd‖_F / ‖H‖_F, where the response has one (a held
+    /// tip has none). The differences of gradients need a larger step than those of
+    /// values; each differenced design is analysed once for all of them.
+    fn second_order(
+        &self,
+        at: &CaseAnalysis,
+        responses: &[Response],
+        design: &[f64],
+        step: f64,
+    ) -> Result<Vec<QuantityCheck>> {
+        let hessians: Vec<(Response, nalgebra::DMatrix<f64>)> = responses
+            .iter()
+            .filter_map(|&r| r.hessian(at).transpose().map(|h| h.map(|h| (r, h))))
+            .collect::<Result<_>>()?;
+        let n = design.len();
+        let mut error2 = vec![0.0; hessians.len()];
+        let hessian_step = step.max(1e-5);
+        for j in 0..n {
+            if hessians.is_empty() {
+                break;
+            }
+            let dx = hessian_step * design[j];
+            let (mut plus, mut minus) = (design.to_vec(), design.to_vec());
+            plus[j] += dx;
+            minus[j] -= dx;
+            let (at_plus, at_minus) = (self.analysed(&plus)?, self.analysed(&minus)?);
+            for ((r, h), e2) in hessians.iter().zip(&mut error2) {
+                let (gp, gm) = (r.gradient(&at_plus)?, r.gradient(&at_minus)?);
+                for i in 0..n {
+                    *e2 += (h[(i, j)] - (gp[i] - gm[i]) / (2.0 * dx)).powi(2);
+                }
             }
         }
+        Ok(hessians
+            .iter()
+            .zip(&error2)
+            .map(|((r, h), e2)| QuantityCheck {
+                quantity: format!("{} (hessian)", quantity_of(*r)),
+                relative_error: (e2 / h.norm_squared()).sqrt(),
+                tolerance: TOLERANCE,
+                note: gap_note(at, *r),
+                reference_step: None,
+            })
+            .collect())
     }
-    for ((r, h), e2) in hessians.iter().zip(&error2) {
-        out.push(QuantityCheck {
-            quantity: format!("{} (hessian)", quantity_of(*r)),
-            relative_error: (e2 / h.norm_squared()).sqrt(),
-            tolerance: TOLERANCE,
-            note: gap_note(&at, *r),
-            reference_step: None,
-        });
-    }
-    if let Some(w0) = &widths {
-        // The same responses against the widths.
-        let static_needs = Needs {
-            dynamics: false,
-            ..needs
-        };
-        let mut at = analysed_for(design, static_needs)?;
+
+    /// The same responses' gradients against the widths `w0`.
+    fn against_widths(
+        &self,
+        responses: &[Response],
+        design: &[f64],
+        w0: &[f64],
+        step: f64,
+    ) -> Result<Vec<QuantityCheck>> {
+        let static_needs = self.static_needs();
+        let mut at = self.analysed_for(design, static_needs)?;
         at.set_derivative_variable(crate::fem::DesignVariable::Second);
-        for r in &out_responses {
+        let mut out = Vec::new();
+        for r in responses {
             let g = r.gradient(&at)?;
             let (c, reference_step) = check_with_fallback(
                 |w| {
-                    let l = link.with_widths(Some(w.to_vec()))?;
-                    Ok(r.value(&analysed_on(&l, design, static_needs)?))
+                    let l = self.link.with_widths(Some(w.to_vec()))?;
+                    Ok(r.value(&self.analysed_on(&l, design, static_needs)?))
                 },
                 w0,
                 &g,
@@ -430,8 +510,8 @@ pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec
                 reference_step,
             });
         }
+        Ok(out)
     }
-    Ok(out)
 }
 
 /// Frequencies keep the names this table has always used.

@@ -125,12 +125,22 @@ pub struct System {
     pub(crate) bordered: std::sync::OnceLock<super::bordered::BorderedPattern>,
 }
 
-impl System {
-    /// Build the DOF layout, the patterns and the values for `model`.
-    pub fn new(model: &Model) -> Result<System> {
-        model.validate()?;
-        let link = &model.link;
-        let n = link.n_elements();
+/// Where a model's DOFs are: the free rotor's angle and the hub's (where they exist),
+/// then (w_i, θ_i) of every node i ≥ 1 (node 0 is fixed in the hub frame).
+struct Layout {
+    rotor_dof: Option<usize>,
+    hub_dof: Option<usize>,
+    first_node_dof: usize,
+    n_dofs: usize,
+    n_elements: usize,
+    /// The hub's radius (0 for a clamped root), m.
+    radius: f64,
+    tip_dofs: (usize, usize),
+}
+
+impl Layout {
+    fn of(model: &Model) -> Layout {
+        let n = model.link.n_elements();
         let (rotor_dof, hub_dof, first_node_dof) = match model.support {
             Support::Clamped => (None, None, 0),
             Support::Hub { joint, .. } => match joint.map(|j| j.rotor) {
@@ -138,23 +148,53 @@ impl System {
                 _ => (None, Some(0), 1),
             },
         };
-        let n_dofs = first_node_dof + 2 * n;
-        // Elastic DOFs (w_i, θ_i) of node i ≥ 1; node 0 is fixed in the hub frame.
-        let node_dofs = |i: usize| -> Option<(usize, usize)> {
-            (i > 0).then(|| {
-                (
-                    first_node_dof + 2 * (i - 1),
-                    first_node_dof + 2 * (i - 1) + 1,
-                )
-            })
-        };
         let radius = match model.support {
             Support::Hub { hub, .. } => hub.radius_m,
             Support::Clamped => 0.0,
         };
-        let x_nodes = link.node_positions_m();
-        let length = link.length_m();
+        let mut layout = Layout {
+            rotor_dof,
+            hub_dof,
+            first_node_dof,
+            n_dofs: first_node_dof + 2 * n,
+            n_elements: n,
+            radius,
+            tip_dofs: (0, 0),
+        };
+        layout.tip_dofs = layout
+            .node_dofs(n)
+            .expect("a link has at least one element");
+        layout
+    }
 
+    /// The elastic DOFs (w_i, θ_i) of node i, none for the root node.
+    fn node_dofs(&self, i: usize) -> Option<(usize, usize)> {
+        (i > 0).then(|| {
+            let w = self.first_node_dof + 2 * (i - 1);
+            (w, w + 1)
+        })
+    }
+
+    /// `dofs` and `coefs` with the hub's DOF and coefficient `c` added where there is a
+    /// hub.
+    fn with_hub(
+        &self,
+        mut dofs: Vec<usize>,
+        mut coefs: Vec<f64>,
+        c: f64,
+    ) -> (Vec<usize>, Vec<f64>) {
+        if let Some(h) = self.hub_dof {
+            dofs.push(h);
+            coefs.push(c);
+        }
+        (dofs, coefs)
+    }
+
+    /// Each element's stiffness and mass maps: its nodes' elastic DOFs, and for the mass
+    /// the hub's rotation too (the element's points move with the hub at their radius
+    /// x + r from its axis).
+    fn element_maps(&self, x_nodes: &[f64]) -> (Vec<DofMap>, Vec<DofMap>) {
+        let n = self.n_elements;
         let mut stiffness_maps = Vec::with_capacity(n);
         let mut mass_maps = Vec::with_capacity(n);
         for e in 0..n {
@@ -163,7 +203,7 @@ impl System {
                 columns: Vec::with_capacity(5),
             };
             for (node, offset) in [(e, 0), (e + 1, 2)] {
-                if let Some((w, t)) = node_dofs(node) {
+                if let Some((w, t)) = self.node_dofs(node) {
                     let mut cw = Vector4::zeros();
                     cw[offset] = 1.0;
                     let mut ct = Vector4::zeros();
@@ -173,110 +213,144 @@ impl System {
                 }
             }
             stiffness_maps.push(map.clone());
-            if let Some(h) = hub_dof {
+            if let Some(h) = self.hub_dof {
+                let r = self.radius;
                 map.dofs.push(h);
-                map.columns.push(Vector4::new(
-                    radius + x_nodes[e],
-                    1.0,
-                    radius + x_nodes[e + 1],
-                    1.0,
-                ));
+                map.columns
+                    .push(Vector4::new(r + x_nodes[e], 1.0, r + x_nodes[e + 1], 1.0));
             }
             mass_maps.push(map);
         }
-        let (tip_w, tip_t) = node_dofs(n).expect("a link has at least one element");
+        (stiffness_maps, mass_maps)
+    }
+}
 
-        let mut lumped_masses = Vec::new();
-        let mut springs = Vec::new();
+/// A model's lumped terms: the payload's, the hub's and rotor's inertias, the joint's
+/// spring, and the rigid-body mode of a free hub or rotor.
+struct Lumps {
+    masses: Vec<Lumped>,
+    springs: Vec<Lumped>,
+    rigid_modes: Vec<Vec<f64>>,
+    rigid_chain_dofs: Vec<usize>,
+    joint_stiffness: Option<f64>,
+}
+
+impl Lumps {
+    fn of(model: &Model, layout: &Layout) -> Lumps {
+        let (tip_w, tip_t) = layout.tip_dofs;
+        let n_dofs = layout.n_dofs;
+        let mut lumps = Lumps {
+            masses: Vec::new(),
+            springs: Vec::new(),
+            rigid_modes: Vec::new(),
+            rigid_chain_dofs: Vec::new(),
+            joint_stiffness: None,
+        };
         let Payload {
             mass_kg,
             inertia_kg_m2,
             offset_m,
         } = model.payload;
-        let with_hub = |mut dofs: Vec<usize>, mut coefs: Vec<f64>, c: f64| {
-            if let Some(h) = hub_dof {
-                dofs.push(h);
-                coefs.push(c);
-            }
-            (dofs, coefs)
+        let one = |dof: usize, value: f64| Lumped {
+            dofs: vec![dof],
+            coefs: vec![1.0],
+            value,
         };
         if mass_kg > 0.0 {
-            let (dofs, coefs) = with_hub(
+            let (dofs, coefs) = layout.with_hub(
                 vec![tip_w, tip_t],
                 vec![1.0, offset_m],
-                radius + length + offset_m,
+                layout.radius + model.link.length_m() + offset_m,
             );
-            lumped_masses.push(Lumped {
+            lumps.masses.push(Lumped {
                 dofs,
                 coefs,
                 value: mass_kg,
             });
         }
         if inertia_kg_m2 > 0.0 {
-            let (dofs, coefs) = with_hub(vec![tip_t], vec![1.0], 1.0);
-            lumped_masses.push(Lumped {
+            let (dofs, coefs) = layout.with_hub(vec![tip_t], vec![1.0], 1.0);
+            lumps.masses.push(Lumped {
                 dofs,
                 coefs,
                 value: inertia_kg_m2,
             });
         }
-        let mut rigid_modes = Vec::new();
-        let mut rigid_chain_dofs = Vec::new();
-        let mut joint_stiffness = None;
-        if let Support::Hub { hub, joint } = model.support {
-            let h = hub_dof.expect("hub support has a hub DOF");
-            if hub.inertia_kg_m2 > 0.0 {
-                lumped_masses.push(Lumped {
-                    dofs: vec![h],
-                    coefs: vec![1.0],
-                    value: hub.inertia_kg_m2,
-                });
+        let Support::Hub { hub, joint } = model.support else {
+            return lumps;
+        };
+        let h = layout.hub_dof.expect("hub support has a hub DOF");
+        if hub.inertia_kg_m2 > 0.0 {
+            lumps.masses.push(one(h, hub.inertia_kg_m2));
+        }
+        match (joint, layout.rotor_dof) {
+            (None, _) => {
+                let mut r = vec![0.0; n_dofs];
+                r[h] = 1.0;
+                lumps.rigid_modes.push(r);
+                lumps.rigid_chain_dofs.push(h);
             }
-            match (joint, rotor_dof) {
-                (None, _) => {
-                    let mut r = vec![0.0; n_dofs];
-                    r[h] = 1.0;
-                    rigid_modes.push(r);
-                    rigid_chain_dofs.push(h);
+            (Some(j), None) => {
+                lumps.joint_stiffness = Some(j.stiffness_nm_per_rad);
+                lumps.springs.push(one(h, j.stiffness_nm_per_rad));
+            }
+            (Some(j), Some(r_dof)) => {
+                if let Rotor::Free { inertia_kg_m2 } = j.rotor {
+                    lumps.masses.push(one(r_dof, inertia_kg_m2));
                 }
-                (Some(j), None) => {
-                    joint_stiffness = Some(j.stiffness_nm_per_rad);
-                    springs.push(Lumped {
-                        dofs: vec![h],
-                        coefs: vec![1.0],
-                        value: j.stiffness_nm_per_rad,
-                    })
-                }
-                (Some(j), Some(r_dof)) => {
-                    if let Rotor::Free { inertia_kg_m2 } = j.rotor {
-                        lumped_masses.push(Lumped {
-                            dofs: vec![r_dof],
-                            coefs: vec![1.0],
-                            value: inertia_kg_m2,
-                        });
-                    }
-                    joint_stiffness = Some(j.stiffness_nm_per_rad);
-                    springs.push(Lumped {
-                        dofs: vec![h, r_dof],
-                        coefs: vec![1.0, -1.0],
-                        value: j.stiffness_nm_per_rad,
-                    });
-                    let mut r = vec![0.0; n_dofs];
-                    r[h] = 1.0;
-                    r[r_dof] = 1.0;
-                    rigid_modes.push(r);
-                    rigid_chain_dofs.push(r_dof);
-                }
+                lumps.joint_stiffness = Some(j.stiffness_nm_per_rad);
+                lumps.springs.push(Lumped {
+                    dofs: vec![h, r_dof],
+                    coefs: vec![1.0, -1.0],
+                    value: j.stiffness_nm_per_rad,
+                });
+                let mut r = vec![0.0; n_dofs];
+                r[h] = 1.0;
+                r[r_dof] = 1.0;
+                lumps.rigid_modes.push(r);
+                lumps.rigid_chain_dofs.push(r_dof);
             }
         }
+        lumps
+    }
+}
 
+/// The full pattern over `n_dofs` DOFs of blocks coupling each list of DOFs with itself,
+/// with every diagonal entry.
+fn full_pattern<'a>(n_dofs: usize, blocks: impl Iterator<Item = &'a Vec<usize>>) -> CscPattern {
+    let mut entries = Vec::new();
+    for dofs in blocks {
+        for &r in dofs {
+            for &c in dofs {
+                entries.push((r, c));
+            }
+        }
+    }
+    entries.extend((0..n_dofs).map(|d| (d, d)));
+    CscPattern::from_entries(n_dofs, entries)
+}
+
+impl System {
+    /// Build the DOF layout, the patterns and the values for `model`.
+    pub fn new(model: &Model) -> Result<System> {
+        model.validate()?;
+        let link = &model.link;
+        let layout = Layout::of(model);
+        let n_dofs = layout.n_dofs;
+        let length = link.length_m();
+        let (stiffness_maps, mass_maps) = layout.element_maps(&link.node_positions_m());
+        let (tip_w, tip_t) = layout.tip_dofs;
+        let mut lumps = Lumps::of(model, &layout);
         // Tip springs on the absolute tip motion, in nodal coordinates (held directions
         // exist in chain coordinates only; see `super::supports`).
         let (tip_kt, tip_kr) = model.tip.stiffnesses();
-        for (k, dof, hub_coef) in [(tip_kt, tip_w, radius + length), (tip_kr, tip_t, 1.0)] {
+        for (k, dof, hub_coef) in [
+            (tip_kt, tip_w, layout.radius + length),
+            (tip_kr, tip_t, 1.0),
+        ] {
             if k > 0.0 && k.is_finite() {
-                let (dofs, coefs) = with_hub(vec![dof], vec![1.0], hub_coef);
-                springs.push(Lumped {
+                let (dofs, coefs) = layout.with_hub(vec![dof], vec![1.0], hub_coef);
+                lumps.springs.push(Lumped {
                     dofs,
                     coefs,
                     value: k,
@@ -285,73 +359,55 @@ impl System {
         }
         // Every tip support sees the hub's rotation: a rigid-body mode no longer exists,
         // and its coordinate is grounded in the supported solve instead.
-        let rigid_before = rigid_chain_dofs.clone();
+        let rigid_before = lumps.rigid_chain_dofs.clone();
         if tip_kt > 0.0 || tip_kr > 0.0 {
-            rigid_modes.clear();
-            rigid_chain_dofs.clear();
+            lumps.rigid_modes.clear();
+            lumps.rigid_chain_dofs.clear();
         }
+        let Lumps {
+            masses: lumped_masses,
+            springs,
+            rigid_modes,
+            rigid_chain_dofs,
+            joint_stiffness,
+        } = lumps;
 
-        // Stiffness pattern: full, over all DOFs.
-        let k_pattern = CscPattern::from_entries(
+        // Patterns: full, over all DOFs, with every diagonal entry.
+        let k_pattern = full_pattern(
             n_dofs,
             stiffness_maps
                 .iter()
                 .map(|m| &m.dofs)
-                .chain(springs.iter().map(|s| &s.dofs))
-                .flat_map(|dofs| {
-                    dofs.iter()
-                        .flat_map(move |&r| dofs.iter().map(move |&c| (r, c)))
-                })
-                .chain((0..n_dofs).map(|d| (d, d))),
+                .chain(springs.iter().map(|s| &s.dofs)),
         );
-        let k_element_slots = stiffness_maps
-            .iter()
-            .map(|m| k_pattern.block_slots(&m.dofs))
-            .collect();
-        let k_spring_slots = springs
-            .iter()
-            .map(|s| k_pattern.block_slots(&s.dofs))
-            .collect();
-
-        // Mass pattern: full, over all DOFs.
-        let mut m_entries = Vec::new();
-        for dofs in mass_maps
-            .iter()
-            .map(|m| &m.dofs)
-            .chain(lumped_masses.iter().map(|l| &l.dofs))
-        {
-            for &r in dofs {
-                for &c in dofs {
-                    m_entries.push((r, c));
-                }
-            }
+        let m_pattern = full_pattern(
+            n_dofs,
+            mass_maps
+                .iter()
+                .map(|m| &m.dofs)
+                .chain(lumped_masses.iter().map(|l| &l.dofs)),
+        );
+        let slots = |pattern: &CscPattern, blocks: &mut dyn Iterator<Item = &Vec<usize>>| {
+            blocks.map(|dofs| pattern.block_slots(dofs)).collect()
+        };
+        let k_element_slots = slots(&k_pattern, &mut stiffness_maps.iter().map(|m| &m.dofs));
+        let k_spring_slots = slots(&k_pattern, &mut springs.iter().map(|s| &s.dofs));
+        let m_element_slots = slots(&m_pattern, &mut mass_maps.iter().map(|m| &m.dofs));
+        let m_lumped_slots = slots(&m_pattern, &mut lumped_masses.iter().map(|l| &l.dofs));
+        if link.is_rigid() {
+            return Err(Error::invalid(
+                "link.beam",
+                "a rigid link belongs to an arm ([[arm.links]]); a single link must deform",
+            ));
         }
-        m_entries.extend((0..n_dofs).map(|d| (d, d)));
-        let m_pattern = CscPattern::from_entries(n_dofs, m_entries);
-        let m_element_slots = mass_maps
-            .iter()
-            .map(|m| m_pattern.block_slots(&m.dofs))
-            .collect();
-        let m_lumped_slots = lumped_masses
-            .iter()
-            .map(|l| m_pattern.block_slots(&l.dofs))
-            .collect();
-
         let mut system = System {
             n_dofs,
-            rotor_dof,
-            hub_dof,
-            first_node_dof,
-            hub_radius_m: radius,
+            rotor_dof: layout.rotor_dof,
+            hub_dof: layout.hub_dof,
+            first_node_dof: layout.first_node_dof,
+            hub_radius_m: layout.radius,
             tip_dofs: (tip_w, tip_t),
-            element: if link.is_rigid() {
-                return Err(Error::invalid(
-                    "link.beam",
-                    "a rigid link belongs to an arm ([[arm.links]]); a single link must deform",
-                ));
-            } else {
-                link.element()?
-            },
+            element: link.element()?,
             props: Vec::new(),
             derivative: DesignVariable::Primary,
             flexibilities: Vec::new(),

@@ -147,7 +147,6 @@ fn solve_on(
         .filter(|&r| free.iter().any(|&i| active_rows[r].0[i] != 0.0))
         .collect();
     let rows: Vec<(&[f64], f64)> = kept.iter().map(|&r| active_rows[r]).collect();
-    let m = rows.len();
     let bd_fixed = data.curvature.times(&d); // B d with free entries still zero
                                              // Right-hand sides with the fixed part moved over.
     let rhs_stat: Vec<f64> = free
@@ -155,77 +154,17 @@ fn solve_on(
         .map(|&i| -data.gradient[i] - bd_fixed[i])
         .collect();
     let rhs_cons: Vec<f64> = rows.iter().map(|(row, c)| -c - dot(row, &d)).collect();
-    let lambda: Vec<f64> = match data.curvature {
-        Curvature::Dense(b) => {
-            let nf = free.len();
-            let size = nf + m;
-            let mut k = DMatrix::zeros(size, size);
-            for (a, &i) in free.iter().enumerate() {
-                for (c, &j) in free.iter().enumerate() {
-                    k[(a, c)] = b[(i, j)];
-                }
-                for (r, (row, _)) in rows.iter().enumerate() {
-                    k[(a, nf + r)] = row[i];
-                    k[(nf + r, a)] = row[i];
-                }
-            }
-            let rhs = DVector::from_iterator(size, rhs_stat.iter().chain(&rhs_cons).copied());
-            let x = solve_small(k, rhs).ok_or_else(Vec::new)?;
-            for (a, &i) in free.iter().enumerate() {
-                d[i] = x[a];
-            }
-            (0..m).map(|r| x[nf + r]).collect()
-        }
-        Curvature::Diagonal(diag) => {
-            // Free variables with curvature (P) are eliminated; those without (Z, the few
-            // linear variables) stay in a small dense system with the multipliers.
-            let (p, z): (Vec<usize>, Vec<usize>) = free.iter().partition(|&&i| diag[i] > 0.0);
-            let nz = z.len();
-            let size = m + nz;
-            let mut k = DMatrix::zeros(size, size);
-            let mut rhs = DVector::zeros(size);
-            let mut position = vec![usize::MAX; n];
-            for (a, &i) in free.iter().enumerate() {
-                position[i] = a;
-            }
-            let free_pos = |i: usize| position[i];
-            for r in 0..m {
-                let (row_r, _) = rows[r];
-                for s in 0..m {
-                    let (row_s, _) = rows[s];
-                    k[(r, s)] = -p
-                        .iter()
-                        .map(|&i| row_r[i] * row_s[i] / diag[i])
-                        .sum::<f64>();
-                }
-                for (c, &i) in z.iter().enumerate() {
-                    k[(r, m + c)] = row_r[i];
-                    k[(m + c, r)] = row_r[i];
-                }
-                rhs[r] = rhs_cons[r]
-                    - p.iter()
-                        .map(|&i| row_r[i] * rhs_stat[free_pos(i)] / diag[i])
-                        .sum::<f64>();
-            }
-            for (c, &i) in z.iter().enumerate() {
-                rhs[m + c] = rhs_stat[free_pos(i)];
-            }
-            let x = solve_small(k, rhs).ok_or_else(Vec::new)?;
-            let lambda: Vec<f64> = (0..m).map(|r| x[r]).collect();
-            for &i in &p {
-                let jl: f64 = rows
-                    .iter()
-                    .zip(&lambda)
-                    .map(|((row, _), l)| row[i] * l)
-                    .sum();
-                d[i] = (rhs_stat[free_pos(i)] - jl) / diag[i];
-            }
-            for (c, &i) in z.iter().enumerate() {
-                d[i] = x[m + c];
-            }
-            lambda
-        }
+    let system = ActiveSystem {
+        free: &free,
+        rows: &rows,
+        rhs_stat: &rhs_stat,
+        rhs_cons: &rhs_cons,
     };
+    let lambda = match data.curvature {
+        Curvature::Dense(b) => system.solve_dense(b, &mut d),
+        Curvature::Diagonal(diag) => system.solve_diagonal(diag, &mut d),
+    }
+    .ok_or_else(Vec::new)?;
     if d.iter().chain(&lambda).any(|v| !v.is_finite()) {
         return Err(Vec::new());
     }
@@ -271,8 +210,42 @@ fn solve_on(
             changes.push(Change::Activate(k));
         }
     }
-    // Bound multipliers from the stationarity residual of the fixed variables.
-    let bd = data.curvature.times(&d);
+    let (lower_multipliers, upper_multipliers) = bound_multipliers(
+        data,
+        fixed,
+        &d,
+        (&eq_multipliers, &in_multipliers),
+        tol * scale,
+        &mut changes,
+    );
+    if !changes.is_empty() {
+        return Err(changes);
+    }
+    Ok(QpSolution {
+        step: d,
+        eq_multipliers,
+        in_multipliers,
+        lower_multipliers,
+        upper_multipliers,
+        elastic_violation: 0.0,
+        status: sol.status,
+        iterations: sol.iterations,
+        route: sol.route,
+    })
+}
+
+/// The bound multipliers from the stationarity residual of the fixed variables, with a
+/// change freeing every variable whose residual has the wrong sign (beyond `tol`).
+fn bound_multipliers(
+    data: &QpData,
+    fixed: &[i8],
+    d: &[f64],
+    (eq_multipliers, in_multipliers): (&[f64], &[f64]),
+    tol: f64,
+    changes: &mut Vec<Change>,
+) -> (Vec<f64>, Vec<f64>) {
+    let n = d.len();
+    let bd = data.curvature.times(d);
     let mut lower_multipliers = vec![0.0; n];
     let mut upper_multipliers = vec![0.0; n];
     for i in 0..n {
@@ -288,31 +261,107 @@ fn solve_on(
         }
         // Stationarity: res + z_u − z_l = 0.
         if fixed[i] < 0 {
-            if res < -tol * scale {
+            if res < -tol {
                 changes.push(Change::Free(i));
             }
             lower_multipliers[i] = res.max(0.0);
         } else {
-            if res > tol * scale {
+            if res > tol {
                 changes.push(Change::Free(i));
             }
             upper_multipliers[i] = (-res).max(0.0);
         }
     }
-    if !changes.is_empty() {
-        return Err(changes);
+    (lower_multipliers, upper_multipliers)
+}
+
+/// The equality-constrained QP on an active set: the free variables, the active rows
+/// (gradient, value), and the right-hand sides of stationarity (on the free variables)
+/// and of the rows, with the fixed variables' part moved over.
+struct ActiveSystem<'a> {
+    free: &'a [usize],
+    rows: &'a [(&'a [f64], f64)],
+    rhs_stat: &'a [f64],
+    rhs_cons: &'a [f64],
+}
+
+impl ActiveSystem<'_> {
+    /// With a dense B: the KKT system [B_FF Jᵀ; J 0] solved whole. Writes the free
+    /// variables' step into `d`; returns the rows' multipliers.
+    fn solve_dense(&self, b: &DMatrix<f64>, d: &mut [f64]) -> Option<Vec<f64>> {
+        let (free, rows) = (self.free, self.rows);
+        let (nf, m) = (free.len(), rows.len());
+        let size = nf + m;
+        let mut k = DMatrix::zeros(size, size);
+        for (a, &i) in free.iter().enumerate() {
+            for (c, &j) in free.iter().enumerate() {
+                k[(a, c)] = b[(i, j)];
+            }
+            for (r, (row, _)) in rows.iter().enumerate() {
+                k[(a, nf + r)] = row[i];
+                k[(nf + r, a)] = row[i];
+            }
+        }
+        let rhs = DVector::from_iterator(size, self.rhs_stat.iter().chain(self.rhs_cons).copied());
+        let x = solve_small(k, rhs)?;
+        for (a, &i) in free.iter().enumerate() {
+            d[i] = x[a];
+        }
+        Some((0..m).map(|r| x[nf + r]).collect())
     }
-    Ok(QpSolution {
-        step: d,
-        eq_multipliers,
-        in_multipliers,
-        lower_multipliers,
-        upper_multipliers,
-        elastic_violation: 0.0,
-        status: sol.status,
-        iterations: sol.iterations,
-        route: sol.route,
-    })
+
+    /// With a diagonal B: free variables with curvature (P) are eliminated; those without
+    /// (Z, the few linear variables) stay in a small dense system with the multipliers.
+    fn solve_diagonal(&self, diag: &[f64], d: &mut [f64]) -> Option<Vec<f64>> {
+        let (free, rows) = (self.free, self.rows);
+        let (rhs_stat, rhs_cons) = (self.rhs_stat, self.rhs_cons);
+        let m = rows.len();
+        let (p, z): (Vec<usize>, Vec<usize>) = free.iter().partition(|&&i| diag[i] > 0.0);
+        let nz = z.len();
+        let size = m + nz;
+        let mut k = DMatrix::zeros(size, size);
+        let mut rhs = DVector::zeros(size);
+        let mut position = vec![usize::MAX; d.len()];
+        for (a, &i) in free.iter().enumerate() {
+            position[i] = a;
+        }
+        let free_pos = |i: usize| position[i];
+        for r in 0..m {
+            let (row_r, _) = rows[r];
+            for s in 0..m {
+                let (row_s, _) = rows[s];
+                k[(r, s)] = -p
+                    .iter()
+                    .map(|&i| row_r[i] * row_s[i] / diag[i])
+                    .sum::<f64>();
+            }
+            for (c, &i) in z.iter().enumerate() {
+                k[(r, m + c)] = row_r[i];
+                k[(m + c, r)] = row_r[i];
+            }
+            rhs[r] = rhs_cons[r]
+                - p.iter()
+                    .map(|&i| row_r[i] * rhs_stat[free_pos(i)] / diag[i])
+                    .sum::<f64>();
+        }
+        for (c, &i) in z.iter().enumerate() {
+            rhs[m + c] = rhs_stat[free_pos(i)];
+        }
+        let x = solve_small(k, rhs)?;
+        let lambda: Vec<f64> = (0..m).map(|r| x[r]).collect();
+        for &i in &p {
+            let jl: f64 = rows
+                .iter()
+                .zip(&lambda)
+                .map(|((row, _), l)| row[i] * l)
+                .sum();
+            d[i] = (rhs_stat[free_pos(i)] - jl) / diag[i];
+        }
+        for (c, &i) in z.iter().enumerate() {
+            d[i] = x[m + c];
+        }
+        Some(lambda)
+    }
 }
 
 /// Solve a small dense system (empty systems have the empty solution).

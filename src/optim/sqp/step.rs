@@ -3,6 +3,7 @@
 //! curvature update.
 
 use super::point::Point;
+use super::program::Program;
 use crate::error::Result;
 use crate::linalg::dot;
 use crate::optim::hessian::Curvature;
@@ -337,17 +338,17 @@ pub(super) fn merit_slope(
     (dot(&point.g, d) - mu * (v0 - v_lin).max(0.0), v0)
 }
 
-/// The secant pair (s, y) of the curvature update on the curved variables, in variables
-/// y(x) with dy/dx = `dy_dx(x)` (diagonal): s = y(x₊) − y(x) and the change of the
+/// The secant pair (s, y) of the curvature update on the curved variables, in the
+/// program's variables y(x) with diagonal dy/dx ([`Program::dy_dx`]): s = y(x₊) − y(x) and the change of the
 /// Lagrangian gradient (same multipliers) with respect to y, ∇_y L = ∇_x L / (dy/dx).
 pub(super) fn secant_pair(
     point: &Point,
     new_point: &Point,
     lambda: &[f64],
-    curved: &[bool],
-    to_y: &dyn Fn(&[f64]) -> Vec<f64>,
-    dy_dx: &dyn Fn(&[f64]) -> Vec<f64>,
+    program: &Program,
 ) -> (Vec<f64>, Vec<f64>) {
+    let curved = &program.curved;
+    let (to_y, dy_dx) = (|x: &[f64]| program.to_y(x), |x: &[f64]| program.dy_dx(x));
     let lag = |p: &Point| -> Vec<f64> {
         let mut g = p.g.clone();
         for (row, l) in p.jac.iter().zip(lambda) {

@@ -334,168 +334,34 @@ impl Arm {
     pub fn assemble(&self, angles_rad: &[f64]) -> Result<ArmSystem> {
         self.validate()?;
         check_configuration(angles_rad, self.links.len(), "links")?;
-        // DOF numbering, node by node: the hub angle first (if any); a link's root node is
-        // the previous link's tip node (translations shared), with its own rotation after a
-        // revolute joint. A rigid link adds no DOFs: its nodes move with its root.
-        let mut next = 0usize;
-        let mut fresh = || {
-            next += 1;
-            next - 1
-        };
-        let hub_dof = match self.base {
-            ArmBase::Hub { .. } => Some(fresh()),
-            ArmBase::Clamped => None,
-        };
-        let mut maps: Vec<ElementMap> = Vec::new();
-        let mut springs: Vec<(Option<usize>, usize, f64)> = Vec::new();
+        let mut walk = Walk::default();
+        let mut node = walk.base(self.base, angles_rad[0]);
+        let hub_dof = walk.hub_dof;
         let mut absolute = 0.0;
-        // Global (X, Y, θ) of the current node: each a combination of DOFs (empty where
-        // the node is held).
-        type NodeDofs = [Vec<(usize, f64)>; 3];
-        // The mechanisms: a free hub, and every free joint, turn everything outboard
-        // rigidly about their pivot; K is singular along each. In chain coordinates each
-        // is its own rotation, which the solves hold.
-        let mut held: Vec<usize> = Vec::new();
-        // Lumped terms value·(Σ c q)² of the kinetic energy: joint masses and inertias.
-        let mut point_masses: Vec<(Vec<(usize, f64)>, f64)> = Vec::new();
-        // The same arm in chain coordinates (see [`chain`]).
-        let mut chain = chain::Chain::default();
-        let mut node: NodeDofs = match self.base {
-            ArmBase::Clamped => [vec![], vec![], vec![]],
-            ArmBase::Hub {
-                hub,
-                stiffness_nm_per_rad,
-            } => {
-                let h = hub_dof.expect("hub DOF");
-                chain.steps.push(chain::Step::Rotation {
-                    before: vec![],
-                    dof: h,
-                });
-                chain.blocks.push(chain::Block::Spring {
-                    dof: h,
-                    stiffness: stiffness_nm_per_rad,
-                });
-                let phi = angles_rad[0];
-                let (rx, ry) = (hub.radius_m * phi.cos(), hub.radius_m * phi.sin());
-                if stiffness_nm_per_rad == 0.0 {
-                    held.push(h);
-                }
-                // θ_h × r = θ_h (−r_y, r_x).
-                [vec![(h, -ry)], vec![(h, rx)], vec![(h, 1.0)]]
-            }
-        };
-        let mut tip_node: NodeDofs = [vec![], vec![], vec![]];
-        let mut element_ends: Vec<Option<[usize; 3]>> = Vec::new();
-        let mut joint_rotations: Vec<Option<(Option<usize>, usize)>> = Vec::new();
-        // Point masses on translations (joints, payload), for loads: (X, Y) DOFs, kg.
-        let mut carried: Vec<CarriedMass> = Vec::new();
-        // Every element's direction (cos, sin) in the base frame.
-        let mut directions: Vec<[f64; 2]> = Vec::new();
         for (i, link) in self.links.iter().enumerate() {
             absolute += angles_rad[i];
             if i > 0 {
-                match self.joints[i - 1] {
-                    ArmJoint::Rigid => joint_rotations.push(None),
-                    ArmJoint::Revolute {
-                        stiffness_nm_per_rad,
-                        mass_kg,
-                        inertia_kg_m2,
-                    } => {
-                        point_masses.push((node[0].clone(), mass_kg));
-                        point_masses.push((node[1].clone(), mass_kg));
-                        carried.push(([node[0].clone(), node[1].clone()], mass_kg));
-                        let before = node[2].clone();
-                        let after = fresh();
-                        // The end before the joint rotates with its own DOF, or is held.
-                        let own = match before.as_slice() {
-                            [] => None,
-                            [(b, a)] if *a == 1.0 => Some(*b),
-                            _ => {
-                                return Err(Error::invalid(
-                                    "arm.joints",
-                                    "a revolute joint needs a link end that can rotate",
-                                ))
-                            }
-                        };
-                        chain.steps.push(chain::Step::Rotation {
-                            before: before.clone(),
-                            dof: after,
-                        });
-                        chain.blocks.push(chain::Block::Spring {
-                            dof: after,
-                            stiffness: stiffness_nm_per_rad,
-                        });
-                        joint_rotations.push(Some((own, after)));
-                        if stiffness_nm_per_rad > 0.0 {
-                            springs.push((own, after, stiffness_nm_per_rad));
-                        } else {
-                            held.push(after);
-                        }
-                        point_masses.push((vec![(after, 1.0)], inertia_kg_m2));
-                        node[2] = vec![(after, 1.0)];
-                    }
-                }
+                walk.joint(self.joints[i - 1], &mut node)?;
             }
             let (c, s) = (absolute.cos(), absolute.sin());
-            let rigid = link.is_rigid();
             for &h in &link.element_lengths_m {
-                directions.push([c, s]);
-                let end: NodeDofs = if rigid {
-                    element_ends.push(None);
-                    // u_end = u + θ × d with d = h (c, s): (X − h s θ, Y + h c θ, θ).
-                    let shifted = |base: &[(usize, f64)], by: f64| -> Vec<(usize, f64)> {
-                        base.iter()
-                            .copied()
-                            .chain(node[2].iter().map(|&(d, a)| (d, a * by)))
-                            .collect()
-                    };
-                    [
-                        shifted(&node[0], -h * s),
-                        shifted(&node[1], h * c),
-                        node[2].clone(),
-                    ]
-                } else {
-                    let end = [fresh(), fresh(), fresh()];
-                    chain.steps.push(chain::Step::Node {
-                        root: node.clone(),
-                        span: [h * c, h * s],
-                        axis: [c, s],
-                        dofs: end,
-                    });
-                    element_ends.push(Some(end));
-                    [
-                        vec![(end[0], 1.0)],
-                        vec![(end[1], 1.0)],
-                        vec![(end[2], 1.0)],
-                    ]
-                };
-                let mut entries: Vec<(usize, [f64; 6])> = Vec::new();
-                for (side, dofs) in [(0usize, &node), (3usize, &end)] {
-                    // Local u = c X + s Y, w = −s X + c Y, θ = θ.
-                    for &(d, a) in &dofs[0] {
-                        let mut col = [0.0; 6];
-                        col[side] = c * a;
-                        col[side + 1] = -s * a;
-                        entries.push((d, col));
-                    }
-                    for &(d, a) in &dofs[1] {
-                        let mut col = [0.0; 6];
-                        col[side] = s * a;
-                        col[side + 1] = c * a;
-                        entries.push((d, col));
-                    }
-                    for &(d, a) in &dofs[2] {
-                        let mut col = [0.0; 6];
-                        col[side + 2] = a;
-                        entries.push((d, col));
-                    }
-                }
-                maps.push(ElementMap { entries });
-                node = end;
+                node = walk.element(node, h, [c, s], link.is_rigid());
             }
-            tip_node = node.clone();
         }
-        let n = next;
+        let tip_node = node;
+        let n = walk.next;
+        let Walk {
+            maps,
+            mut springs,
+            held,
+            mut point_masses,
+            mut chain,
+            element_ends,
+            joint_rotations,
+            mut carried,
+            directions,
+            ..
+        } = walk;
         let mut mass: Vec<(usize, usize, f64)> = Vec::new();
         // K_e and M_e of every element, kept for the statics, the stresses and the nodal K
         // of `dense_stiffness` (the solves need only the chain's blocks).
@@ -579,6 +445,183 @@ impl Arm {
     ) -> Result<Vec<Vec<f64>>> {
         sweep(configurations, |angles| self.modes(angles, count))
     }
+}
+
+/// Global (X, Y, θ) of a node: each a combination of DOFs (empty where the node is held).
+type NodeDofs = [Vec<(usize, f64)>; 3];
+
+/// The arm's DOFs, maps and chain as [`Arm::assemble`] walks from the base to the tip.
+///
+/// DOF numbering, node by node: the hub angle first (if any); a link's root node is the
+/// previous link's tip node (translations shared), with its own rotation after a revolute
+/// joint. A rigid link adds no DOFs: its nodes move with its root.
+#[derive(Default)]
+struct Walk {
+    /// The next DOF to number.
+    next: usize,
+    hub_dof: Option<usize>,
+    maps: Vec<ElementMap>,
+    springs: Vec<(Option<usize>, usize, f64)>,
+    /// The mechanisms: a free hub, and every free joint, turn everything outboard rigidly
+    /// about their pivot; K is singular along each. In chain coordinates each is its own
+    /// rotation, which the solves hold.
+    held: Vec<usize>,
+    /// Lumped terms value·(Σ c q)² of the kinetic energy: joint masses and inertias.
+    point_masses: Vec<(Vec<(usize, f64)>, f64)>,
+    /// The same arm in chain coordinates (see [`chain`]).
+    chain: chain::Chain,
+    element_ends: Vec<Option<[usize; 3]>>,
+    joint_rotations: Vec<Option<(Option<usize>, usize)>>,
+    /// Point masses on translations (joints, payload), for loads: (X, Y) DOFs, kg.
+    carried: Vec<CarriedMass>,
+    /// Every element's direction (cos, sin) in the base frame.
+    directions: Vec<[f64; 2]>,
+}
+
+impl Walk {
+    fn fresh(&mut self) -> usize {
+        self.next += 1;
+        self.next - 1
+    }
+
+    /// The root node of the first link: held by a clamped base, on the hub's rim (at
+    /// the first link's angle) for a hub.
+    fn base(&mut self, base: ArmBase, angle: f64) -> NodeDofs {
+        match base {
+            ArmBase::Clamped => [vec![], vec![], vec![]],
+            ArmBase::Hub {
+                hub,
+                stiffness_nm_per_rad,
+            } => {
+                let h = self.fresh();
+                self.hub_dof = Some(h);
+                self.chain.steps.push(chain::Step::Rotation {
+                    before: vec![],
+                    dof: h,
+                });
+                self.chain.blocks.push(chain::Block::Spring {
+                    dof: h,
+                    stiffness: stiffness_nm_per_rad,
+                });
+                let (rx, ry) = (hub.radius_m * angle.cos(), hub.radius_m * angle.sin());
+                if stiffness_nm_per_rad == 0.0 {
+                    self.held.push(h);
+                }
+                // θ_h × r = θ_h (−r_y, r_x).
+                [vec![(h, -ry)], vec![(h, rx)], vec![(h, 1.0)]]
+            }
+        }
+    }
+
+    /// The joint at `node` (the previous link's tip): a revolute joint gives the next
+    /// link its own rotation, its spring (or a held mechanism) and its mass and inertia.
+    fn joint(&mut self, joint: ArmJoint, node: &mut NodeDofs) -> Result<()> {
+        let ArmJoint::Revolute {
+            stiffness_nm_per_rad,
+            mass_kg,
+            inertia_kg_m2,
+        } = joint
+        else {
+            self.joint_rotations.push(None);
+            return Ok(());
+        };
+        self.point_masses.push((node[0].clone(), mass_kg));
+        self.point_masses.push((node[1].clone(), mass_kg));
+        self.carried
+            .push(([node[0].clone(), node[1].clone()], mass_kg));
+        let before = node[2].clone();
+        let after = self.fresh();
+        // The end before the joint rotates with its own DOF, or is held.
+        let own = match before.as_slice() {
+            [] => None,
+            [(b, a)] if *a == 1.0 => Some(*b),
+            _ => {
+                return Err(Error::invalid(
+                    "arm.joints",
+                    "a revolute joint needs a link end that can rotate",
+                ))
+            }
+        };
+        self.chain.steps.push(chain::Step::Rotation {
+            before: before.clone(),
+            dof: after,
+        });
+        self.chain.blocks.push(chain::Block::Spring {
+            dof: after,
+            stiffness: stiffness_nm_per_rad,
+        });
+        self.joint_rotations.push(Some((own, after)));
+        if stiffness_nm_per_rad > 0.0 {
+            self.springs.push((own, after, stiffness_nm_per_rad));
+        } else {
+            self.held.push(after);
+        }
+        self.point_masses.push((vec![(after, 1.0)], inertia_kg_m2));
+        node[2] = vec![(after, 1.0)];
+        Ok(())
+    }
+
+    /// An element of length `h` along `(c, s)` from `node`; returns its end node.
+    fn element(&mut self, node: NodeDofs, h: f64, [c, s]: [f64; 2], rigid: bool) -> NodeDofs {
+        self.directions.push([c, s]);
+        let end: NodeDofs = if rigid {
+            self.element_ends.push(None);
+            // u_end = u + θ × d with d = h (c, s): (X − h s θ, Y + h c θ, θ).
+            let shifted = |base: &[(usize, f64)], by: f64| -> Vec<(usize, f64)> {
+                base.iter()
+                    .copied()
+                    .chain(node[2].iter().map(|&(d, a)| (d, a * by)))
+                    .collect()
+            };
+            [
+                shifted(&node[0], -h * s),
+                shifted(&node[1], h * c),
+                node[2].clone(),
+            ]
+        } else {
+            let end = [self.fresh(), self.fresh(), self.fresh()];
+            self.chain.steps.push(chain::Step::Node {
+                root: node.clone(),
+                span: [h * c, h * s],
+                axis: [c, s],
+                dofs: end,
+            });
+            self.element_ends.push(Some(end));
+            [
+                vec![(end[0], 1.0)],
+                vec![(end[1], 1.0)],
+                vec![(end[2], 1.0)],
+            ]
+        };
+        self.maps.push(element_map(&node, &end, [c, s]));
+        end
+    }
+}
+
+/// The map of an element from `node` to `end` along `(c, s)`: its local (u, w, θ) at both
+/// ends, u = c X + s Y, w = −s X + c Y, as combinations of DOFs.
+fn element_map(node: &NodeDofs, end: &NodeDofs, [c, s]: [f64; 2]) -> ElementMap {
+    let mut entries: Vec<(usize, [f64; 6])> = Vec::new();
+    for (side, dofs) in [(0usize, node), (3usize, end)] {
+        for &(d, a) in &dofs[0] {
+            let mut col = [0.0; 6];
+            col[side] = c * a;
+            col[side + 1] = -s * a;
+            entries.push((d, col));
+        }
+        for &(d, a) in &dofs[1] {
+            let mut col = [0.0; 6];
+            col[side] = s * a;
+            col[side + 1] = c * a;
+            entries.push((d, col));
+        }
+        for &(d, a) in &dofs[2] {
+            let mut col = [0.0; 6];
+            col[side + 2] = a;
+            entries.push((d, col));
+        }
+    }
+    ElementMap { entries }
 }
 
 /// K_e and M_e of the planar frame element in its local (u, w, θ) order: the bending

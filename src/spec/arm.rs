@@ -689,27 +689,7 @@ pub(super) fn optimise_of(
     angles: usize,
     what: &str,
 ) -> Result<ArmOptimise> {
-    if o.configurations_deg.is_empty() {
-        return Err(invalid(
-            &format!("{prefix}.optimise.configurations_deg"),
-            "must list at least one configuration",
-        ));
-    }
-    let mut configurations_rad = Vec::with_capacity(o.configurations_deg.len());
-    for (i, c) in o.configurations_deg.iter().enumerate() {
-        let field = format!("{prefix}.optimise.configurations_deg[{i}]");
-        if c.len() != angles {
-            return Err(invalid(
-                &field,
-                format!("has {} angles for {} {what}", c.len(), angles),
-            ));
-        }
-        let mut rad = Vec::with_capacity(c.len());
-        for &x in c {
-            rad.push(finite(&field, x)?.to_radians());
-        }
-        configurations_rad.push(rad);
-    }
+    let configurations_rad = optimised_configurations(o, prefix, angles, what)?;
     let mass_factor = finite(
         &format!("{prefix}.optimise.mass_factor"),
         o.mass_factor.unwrap_or(1.0),
@@ -734,6 +714,55 @@ pub(super) fn optimise_of(
             format!("bounds {lo} … {hi} must hold the file's design (lo ≤ 1 ≤ hi)"),
         ));
     }
+    let payloads_kg = payloads_of(o, prefix)?;
+    let min_f1_hz = frequency_floor_of(o, prefix)?;
+    let (deflection_limit, stress_limit) = limits_of(o, prefix)?;
+    Ok(ArmOptimise {
+        configurations_rad,
+        payloads_kg,
+        min_f1_hz,
+        mass_factor,
+        lower_bound_ratio: lo,
+        upper_bound_ratio: hi,
+        deflection_limit,
+        stress_limit,
+    })
+}
+
+/// The configurations optimised for, each of `angles` angles (degrees in the file,
+/// radians out).
+fn optimised_configurations(
+    o: &ArmOptimiseSpec,
+    prefix: &str,
+    angles: usize,
+    what: &str,
+) -> Result<Vec<Vec<f64>>> {
+    if o.configurations_deg.is_empty() {
+        return Err(invalid(
+            &format!("{prefix}.optimise.configurations_deg"),
+            "must list at least one configuration",
+        ));
+    }
+    let mut configurations_rad = Vec::with_capacity(o.configurations_deg.len());
+    for (i, c) in o.configurations_deg.iter().enumerate() {
+        let field = format!("{prefix}.optimise.configurations_deg[{i}]");
+        if c.len() != angles {
+            return Err(invalid(
+                &field,
+                format!("has {} angles for {} {what}", c.len(), angles),
+            ));
+        }
+        let mut rad = Vec::with_capacity(c.len());
+        for &x in c {
+            rad.push(finite(&field, x)?.to_radians());
+        }
+        configurations_rad.push(rad);
+    }
+    Ok(configurations_rad)
+}
+
+/// The payload cases in kg (empty: the arm's own payload).
+fn payloads_of(o: &ArmOptimiseSpec, prefix: &str) -> Result<Vec<f64>> {
     let mut payloads_kg = Vec::new();
     for (i, &m) in o.payloads_kg.iter().flatten().enumerate() {
         let field = format!("{prefix}.optimise.payloads_kg[{i}]");
@@ -754,21 +783,23 @@ pub(super) fn optimise_of(
             "must list at least one payload (leave it out for the arm's own)",
         ));
     }
+    Ok(payloads_kg)
+}
+
+/// The frequency floor of a minimum-mass design (none for the worst-f1 objective, which
+/// takes none).
+fn frequency_floor_of(o: &ArmOptimiseSpec, prefix: &str) -> Result<Option<f64>> {
     let objective = o.objective.unwrap_or(ArmObjectiveKind::MaxWorstF1);
-    let min_f1_hz = match (objective, o.min_f1_hz) {
-        (ArmObjectiveKind::MaxWorstF1, None) => None,
-        (ArmObjectiveKind::MaxWorstF1, Some(_)) => {
-            return Err(invalid(
-                &format!("{prefix}.optimise.min_f1_hz"),
-                "belongs to objective = \"min-mass\"",
-            ))
-        }
-        (ArmObjectiveKind::MinMass, None) => {
-            return Err(invalid(
-                &format!("{prefix}.optimise.min_f1_hz"),
-                "missing: objective = \"min-mass\" needs the frequency floor",
-            ))
-        }
+    match (objective, o.min_f1_hz) {
+        (ArmObjectiveKind::MaxWorstF1, None) => Ok(None),
+        (ArmObjectiveKind::MaxWorstF1, Some(_)) => Err(invalid(
+            &format!("{prefix}.optimise.min_f1_hz"),
+            "belongs to objective = \"min-mass\"",
+        )),
+        (ArmObjectiveKind::MinMass, None) => Err(invalid(
+            &format!("{prefix}.optimise.min_f1_hz"),
+            "missing: objective = \"min-mass\" needs the frequency floor",
+        )),
         (ArmObjectiveKind::MinMass, Some(f)) => {
             let field = format!("{prefix}.optimise.min_f1_hz");
             if finite(&field, f)? <= 0.0 {
@@ -780,9 +811,20 @@ pub(super) fn optimise_of(
                     "belongs to objective = \"max-worst-f1\" (a minimum-mass design has no budget)",
                 ));
             }
-            Some(f)
+            Ok(Some(f))
         }
-    };
+    }
+}
+
+/// A deflection limit on the worst tip deflection, a stress limit, or both.
+type Limits = (
+    Option<(crate::arm::StaticLoad, f64)>,
+    Option<(crate::arm::StaticLoad, f64, f64)>,
+);
+
+/// The static load and the deflection and stress limits it is the load of: the load and
+/// a limit need each other.
+fn limits_of(o: &ArmOptimiseSpec, prefix: &str) -> Result<Limits> {
     let dimension = if prefix == "arm" { 2 } else { 3 };
     let vector_of = |name: &str, v: &Option<Vec<f64>>| -> Result<Option<Vec<f64>>> {
         let Some(v) = v else { return Ok(None) };
@@ -817,32 +859,30 @@ pub(super) fn optimise_of(
              (or of max_stress_pa)",
         ));
     }
-    let load = if has_load {
-        let zero = vec![0.0; dimension];
-        let load = crate::arm::StaticLoad {
-            tip_force_n: force.unwrap_or_else(|| zero.clone()),
-            gravity_m_s2: gravity.unwrap_or(zero),
-        };
-        load.check(dimension).map_err(|e| match e {
-            Error::Invalid { field, reason, .. } => {
-                invalid(&format!("{prefix}.optimise.{field}"), reason)
-            }
-            other => other,
-        })?;
-        Some(load)
-    } else {
-        None
+    if !has_load {
+        return Ok((None, None));
+    }
+    let zero = vec![0.0; dimension];
+    let load = crate::arm::StaticLoad {
+        tip_force_n: force.unwrap_or_else(|| zero.clone()),
+        gravity_m_s2: gravity.unwrap_or(zero),
     };
+    load.check(dimension).map_err(|e| match e {
+        Error::Invalid { field, reason, .. } => {
+            invalid(&format!("{prefix}.optimise.{field}"), reason)
+        }
+        other => other,
+    })?;
     let optimise_positive = |name: &str, v: f64| positive(&format!("{prefix}.optimise.{name}"), v);
-    let deflection_limit = match (o.max_tip_deflection_m, &load) {
-        (Some(max), Some(load)) => Some((
+    let deflection_limit = match o.max_tip_deflection_m {
+        Some(max) => Some((
             load.clone(),
             optimise_positive("max_tip_deflection_m", max)?,
         )),
-        _ => None,
+        None => None,
     };
-    let stress_limit = match (o.max_stress_pa, &load) {
-        (Some(max), Some(load)) => {
+    let stress_limit = match o.max_stress_pa {
+        Some(max) => {
             let rho = o.stress_ks_parameter.unwrap_or(50.0);
             let field = format!("{prefix}.optimise.stress_ks_parameter");
             if !(finite(&field, rho)? >= 1.0 && rho <= 1e4) {
@@ -850,18 +890,9 @@ pub(super) fn optimise_of(
             }
             Some((load.clone(), optimise_positive("max_stress_pa", max)?, rho))
         }
-        _ => None,
+        None => None,
     };
-    Ok(ArmOptimise {
-        configurations_rad,
-        payloads_kg,
-        min_f1_hz,
-        mass_factor,
-        lower_bound_ratio: lo,
-        upper_bound_ratio: hi,
-        deflection_limit,
-        stress_limit,
-    })
+    Ok((deflection_limit, stress_limit))
 }
 
 /// A validated `[<prefix>.payload]` (none: no payload).

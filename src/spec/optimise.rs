@@ -152,6 +152,76 @@ pub enum OverCasesKind {
     WeightedSum,
 }
 
+/// The constraints of `[optimise]`: the short form's tip deflection limit and the
+/// general form's list (a per-element stress limit as one row per element).
+fn constraints_of(o: &OptimiseSpec, n: usize, cases: usize) -> Result<Vec<Constraint>> {
+    let mut constraints = Vec::new();
+    let tip_limit =
+        match (o.tip_deflection_limit_m, o.tip_deflection_limit_ratio) {
+            (Some(_), Some(_)) => return Err(invalid(
+                "optimise.tip_deflection_limit_m",
+                "give either `tip_deflection_limit_m` or `tip_deflection_limit_ratio`, not both",
+            )),
+            (Some(v), None) => Some((v, false, "optimise.tip_deflection_limit_m")),
+            (None, Some(r)) => Some((r, true, "optimise.tip_deflection_limit_ratio")),
+            (None, None) => None,
+        };
+    if let Some((v, relative, field)) = tip_limit {
+        if finite(field, v)? <= 0.0 {
+            return Err(invalid(field, format!("must be positive, got {v}")));
+        }
+        constraints.push(Constraint {
+            response: Response::TipDeflection,
+            relation: Relation::AtMost,
+            bound: v,
+            relative,
+            cases: vec![],
+            field: field.to_string(),
+        });
+    }
+    for (i, c) in o.constraints.iter().flatten().enumerate() {
+        let constraint = constraint_of(c, i, cases)?;
+        if c.per_element == Some(true) {
+            if constraint.response != Response::BendingStress {
+                return Err(invalid(
+                    &format!("optimise.constraints[{i}].per_element"),
+                    "applies to response = \"bending_stress_pa\" only",
+                ));
+            }
+            constraints.extend((0..n).map(|element| Constraint {
+                response: Response::ElementStress { element },
+                ..constraint.clone()
+            }));
+        } else {
+            constraints.push(constraint);
+        }
+    }
+    Ok(constraints)
+}
+
+/// The start design: the file's, or `optimise.start_m` (one positive value per element).
+fn start_of(o: &OptimiseSpec, design: &[f64]) -> Result<Vec<f64>> {
+    let n = design.len();
+    Ok(match &o.start_m {
+        None => design.to_vec(),
+        Some(s) => {
+            if s.len() != n {
+                return Err(invalid(
+                    "optimise.start_m",
+                    format!("has {} values for {n} elements", s.len()),
+                ));
+            }
+            for (i, &v) in s.iter().enumerate() {
+                let field = format!("optimise.start_m[{i}]");
+                if finite(&field, v)? <= 0.0 {
+                    return Err(invalid(&field, format!("must be positive, got {v}")));
+                }
+            }
+            s.clone()
+        }
+    })
+}
+
 /// The field that gives an optimisation's payload cases: `[optimise]`'s, or the
 /// `[payload]` section's where it names none.
 fn cases_field(o: &OptimiseSpec) -> &'static str {
@@ -192,46 +262,7 @@ impl Problem {
                 reason,
             }
         })?;
-        let mut constraints = Vec::new();
-        let tip_limit = match (o.tip_deflection_limit_m, o.tip_deflection_limit_ratio) {
-            (Some(_), Some(_)) => return Err(invalid(
-                "optimise.tip_deflection_limit_m",
-                "give either `tip_deflection_limit_m` or `tip_deflection_limit_ratio`, not both",
-            )),
-            (Some(v), None) => Some((v, false, "optimise.tip_deflection_limit_m")),
-            (None, Some(r)) => Some((r, true, "optimise.tip_deflection_limit_ratio")),
-            (None, None) => None,
-        };
-        if let Some((v, relative, field)) = tip_limit {
-            if finite(field, v)? <= 0.0 {
-                return Err(invalid(field, format!("must be positive, got {v}")));
-            }
-            constraints.push(Constraint {
-                response: Response::TipDeflection,
-                relation: Relation::AtMost,
-                bound: v,
-                relative,
-                cases: vec![],
-                field: field.to_string(),
-            });
-        }
-        for (i, c) in o.constraints.iter().flatten().enumerate() {
-            let constraint = constraint_of(c, i, cases.len())?;
-            if c.per_element == Some(true) {
-                if constraint.response != Response::BendingStress {
-                    return Err(invalid(
-                        &format!("optimise.constraints[{i}].per_element"),
-                        "applies to response = \"bending_stress_pa\" only",
-                    ));
-                }
-                constraints.extend((0..n).map(|element| Constraint {
-                    response: Response::ElementStress { element },
-                    ..constraint.clone()
-                }));
-            } else {
-                constraints.push(constraint);
-            }
-        }
+        let constraints = constraints_of(o, n, cases.len())?;
         let mass_rule = match o.mass {
             Some(MassKind::Equal) => MassRule::Equal,
             Some(MassKind::AtMost) => MassRule::AtMost,
@@ -253,24 +284,7 @@ impl Problem {
             ));
         }
         let (lower_m, upper_m) = self.bounds_of(o)?;
-        let start = match &o.start_m {
-            None => link.design.clone(),
-            Some(s) => {
-                if s.len() != n {
-                    return Err(invalid(
-                        "optimise.start_m",
-                        format!("has {} values for {n} elements", s.len()),
-                    ));
-                }
-                for (i, &v) in s.iter().enumerate() {
-                    let field = format!("optimise.start_m[{i}]");
-                    if finite(&field, v)? <= 0.0 {
-                        return Err(invalid(&field, format!("must be positive, got {v}")));
-                    }
-                }
-                s.clone()
-            }
-        };
+        let start = start_of(o, &link.design)?;
         if let Some(settings) = &o.solver {
             settings.validate()?;
         }

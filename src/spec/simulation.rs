@@ -350,61 +350,7 @@ impl SimulationSpec {
                 ),
             ));
         }
-        let integrator = match self.integrator.unwrap_or(IntegratorKind::Newmark) {
-            IntegratorKind::Newmark => {
-                if self.hht_alpha.is_some() {
-                    return Err(invalid(
-                        "simulation.hht_alpha",
-                        "applies to integrator = \"hht\" only",
-                    ));
-                }
-                let gamma = finite(
-                    "simulation.newmark_gamma",
-                    self.newmark_gamma.unwrap_or(0.5),
-                )?;
-                let beta = finite("simulation.newmark_beta", self.newmark_beta.unwrap_or(0.25))?;
-                if gamma < 0.5 {
-                    return Err(invalid(
-                        "simulation.newmark_gamma",
-                        format!(
-                            "must be at least 0.5 (below it the scheme adds energy), got {gamma}"
-                        ),
-                    ));
-                }
-                if beta < 0.25 * (gamma + 0.5).powi(2) - 1e-15 {
-                    return Err(invalid(
-                        "simulation.newmark_beta",
-                        format!(
-                            "must be at least (γ + ½)²/4 = {} for a stable step whatever the \
-                             highest frequency, got {beta}",
-                            0.25 * (gamma + 0.5).powi(2)
-                        ),
-                    ));
-                }
-                Integrator::Newmark { gamma, beta }
-            }
-            IntegratorKind::Hht => {
-                for (key, v) in [
-                    ("newmark_gamma", self.newmark_gamma),
-                    ("newmark_beta", self.newmark_beta),
-                ] {
-                    if v.is_some() {
-                        return Err(invalid(
-                            &format!("simulation.{key}"),
-                            "HHT-α sets γ and β from hht_alpha",
-                        ));
-                    }
-                }
-                let alpha = finite("simulation.hht_alpha", self.hht_alpha.unwrap_or(-0.05))?;
-                if !(-1.0 / 3.0..=0.0).contains(&alpha) {
-                    return Err(invalid(
-                        "simulation.hht_alpha",
-                        format!("must be in [-1/3, 0], got {alpha}"),
-                    ));
-                }
-                Integrator::Hht { alpha }
-            }
-        };
+        let integrator = self.integrator()?;
         let torque = self.torque.as_ref().map(|t| t.validate(base)).transpose()?;
         let (controller, closed_loop) = match &self.controller {
             None => (None, None),
@@ -502,6 +448,66 @@ impl SimulationSpec {
             },
             output_interval_s,
             closed_loop_rad_s: closed_loop,
+        })
+    }
+
+    /// The time integrator: Newmark's (γ ≥ ½, β ≥ (γ + ½)²/4, unconditionally stable) or
+    /// HHT-α (α in [−1/3, 0]), each refusing the other's parameters.
+    fn integrator(&self) -> Result<Integrator> {
+        Ok(match self.integrator.unwrap_or(IntegratorKind::Newmark) {
+            IntegratorKind::Newmark => {
+                if self.hht_alpha.is_some() {
+                    return Err(invalid(
+                        "simulation.hht_alpha",
+                        "applies to integrator = \"hht\" only",
+                    ));
+                }
+                let gamma = finite(
+                    "simulation.newmark_gamma",
+                    self.newmark_gamma.unwrap_or(0.5),
+                )?;
+                let beta = finite("simulation.newmark_beta", self.newmark_beta.unwrap_or(0.25))?;
+                if gamma < 0.5 {
+                    return Err(invalid(
+                        "simulation.newmark_gamma",
+                        format!(
+                            "must be at least 0.5 (below it the scheme adds energy), got {gamma}"
+                        ),
+                    ));
+                }
+                if beta < 0.25 * (gamma + 0.5).powi(2) - 1e-15 {
+                    return Err(invalid(
+                        "simulation.newmark_beta",
+                        format!(
+                            "must be at least (γ + ½)²/4 = {} for a stable step whatever the \
+                             highest frequency, got {beta}",
+                            0.25 * (gamma + 0.5).powi(2)
+                        ),
+                    ));
+                }
+                Integrator::Newmark { gamma, beta }
+            }
+            IntegratorKind::Hht => {
+                for (key, v) in [
+                    ("newmark_gamma", self.newmark_gamma),
+                    ("newmark_beta", self.newmark_beta),
+                ] {
+                    if v.is_some() {
+                        return Err(invalid(
+                            &format!("simulation.{key}"),
+                            "HHT-α sets γ and β from hht_alpha",
+                        ));
+                    }
+                }
+                let alpha = finite("simulation.hht_alpha", self.hht_alpha.unwrap_or(-0.05))?;
+                if !(-1.0 / 3.0..=0.0).contains(&alpha) {
+                    return Err(invalid(
+                        "simulation.hht_alpha",
+                        format!("must be in [-1/3, 0], got {alpha}"),
+                    ));
+                }
+                Integrator::Hht { alpha }
+            }
         })
     }
 }

@@ -41,17 +41,23 @@ pub fn available_bytes() -> Option<f64> {
 
 /// `Err(reason)` when a model of this size would need more memory than is available.
 pub fn check_model_size(n_elements: usize, modes: usize) -> Result<(), String> {
-    let need = estimate_bytes(n_elements, modes);
+    check_need(estimate_bytes(n_elements, modes), |need, have| {
+        format!(
+            "{n_elements} elements would need about {need} of memory, more than the {have} \
+             this machine has available"
+        )
+    })
+}
+
+/// `Err(refusal(need, available))`, both in words, when `need` bytes exceed the memory
+/// the machine has available now (never below [`ALWAYS_AVAILABLE`], nor where it cannot
+/// be told).
+fn check_need(need: f64, refusal: impl FnOnce(&str, &str) -> String) -> Result<(), String> {
     if need <= ALWAYS_AVAILABLE {
         return Ok(());
     }
     match available_bytes() {
-        Some(have) if need > have => Err(format!(
-            "{n_elements} elements would need about {} of memory, more than the {} \
-             this machine has available",
-            human(need),
-            human(have)
-        )),
+        Some(have) if need > have => Err(refusal(&human(need), &human(have))),
         _ => Ok(()),
     }
 }
@@ -75,17 +81,13 @@ pub fn estimate_cases_bytes(n_elements: usize, modes: usize, cases: usize) -> f6
 /// available.
 pub fn check_case_count(n_elements: usize, modes: usize, cases: usize) -> Result<(), String> {
     let need = estimate_cases_bytes(n_elements, modes, cases);
-    if need <= ALWAYS_AVAILABLE {
-        return Ok(());
-    }
-    match available_bytes() {
-        Some(have) if need > have => Err(format!(
-            "{cases} payload cases of {n_elements} elements would need about {} of memory to              optimise, more than the {} this machine has available: sample the payload              range more coarsely",
-            human(need),
-            human(have)
-        )),
-        _ => Ok(()),
-    }
+    check_need(need, |need, have| {
+        format!(
+            "{cases} payload cases of {n_elements} elements would need about {need} of memory \
+             to optimise, more than the {have} this machine has available: sample the payload \
+             range more coarsely"
+        )
+    })
 }
 
 /// Bytes in kB, MB, GB or TB (powers of 1000), three significant digits.

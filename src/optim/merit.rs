@@ -12,6 +12,22 @@ pub(crate) struct Scaling {
     pub constraints: Vec<f64>,
 }
 
+impl Scaling {
+    /// Objective and constraints scaled by the ∞-norms of their gradients at the start
+    /// point, so that every function enters the QP with unit-size gradients.
+    pub fn from_start(grads: &crate::optim::Gradients) -> Scaling {
+        let inf_norm = |v: &[f64]| v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
+        Scaling {
+            objective: 1.0 / inf_norm(&grads.objective).max(1e-8),
+            constraints: grads
+                .jacobian
+                .iter()
+                .map(|row| 1.0 / inf_norm(row).max(1e-8))
+                .collect(),
+        }
+    }
+}
+
 /// The violation of each constraint value: |c| for equalities, max(0, c) for inequalities.
 fn violations<'a>(kinds: &'a [ConstraintKind], c: &'a [f64]) -> impl Iterator<Item = f64> + 'a {
     kinds.iter().zip(c).map(|(k, v)| match k {

@@ -423,8 +423,9 @@ mod tests {
 
     #[test]
     fn more_active_rows_than_free_variables_keep_the_interior_point_answer() {
-        // Three copies of one row are dependent: the active-set system is singular, and
-        // the polish declines at once instead of factorising it (2 + 3)² ten times.
+        // Three copies of one row are dependent: the active-set system is singular. The
+        // answer is no polish either way (a factorisation would fail too); what the count
+        // decides is that none is attempted, which the assertions below pin down.
         assert!(polish_with_copies(3).is_none());
         assert!(!independent_at_most(&[0, 0], &[true, true, true], 0));
         assert!(independent_at_most(&[0, 0], &[true, true, false], 0));

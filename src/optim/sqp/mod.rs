@@ -93,7 +93,7 @@ impl Sqp {
         let mut effort = Effort::default();
 
         let (values0, grads0) = evaluate_start(&mut *problem, &x, &mut effort)?;
-        let scaling = Program::scaling(&grads0);
+        let scaling = Scaling::from_start(&grads0);
         let make_point = |x, values, grads| Point::new(x, values, grads, &scaling);
         let mut point = make_point(x, values0, grads0);
         let end = |status, point: &Point, qp: Option<&QpSolution>, kkt, history, effort| {
@@ -117,7 +117,7 @@ impl Sqp {
             scaling: &scaling,
             s,
         };
-        let mut model = Model::new(s, n, &program.curved);
+        let mut model = Model::new(s, &program.curved);
         let mut move_limit = s.move_limit;
         let mut qp = QpSubproblems::new(n, program.eq.len(), program.ineq.len(), s.qp_warm_start);
         let mut mu: f64 = 1.0;
@@ -142,7 +142,7 @@ impl Sqp {
                 (&step_lower, &step_upper),
                 &mut effort,
             )?;
-            let lambda = step::multipliers(kinds.len(), &program.eq, &program.ineq, &sol);
+            let lambda = program.multipliers(&sol);
             kkt = program.kkt(&point, &lambda, &sol);
             let next = next_iterate(
                 &mut *problem,
@@ -240,7 +240,8 @@ struct Model {
 }
 
 impl Model {
-    fn new(s: &SqpSettings, n: usize, curved: &[bool]) -> Model {
+    fn new(s: &SqpSettings, curved: &[bool]) -> Model {
+        let n = curved.len();
         let dense = match s.hessian {
             HessianKind::Auto | HessianKind::Exact | HessianKind::Bfgs => n <= s.dense_limit,
             HessianKind::DenseBfgs => true,
@@ -287,8 +288,7 @@ impl Model {
             && point.x.len() <= s.exact_limit;
         // The first iteration has no multipliers yet: the objective's own Hessian serves
         // where it is convex (see `step::ModelMultipliers::NoneYet`).
-        let lambda_known =
-            known.map(|q| step::multipliers(kinds.len(), &program.eq, &program.ineq, q));
+        let lambda_known = known.map(|q| program.multipliers(q));
         let multipliers = match &lambda_known {
             Some(lambda) if self.exact || late_exact => Some(step::ModelMultipliers::Qp(lambda)),
             None if self.exact && iteration == 0 => Some(step::ModelMultipliers::NoneYet),
@@ -472,6 +472,26 @@ fn adapted_move_limit(limit: f64, alpha: f64, hit_limit: bool, s: &SqpSettings) 
     }
 }
 
+/// The `qp_status` of a last history row certified with the previous QP's multipliers.
+pub const LAST_QP_MULTIPLIERS: &str = "none (the last QP's multipliers)";
+
+/// Whether the KKT measures meet the full tolerances.
+fn converged(kkt: &Kkt, s: &SqpSettings) -> bool {
+    kkt.stationarity <= s.tolerance
+        && kkt.complementarity <= s.tolerance
+        && kkt.feasibility <= s.feasibility_tolerance
+}
+
+/// The step length α with x_new ≈ x + α d.
+fn step_ratio(x: &[f64], x_new: &[f64], d: &[f64]) -> f64 {
+    let dd = dot(d, d);
+    if dd == 0.0 {
+        return 0.0;
+    }
+    let diff: Vec<f64> = x_new.iter().zip(x).map(|(a, b)| a - b).collect();
+    dot(&diff, d) / dd
+}
+
 /// The history row of an iterate.
 #[allow(clippy::too_many_arguments)]
 fn row(
@@ -495,24 +515,4 @@ fn row(
         penalty: mu,
         evaluations,
     }
-}
-
-/// The `qp_status` of a last history row certified with the previous QP's multipliers.
-pub const LAST_QP_MULTIPLIERS: &str = "none (the last QP's multipliers)";
-
-/// Whether the KKT measures meet the full tolerances.
-fn converged(kkt: &Kkt, s: &SqpSettings) -> bool {
-    kkt.stationarity <= s.tolerance
-        && kkt.complementarity <= s.tolerance
-        && kkt.feasibility <= s.feasibility_tolerance
-}
-
-/// The step length α with x_new ≈ x + α d.
-fn step_ratio(x: &[f64], x_new: &[f64], d: &[f64]) -> f64 {
-    let dd = dot(d, d);
-    if dd == 0.0 {
-        return 0.0;
-    }
-    let diff: Vec<f64> = x_new.iter().zip(x).map(|(a, b)| a - b).collect();
-    dot(&diff, d) / dd
 }

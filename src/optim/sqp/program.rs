@@ -1,14 +1,13 @@
-//! What the SQP holds fixed for a whole run: the problem's shape and bounds, its scaling,
-//! and the variables its curvature is learnt in.
+//! What the SQP holds fixed for a whole run: the problem's shape and bounds and the
+//! variables its curvature is learnt in.
 
 use super::kkt::measure_kkt;
 use super::point::Point;
 use super::{step, SqpSettings};
 use crate::error::{Error, Result};
-use crate::optim::merit::Scaling;
 use crate::optim::qp::QpSolution;
 use crate::optim::Kkt;
-use crate::optim::{ConstraintKind, Gradients, NlpProblem};
+use crate::optim::{ConstraintKind, NlpProblem};
 
 pub(super) struct Program {
     pub kinds: Vec<ConstraintKind>,
@@ -111,22 +110,13 @@ impl Program {
         step::hit_move_limit(d, x, step_box, &self.lower, &self.upper, &self.curved)
     }
 
+    /// The constraint multipliers of a QP's solution, in the problem's order.
+    pub fn multipliers(&self, sol: &QpSolution) -> Vec<f64> {
+        step::multipliers(self.kinds.len(), &self.eq, &self.ineq, sol)
+    }
+
     /// The KKT measures at `point` with the QP's multipliers.
     pub fn kkt(&self, point: &Point, lambda: &[f64], sol: &QpSolution) -> Kkt {
         measure_kkt(point, lambda, sol, &self.kinds, &self.lower, &self.upper)
-    }
-
-    /// The scaling of the run: objective and constraints by the ∞-norms of their gradients
-    /// at the start point, so that every function enters the QP with unit-size gradients.
-    pub fn scaling(grads: &Gradients) -> Scaling {
-        let inf_norm = |v: &[f64]| v.iter().fold(0.0_f64, |m, a| m.max(a.abs()));
-        Scaling {
-            objective: 1.0 / inf_norm(&grads.objective).max(1e-8),
-            constraints: grads
-                .jacobian
-                .iter()
-                .map(|row| 1.0 / inf_norm(row).max(1e-8))
-                .collect(),
-        }
     }
 }

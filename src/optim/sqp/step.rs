@@ -339,8 +339,9 @@ pub(super) fn merit_slope(
 }
 
 /// The secant pair (s, y) of the curvature update on the curved variables, in the
-/// program's variables y(x) with diagonal dy/dx ([`Program::dy_dx`]): s = y(x₊) − y(x) and the change of the
-/// Lagrangian gradient (same multipliers) with respect to y, ∇_y L = ∇_x L / (dy/dx).
+/// program's variables y(x) with diagonal dy/dx ([`Program::dy_dx`]): s = y(x₊) − y(x)
+/// and the change of the Lagrangian gradient (same multipliers) with respect to y,
+/// ∇_y L = ∇_x L / (dy/dx).
 pub(super) fn secant_pair(
     point: &Point,
     new_point: &Point,
@@ -348,7 +349,6 @@ pub(super) fn secant_pair(
     program: &Program,
 ) -> (Vec<f64>, Vec<f64>) {
     let curved = &program.curved;
-    let (to_y, dy_dx) = (|x: &[f64]| program.to_y(x), |x: &[f64]| program.dy_dx(x));
     let lag = |p: &Point| -> Vec<f64> {
         let mut g = p.g.clone();
         for (row, l) in p.jac.iter().zip(lambda) {
@@ -356,11 +356,11 @@ pub(super) fn secant_pair(
                 *gi += l * ri;
             }
         }
-        let d = dy_dx(&p.x);
+        let d = program.dy_dx(&p.x);
         g.iter().zip(&d).map(|(a, b)| a / b).collect()
     };
     let (g_new, g_old) = (lag(new_point), lag(point));
-    let (y_new, y_old) = (to_y(&new_point.x), to_y(&point.x));
+    let (y_new, y_old) = (program.to_y(&new_point.x), program.to_y(&point.x));
     let n = point.x.len();
     let step = (0..n)
         .map(|i| if curved[i] { y_new[i] - y_old[i] } else { 0.0 })

@@ -313,6 +313,14 @@ fn warn(file: &Path, problem: &Problem) {
     }
 }
 
+/// An iteration's figures on a progress display.
+fn iteration_message(it: &linkopt::optim::Iteration) -> String {
+    format!(
+        "objective {:+.8e}  violation {:.1e}  kkt {:.1e}",
+        it.objective, it.max_violation, it.kkt_error
+    )
+}
+
 /// A progress display on standard error, shown only when it is a terminal.
 fn progress(enabled: bool, template: &str) -> ProgressBar {
     if !(enabled && std::io::stderr().is_terminal()) {
@@ -626,10 +634,7 @@ fn optimise(
         );
         let mut observe = |it: &linkopt::optim::Iteration| {
             bar.set_position(it.iteration as u64);
-            bar.set_message(format!(
-                "objective {:+.8e}  violation {:.1e}  kkt {:.1e}",
-                it.objective, it.max_violation, it.kkt_error
-            ));
+            bar.set_message(iteration_message(it));
         };
         let message = |n: usize| format!("(start: the optimum on {n} elements)");
         let levels_bar = bar.clone();
@@ -826,8 +831,9 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem) -> Result<Exit> {
     bar.set_message("analysing the configurations");
     let mut observe = |it: &linkopt::optim::Iteration| {
         bar.set_message(format!(
-            "optimising: iteration {}  objective {:+.8e}  violation {:.1e}  kkt {:.1e}",
-            it.iteration, it.objective, it.max_violation, it.kkt_error
+            "optimising: iteration {}  {}",
+            it.iteration,
+            iteration_message(it)
         ));
     };
     let (files, result, elapsed, status) = match problem {

@@ -159,7 +159,7 @@ pub fn perturbed_design(link: &Link, spread: f64, seed: u64) -> Vec<f64> {
 /// dynamic responses.
 pub fn check_problem(problem: &Problem, design: &[f64], step: f64) -> Result<Vec<QuantityCheck>> {
     let checker = Checker::new(problem, design)?;
-    let responses = responses_of(problem, checker.dynamic);
+    let responses = responses_of(problem, checker.simulation.is_some());
     let at = checker.analysed_for(design, checker.needs)?;
     let static_responses: Vec<Response> = responses
         .iter()
@@ -260,8 +260,8 @@ struct Checker<'a> {
     widths: Option<Vec<f64>>,
     case: AnalysisCase,
     needs: Needs,
-    dynamic: bool,
-    /// The simulation of the first case and the p-norm exponent, where there is one.
+    /// The simulation of the first case and the p-norm exponent, where the problem has
+    /// one and a hub to drive (its dynamic responses are checked then).
     simulation: Option<(crate::dynamics::Simulation, f64)>,
     settings: ModalSettings,
 }
@@ -306,7 +306,6 @@ impl<'a> Checker<'a> {
             widths,
             case,
             needs,
-            dynamic,
             simulation,
             settings: ModalSettings::default(),
         })

@@ -131,11 +131,9 @@ struct Layout {
     rotor_dof: Option<usize>,
     hub_dof: Option<usize>,
     first_node_dof: usize,
-    n_dofs: usize,
     n_elements: usize,
     /// The hub's radius (0 for a clamped root), m.
     radius: f64,
-    tip_dofs: (usize, usize),
 }
 
 impl Layout {
@@ -152,19 +150,23 @@ impl Layout {
             Support::Hub { hub, .. } => hub.radius_m,
             Support::Clamped => 0.0,
         };
-        let mut layout = Layout {
+        Layout {
             rotor_dof,
             hub_dof,
             first_node_dof,
-            n_dofs: first_node_dof + 2 * n,
             n_elements: n,
             radius,
-            tip_dofs: (0, 0),
-        };
-        layout.tip_dofs = layout
-            .node_dofs(n)
-            .expect("a link has at least one element");
-        layout
+        }
+    }
+
+    fn n_dofs(&self) -> usize {
+        self.first_node_dof + 2 * self.n_elements
+    }
+
+    /// The tip node's (w, θ).
+    fn tip_dofs(&self) -> (usize, usize) {
+        self.node_dofs(self.n_elements)
+            .expect("a link has at least one element")
     }
 
     /// The elastic DOFs (w_i, θ_i) of node i, none for the root node.
@@ -237,8 +239,8 @@ struct Lumps {
 
 impl Lumps {
     fn of(model: &Model, layout: &Layout) -> Lumps {
-        let (tip_w, tip_t) = layout.tip_dofs;
-        let n_dofs = layout.n_dofs;
+        let (tip_w, tip_t) = layout.tip_dofs();
+        let n_dofs = layout.n_dofs();
         let mut lumps = Lumps {
             masses: Vec::new(),
             springs: Vec::new(),
@@ -336,10 +338,10 @@ impl System {
         model.validate()?;
         let link = &model.link;
         let layout = Layout::of(model);
-        let n_dofs = layout.n_dofs;
+        let n_dofs = layout.n_dofs();
         let length = link.length_m();
         let (stiffness_maps, mass_maps) = layout.element_maps(&link.node_positions_m());
-        let (tip_w, tip_t) = layout.tip_dofs;
+        let (tip_w, tip_t) = layout.tip_dofs();
         let mut lumps = Lumps::of(model, &layout);
         // Tip springs on the absolute tip motion, in nodal coordinates (held directions
         // exist in chain coordinates only; see `super::supports`).

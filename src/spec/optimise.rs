@@ -222,21 +222,27 @@ fn start_of(o: &OptimiseSpec, design: &[f64]) -> Result<Vec<f64>> {
     })
 }
 
+/// The payload forms `[optimise]` gives, by key, in the order they are told apart.
+fn payload_forms_given(o: &OptimiseSpec) -> Vec<&'static str> {
+    [
+        ("payload_ratio", o.payload_ratio.is_some()),
+        ("payload_ratios", o.payload_ratios.is_some()),
+        ("payload_range", o.payload_range.is_some()),
+        ("payload_masses_kg", o.payload_masses_kg.is_some()),
+        ("payload_range_kg", o.payload_range_kg.is_some()),
+    ]
+    .into_iter()
+    .filter(|(_, given)| *given)
+    .map(|(key, _)| key)
+    .collect()
+}
+
 /// The field that gives an optimisation's payload cases: `[optimise]`'s, or the
-/// `[payload]` section's where it names none.
-fn cases_field(o: &OptimiseSpec) -> &'static str {
-    if o.payload_ratios.is_some() {
-        "optimise.payload_ratios"
-    } else if o.payload_masses_kg.is_some() {
-        "optimise.payload_masses_kg"
-    } else if o.payload_range.is_some() {
-        "optimise.payload_range"
-    } else if o.payload_range_kg.is_some() {
-        "optimise.payload_range_kg"
-    } else if o.payload_ratio.is_some() {
-        "optimise.payload_ratio"
-    } else {
-        "payload"
+/// `[payload]` section's where it names none (two forms at once are refused before).
+fn cases_field(o: &OptimiseSpec) -> String {
+    match payload_forms_given(o).first() {
+        Some(key) => format!("optimise.{key}"),
+        None => "payload".into(),
     }
 }
 
@@ -258,7 +264,7 @@ impl Problem {
         crate::fem::memory::check_case_count(n, self.modes, cases.len()).map_err(|reason| {
             crate::Error::TooLarge {
                 file: None,
-                field: cases_field(o).into(),
+                field: cases_field(o),
                 reason,
             }
         })?;
@@ -356,17 +362,7 @@ impl Problem {
     /// is optimised for, never silently dropped.
     fn cases_of(&self, o: &OptimiseSpec) -> Result<Vec<AnalysisCase>> {
         let reference_mass = self.link.mass_kg();
-        let given: Vec<&str> = [
-            ("payload_ratio", o.payload_ratio.is_some()),
-            ("payload_ratios", o.payload_ratios.is_some()),
-            ("payload_range", o.payload_range.is_some()),
-            ("payload_masses_kg", o.payload_masses_kg.is_some()),
-            ("payload_range_kg", o.payload_range_kg.is_some()),
-        ]
-        .iter()
-        .filter(|(_, g)| *g)
-        .map(|(n, _)| *n)
-        .collect();
+        let given = payload_forms_given(o);
         if given.len() > 1 {
             return Err(invalid(
                 &format!("optimise.{}", given[1]),

@@ -534,7 +534,7 @@ pub fn multistart_row(
     } else {
         f64::NAN
     };
-    Ok(SolverRow {
+    let mut row = SolverRow {
         solver: multistart_name(starts),
         problem: name.into(),
         n_elements: problem.link.n_elements(),
@@ -550,10 +550,12 @@ pub fn multistart_row(
         gradient_evaluations: r.effort.gradient_evaluations,
         wall_time_s,
         repeats: 1,
-        solved: r.max_violation <= FEASIBLE && gap <= SOLVED_GAP,
+        solved: false,
         gap_same_start: gap,
         gap_best_known: gap,
-    })
+    };
+    row.solved = row.is_feasible() && gap <= SOLVED_GAP;
+    Ok(row)
 }
 
 /// The KKT error at `x` on a fresh copy of the problem (NaN where it cannot be measured).

@@ -8,6 +8,7 @@
 use anyhow::{bail, Result};
 use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
+use linkopt::app::arm::Starts;
 use linkopt::io::{output_target, write_output, OutputTarget};
 use linkopt::output::console;
 use linkopt::output::result_set::Replacement;
@@ -608,8 +609,8 @@ fn optimise(
     };
     if let Some((has_optimise, table)) = section {
         // An arm's optimisation is its file's [*.optimise], written as `linkopt arm` writes it.
-        if starts != 1 {
-            bail!("argument --starts: multi-start runs take a single link's file so far");
+        if !shard.is_whole() {
+            bail!("argument --shard: sharded multi-start runs take a single link's file so far");
         }
         if elements.is_some() {
             bail!("argument --elements: re-meshes a single link; an arm file gives each link's elements");
@@ -621,7 +622,15 @@ fn optimise(
                 file.display()
             );
         }
-        return arm_run(file, out, any);
+        return arm_run(
+            file,
+            out,
+            any,
+            Starts {
+                count: starts,
+                seed,
+            },
+        );
     }
     let AnyProblem::Link(problem) = any else {
         unreachable!("arm files were handled above")
@@ -813,13 +822,15 @@ fn bench(
 
 fn arm(file: &Path, out: &Path) -> Result<Exit> {
     linkopt::output::result_set::check_target(out, file)?;
-    arm_run(file, out, AnyProblem::from_path(file)?)
+    arm_run(file, out, AnyProblem::from_path(file)?, Starts::default())
 }
 
 /// `linkopt arm` on the problem read from `file` (and `optimise` on an arm file).
-fn arm_run(file: &Path, out: &Path, problem: AnyProblem) -> Result<Exit> {
+/// `linkopt arm FILE`, and `linkopt optimise` of an arm file (from `starts`).
+fn arm_run(file: &Path, out: &Path, problem: AnyProblem, starts: Starts) -> Result<Exit> {
     use linkopt::app::arm::{
-        convergence, optimise_observed, optimise_spatial_observed, run, run_spatial,
+        convergence, optimise_multistart, optimise_observed, optimise_spatial_multistart,
+        optimise_spatial_observed, run, run_spatial,
     };
     use linkopt::output::arm::{
         arm_files, convergence_csv, convergence_svg, design_csv, spatial_design_csv,
@@ -841,7 +852,12 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem) -> Result<Exit> {
             let result = run_spatial(&problem, &problem.arm)?;
             let elapsed = start.elapsed().as_secs_f64();
             let study = convergence(&problem)?;
-            let design = optimise_spatial_observed(&problem, &mut observe)?;
+            let design = if starts.count == 1 {
+                optimise_spatial_observed(&problem, &mut observe)?
+            } else {
+                bar.set_message(format!("optimising from {} starts", starts.count));
+                optimise_spatial_multistart(&problem, starts, &|| bar.inc(1))?
+            };
             bar.finish_and_clear();
             let view = problem.view();
             let mut files = arm_files(&view, &result, design.as_ref(), spatial_design_csv)?;
@@ -857,7 +873,12 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem) -> Result<Exit> {
         AnyProblem::Arm(problem) => {
             let result = run(&problem)?;
             let elapsed = start.elapsed().as_secs_f64();
-            let design = optimise_observed(&problem, &mut observe)?;
+            let design = if starts.count == 1 {
+                optimise_observed(&problem, &mut observe)?
+            } else {
+                bar.set_message(format!("optimising from {} starts", starts.count));
+                optimise_multistart(&problem, starts, &|| bar.inc(1))?
+            };
             bar.finish_and_clear();
             let files = arm_files(&problem.view(), &result, design.as_ref(), design_csv)?;
             if let Some(d) = &design {

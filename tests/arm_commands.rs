@@ -1,6 +1,7 @@
 //! The link commands on arm files: `analyse` reports an arm's frequencies in every
 //! configuration, `optimise` runs its design program and writes what `linkopt arm` writes,
-//! and the commands that take a single link's file so far say so.
+//! also from several starts (`--starts N`), and the commands that take a single link's
+//! file so far say so.
 
 mod support;
 use std::path::Path;
@@ -84,8 +85,10 @@ fn arm_files_are_refused_where_a_command_takes_one_link() {
                 out.to_str().unwrap(),
                 "--starts",
                 "3",
+                "--shard",
+                "1/2",
             ],
-            "--starts",
+            "--shard",
         ),
         (vec!["analyse", ARM, "--elements", "10"], "--elements"),
         (vec!["sweep", ARM], "an arm file"),
@@ -100,5 +103,66 @@ fn arm_files_are_refused_where_a_command_takes_one_link() {
         );
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `summary.json` of an arm result set, and its lines but those of the wall times.
+fn summary_of(dir: &Path) -> (serde_json::Value, String) {
+    let text = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    let timeless = text
+        .lines()
+        .filter(|l| !l.contains("wall_time_s"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    (serde_json::from_str(&text).unwrap(), timeless)
+}
+
+#[test]
+fn an_arm_is_optimised_from_several_starts_and_the_best_is_reported() {
+    const FILE: &str = "problems/rigid-flexible-double-link.toml";
+    let dir = scratch("starts");
+    let run = |name: &str, extra: &[&str], threads: &str| {
+        let out = dir.join(name);
+        let mut args = vec!["optimise", FILE, "--out", out.to_str().unwrap(), "--quiet"];
+        args.extend_from_slice(extra);
+        let o = support::linkopt()
+            .args(&args)
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{args:?}: {}", support::stderr(&o));
+        (
+            summary_of(&out),
+            String::from_utf8_lossy(&o.stdout).into_owned(),
+        )
+    };
+    let ((single, _), _) = run("single", &[], "2");
+    let ((three, three_text), said) = run("three", &["--starts", "3", "--seed", "7"], "2");
+    let ((two, _), _) = run("two", &["--starts", "2", "--seed", "7"], "2");
+    let ((_, one_thread), _) = run("one-thread", &["--starts", "3", "--seed", "7"], "1");
+    let ms = &three["multistart"];
+    assert_eq!(ms["starts"].as_u64(), Some(3));
+    assert_eq!(ms["seed"].as_u64(), Some(7));
+    let outcomes = ms["outcomes"].as_array().unwrap();
+    assert_eq!(outcomes.len(), 3);
+    assert!(said.contains("3 starts:"), "{said}");
+    // Start 1 is the single run: the same iterations and objective.
+    assert_eq!(outcomes[0]["iterations"], single["optimised"]["iterations"]);
+    assert!(single.get("multistart").is_none());
+    // The reported design is the best start's: its worst-f1 ratio is the objective −β.
+    let objective = |o: &serde_json::Value| o["objective"].as_f64().unwrap();
+    let best = ms["best_start"].as_u64().unwrap() as usize;
+    let lowest = outcomes.iter().map(objective).fold(f64::INFINITY, f64::min);
+    assert_eq!(objective(&outcomes[best - 1]), lowest);
+    let ratio = three["optimised"]["worst_f1_ratio"].as_f64().unwrap();
+    assert!((ratio + lowest).abs() < 1e-9, "{ratio} against {lowest}");
+    // The random starts differ from start 1 yet reach its optimum (one hill here).
+    assert!(outcomes
+        .iter()
+        .all(|o| o["status"] == "converged" && (objective(o) - lowest).abs() < 1e-8));
+    assert!(outcomes[1]["iterations"] != outcomes[0]["iterations"]);
+    // Start k is the same whatever the number of starts and the thread count.
+    assert_eq!(two["multistart"]["outcomes"][1], outcomes[1]);
+    assert_eq!(three_text, one_thread);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -177,6 +177,8 @@ pub struct ArmDesignRun<A = Arm> {
     pub case_stresses: Vec<(Vec<f64>, f64, f64, f64)>,
     /// The optimised arm over the file's configurations (as `frequencies.csv`).
     pub sweep: ArmRun,
+    /// With several starts: each start's outcome and which one is reported.
+    pub multistart: Option<crate::study::multistart::MultiStartSummary>,
 }
 
 /// The worst-case program of `o` for `reference` (errors name `file`).
@@ -220,23 +222,108 @@ pub fn arm_program<A: DesignableArm>(
     Ok(nlp)
 }
 
-/// Optimise `reference` for `o` with linkopt's SQP; `sweep` analyses the optimised arm
-/// over the file's configurations.
+/// How many starts an arm's optimisation runs from, and the seed of the random ones (see
+/// [`crate::study::multistart`]): start 1 is the program's own start, starts 2 … N
+/// multiply the reference ratios element by element by seeded factors in [0.4, 1.8] and
+/// are then projected onto the bounds and scaled to the mass budget.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Starts {
+    pub count: usize,
+    pub seed: u64,
+}
+
+impl Default for Starts {
+    fn default() -> Self {
+        Starts { count: 1, seed: 1 }
+    }
+}
+
+/// Optimise `reference` for `o` with linkopt's SQP from every start of `starts` (in
+/// parallel, the best kept: see [`crate::study::multistart::best_and_distinct`]); `sweep`
+/// analyses the optimised arm over the file's configurations. `observe` sees the
+/// iterations of a single start; `on_done` is called as each start of a multi-start ends.
 fn optimise_arm<A: DesignableArm>(
     reference: &A,
     o: &ArmOptimise,
     file: &str,
+    starts: Starts,
     sweep: impl FnOnce(&A) -> Result<ArmRun>,
     observe: &mut dyn FnMut(&crate::optim::Iteration),
+    on_done: &(dyn Fn() + Sync),
 ) -> Result<ArmDesignRun<A>> {
     use crate::optim::{Optimizer, Sqp, SqpSettings};
+    use crate::study::multistart::{
+        best_and_distinct, start_design, MultiStartSummary, StartOutcome,
+    };
+    use rayon::prelude::*;
+    if starts.count == 0 {
+        return Err(crate::Error::argument(
+            "--starts",
+            "must be at least 1, got 0",
+        ));
+    }
     let mut nlp = arm_program(reference, o, file)?;
-    let x0 = nlp.start_point()?;
+    if starts.count == 1 {
+        let x0 = nlp.start_point()?;
+        let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, observe)?;
+        return finish(reference, o, nlp, result, None, sweep);
+    }
+    let ones = vec![1.0; nlp.n_design()];
+    let runs: Vec<Result<(ArmDesignProblem<A>, crate::optim::OptimisationResult)>> = (1..=starts
+        .count)
+        .into_par_iter()
+        .map(|k| {
+            let mut nlp = arm_program(reference, o, file)?;
+            let x0 = if k == 1 {
+                nlp.start_point()?
+            } else {
+                nlp.start_from(&start_design(&ones, &ones, starts.seed, k))?
+            };
+            let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {});
+            on_done();
+            Ok((nlp, result?))
+        })
+        .collect();
+    let runs: Vec<_> = runs.into_iter().collect::<Result<_>>()?;
+    let outcomes: Vec<StartOutcome> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, (_, r))| StartOutcome {
+            start: i + 1,
+            status: r.status,
+            objective: r.objective,
+            iterations: r.effort.iterations,
+        })
+        .collect();
+    let (best, distinct_optima) = best_and_distinct(&outcomes);
+    let summary = MultiStartSummary {
+        starts: starts.count,
+        seed: starts.seed,
+        shard: None,
+        distinct_optima,
+        best_start: outcomes[best].start,
+        outcomes,
+        study: None,
+        files_sha256: None,
+    };
+    let (nlp, result) = runs.into_iter().nth(best).expect("a run per start");
+    finish(reference, o, nlp, result, Some(summary), sweep)
+}
+
+/// The outcome of the run that ended at `result` on `nlp`: the worst f1, the limited
+/// responses of every case before and after, the optimised arm and its sweep.
+fn finish<A: DesignableArm>(
+    reference: &A,
+    o: &ArmOptimise,
+    mut nlp: ArmDesignProblem<A>,
+    result: crate::optim::OptimisationResult,
+    multistart: Option<crate::study::multistart::MultiStartSummary>,
+    sweep: impl FnOnce(&A) -> Result<ArmRun>,
+) -> Result<ArmDesignRun<A>> {
     let n = nlp.n_design();
     let reference_worst_f1_hz = nlp.worst_f1_hz(&vec![1.0; n])?;
     let reference_cases = nlp.case_tip_deflections_m(&vec![1.0; n])?;
     let reference_stresses = nlp.case_stresses_pa(&vec![1.0; n])?;
-    let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, observe)?;
     let worst_f1_hz = nlp.worst_f1_hz(&result.x[..n])?;
     // A limited response: [limit, worst before, worst after] and every case (angles in
     // degrees, payload, before, after).
@@ -285,6 +372,7 @@ fn optimise_arm<A: DesignableArm>(
         arm,
         reference_worst_f1_hz,
         worst_f1_hz,
+        multistart,
     })
 }
 
@@ -307,7 +395,44 @@ pub fn optimise_observed(
             ..problem.clone()
         })
     };
-    optimise_arm(&problem.arm, o, &problem.file, sweep, observe).map(Some)
+    optimise_arm(
+        &problem.arm,
+        o,
+        &problem.file,
+        Starts::default(),
+        sweep,
+        observe,
+        &|| {},
+    )
+    .map(Some)
+}
+
+/// [`optimise`] from every start of `starts` (see [`Starts`]), calling `on_done` as each
+/// start ends; the best run is reported, with every start's outcome.
+pub fn optimise_multistart(
+    problem: &ArmProblem,
+    starts: Starts,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Option<ArmDesignRun>> {
+    let Some(o) = &problem.optimise else {
+        return Ok(None);
+    };
+    let sweep = |arm: &Arm| {
+        run(&ArmProblem {
+            arm: arm.clone(),
+            ..problem.clone()
+        })
+    };
+    optimise_arm(
+        &problem.arm,
+        o,
+        &problem.file,
+        starts,
+        sweep,
+        &mut |_| {},
+        on_done,
+    )
+    .map(Some)
 }
 
 /// Run `[spatial_arm.optimise]`, if the file has one, with linkopt's SQP.
@@ -324,5 +449,36 @@ pub fn optimise_spatial_observed(
         return Ok(None);
     };
     let sweep = |arm: &SpatialArm| run_spatial(problem, arm);
-    optimise_arm(&problem.arm, o, &problem.file, sweep, observe).map(Some)
+    optimise_arm(
+        &problem.arm,
+        o,
+        &problem.file,
+        Starts::default(),
+        sweep,
+        observe,
+        &|| {},
+    )
+    .map(Some)
+}
+
+/// [`optimise_spatial`] from every start of `starts` (see [`optimise_multistart`]).
+pub fn optimise_spatial_multistart(
+    problem: &SpatialArmProblem,
+    starts: Starts,
+    on_done: &(dyn Fn() + Sync),
+) -> Result<Option<ArmDesignRun<SpatialArm>>> {
+    let Some(o) = &problem.optimise else {
+        return Ok(None);
+    };
+    let sweep = |arm: &SpatialArm| run_spatial(problem, arm);
+    optimise_arm(
+        &problem.arm,
+        o,
+        &problem.file,
+        starts,
+        sweep,
+        &mut |_| {},
+        on_done,
+    )
+    .map(Some)
 }

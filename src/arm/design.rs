@@ -526,15 +526,34 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
     /// A feasible start: the reference design (v = 1, the mass at factor 1) scaled to the
     /// budget, then β at its tightest.
     pub fn start_point(&mut self) -> Result<Vec<f64>> {
-        if self.frequency_floor.is_some() {
-            // The reference design, within the bounds.
-            return Ok((0..self.n_design())
-                .map(|e| 1.0_f64.clamp(self.lower[e], self.upper[e]))
-                .collect());
+        let v = if self.frequency_floor.is_some() {
+            vec![1.0; self.n_design()]
+        } else {
+            vec![self.mass_factor; self.n_design()]
+        };
+        self.start_from(&v)
+    }
+
+    /// The start the ratios `v` give: projected onto the bounds, scaled to the mass budget
+    /// (where the program has one; bounds kept), then β at its tightest.
+    pub fn start_from(&mut self, v: &[f64]) -> Result<Vec<f64>> {
+        if v.len() != self.n_design() || v.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
+            return Err(Error::invalid(
+                "design",
+                format!(
+                    "a start needs {} positive finite ratios, got {} ({:?}…)",
+                    self.n_design(),
+                    v.len(),
+                    &v[..v.len().min(3)]
+                ),
+            ));
         }
         let mut v: Vec<f64> = (0..self.n_design())
-            .map(|e| self.mass_factor.clamp(self.lower[e], self.upper[e]))
+            .map(|e| v[e].clamp(self.lower[e], self.upper[e]))
             .collect();
+        if self.frequency_floor.is_some() {
+            return Ok(v);
+        }
         for _ in 0..60 {
             let m: f64 = v
                 .iter()

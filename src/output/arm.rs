@@ -473,6 +473,9 @@ struct Summary<'a> {
     residual_relative_tip_displacement_m: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     optimised: Option<DesignSummary>,
+    /// With `optimise --starts N`: every start's outcome and the one reported.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    multistart: Option<&'a crate::study::multistart::MultiStartSummary>,
 }
 
 #[derive(Serialize)]
@@ -588,6 +591,7 @@ pub fn summary_json<A: DesignableArm>(
         max_tip_along_force_m: own_maximum(true),
         max_relative_tip_displacement_m: relative.map(|d| d.0),
         residual_relative_tip_displacement_m: relative.map(|d| d.1),
+        multistart: design.and_then(|d| d.multistart.as_ref()),
         optimised: design.map(|d| DesignSummary {
             status: d.result.status.as_str(),
             iterations: d.result.effort.iterations,

@@ -215,8 +215,15 @@ pub fn arm_design<A: DesignableArm>(file: &str, d: &ArmDesignRun<A>) -> String {
         ),
         None => String::new(),
     };
+    let starts = match &d.multistart {
+        Some(m) => format!(
+            "\n  {} starts: {} distinct optima; the best from start {}",
+            m.starts, m.distinct_optima, m.best_start
+        ),
+        None => String::new(),
+    };
     format!(
-        "{file}: optimised {} after {} iterations: {gain}{sag}{stress}",
+        "{file}: optimised {} after {} iterations: {gain}{sag}{stress}{starts}",
         d.result.status, d.result.effort.iterations,
     )
 }

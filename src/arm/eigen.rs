@@ -196,6 +196,61 @@ impl Pencil {
             .collect())
     }
 
+    /// The rigid modes M-orthonormalised (Gram-Schmidt): each q_k with M q_k.
+    fn rigid_basis(&self) -> Result<Vec<(DVector<f64>, DVector<f64>)>> {
+        let n = self.n;
+        let mut rigid: Vec<(DVector<f64>, DVector<f64>)> = Vec::new();
+        for r in self.rigid_modes() {
+            let mut q = DVector::from_column_slice(&r);
+            let mr = self.mass_times(&DMatrix::from_column_slice(n, 1, q.as_slice()));
+            let own = q.dot(&DVector::from_column_slice(mr.as_slice()));
+            for (p, mp) in &rigid {
+                let a = mp.dot(&q);
+                q.axpy(-a, p, 1.0);
+            }
+            let mq = self.mass_times(&DMatrix::from_column_slice(n, 1, q.as_slice()));
+            let mq = DVector::from_column_slice(mq.as_slice());
+            let norm = q.dot(&mq);
+            if norm.is_nan() || norm <= 1e-12 * own {
+                return Err(Error::Numerical {
+                    routine: "arm eigensolver",
+                    reason: "two rigid-body modes coincide (free joints at one point with \
+                             no inertia between them)"
+                        .into(),
+                });
+            }
+            let s = norm.sqrt();
+            rigid.push((q / s, mq / s));
+        }
+        Ok(rigid)
+    }
+
+    /// The first `count` columns of `x` (with `mx` = M x) as M-normalised pairs (λ the
+    /// Rayleigh quotient), and their largest relative residual ‖K x − λ M x‖ / ‖K x‖.
+    fn ritz_pairs(
+        &self,
+        x: &DMatrix<f64>,
+        mx: &DMatrix<f64>,
+        count: usize,
+    ) -> (Vec<(f64, Vec<f64>)>, f64) {
+        let kx = self.stiffness_times(x);
+        let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(count);
+        let mut residual: f64 = 0.0;
+        for c in 0..count {
+            let m = x.column(c).dot(&mx.column(c));
+            let lambda = x.column(c).dot(&kx.column(c)) / m;
+            // A rigid body's coordinates carry the reactions that hold them, not a
+            // residual.
+            let mut rc = kx.column(c) - mx.column(c) * lambda;
+            self.fixed.iter().for_each(|&d| rc[d] = 0.0);
+            let r = rc.norm() / kx.column(c).norm();
+            residual = residual.max(r);
+            let phi: Vec<f64> = x.column(c).iter().map(|v| v / m.sqrt()).collect();
+            pairs.push((lambda, phi));
+        }
+        (pairs, residual)
+    }
+
     fn lowest_modes_subspace(&self, count: usize, width: usize) -> Result<ArmModes> {
         let n = self.n;
         let failure = |reason: String| Error::Numerical {
@@ -209,29 +264,7 @@ impl Pencil {
         let mut next = || seed.centred();
         let mut x = DMatrix::<f64>::from_fn(n, width, |_, _| next());
         self.constrain(&mut x);
-        // The rigid modes M-orthonormalised (Gram-Schmidt): q_k with M q_k.
-        let mut rigid: Vec<(DVector<f64>, DVector<f64>)> = Vec::new();
-        for r in self.rigid_modes() {
-            let mut q = DVector::from_column_slice(&r);
-            let mr = mul_m(&DMatrix::from_column_slice(n, 1, q.as_slice()));
-            let own = q.dot(&DVector::from_column_slice(mr.as_slice()));
-            for (p, mp) in &rigid {
-                let a = mp.dot(&q);
-                q.axpy(-a, p, 1.0);
-            }
-            let mq = mul_m(&DMatrix::from_column_slice(n, 1, q.as_slice()));
-            let mq = DVector::from_column_slice(mq.as_slice());
-            let norm = q.dot(&mq);
-            if norm.is_nan() || norm <= 1e-12 * own {
-                return Err(failure(
-                    "two rigid-body modes coincide (free joints at one point with no \
-                     inertia between them)"
-                        .into(),
-                ));
-            }
-            let s = norm.sqrt();
-            rigid.push((q / s, mq / s));
-        }
+        let rigid = self.rigid_basis()?;
         // x ← x − Σ q_k (q_kᵀ M x), column by column.
         let deflate = |x: &mut DMatrix<f64>| {
             for (q, mq) in &rigid {
@@ -324,21 +357,7 @@ impl Pencil {
             // that stop moving (three iterations below 1e-11), or a residual that stops
             // falling (five iterations without halving, below 1e-6), are at the floor of
             // the working coordinates' rounding (global ones lose digits: see src/arm).
-            let kx = mul_k(&x);
-            let mut pairs: Vec<(f64, Vec<f64>)> = Vec::with_capacity(count);
-            let mut residual: f64 = 0.0;
-            for c in 0..count {
-                let m = x.column(c).dot(&mx.column(c));
-                let lambda = x.column(c).dot(&kx.column(c)) / m;
-                // A rigid body's coordinates carry the reactions that hold them, not a
-                // residual.
-                let mut rc = kx.column(c) - mx.column(c) * lambda;
-                self.fixed.iter().for_each(|&d| rc[d] = 0.0);
-                let r = rc.norm() / kx.column(c).norm();
-                residual = residual.max(r);
-                let phi: Vec<f64> = x.column(c).iter().map(|v| v / m.sqrt()).collect();
-                pairs.push((lambda, phi));
-            }
+            let (mut pairs, residual) = self.ritz_pairs(&x, &mx, count);
             residuals.push(residual);
             let k = residuals.len();
             let stalled = k > 5 && residual > 0.5 * residuals[k - 6];

@@ -58,6 +58,7 @@
 
 use super::link::{link_of, rename};
 use super::{finite, invalid, non_negative, positive, LinkSpec};
+use crate::arm::damping::ArmDamping;
 use crate::arm::{Arm, ArmBase, ArmJoint};
 use crate::error::{Error, Result};
 use crate::fem::{Hub, Payload};
@@ -348,6 +349,104 @@ pub(super) fn configurations_of(angles_deg: &[f64], sweep: Option<&AngleSweep>) 
     }
 }
 
+/// Joint `i` of the file (0-based), its damper added to `damping`.
+fn joint_of(i: usize, j: &ArmJointSpec, damping: &mut ArmDamping) -> Result<ArmJoint> {
+    let damper = |field: &str, v: Option<f64>| non_negative(field, v.unwrap_or(0.0));
+    let field = format!("arm.joints[{i}].damping_nms_per_rad");
+    if j.kind == JointKind::Rigid && j.damping_nms_per_rad.is_some() {
+        return Err(invalid(&field, "a rigid joint takes no damper"));
+    }
+    damping
+        .joints_nms_per_rad
+        .push(damper(&field, j.damping_nms_per_rad)?);
+    let field = format!("arm.joints[{i}].stiffness_nm_per_rad");
+    if j.kind == JointKind::Rigid && (j.mass_kg.is_some() || j.inertia_kg_m2.is_some()) {
+        return Err(invalid(
+            &format!("arm.joints[{i}].mass_kg"),
+            "joint masses belong to revolute joints (a weld's mass is the links')",
+        ));
+    }
+    let mut lumped = [0.0; 2];
+    for (slot, (name, v)) in lumped
+        .iter_mut()
+        .zip([("mass_kg", j.mass_kg), ("inertia_kg_m2", j.inertia_kg_m2)])
+    {
+        let f = format!("arm.joints[{i}].{name}");
+        let v = finite(&f, v.unwrap_or(0.0))?;
+        if v < 0.0 {
+            return Err(invalid(&f, format!("must not be negative, got {v}")));
+        }
+        *slot = v;
+    }
+    Ok(match (j.kind, j.stiffness_nm_per_rad) {
+        (JointKind::Rigid, None) => ArmJoint::Rigid,
+        (JointKind::Rigid, Some(_)) => {
+            return Err(invalid(&field, "a rigid joint has no stiffness"))
+        }
+        (JointKind::Revolute, None) => {
+            return Err(invalid(
+                &field,
+                "missing: a revolute joint needs its spring",
+            ))
+        }
+        (JointKind::Revolute, Some(k)) => {
+            if finite(&field, k)? < 0.0 {
+                return Err(invalid(
+                    &field,
+                    format!("must not be negative (0: a free joint), got {k}"),
+                ));
+            }
+            ArmJoint::Revolute {
+                stiffness_nm_per_rad: k,
+                mass_kg: lumped[0],
+                inertia_kg_m2: lumped[1],
+            }
+        }
+    })
+}
+
+/// The file's base (`base`, `[arm.hub]`), the hub's damper set in `damping`.
+fn base_of(
+    base: Option<BaseKind>,
+    hub: Option<&ArmHubSpec>,
+    damping: &mut ArmDamping,
+) -> Result<ArmBase> {
+    Ok(match (base.unwrap_or(BaseKind::Clamped), hub) {
+        (BaseKind::Clamped, None) => ArmBase::Clamped,
+        (BaseKind::Clamped, Some(_)) => {
+            return Err(invalid("arm.hub", "belongs to base = \"hub\""))
+        }
+        (BaseKind::Hub, None) => {
+            return Err(invalid(
+                "arm.hub",
+                "missing: base = \"hub\" needs an [arm.hub]",
+            ))
+        }
+        (BaseKind::Hub, Some(h)) => {
+            non_negative("arm.hub.inertia_kg_m2", h.inertia_kg_m2)?;
+            non_negative("arm.hub.radius_m", h.radius_m)?;
+            let k = finite("arm.hub.stiffness_nm_per_rad", h.stiffness_nm_per_rad)?;
+            if k < 0.0 {
+                return Err(invalid(
+                    "arm.hub.stiffness_nm_per_rad",
+                    format!("must not be negative (0: a free hub), got {k}"),
+                ));
+            }
+            damping.hub_nms_per_rad = non_negative(
+                "arm.hub.damping_nms_per_rad",
+                h.damping_nms_per_rad.unwrap_or(0.0),
+            )?;
+            ArmBase::Hub {
+                hub: Hub {
+                    inertia_kg_m2: h.inertia_kg_m2,
+                    radius_m: h.radius_m,
+                },
+                stiffness_nm_per_rad: k,
+            }
+        }
+    })
+}
+
 impl ArmFile {
     fn validate(self, file: &str) -> Result<ArmProblem> {
         let a = self.arm;
@@ -387,94 +486,14 @@ impl ArmFile {
                 ),
             ));
         }
-        let mut joints = Vec::with_capacity(a.joints.len());
-        let mut damping = crate::arm::damping::ArmDamping::default();
-        let damper = |field: &str, v: Option<f64>| non_negative(field, v.unwrap_or(0.0));
-        for (i, j) in a.joints.iter().enumerate() {
-            let field = format!("arm.joints[{i}].damping_nms_per_rad");
-            if j.kind == JointKind::Rigid && j.damping_nms_per_rad.is_some() {
-                return Err(invalid(&field, "a rigid joint takes no damper"));
-            }
-            damping
-                .joints_nms_per_rad
-                .push(damper(&field, j.damping_nms_per_rad)?);
-            let field = format!("arm.joints[{i}].stiffness_nm_per_rad");
-            if j.kind == JointKind::Rigid && (j.mass_kg.is_some() || j.inertia_kg_m2.is_some()) {
-                return Err(invalid(
-                    &format!("arm.joints[{i}].mass_kg"),
-                    "joint masses belong to revolute joints (a weld's mass is the links')",
-                ));
-            }
-            let mut lumped = [0.0; 2];
-            for (slot, (name, v)) in lumped
-                .iter_mut()
-                .zip([("mass_kg", j.mass_kg), ("inertia_kg_m2", j.inertia_kg_m2)])
-            {
-                let f = format!("arm.joints[{i}].{name}");
-                let v = finite(&f, v.unwrap_or(0.0))?;
-                if v < 0.0 {
-                    return Err(invalid(&f, format!("must not be negative, got {v}")));
-                }
-                *slot = v;
-            }
-            joints.push(match (j.kind, j.stiffness_nm_per_rad) {
-                (JointKind::Rigid, None) => ArmJoint::Rigid,
-                (JointKind::Rigid, Some(_)) => {
-                    return Err(invalid(&field, "a rigid joint has no stiffness"))
-                }
-                (JointKind::Revolute, None) => {
-                    return Err(invalid(
-                        &field,
-                        "missing: a revolute joint needs its spring",
-                    ))
-                }
-                (JointKind::Revolute, Some(k)) => {
-                    if finite(&field, k)? < 0.0 {
-                        return Err(invalid(
-                            &field,
-                            format!("must not be negative (0: a free joint), got {k}"),
-                        ));
-                    }
-                    ArmJoint::Revolute {
-                        stiffness_nm_per_rad: k,
-                        mass_kg: lumped[0],
-                        inertia_kg_m2: lumped[1],
-                    }
-                }
-            });
-        }
-        let base = match (a.base.unwrap_or(BaseKind::Clamped), &a.hub) {
-            (BaseKind::Clamped, None) => ArmBase::Clamped,
-            (BaseKind::Clamped, Some(_)) => {
-                return Err(invalid("arm.hub", "belongs to base = \"hub\""))
-            }
-            (BaseKind::Hub, None) => {
-                return Err(invalid(
-                    "arm.hub",
-                    "missing: base = \"hub\" needs an [arm.hub]",
-                ))
-            }
-            (BaseKind::Hub, Some(h)) => {
-                non_negative("arm.hub.inertia_kg_m2", h.inertia_kg_m2)?;
-                non_negative("arm.hub.radius_m", h.radius_m)?;
-                let k = finite("arm.hub.stiffness_nm_per_rad", h.stiffness_nm_per_rad)?;
-                if k < 0.0 {
-                    return Err(invalid(
-                        "arm.hub.stiffness_nm_per_rad",
-                        format!("must not be negative (0: a free hub), got {k}"),
-                    ));
-                }
-                damping.hub_nms_per_rad =
-                    damper("arm.hub.damping_nms_per_rad", h.damping_nms_per_rad)?;
-                ArmBase::Hub {
-                    hub: Hub {
-                        inertia_kg_m2: h.inertia_kg_m2,
-                        radius_m: h.radius_m,
-                    },
-                    stiffness_nm_per_rad: k,
-                }
-            }
-        };
+        let mut damping = ArmDamping::default();
+        let joints = a
+            .joints
+            .iter()
+            .enumerate()
+            .map(|(i, j)| joint_of(i, j, &mut damping))
+            .collect::<Result<Vec<_>>>()?;
+        let base = base_of(a.base, a.hub.as_ref(), &mut damping)?;
         let payload = payload_of(a.payload.as_ref(), "arm")?;
         let angles_deg = angles_of(a.angles_deg.as_ref(), "arm", links.len(), "links")?;
         let sweep = a

@@ -413,8 +413,6 @@ impl StudyProblem {
     fn lay_out(&mut self) -> Result<()> {
         let f = self.formulation.clone();
         let o = &f.objective;
-        // Auxiliary variables follow the design variables.
-        let n = self.n_vars();
         let terms = f.cases_of(&o.response, &[]);
         // Scales: the uniform value per case (relative), else one common reference.
         let common = match o.response {
@@ -470,94 +468,114 @@ impl StudyProblem {
                     .collect(),
             }
         } else {
-            let mut rows = Vec::new();
-            let mut differences = Vec::new();
-            let (n_aux, cost) = match (o.response, o.sense) {
-                (
-                    Response::Bandwidth {
-                        configuration,
-                        lower_mode,
-                    },
-                    Sense::Maximise,
-                ) => {
-                    let single = terms.len() == 1;
-                    let first = if single { 0 } else { 1 };
-                    let freq = |mode: usize| Response::Frequency {
-                        configuration,
-                        mode,
-                    };
-                    for (i, &j) in terms.iter().enumerate() {
-                        let (b, g) = (n + first + 2 * i, n + first + 2 * i + 1);
-                        let s = scale(self, j);
-                        for mode in [lower_mode + 1, lower_mode + 2] {
-                            rows.push(BoundRow {
-                                aux: b,
-                                response: freq(mode),
-                                case: j,
-                                scale: s,
-                                upper: true,
-                            });
-                        }
-                        for mode in (lower_mode.saturating_sub(1).max(1))..=lower_mode {
-                            rows.push(BoundRow {
-                                aux: g,
-                                response: freq(mode),
-                                case: j,
-                                scale: s,
-                                upper: false,
-                            });
-                        }
-                        if !single {
-                            differences.push((n, b, g));
-                        }
+            self.bound_layout(&f, &terms, &scale)
+        };
+        self.constraint_rows = self.constraint_rows_of(&f)?;
+        Ok(())
+    }
+
+    /// The bound form of the objective: auxiliary variables bounding the response in every
+    /// case, each term of the case scaled by `scale`.
+    fn bound_layout(
+        &self,
+        f: &Formulation,
+        terms: &[usize],
+        scale: &dyn Fn(&Self, usize) -> f64,
+    ) -> Layout {
+        let o = &f.objective;
+        // Auxiliary variables follow the design variables.
+        let n = self.n_vars();
+        let mut rows = Vec::new();
+        let mut differences = Vec::new();
+        let (n_aux, cost) = match (o.response, o.sense) {
+            (
+                Response::Bandwidth {
+                    configuration,
+                    lower_mode,
+                },
+                Sense::Maximise,
+            ) => {
+                let single = terms.len() == 1;
+                let first = if single { 0 } else { 1 };
+                let freq = |mode: usize| Response::Frequency {
+                    configuration,
+                    mode,
+                };
+                for (i, &j) in terms.iter().enumerate() {
+                    let (b, g) = (n + first + 2 * i, n + first + 2 * i + 1);
+                    let s = scale(self, j);
+                    for mode in [lower_mode + 1, lower_mode + 2] {
+                        rows.push(BoundRow {
+                            aux: b,
+                            response: freq(mode),
+                            case: j,
+                            scale: s,
+                            upper: true,
+                        });
                     }
-                    if single {
-                        (2, vec![-1.0, 1.0])
-                    } else {
-                        let mut c = vec![0.0; 1 + 2 * terms.len()];
-                        c[0] = -1.0;
-                        (c.len(), c)
+                    for mode in (lower_mode.saturating_sub(1).max(1))..=lower_mode {
+                        rows.push(BoundRow {
+                            aux: g,
+                            response: freq(mode),
+                            case: j,
+                            scale: s,
+                            upper: false,
+                        });
+                    }
+                    if !single {
+                        differences.push((n, b, g));
                     }
                 }
-                (r, sense) => {
-                    let upper = sense == Sense::Maximise;
-                    for &j in &terms {
-                        let s = scale(self, j);
-                        let modes: Vec<Response> = match r {
+                if single {
+                    (2, vec![-1.0, 1.0])
+                } else {
+                    let mut c = vec![0.0; 1 + 2 * terms.len()];
+                    c[0] = -1.0;
+                    (c.len(), c)
+                }
+            }
+            (r, sense) => {
+                let upper = sense == Sense::Maximise;
+                for &j in terms {
+                    let s = scale(self, j);
+                    let modes: Vec<Response> = match r {
+                        Response::Frequency {
+                            configuration,
+                            mode,
+                        } if upper && !f.track_mode => vec![
+                            r,
                             Response::Frequency {
                                 configuration,
-                                mode,
-                            } if upper && !f.track_mode => vec![
-                                r,
-                                Response::Frequency {
-                                    configuration,
-                                    mode: mode + 1,
-                                },
-                            ],
-                            _ => vec![r],
-                        };
-                        for m in modes {
-                            rows.push(BoundRow {
-                                aux: n,
-                                response: m,
-                                case: j,
-                                scale: s,
-                                upper,
-                            });
-                        }
+                                mode: mode + 1,
+                            },
+                        ],
+                        _ => vec![r],
+                    };
+                    for m in modes {
+                        rows.push(BoundRow {
+                            aux: n,
+                            response: m,
+                            case: j,
+                            scale: s,
+                            upper,
+                        });
                     }
-                    (1, vec![if upper { -1.0 } else { 1.0 }])
                 }
-            };
-            Layout::Bound {
-                n_aux,
-                cost,
-                rows,
-                differences,
+                (1, vec![if upper { -1.0 } else { 1.0 }])
             }
         };
-        // Constraint rows, with relative bounds resolved on the uniform link.
-        self.constraint_rows = Vec::new();
+        Layout::Bound {
+            n_aux,
+            cost,
+            rows,
+            differences,
+        }
+    }
+
+    /// The constraint rows of every case, with relative bounds resolved on the uniform
+    /// link.
+    fn constraint_rows_of(&self, f: &Formulation) -> Result<Vec<ConstraintRow>> {
+        let mut rows = Vec::new();
         for c in &f.constraints {
             for j in f.cases_of(&c.response, &c.cases) {
                 let uniform = self.value(&c.response, j);
@@ -572,7 +590,7 @@ impl StudyProblem {
                         format!("gives a bound of {bound} for case {}", j + 1),
                     ));
                 }
-                self.constraint_rows.push(ConstraintRow {
+                rows.push(ConstraintRow {
                     response: c.response,
                     case: j,
                     relation: c.relation,
@@ -580,7 +598,7 @@ impl StudyProblem {
                 });
             }
         }
-        Ok(())
+        Ok(rows)
     }
 
     /// Diameters (design values) of area ratios v (with widths, x = (v, w): the heights).

@@ -156,13 +156,49 @@ fn an_arm_is_optimised_from_several_starts_and_the_best_is_reported() {
     assert_eq!(objective(&outcomes[best - 1]), lowest);
     let ratio = three["optimised"]["worst_f1_ratio"].as_f64().unwrap();
     assert!((ratio + lowest).abs() < 1e-9, "{ratio} against {lowest}");
-    // The random starts differ from start 1 yet reach its optimum (one hill here).
+    // The random starts reach start 1's optimum (one hill here).
     assert!(outcomes
         .iter()
         .all(|o| o["status"] == "converged" && (objective(o) - lowest).abs() < 1e-8));
-    assert!(outcomes[1]["iterations"] != outcomes[0]["iterations"]);
     // Start k is the same whatever the number of starts and the thread count.
     assert_eq!(two["multistart"]["outcomes"][1], outcomes[1]);
     assert_eq!(three_text, one_thread);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_random_arm_start_is_projected_onto_the_bounds_and_scaled_to_the_budget() {
+    use linkopt::optim::NlpProblem;
+    let p = linkopt::spec::ArmProblem::from_path(Path::new(ARM)).unwrap();
+    let o = p.optimise.as_ref().unwrap();
+    let mut nlp = linkopt::app::arm::arm_program(&p.arm, o, ARM).unwrap();
+    let n = nlp.n_design();
+    let ones = vec![1.0; n];
+    let (lower, upper) = nlp.bounds();
+    // Start 2's seeded factors differ from start 1's ratios, within [0.4, 1.8].
+    let seeded = linkopt::study::multistart::start_design(&ones, &ones, 7, 2);
+    assert!(seeded.iter().all(|f| (0.4..=1.8).contains(f)));
+    assert!(seeded.iter().any(|f| (f - 1.0).abs() > 0.1));
+    // Ratios far outside the bounds, alternately above and below.
+    let wild: Vec<f64> = (0..n)
+        .map(|e| if e % 2 == 0 { 50.0 } else { 0.01 })
+        .collect();
+    for start in [seeded, wild] {
+        let x = nlp.start_from(&start).unwrap();
+        for e in 0..n {
+            assert!(lower[e] <= x[e] && x[e] <= upper[e], "ratio {e}: {}", x[e]);
+        }
+        let budget = o.mass_factor * nlp.mass_kg(&ones);
+        let mass = nlp.mass_kg(&x[..n]);
+        assert!(
+            (mass - budget).abs() <= 1e-12 * budget,
+            "{mass} against {budget}"
+        );
+        // β at its tightest: every frequency row holds and the lowest is active.
+        let rows = nlp.values(&x).unwrap().constraints;
+        let tightest = rows[1..].iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert!(tightest.abs() < 1e-12, "{tightest}");
+    }
+    let refused = nlp.start_from(&vec![-1.0; n]).unwrap_err().to_string();
+    assert!(refused.contains("positive finite ratios"), "{refused}");
 }

@@ -468,3 +468,116 @@ fn the_bordered_system_is_solved_again_after_a_new_design() {
             .is_err());
     }
 }
+
+/// The arm design program of `file` (planar or spatial), its start and its number of
+/// design ratios.
+fn arm_program_of(file: &str) -> (Box<dyn linkopt::optim::NlpProblem>, Vec<f64>, usize) {
+    use linkopt::app::arm::arm_program;
+    use linkopt::spec::AnyProblem;
+    match AnyProblem::from_path(std::path::Path::new(file)).unwrap() {
+        AnyProblem::Arm(p) => {
+            let mut nlp = arm_program(&p.arm, p.optimise.as_ref().unwrap(), file).unwrap();
+            let (x, n) = (nlp.start_point().unwrap(), nlp.n_design());
+            (Box::new(nlp), x, n)
+        }
+        AnyProblem::SpatialArm(p) => {
+            let mut nlp = arm_program(&p.arm, p.optimise.as_ref().unwrap(), file).unwrap();
+            let (x, n) = (nlp.start_point().unwrap(), nlp.n_design());
+            (Box::new(nlp), x, n)
+        }
+        AnyProblem::Link(_) => panic!("{file} is not an arm file"),
+    }
+}
+
+/// The program of `file` at its start with every ratio varied by up to 20 %.
+fn arm_program_at(file: &str) -> (Box<dyn linkopt::optim::NlpProblem>, Vec<f64>) {
+    let (nlp, mut x, n) = arm_program_of(file);
+    for (i, v) in x.iter_mut().enumerate().take(n) {
+        *v *= 1.0 + 0.2 * (1.3 * i as f64).sin();
+    }
+    (nlp, x)
+}
+
+#[test]
+fn arm_program_hessians_match_differences_of_the_lagrangian_gradient() {
+    for (file, bound) in [
+        ("problems/rrr-spatial-arm.toml", 1e-7),
+        ("problems/rrr-spatial-arm-min-mass.toml", 1e-7),
+        ("problems/rigid-flexible-double-link.toml", 1e-7),
+        // 100 ratios of a soft arm: the differences' rounding is 2e-7 at this step.
+        ("problems/two-link-arm-square-20mm.toml", 1e-6),
+    ] {
+        let (mut nlp, x) = arm_program_at(file);
+        let m = nlp.constraint_kinds().len();
+        let lambda: Vec<f64> = (0..m).map(|i| 0.3 + 0.1 * i as f64).collect();
+        let h = nlp
+            .lagrangian_hessian(&x, 0.7, &lambda)
+            .unwrap()
+            .expect("a Hessian");
+        let error = hessian_error(
+            &h,
+            |v| {
+                nlp.values(v).unwrap();
+                let g = nlp.gradients(v).unwrap();
+                let mut out: Vec<f64> = g.objective.iter().map(|o| 0.7 * o).collect();
+                for (row, l) in g.jacobian.iter().zip(&lambda) {
+                    out.iter_mut().zip(row).for_each(|(o, r)| *o += l * r);
+                }
+                out
+            },
+            &x,
+            1e-4,
+        );
+        assert!(error <= bound, "{file}: {error:e}");
+        // Rows without a multiplier are not computed, and add nothing.
+        let none = nlp
+            .lagrangian_hessian(&x, 0.7, &vec![0.0; m])
+            .unwrap()
+            .unwrap();
+        assert_eq!(none.norm(), 0.0, "{file}");
+    }
+    // Static limits have no Hessian here: the curvature stays with BFGS.
+    let (mut nlp, x) = arm_program_at("problems/two-link-arm-deflection-limit.toml");
+    let m = nlp.constraint_kinds().len();
+    assert!(nlp
+        .lagrangian_hessian(&x, 1.0, &vec![1.0; m])
+        .unwrap()
+        .is_none());
+}
+
+#[test]
+fn exact_curvature_reaches_the_arm_optima_in_fewer_iterations() {
+    use linkopt::optim::{HessianKind, Sqp, SqpSettings, Status};
+    for file in [
+        "problems/rrr-spatial-arm.toml",
+        "problems/rrr-spatial-arm-min-mass.toml",
+        "problems/rigid-flexible-double-link.toml",
+    ] {
+        let run = |hessian: HessianKind| {
+            let (mut nlp, x0, _) = arm_program_of(file);
+            Sqp::new(SqpSettings {
+                hessian,
+                ..SqpSettings::default()
+            })
+            .run(nlp.as_mut(), &x0, &mut |_| {})
+            .unwrap()
+        };
+        let (exact, bfgs) = (run(HessianKind::Auto), run(HessianKind::Bfgs));
+        assert_eq!(exact.status, Status::Converged, "{file}");
+        assert_eq!(bfgs.status, Status::Converged, "{file}");
+        assert!(exact.effort.hessian_evaluations > 0, "{file}");
+        assert_eq!(bfgs.effort.hessian_evaluations, 0, "{file}");
+        assert!(
+            (exact.objective - bfgs.objective).abs() <= 1e-9 * bfgs.objective.abs(),
+            "{file}: {} against {}",
+            exact.objective,
+            bfgs.objective
+        );
+        assert!(
+            2 * exact.effort.iterations <= bfgs.effort.iterations,
+            "{file}: {} against {} iterations",
+            exact.effort.iterations,
+            bfgs.effort.iterations
+        );
+    }
+}

@@ -595,7 +595,53 @@ pub fn check_program(
             reference_step,
         });
     }
+    out.extend(lagrangian_hessian_check(nlp, x, step)?);
     Ok(out)
+}
+
+/// The program's Lagrangian Hessian, where it has one, against central differences of
+/// the Lagrangian's analytic gradient, ‖H − H_fd‖_F / ‖H‖_F, with the objective weight
+/// and every multiplier 1 (every nonlinear row takes part), step at least 1e-4 relative.
+fn lagrangian_hessian_check(
+    nlp: &mut dyn crate::optim::NlpProblem,
+    x: &[f64],
+    step: f64,
+) -> Result<Option<QuantityCheck>> {
+    let multipliers = vec![1.0; nlp.constraint_kinds().len()];
+    let Some(h) = nlp.lagrangian_hessian(x, 1.0, &multipliers)? else {
+        return Ok(None);
+    };
+    let mut lagrangian_gradient = |v: &[f64]| -> Result<Vec<f64>> {
+        nlp.values(v)?;
+        let g = nlp.gradients(v)?;
+        let mut out = g.objective;
+        for row in &g.jacobian {
+            out.iter_mut().zip(row).for_each(|(o, r)| *o += r);
+        }
+        Ok(out)
+    };
+    // Differences of gradients need a larger step than those of values. On the two-link
+    // arm (100 ratios): 2.3e-6 at 1e-5 and 7.7e-7 at 3e-5 (rounding, as 1/step), 2.4e-7
+    // at 1e-4, 4.0e-6 at 1e-3 (truncation, as step²).
+    let hessian_step = step.max(1e-4);
+    let mut error2 = 0.0;
+    for j in 0..x.len() {
+        let dx = hessian_step * x[j].abs().max(1e-3);
+        let (mut plus, mut minus) = (x.to_vec(), x.to_vec());
+        plus[j] += dx;
+        minus[j] -= dx;
+        let (gp, gm) = (lagrangian_gradient(&plus)?, lagrangian_gradient(&minus)?);
+        for i in 0..x.len() {
+            error2 += (h[(i, j)] - (gp[i] - gm[i]) / (2.0 * dx)).powi(2);
+        }
+    }
+    Ok(Some(QuantityCheck {
+        quantity: "lagrangian (hessian)".into(),
+        relative_error: (error2 / h.norm_squared()).sqrt(),
+        tolerance: TOLERANCE,
+        note: None,
+        reference_step: None,
+    }))
 }
 
 /// Check an arm file's design program (`[arm.optimise]` or `[spatial_arm.optimise]` of

@@ -22,6 +22,9 @@ use rayon::prelude::*;
 /// λ₁ and λ₂ of one configuration, each with its gradient over the ratios.
 type ModePair = [(f64, Vec<f64>); 2];
 
+/// An eigenvalue with its gradient and Hessian over the design ratios.
+pub type EigenHessian = (f64, Vec<f64>, nalgebra::DMatrix<f64>);
+
 /// The design variables of an arm: per element, its mass at ratio 1 and its bounds.
 #[derive(Clone, Debug)]
 pub struct DesignLayout {
@@ -57,6 +60,18 @@ pub trait DesignableArm: Clone + Send + Sync {
         count: usize,
         statics: Option<&StaticRequest>,
     ) -> Result<CaseResponses>;
+
+    /// The lowest `count` eigenvalues at `angles_rad`, each with its gradient and Hessian
+    /// over the ratios to `reference` (see [`super::hessian`]); `None` where this model
+    /// has no Hessians (by default), and the SQP learns the curvature instead.
+    fn eigen_hessians(
+        &self,
+        _reference: &Self,
+        _angles_rad: &[f64],
+        _count: usize,
+    ) -> Result<Option<Vec<EigenHessian>>> {
+        Ok(None)
+    }
 
     /// The lowest `count` eigenvalues with their gradients (see [`Self::case_responses`]).
     fn eigenpairs(
@@ -725,6 +740,64 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
             jacobian,
         })
     }
+
+    /// The Hessian of the frequency rows −√λ_k(c)/s (or −√λ_k(c)/ω_min with a floor)
+    /// weighted by their multipliers, from the models' eigenvalue Hessians (see
+    /// [`super::hessian`]); the mass row, β and the objective are linear. `None` with static
+    /// limits (their responses have no Hessian here) or where the model has none.
+    fn lagrangian_hessian(
+        &mut self,
+        x: &[f64],
+        _objective_weight: f64,
+        multipliers: &[f64],
+    ) -> Result<Option<nalgebra::DMatrix<f64>>> {
+        if self.max_deflection_m.is_some() || self.stress_limit.is_some() {
+            return Ok(None);
+        }
+        let n = self.n_design();
+        let first_row = usize::from(self.frequency_floor.is_none());
+        let divisor = self.frequency_floor.unwrap_or(self.scale);
+        // Per case, the modes whose rows carry a multiplier (none: nothing to compute).
+        let counts: Vec<usize> = (0..self.cases().len())
+            .map(|c| {
+                (0..2)
+                    .filter(|k| multipliers[first_row + 2 * c + k] != 0.0)
+                    .map(|k| k + 1)
+                    .max()
+                    .unwrap_or(0)
+            })
+            .collect();
+        let arm = self.arm_at(&x[..n])?;
+        let reference = &self.reference;
+        let hessians: Vec<Option<Vec<EigenHessian>>> = self
+            .cases()
+            .par_iter()
+            .zip(&counts)
+            .map(|((c, payload), &count)| {
+                if count == 0 {
+                    return Ok(Some(Vec::new()));
+                }
+                arm.with_payload(*payload)
+                    .eigen_hessians(reference, c, count)
+            })
+            .collect::<Result<_>>()?;
+        let mut total = nalgebra::DMatrix::<f64>::zeros(self.dimension(), self.dimension());
+        for (c, modes) in hessians.into_iter().enumerate() {
+            let Some(modes) = modes else {
+                return Ok(None);
+            };
+            for (k, (lambda, g, h)) in modes.iter().enumerate() {
+                let w = multipliers[first_row + 2 * c + k];
+                if w == 0.0 {
+                    continue;
+                }
+                let root = super::hessian::square_root_hessian(*lambda, g, h);
+                let mut block = total.view_mut((0, 0), (n, n));
+                block -= root * (w / divisor);
+            }
+        }
+        Ok(Some(total))
+    }
 }
 
 /// ds_e/dv_e = s_ref,e over a spatial arm's elements: section scales s against their
@@ -778,6 +851,44 @@ fn chained(
 
 impl DesignableArm for Arm {
     const FILE_SECTION: &'static str = "arm";
+
+    /// Over the ratios v, x_e(v) inverting v = A(x)/A_ref: ∂²λ/∂v_i∂v_j = x′_i x′_j
+    /// ∂²λ/∂x_i∂x_j + δ_ij x″_i ∂λ/∂x_i with x″ = −x′³ A″(x)/A_ref (A″ by a central
+    /// difference of the analytic A′).
+    fn eigen_hessians(
+        &self,
+        reference: &Arm,
+        angles_rad: &[f64],
+        count: usize,
+    ) -> Result<Option<Vec<EigenHessian>>> {
+        let dx_dv = self.dx_dv(reference);
+        let mut d2x_dv2 = Vec::with_capacity(dx_dv.len());
+        for (link, base) in self.flexible_links().zip(reference.flexible_links()) {
+            for e in 0..link.n_elements() {
+                let (x, section) = (link.design[e], link.section_of(e));
+                let step = 1e-4 * x;
+                let d2a = (section.properties(x + step).d_area
+                    - section.properties(x - step).d_area)
+                    / (2.0 * step);
+                let xp = dx_dv[d2x_dv2.len()];
+                d2x_dv2.push(-xp * xp * xp * d2a / base.element_properties(e).section.area_m2);
+            }
+        }
+        let system = self.assemble(angles_rad)?;
+        let modes = system.lowest_modes(count)?;
+        let mut out = Vec::with_capacity(count);
+        for (&lambda, phi) in modes.eigenvalues.iter().zip(&modes.shapes) {
+            let g = system.eigenvalue_gradient(self, lambda, phi);
+            let h = system.eigenvalue_hessian(self, (lambda, phi), &g)?;
+            let n = dx_dv.len();
+            let mut hv = nalgebra::DMatrix::from_fn(n, n, |i, j| dx_dv[i] * h[(i, j)] * dx_dv[j]);
+            for i in 0..n {
+                hv[(i, i)] += g[i] * d2x_dv2[i];
+            }
+            out.push((lambda, chain(&g, &dx_dv), hv));
+        }
+        Ok(Some(out))
+    }
 
     /// Area ratios; a size bound r on the design value x bounds v at A(r x)/A(x).
     fn design_layout(&self, lower_ratio: f64, upper_ratio: f64) -> Result<DesignLayout> {
@@ -892,6 +1003,32 @@ impl DesignableArm for Arm {
 
 impl DesignableArm for SpatialArm {
     const FILE_SECTION: &'static str = "spatial_arm";
+
+    /// ∂²/∂v_i∂v_j = s_ref,i s_ref,j ∂²/∂s_i∂s_j (the scales are linear in the ratios).
+    fn eigen_hessians(
+        &self,
+        reference: &SpatialArm,
+        angles_rad: &[f64],
+        count: usize,
+    ) -> Result<Option<Vec<EigenHessian>>> {
+        let ds_dv = scale_chain(reference);
+        let system = self.assemble(angles_rad)?;
+        let modes = system.lowest_modes(count)?;
+        let mut out = Vec::with_capacity(count);
+        for (&lambda, phi) in modes.eigenvalues.iter().zip(&modes.shapes) {
+            let g = system.eigenvalue_gradient(self, lambda, phi);
+            let Some(h) = system.eigenvalue_hessian(self, (lambda, phi), &g)? else {
+                return Ok(None);
+            };
+            let n = ds_dv.len();
+            out.push((
+                lambda,
+                chain(&g, &ds_dv),
+                nalgebra::DMatrix::from_fn(n, n, |i, j| ds_dv[i] * h[(i, j)] * ds_dv[j]),
+            ));
+        }
+        Ok(Some(out))
+    }
 
     /// Section scales: the linear size goes as √s, so a size bound r bounds v at r².
     fn design_layout(&self, lower_ratio: f64, upper_ratio: f64) -> Result<DesignLayout> {

@@ -36,6 +36,7 @@ pub mod damping;
 pub mod design;
 pub mod eigen;
 pub mod frame3d;
+pub(crate) mod hessian;
 pub mod response;
 pub mod spatial;
 pub mod spatial_stress;
@@ -846,6 +847,12 @@ impl ArmSystem {
     /// K in nodal DOFs as a dense matrix, assembled from the elements and springs (for
     /// tests and small exports: the solves work with the chain's blocks).
     pub fn dense_stiffness(&self) -> DMatrix<f64> {
+        eigen::dense(self.pencil.n, &self.stiffness_entries())
+    }
+
+    /// K in nodal DOFs as (row, column, value) entries (duplicates not summed): the
+    /// flexible elements' and the joint and hub springs'.
+    pub(crate) fn stiffness_entries(&self) -> Vec<(usize, usize, f64)> {
         let mut entries = Vec::new();
         for ((ke, _), (map, end)) in self
             .element_matrices
@@ -862,7 +869,56 @@ impl ArmSystem {
                 entries.extend([(a, a, k), (a, b, -k), (b, a, -k)]);
             }
         }
-        eigen::dense(self.pencil.n, &entries)
+        entries
+    }
+
+    /// ∂²λ/∂x_i∂x_j over the flexible links' design values, for an M-normalised mode
+    /// `phi` of eigenvalue `lambda` with gradient `gradient` over them (see
+    /// [`hessian`]); ∂²K_e/∂x², ∂²M_e/∂x² by central differences of the analytic first
+    /// derivatives.
+    pub(crate) fn eigenvalue_hessian(
+        &self,
+        arm: &Arm,
+        (lambda, phi): (f64, &[f64]),
+        gradient: &[f64],
+    ) -> Result<DMatrix<f64>> {
+        use hessian::{VariableTerms, ELEMENT_STEP};
+        let n = self.pencil.n;
+        let mut terms = Vec::new();
+        let mut k = 0;
+        for link in &arm.links {
+            if link.is_rigid() {
+                k += link.n_elements();
+                continue;
+            }
+            let element = link.element()?;
+            for e in 0..link.n_elements() {
+                let x = link.design[e];
+                let h = ELEMENT_STEP * x;
+                let at =
+                    |x: f64| frame_derivatives(element.as_ref(), &link.element_properties_at(e, x));
+                let (dk, dm) = frame_derivatives(element.as_ref(), &link.element_properties(e));
+                let ((kp, mp), (km, mm)) = (at(x + h), at(x - h));
+                let (d2k, d2m) = ((kp - km) / (2.0 * h), (mp - mm) / (2.0 * h));
+                let u = self.maps[k].gather(phi);
+                let mut force = vec![0.0; n];
+                self.maps[k].scatter_forces(&((dk - dm * lambda) * u), &mut force);
+                terms.push(VariableTerms {
+                    force,
+                    mass_form: (u.transpose() * dm * u)[(0, 0)],
+                    second_form: (u.transpose() * (d2k - d2m * lambda) * u)[(0, 0)],
+                });
+                k += 1;
+            }
+        }
+        let stiffness = self.stiffness_entries();
+        hessian::eigenvalue_hessian(
+            n,
+            (&stiffness, &self.pencil.mass),
+            (lambda, phi),
+            gradient,
+            &terms,
+        )
     }
 
     /// M as a dense matrix.

@@ -485,12 +485,7 @@ impl SpatialArm {
                     nodes += 1;
                     joint_drives.push(Some((node, outboard, axis)));
                     carried.push((outboard, mass_kg));
-                    for c in 0..6 {
-                        let value = if c < 3 { mass_kg } else { inertia_kg_m2 };
-                        if value > 0.0 {
-                            mass.push((6 * outboard + c, 6 * outboard + c, value));
-                        }
-                    }
+                    lump(&mut mass, outboard, mass_kg, inertia_kg_m2);
                     // The joint's own turning takes the outboard rotation slot k most
                     // nearly along the axis (its frame is then the identity for an axis
                     // along a base axis); a free joint's solves hold it.
@@ -574,16 +569,12 @@ impl SpatialArm {
         }
         let tip = node.expect("the last link has a tip node");
         carried.push((tip, self.payload.mass_kg));
-        for c in 0..6 {
-            let value = if c < 3 {
-                self.payload.mass_kg
-            } else {
-                self.payload.inertia_kg_m2
-            };
-            if value > 0.0 {
-                mass.push((6 * tip + c, 6 * tip + c, value));
-            }
-        }
+        lump(
+            &mut mass,
+            tip,
+            self.payload.mass_kg,
+            self.payload.inertia_kg_m2,
+        );
         Ok(SpatialSystem {
             pencil: Pencil::new(6 * nodes, mass, held, chain),
             element_stiffness,
@@ -694,6 +685,15 @@ impl SpatialSystem {
     /// tests and small exports: the solves work with the chain's blocks). A rigid link
     /// adds nothing to this K: its nodes are held to its root by the chain, not by K.
     pub fn dense_pencil(&self) -> (nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>) {
+        (
+            super::eigen::dense(self.pencil.n, &self.stiffness_entries()),
+            super::eigen::dense(self.pencil.n, &self.pencil.mass),
+        )
+    }
+
+    /// K in nodal DOFs as (row, column, value) entries (duplicates not summed): the
+    /// elements' and the joint springs'.
+    pub(crate) fn stiffness_entries(&self) -> Vec<(usize, usize, f64)> {
         let mut stiffness = Vec::new();
         for (place, ke) in self.places.iter().zip(&self.element_stiffness) {
             place.scatter(ke, &mut stiffness);
@@ -716,10 +716,7 @@ impl SpatialSystem {
                 }
             }
         }
-        (
-            super::eigen::dense(self.pencil.n, &stiffness),
-            super::eigen::dense(self.pencil.n, &self.pencil.mass),
-        )
+        stiffness
     }
 
     /// The chain map T (nodal q = T c) and the block-diagonal chain stiffness K_c =
@@ -793,6 +790,66 @@ impl SpatialSystem {
         })
     }
 
+    /// ∂²λ/∂s_i∂s_j over every element of the arm, links in order, for an M-normalised
+    /// mode `phi` of eigenvalue `lambda` with gradient `gradient` over the scales (see
+    /// [`super::hessian`]); ∂²K_e/∂s², ∂²M_e/∂s² by central differences of the analytic
+    /// first derivatives. An arm with a rigid link has none (its nodes are held by the
+    /// chain, not by the nodal K).
+    pub(crate) fn eigenvalue_hessian(
+        &self,
+        arm: &SpatialArm,
+        (lambda, phi): (f64, &[f64]),
+        gradient: &[f64],
+    ) -> Result<Option<nalgebra::DMatrix<f64>>> {
+        use super::hessian::{eigenvalue_hessian, VariableTerms, ELEMENT_STEP};
+        if arm.links.iter().any(SpatialLink::is_rigid) {
+            return Ok(None);
+        }
+        let n = self.pencil.n;
+        let mut terms = Vec::with_capacity(self.places.len());
+        for (link, places) in arm.links.iter().zip(self.link_places(arm)) {
+            let element = link.bending_element();
+            for (e, place) in places.iter().enumerate() {
+                let data = link.element_data(e);
+                let (dk, dm) = frame3d::derivatives(element.as_ref(), &data);
+                let h = ELEMENT_STEP * data.scale;
+                let at = |scale: f64| {
+                    frame3d::derivatives(element.as_ref(), &FrameElementData { scale, ..data })
+                };
+                let ((kp, mp), (km, mm)) = (at(data.scale + h), at(data.scale - h));
+                let (d2k, d2m) = ((kp - km) / (2.0 * h), (mp - mm) / (2.0 * h));
+                let u = place.local(phi);
+                let mut force = vec![0.0; n];
+                place.scatter_forces(&((dk - dm * lambda) * u), &mut force);
+                terms.push(VariableTerms {
+                    force,
+                    mass_form: (u.transpose() * dm * u)[(0, 0)],
+                    second_form: (u.transpose() * (d2k - d2m * lambda) * u)[(0, 0)],
+                });
+            }
+        }
+        let stiffness = self.stiffness_entries();
+        eigenvalue_hessian(
+            n,
+            (&stiffness, &self.pencil.mass),
+            (lambda, phi),
+            gradient,
+            &terms,
+        )
+        .map(Some)
+    }
+
+    /// Every link's element places, links in order.
+    fn link_places<'a>(&'a self, arm: &SpatialArm) -> Vec<&'a [ElementPlace]> {
+        let mut out = Vec::with_capacity(arm.links.len());
+        let mut k = 0;
+        for link in &arm.links {
+            out.push(&self.places[k..k + link.n_elements()]);
+            k += link.n_elements();
+        }
+        out
+    }
+
     /// `form(place, ∂K_e/∂s, ∂M_e/∂s)` for every element of the flexible links, links in
     /// order (a rigid link's section is not designed).
     fn element_forms(
@@ -815,6 +872,17 @@ impl SpatialSystem {
             }
         }
         out
+    }
+}
+
+/// A body lumped on `node`: its mass on the three translations, its rotary inertia on the
+/// three rotations (zero entries left out).
+fn lump(mass: &mut Vec<(usize, usize, f64)>, node: usize, mass_kg: f64, inertia_kg_m2: f64) {
+    for c in 0..6 {
+        let value = if c < 3 { mass_kg } else { inertia_kg_m2 };
+        if value > 0.0 {
+            mass.push((6 * node + c, 6 * node + c, value));
+        }
     }
 }
 

@@ -175,9 +175,12 @@ enum Command {
         out: PathBuf,
     },
     /// Simulate the link on its hub under the file's [simulation] (hub torque and/or
-    /// feedback), every payload case: response.csv, summary.json, response.svg.
+    /// feedback), every payload case: response.csv, summary.json, response.svg; or an arm
+    /// file's [arm.simulation] / [spatial_arm.simulation] (the files `linkopt arm` writes,
+    /// without the optimisation).
     Simulate {
-        /// Problem file (TOML) with [hub] and [simulation].
+        /// Problem file (TOML) with [hub] and [simulation], or an arm file with its
+        /// simulation section.
         file: PathBuf,
         /// Simulate this profile.csv (from `optimise`) instead of the file's link; the
         /// file's link is simulated too and overlaid in the plot.
@@ -905,13 +908,58 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem, starts: Starts) -> Resu
     Ok(exit_of(replacement, converged))
 }
 
+/// `simulate` of an arm file: the files `linkopt arm` writes for the file without its
+/// optimisation (frequencies.csv, frequencies.svg, summary.json, response.csv,
+/// response.svg, damping.csv with dampers).
+fn arm_simulate(file: &Path, out: &Path, any: &AnyProblem, quiet: bool) -> Result<Exit> {
+    use linkopt::output::arm::arm_files;
+    let start = std::time::Instant::now();
+    let bar = progress(!quiet, "{spinner} arm: simulating ({elapsed})");
+    let run = linkopt::app::arm::simulate(any)
+        .map_err(|e| explain(e, "simulating", file))?
+        .expect("an arm file");
+    bar.finish_and_clear();
+    let elapsed = start.elapsed().as_secs_f64();
+    let files = match any {
+        AnyProblem::Arm(p) => arm_files(&p.view(), &run, None, linkopt::output::arm::design_csv)?,
+        AnyProblem::SpatialArm(p) => arm_files(
+            &p.view(),
+            &run,
+            None,
+            linkopt::output::arm::spatial_design_csv,
+        )?,
+        AnyProblem::Link(_) => unreachable!("an arm file"),
+    };
+    linkopt::output::arm::write_arm_files(out, &files, None)?;
+    say_all(console::arm_run(
+        &file.display().to_string(),
+        &run,
+        elapsed,
+        out,
+    ));
+    Ok(Exit::Success)
+}
+
 fn simulate(file: &Path, design: Option<&Path>, out: &Path, quiet: bool) -> Result<Exit> {
     use linkopt::app::simulate::{check_memory, run_link, LinkRun};
     linkopt::output::result_set::check_target(out, file)?;
     if let Some(d) = design {
         linkopt::output::result_set::check_target(out, d)?;
     }
-    let problem = load(file, None)?;
+    let any = AnyProblem::from_path(file).map_err(|e| explain(e, "reading", file))?;
+    if !matches!(any, AnyProblem::Link(_)) {
+        if design.is_some() {
+            bail!(
+                "argument --design: reads a link's profile.csv; an arm's optimised motion is \
+                 `linkopt arm FILE`'s optimised_response.csv"
+            );
+        }
+        return arm_simulate(file, out, &any, quiet);
+    }
+    let AnyProblem::Link(problem) = any else {
+        unreachable!("arm files were handled above")
+    };
+    let problem = prepared(file, *problem, None)?;
     if problem.simulation.is_none() && problem.frequency_response.is_none() {
         bail!(
             "{}: field `simulation`: missing: add a [simulation] section (duration_s and a \

@@ -202,3 +202,58 @@ fn a_random_arm_start_is_projected_onto_the_bounds_and_scaled_to_the_budget() {
     let refused = nlp.start_from(&vec![-1.0; n]).unwrap_err().to_string();
     assert!(refused.contains("positive finite ratios"), "{refused}");
 }
+
+#[test]
+fn simulate_runs_an_arm_files_motion() {
+    const MOVE: &str = "problems/two-link-arm-elbow-move.toml";
+    let dir = scratch("simulate");
+    let out = dir.join("out");
+    let o = linkopt(&["simulate", MOVE, "--out", out.to_str().unwrap(), "--quiet"]);
+    assert!(o.status.success(), "{}", support::stderr(&o));
+    let said = String::from_utf8_lossy(&o.stdout);
+    assert!(said.contains("3.000 s of motion"), "{said}");
+    // The motion `linkopt arm` wrote for the committed result set, byte for byte; the
+    // optimisation is not run.
+    let committed = Path::new("results/arm/two-link-arm-elbow-move");
+    for name in ["response.csv", "frequencies.csv", "damping.csv"] {
+        assert_eq!(
+            std::fs::read(out.join(name)).unwrap(),
+            std::fs::read(committed.join(name)).unwrap(),
+            "{name}"
+        );
+    }
+    assert!(!out.join("design.csv").exists());
+    let (summary, _) = summary_of(&out);
+    assert!(summary.get("optimised").is_none());
+    assert!(summary["max_tip_displacement_m"].as_f64().unwrap() > 0.0);
+    // Refused by name: an arm without a simulation, and a link's profile for an arm.
+    let refused = dir.join("refused");
+    let cases: [(Vec<&str>, &str); 2] = [
+        (
+            vec!["simulate", ARM, "--out", refused.to_str().unwrap()],
+            "field `arm.simulation`: missing",
+        ),
+        (
+            vec![
+                "simulate",
+                MOVE,
+                "--design",
+                "results/thesis-prob2-max-beam-f1/profile.csv",
+                "--out",
+                refused.to_str().unwrap(),
+            ],
+            "--design",
+        ),
+    ];
+    for (args, says) in cases {
+        let o = linkopt(&args);
+        let err = support::stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains(says),
+            "{args:?}: `{err}` does not say `{says}`"
+        );
+        assert!(!refused.exists(), "{args:?} wrote {}", refused.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}

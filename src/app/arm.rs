@@ -86,6 +86,33 @@ pub fn run_spatial(problem: &SpatialArmProblem, arm: &SpatialArm) -> Result<ArmR
     Ok(run)
 }
 
+/// `linkopt simulate` of an arm file: its configurations analysed and its
+/// `[*.simulation]` run about the file's angles (the optimise section is not run);
+/// `None` for a link's file. Errors name the missing section.
+pub fn simulate(problem: &crate::spec::AnyProblem) -> Result<Option<ArmRun>> {
+    use crate::spec::AnyProblem;
+    let (has_simulation, table, file) = match problem {
+        AnyProblem::Arm(p) => (p.simulation.is_some(), "arm", &p.file),
+        AnyProblem::SpatialArm(p) => (p.simulation.is_some(), "spatial_arm", &p.file),
+        AnyProblem::Link(_) => return Ok(None),
+    };
+    if !has_simulation {
+        return Err(crate::Error::invalid(
+            format!("{table}.simulation"),
+            format!(
+                "missing: `simulate` runs the arm's [{table}.simulation] (duration_s and a \
+                 torque or a tip force on a joint)"
+            ),
+        )
+        .in_file(file));
+    }
+    Ok(Some(match problem {
+        AnyProblem::Arm(p) => run(p)?,
+        AnyProblem::SpatialArm(p) => run_spatial(p, &p.arm)?,
+        AnyProblem::Link(_) => unreachable!("a link's file returned above"),
+    }))
+}
+
 /// The frequencies of a planar arm file's configurations.
 fn planar_sweep(problem: &ArmProblem, configurations: &[Vec<f64>]) -> Result<ArmRun> {
     let frequencies_hz = problem

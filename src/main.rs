@@ -139,9 +139,11 @@ enum Command {
         #[arg(long)]
         shard: Option<String>,
     },
-    /// Frequencies and tip deflection of a link over a range of payload ratios.
+    /// Frequencies and tip deflection of a link over a range of payload ratios (an arm
+    /// file: its frequencies in its configuration).
     Sweep {
-        /// Problem file (TOML): link, supports and the reference mass M of µ.
+        /// Problem file (TOML): link, supports and the reference mass M of µ; or an arm
+        /// file (its lowest frequencies in its configuration, M the links' mass).
         file: PathBuf,
         /// Sweep the design of this profile.csv (from `optimise`) instead of the file's;
         /// repeatable, one curve set each; a profile must have the link's elements.
@@ -502,6 +504,46 @@ fn report_analysis(
     Ok(Exit::Success)
 }
 
+/// `sweep` of an arm file: its lowest frequencies in the file's configuration over the
+/// payload ratios, as CSV (and the plot beside a file).
+fn arm_sweep(
+    file: &Path,
+    any: &AnyProblem,
+    ratios: &[f64],
+    targets: &linkopt::output::sweep::SweepTargets,
+) -> Result<Exit> {
+    use linkopt::output::arm::{payload_sweep_csv, payload_sweep_svg};
+    let bar = progress(
+        true,
+        "{spinner} sweep: {pos}/{len} payload cases ({elapsed})",
+    );
+    bar.set_length(ratios.len() as u64);
+    let swept = linkopt::app::arm::payload_sweep(any, ratios, &|| bar.inc(1))
+        .map_err(|e| explain(e, "sweeping", file))?
+        .expect("an arm file");
+    bar.finish_and_clear();
+    let csv = payload_sweep_csv(&swept)?;
+    let plot = match (&targets.plot, any) {
+        (None, _) => None,
+        (Some(_), AnyProblem::Arm(p)) => Some(payload_sweep_svg(&p.view(), &swept)?),
+        (Some(_), AnyProblem::SpatialArm(p)) => Some(payload_sweep_svg(&p.view(), &swept)?),
+        (Some(_), AnyProblem::Link(_)) => unreachable!("an arm file"),
+    };
+    match (&targets.table, &targets.plot, &plot) {
+        (OutputTarget::File(t), Some(OutputTarget::File(p)), Some(svg)) => {
+            linkopt::io::write_atomic_group(&[(t.as_path(), &csv), (p.as_path(), svg)])?
+        }
+        (table, _, _) => write_output(table, &csv)?,
+    }
+    if let OutputTarget::File(p) | OutputTarget::Stream(p) = &targets.table {
+        say!("{} payload cases → {}", swept.rows.len(), p.display());
+    }
+    if let Some(OutputTarget::File(p)) = &targets.plot {
+        say!("plot → {}", p.display());
+    }
+    Ok(Exit::Success)
+}
+
 fn sweep(
     file: &Path,
     design: &[PathBuf],
@@ -517,7 +559,22 @@ fn sweep(
     let all_ratios = linkopt::app::sweep::parse_ratio_range(payload_ratios)?;
     shard.check_items(all_ratios.len(), "payload ratios")?;
     let ratios = &all_ratios[shard.range(all_ratios.len())];
-    let problem = load(file, None)?;
+    let any = AnyProblem::from_path(file).map_err(|e| explain(e, "reading", file))?;
+    if !matches!(any, AnyProblem::Link(_)) {
+        if !design.is_empty() {
+            bail!(
+                "argument --design: reads a link's profile.csv; an arm file sweeps its own links"
+            );
+        }
+        if !shard.is_whole() {
+            bail!("argument --shard: sharded sweeps take a single link's file so far");
+        }
+        return arm_sweep(file, &any, ratios, &targets);
+    }
+    let AnyProblem::Link(problem) = any else {
+        unreachable!("arm files were handled above")
+    };
+    let problem = prepared(file, *problem, None)?;
     let bar = progress(
         true,
         "{spinner} sweep: {pos}/{len} payload cases ({elapsed})",

@@ -91,7 +91,10 @@ fn arm_files_are_refused_where_a_command_takes_one_link() {
             "--shard",
         ),
         (vec!["analyse", ARM, "--elements", "10"], "--elements"),
-        (vec!["sweep", ARM], "an arm file"),
+        (
+            vec!["pareto", ARM, "--out", out.to_str().unwrap()],
+            "an arm file",
+        ),
     ];
     for (args, says) in cases {
         let o = linkopt(&args);
@@ -254,6 +257,84 @@ fn simulate_runs_an_arm_files_motion() {
             "{args:?}: `{err}` does not say `{says}`"
         );
         assert!(!refused.exists(), "{args:?} wrote {}", refused.display());
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn sweep_gives_an_arms_frequencies_over_payload_ratios() {
+    // The file's own payload (5 kg on 2.172 kg of links) reproduces the committed
+    // frequencies of its configuration (elbow at 0°, row 51 of the -150…150° sweep).
+    let any = linkopt::spec::AnyProblem::from_path(Path::new(ARM)).unwrap();
+    let own = 5.0 / 2.172;
+    let swept = linkopt::app::arm::payload_sweep(&any, &[0.0, own], &|| {})
+        .unwrap()
+        .unwrap();
+    assert!((swept.reference_mass_kg - 2.172).abs() < 1e-12);
+    let committed =
+        std::fs::read_to_string("results/arm/two-link-arm-square-20mm/frequencies.csv").unwrap();
+    let row: Vec<f64> = committed
+        .lines()
+        .nth(51)
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
+    assert_eq!(row[1], 0.0, "the elbow at 0°");
+    let (mu, mass, f) = &swept.rows[1];
+    assert_eq!(*mu, own);
+    assert!((mass - 5.0).abs() < 1e-12);
+    for (a, b) in f.iter().zip(&row[2..]) {
+        assert!((a - b).abs() <= 1e-12 * b, "{a} against {b}");
+    }
+    // Without a payload every frequency is higher.
+    assert!(swept.rows[0]
+        .2
+        .iter()
+        .zip(f)
+        .all(|(bare, loaded)| bare > loaded));
+    // The command: CSV and plot, the same bytes whatever the thread count.
+    let dir = scratch("sweep");
+    let run = |threads: &str| {
+        let out = dir.join(format!("sweep-{threads}.csv"));
+        let o = support::linkopt()
+            .args([
+                "sweep",
+                ARM,
+                "--payload-ratios",
+                "0:1:0.25",
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", support::stderr(&o));
+        assert!(out.with_extension("svg").exists());
+        std::fs::read_to_string(out).unwrap()
+    };
+    let table = run("2");
+    assert_eq!(table, run("1"));
+    let lines: Vec<&str> = table.lines().collect();
+    assert_eq!(
+        lines[0],
+        "payload_ratio,payload_mass_kg,f1_hz,f2_hz,f3_hz,f4_hz"
+    );
+    assert_eq!(lines.len(), 6);
+    for (args, says) in [
+        (vec!["sweep", ARM, "--design", "x.csv"], "--design"),
+        (
+            vec!["sweep", ARM, "--shard", "1/2", "--out", "y.csv"],
+            "--shard",
+        ),
+    ] {
+        let o = linkopt(&args);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(
+            support::stderr(&o).contains(says),
+            "{}",
+            support::stderr(&o)
+        );
     }
     let _ = std::fs::remove_dir_all(&dir);
 }

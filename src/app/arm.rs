@@ -113,6 +113,82 @@ pub fn simulate(problem: &crate::spec::AnyProblem) -> Result<Option<ArmRun>> {
     }))
 }
 
+/// The lowest frequencies of an arm in its file's configuration over payload ratios
+/// µ = payload mass / M, M the mass of the links the design sizes (rigid links
+/// excluded); the payload keeps its inertia and offset.
+#[derive(Clone, Debug)]
+pub struct PayloadSweep {
+    /// M, kg.
+    pub reference_mass_kg: f64,
+    /// The configuration swept (the file's `angles_deg`).
+    pub angles_deg: Vec<f64>,
+    /// Per ratio: µ, the payload's mass (kg) and the lowest frequencies (Hz).
+    pub rows: Vec<PayloadRow>,
+}
+
+/// µ, the payload's mass (kg) and the lowest frequencies (Hz) of one payload ratio.
+pub type PayloadRow = (f64, f64, Vec<f64>);
+
+/// `linkopt sweep` of an arm file over `ratios` (in parallel, in order: the rows do not
+/// depend on the thread count), `tick` called as each ratio is done; `None` for a link's
+/// file.
+pub fn payload_sweep(
+    problem: &crate::spec::AnyProblem,
+    ratios: &[f64],
+    tick: &(dyn Fn() + Sync),
+) -> Result<Option<PayloadSweep>> {
+    use crate::spec::AnyProblem;
+    use rayon::prelude::*;
+    fn over<A: DesignableArm>(
+        arm: &A,
+        ratios: &[f64],
+        tick: &(dyn Fn() + Sync),
+        modes_at: &(dyn Fn(&A) -> Result<Vec<f64>> + Sync),
+    ) -> Result<(f64, Vec<PayloadRow>)> {
+        let mass = arm.mass_kg();
+        let rows = ratios
+            .par_iter()
+            .map(|&mu| {
+                let payload = crate::fem::Payload {
+                    mass_kg: mu * mass,
+                    ..arm.payload()
+                };
+                let f = modes_at(&arm.with_payload(payload))?;
+                tick();
+                Ok((mu, mu * mass, f))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        Ok((mass, rows))
+    }
+    let (file, angles_deg, swept) = match problem {
+        AnyProblem::Arm(p) => {
+            let angles: Vec<f64> = p.angles_deg.iter().map(|a| a.to_radians()).collect();
+            let modes_at = |a: &Arm| Ok(a.modes(&angles, p.modes)?.frequencies_hz());
+            (
+                &p.file,
+                &p.angles_deg,
+                over(&p.arm, ratios, tick, &modes_at),
+            )
+        }
+        AnyProblem::SpatialArm(p) => {
+            let angles: Vec<f64> = p.angles_deg.iter().map(|a| a.to_radians()).collect();
+            let modes_at = |a: &SpatialArm| Ok(a.modes(&angles, p.modes)?.frequencies_hz());
+            (
+                &p.file,
+                &p.angles_deg,
+                over(&p.arm, ratios, tick, &modes_at),
+            )
+        }
+        AnyProblem::Link(_) => return Ok(None),
+    };
+    let (reference_mass_kg, rows) = swept.map_err(|e| e.in_file(file))?;
+    Ok(Some(PayloadSweep {
+        reference_mass_kg,
+        angles_deg: angles_deg.clone(),
+        rows,
+    }))
+}
+
 /// The frequencies of a planar arm file's configurations.
 fn planar_sweep(problem: &ArmProblem, configurations: &[Vec<f64>]) -> Result<ArmRun> {
     let frequencies_hz = problem

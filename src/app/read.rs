@@ -14,8 +14,8 @@ pub fn link_problem(file: &Path, elements: Option<usize>) -> Result<Problem> {
             file: file.display().to_string(),
             message: "an arm file: this command takes a single link's file so far; `linkopt \
                       arm FILE --out DIR` analyses and optimises an arm (`analyse`, \
-                      `optimise` with `--starts`, `simulate`, `check-gradients` and \
-                      `bench --solvers` take arm files too)"
+                      `optimise` with `--starts`, `simulate`, `sweep`, `check-gradients` \
+                      and `bench --solvers` take arm files too)"
                 .into(),
         }),
     }

@@ -226,6 +226,57 @@ pub fn frequencies_csv(run: &ArmRun) -> Result<Vec<u8>> {
     frequency_table(&[(None, run)])
 }
 
+/// An arm's payload sweep as CSV: payload_ratio, payload_mass_kg, f1_hz … fN_hz (the
+/// file's configuration), one row per ratio.
+pub fn payload_sweep_csv(sweep: &crate::app::arm::PayloadSweep) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let modes = sweep.rows.first().map_or(0, |r| r.2.len());
+    let header: Vec<String> = ["payload_ratio".to_string(), "payload_mass_kg".to_string()]
+        .into_iter()
+        .chain((1..=modes).map(|k| format!("f{k}_hz")))
+        .collect();
+    w.write_record(&header).map_err(csv_error)?;
+    for (mu, mass, f) in &sweep.rows {
+        let row: Vec<String> = [format!("{mu:.9}"), format!("{mass:.12e}")]
+            .into_iter()
+            .chain(f.iter().map(|v| format!("{v:.12e}")))
+            .collect();
+        w.write_record(&row).map_err(csv_error)?;
+    }
+    w.into_inner().map_err(csv_error)
+}
+
+/// The plot of an arm's payload sweep: every frequency against µ.
+pub fn payload_sweep_svg(
+    problem: &FileView,
+    sweep: &crate::app::arm::PayloadSweep,
+) -> Result<Vec<u8>> {
+    use crate::output::plot::{panels_svg, Panel, Series};
+    let modes = sweep.rows.first().map_or(0, |r| r.2.len());
+    let series = (0..modes)
+        .map(|k| Series {
+            label: format!("f{}", k + 1),
+            points: sweep.rows.iter().map(|(mu, _, f)| (*mu, f[k])).collect(),
+        })
+        .collect();
+    let angles: Vec<String> = sweep.angles_deg.iter().map(|a| format!("{a}")).collect();
+    panels_svg(
+        &format!(
+            "{} at joint angles [{}]°",
+            plot_title(problem),
+            angles.join(", ")
+        ),
+        &[Panel {
+            x_desc: format!(
+                "payload ratio µ = payload mass / {:.4} kg",
+                sweep.reference_mass_kg
+            ),
+            y_desc: "frequency (Hz)".into(),
+            series,
+        }],
+    )
+}
+
 /// `convergence.csv`: elements_per_link, then the columns of `frequencies.csv`.
 pub fn convergence_csv(runs: &[(usize, ArmRun)]) -> Result<Vec<u8>> {
     let rows: Vec<(Option<usize>, &ArmRun)> = runs.iter().map(|(n, r)| (Some(*n), r)).collect();

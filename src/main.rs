@@ -886,6 +886,11 @@ fn arm(file: &Path, out: &Path) -> Result<Exit> {
 }
 
 /// `linkopt arm` on the problem read from `file` (and `optimise` on an arm file).
+/// A multi-start arm run's progress message.
+fn starts_done(done: u64, count: usize) -> String {
+    format!("optimising: {done}/{count} starts done")
+}
+
 /// `linkopt arm FILE`, and `linkopt optimise` of an arm file (from `starts`).
 fn arm_run(file: &Path, out: &Path, problem: AnyProblem, starts: Starts) -> Result<Exit> {
     use linkopt::app::arm::{
@@ -915,8 +920,11 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem, starts: Starts) -> Resu
             let design = if starts.count == 1 {
                 optimise_spatial_observed(&problem, &mut observe)?
             } else {
-                bar.set_message(format!("optimising from {} starts", starts.count));
-                optimise_spatial_multistart(&problem, starts, &|| bar.inc(1))?
+                bar.set_message(starts_done(0, starts.count));
+                optimise_spatial_multistart(&problem, starts, &|| {
+                    bar.inc(1);
+                    bar.set_message(starts_done(bar.position(), starts.count));
+                })?
             };
             bar.finish_and_clear();
             let view = problem.view();
@@ -936,8 +944,11 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem, starts: Starts) -> Resu
             let design = if starts.count == 1 {
                 optimise_observed(&problem, &mut observe)?
             } else {
-                bar.set_message(format!("optimising from {} starts", starts.count));
-                optimise_multistart(&problem, starts, &|| bar.inc(1))?
+                bar.set_message(starts_done(0, starts.count));
+                optimise_multistart(&problem, starts, &|| {
+                    bar.inc(1);
+                    bar.set_message(starts_done(bar.position(), starts.count));
+                })?
             };
             bar.finish_and_clear();
             let files = arm_files(&problem.view(), &result, design.as_ref(), design_csv)?;

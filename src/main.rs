@@ -512,7 +512,6 @@ fn arm_sweep(
     ratios: &[f64],
     targets: &linkopt::output::sweep::SweepTargets,
 ) -> Result<Exit> {
-    use linkopt::output::arm::{payload_sweep_csv, payload_sweep_svg};
     let bar = progress(
         true,
         "{spinner} sweep: {pos}/{len} payload cases ({elapsed})",
@@ -522,19 +521,7 @@ fn arm_sweep(
         .map_err(|e| explain(e, "sweeping", file))?
         .expect("an arm file");
     bar.finish_and_clear();
-    let csv = payload_sweep_csv(&swept)?;
-    let plot = match (&targets.plot, any) {
-        (None, _) => None,
-        (Some(_), AnyProblem::Arm(p)) => Some(payload_sweep_svg(&p.view(), &swept)?),
-        (Some(_), AnyProblem::SpatialArm(p)) => Some(payload_sweep_svg(&p.view(), &swept)?),
-        (Some(_), AnyProblem::Link(_)) => unreachable!("an arm file"),
-    };
-    match (&targets.table, &targets.plot, &plot) {
-        (OutputTarget::File(t), Some(OutputTarget::File(p)), Some(svg)) => {
-            linkopt::io::write_atomic_group(&[(t.as_path(), &csv), (p.as_path(), svg)])?
-        }
-        (table, _, _) => write_output(table, &csv)?,
-    }
+    linkopt::output::arm::write_payload_sweep(targets, any, &swept)?;
     if let OutputTarget::File(p) | OutputTarget::Stream(p) = &targets.table {
         say!("{} payload cases → {}", swept.rows.len(), p.display());
     }
@@ -980,7 +967,6 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem, starts: Starts) -> Resu
 /// optimisation (frequencies.csv, frequencies.svg, summary.json, response.csv,
 /// response.svg, damping.csv with dampers).
 fn arm_simulate(file: &Path, out: &Path, any: &AnyProblem, quiet: bool) -> Result<Exit> {
-    use linkopt::output::arm::arm_files;
     let start = std::time::Instant::now();
     let bar = progress(!quiet, "{spinner} arm: simulating ({elapsed})");
     let run = linkopt::app::arm::simulate(any)
@@ -988,16 +974,7 @@ fn arm_simulate(file: &Path, out: &Path, any: &AnyProblem, quiet: bool) -> Resul
         .expect("an arm file");
     bar.finish_and_clear();
     let elapsed = start.elapsed().as_secs_f64();
-    let files = match any {
-        AnyProblem::Arm(p) => arm_files(&p.view(), &run, None, linkopt::output::arm::design_csv)?,
-        AnyProblem::SpatialArm(p) => arm_files(
-            &p.view(),
-            &run,
-            None,
-            linkopt::output::arm::spatial_design_csv,
-        )?,
-        AnyProblem::Link(_) => unreachable!("an arm file"),
-    };
+    let files = linkopt::output::arm::simulation_files(any, &run)?;
     linkopt::output::arm::write_arm_files(out, &files, None)?;
     say_all(console::arm_run(
         &file.display().to_string(),

@@ -251,7 +251,6 @@ pub fn payload_sweep_svg(
     problem: &FileView,
     sweep: &crate::app::arm::PayloadSweep,
 ) -> Result<Vec<u8>> {
-    use crate::output::plot::{panels_svg, Panel, Series};
     let modes = sweep.rows.first().map_or(0, |r| r.2.len());
     let series = (0..modes)
         .map(|k| Series {
@@ -275,6 +274,46 @@ pub fn payload_sweep_svg(
             series,
         }],
     )
+}
+
+/// The file view of an arm file's problem (for titles and summaries).
+fn arm_view(problem: &crate::spec::AnyProblem) -> Result<FileView<'_>> {
+    use crate::spec::AnyProblem;
+    match problem {
+        AnyProblem::Arm(p) => Ok(p.view()),
+        AnyProblem::SpatialArm(p) => Ok(p.view()),
+        AnyProblem::Link(_) => Err(crate::Error::invalid(
+            "problem",
+            "a link's file: arm outputs take an [arm] or [spatial_arm] file",
+        )),
+    }
+}
+
+/// Write an arm's payload sweep to `targets`: the table, and beside a file its plot, the
+/// two replaced as one unit.
+pub fn write_payload_sweep(
+    targets: &crate::output::sweep::SweepTargets,
+    problem: &crate::spec::AnyProblem,
+    sweep: &crate::app::arm::PayloadSweep,
+) -> Result<()> {
+    use crate::io::{write_atomic_group, write_output, OutputTarget};
+    let csv = payload_sweep_csv(sweep)?;
+    match (&targets.table, &targets.plot) {
+        (OutputTarget::File(table), Some(OutputTarget::File(plot))) => {
+            let svg = payload_sweep_svg(&arm_view(problem)?, sweep)?;
+            write_atomic_group(&[(table.as_path(), &csv), (plot.as_path(), &svg)])
+        }
+        (table, _) => write_output(table, &csv),
+    }
+}
+
+/// The result set of `linkopt simulate` on an arm file: what `linkopt arm` writes for the
+/// file without its optimisation.
+pub fn simulation_files(
+    problem: &crate::spec::AnyProblem,
+    run: &ArmRun,
+) -> Result<Vec<(&'static str, Vec<u8>)>> {
+    arm_files::<crate::arm::Arm>(&arm_view(problem)?, run, None, design_csv)
 }
 
 /// `convergence.csv`: elements_per_link, then the columns of `frequencies.csv`.

@@ -22,9 +22,6 @@ use rayon::prelude::*;
 /// λ₁ and λ₂ of one configuration, each with its gradient over the ratios.
 type ModePair = [(f64, Vec<f64>); 2];
 
-/// An eigenvalue with its gradient and Hessian over the design ratios.
-pub type EigenHessian = (f64, Vec<f64>, nalgebra::DMatrix<f64>);
-
 /// The design variables of an arm: per element, its mass at ratio 1 and its bounds.
 #[derive(Clone, Debug)]
 pub struct DesignLayout {
@@ -61,15 +58,16 @@ pub trait DesignableArm: Clone + Send + Sync {
         statics: Option<&StaticRequest>,
     ) -> Result<CaseResponses>;
 
-    /// The lowest `count` eigenvalues at `angles_rad`, each with its gradient and Hessian
-    /// over the ratios to `reference` (see [`super::hessian`]); `None` where this model
-    /// has no Hessians (by default), and the SQP learns the curvature instead.
+    /// The Hessians over the ratios to `reference` of the eigenvalues `modes` (each λ with
+    /// its M-normalised mode, from [`Self::case_responses`] at `angles_rad`; see
+    /// [`super::hessian`]); `None` where this model has no Hessians (by default), and the
+    /// SQP learns the curvature instead.
     fn eigen_hessians(
         &self,
         _reference: &Self,
         _angles_rad: &[f64],
-        _count: usize,
-    ) -> Result<Option<Vec<EigenHessian>>> {
+        _modes: &[(f64, &[f64])],
+    ) -> Result<Option<Vec<nalgebra::DMatrix<f64>>>> {
         Ok(None)
     }
 
@@ -124,6 +122,8 @@ pub struct StressAggregate {
 pub struct CaseResponses {
     /// Eigenvalues with their gradients.
     pub eigenpairs: Vec<(f64, Vec<f64>)>,
+    /// Their M-normalised modes in the model's nodal DOFs (for the Hessians).
+    pub shapes: Vec<Vec<f64>>,
     /// The static tip deflection (m) with its gradient, where asked for.
     pub deflection: Option<(f64, Vec<f64>)>,
     /// The stress, where asked for.
@@ -184,6 +184,8 @@ pub struct ArmDesignProblem<A: DesignableArm = Arm> {
 struct Analysis {
     at: Vec<f64>,
     modes: Vec<ModePair>,
+    /// Per case, the M-normalised modes of λ₁ and λ₂.
+    shapes: Vec<Vec<Vec<f64>>>,
     deflections: Vec<(f64, Vec<f64>)>,
     stresses: Vec<CaseStress>,
 }
@@ -514,6 +516,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
         let mut analysis = Analysis {
             at: v.to_vec(),
             modes: Vec::with_capacity(cases.len()),
+            shapes: Vec::with_capacity(cases.len()),
             deflections: Vec::new(),
             stresses: Vec::new(),
         };
@@ -521,6 +524,7 @@ impl<A: DesignableArm> ArmDesignProblem<A> {
             let second = case.eigenpairs.pop().expect("two modes");
             let first = case.eigenpairs.pop().expect("two modes");
             analysis.modes.push([first, second]);
+            analysis.shapes.push(case.shapes);
             analysis.deflections.extend(case.deflection);
             analysis.stresses.extend(case.stress);
         }
@@ -767,30 +771,37 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
                     .unwrap_or(0)
             })
             .collect();
+        // The modes of the analysis at x (the SQP asked for the gradients there first).
+        self.analyse(&x[..n])?;
         let arm = self.arm_at(&x[..n])?;
+        let analysis = self.analysed.as_ref().expect("analysed");
         let reference = &self.reference;
-        let hessians: Vec<Option<Vec<EigenHessian>>> = self
-            .cases()
-            .par_iter()
-            .zip(&counts)
-            .map(|((c, payload), &count)| {
-                if count == 0 {
+        let cases = self.cases();
+        let hessians: Vec<Option<Vec<nalgebra::DMatrix<f64>>>> = (0..cases.len())
+            .into_par_iter()
+            .map(|c| {
+                let modes: Vec<(f64, &[f64])> = (0..counts[c])
+                    .map(|k| (analysis.modes[c][k].0, analysis.shapes[c][k].as_slice()))
+                    .collect();
+                if modes.is_empty() {
                     return Ok(Some(Vec::new()));
                 }
+                let (angles, payload) = &cases[c];
                 arm.with_payload(*payload)
-                    .eigen_hessians(reference, c, count)
+                    .eigen_hessians(reference, angles, &modes)
             })
             .collect::<Result<_>>()?;
         let mut total = nalgebra::DMatrix::<f64>::zeros(self.dimension(), self.dimension());
-        for (c, modes) in hessians.into_iter().enumerate() {
-            let Some(modes) = modes else {
+        for (c, hessians) in hessians.into_iter().enumerate() {
+            let Some(hessians) = hessians else {
                 return Ok(None);
             };
-            for (k, (lambda, g, h)) in modes.iter().enumerate() {
+            for (k, h) in hessians.iter().enumerate() {
                 let w = multipliers[first_row + 2 * c + k];
                 if w == 0.0 {
                     continue;
                 }
+                let (lambda, g) = &analysis.modes[c][k];
                 let root = super::hessian::square_root_hessian(*lambda, g, h);
                 let mut block = total.view_mut((0, 0), (n, n));
                 block -= root * (w / divisor);
@@ -859,8 +870,8 @@ impl DesignableArm for Arm {
         &self,
         reference: &Arm,
         angles_rad: &[f64],
-        count: usize,
-    ) -> Result<Option<Vec<EigenHessian>>> {
+        modes: &[(f64, &[f64])],
+    ) -> Result<Option<Vec<nalgebra::DMatrix<f64>>>> {
         let dx_dv = self.dx_dv(reference);
         let mut d2x_dv2 = Vec::with_capacity(dx_dv.len());
         for (link, base) in self.flexible_links().zip(reference.flexible_links()) {
@@ -875,9 +886,8 @@ impl DesignableArm for Arm {
             }
         }
         let system = self.assemble(angles_rad)?;
-        let modes = system.lowest_modes(count)?;
-        let mut out = Vec::with_capacity(count);
-        for (&lambda, phi) in modes.eigenvalues.iter().zip(&modes.shapes) {
+        let mut out = Vec::with_capacity(modes.len());
+        for &(lambda, phi) in modes {
             let g = system.eigenvalue_gradient(self, lambda, phi);
             let h = system.eigenvalue_hessian(self, (lambda, phi), &g)?;
             let n = dx_dv.len();
@@ -885,7 +895,7 @@ impl DesignableArm for Arm {
             for i in 0..n {
                 hv[(i, i)] += g[i] * d2x_dv2[i];
             }
-            out.push((lambda, chain(&g, &dx_dv), hv));
+            out.push(hv);
         }
         Ok(Some(out))
     }
@@ -966,17 +976,19 @@ impl DesignableArm for Arm {
     ) -> Result<CaseResponses> {
         let dx_dv = self.dx_dv(reference);
         let system = self.assemble(angles_rad)?;
-        let eigenpairs = if count == 0 {
-            Vec::new()
+        let (eigenpairs, shapes) = if count == 0 {
+            (Vec::new(), Vec::new())
         } else {
             let modes = system.lowest_modes(count)?;
-            chained(&modes, &dx_dv, |l, phi| {
+            let pairs = chained(&modes, &dx_dv, |l, phi| {
                 system.eigenvalue_gradient(self, l, phi)
-            })
+            });
+            (pairs, modes.shapes)
         };
         let Some(request) = statics else {
             return Ok(CaseResponses {
                 eigenpairs,
+                shapes,
                 ..CaseResponses::default()
             });
         };
@@ -995,6 +1007,7 @@ impl DesignableArm for Arm {
         };
         Ok(CaseResponses {
             eigenpairs,
+            shapes,
             deflection,
             stress,
         })
@@ -1009,23 +1022,20 @@ impl DesignableArm for SpatialArm {
         &self,
         reference: &SpatialArm,
         angles_rad: &[f64],
-        count: usize,
-    ) -> Result<Option<Vec<EigenHessian>>> {
+        modes: &[(f64, &[f64])],
+    ) -> Result<Option<Vec<nalgebra::DMatrix<f64>>>> {
         let ds_dv = scale_chain(reference);
         let system = self.assemble(angles_rad)?;
-        let modes = system.lowest_modes(count)?;
-        let mut out = Vec::with_capacity(count);
-        for (&lambda, phi) in modes.eigenvalues.iter().zip(&modes.shapes) {
+        let mut out = Vec::with_capacity(modes.len());
+        for &(lambda, phi) in modes {
             let g = system.eigenvalue_gradient(self, lambda, phi);
             let Some(h) = system.eigenvalue_hessian(self, (lambda, phi), &g)? else {
                 return Ok(None);
             };
             let n = ds_dv.len();
-            out.push((
-                lambda,
-                chain(&g, &ds_dv),
-                nalgebra::DMatrix::from_fn(n, n, |i, j| ds_dv[i] * h[(i, j)] * ds_dv[j]),
-            ));
+            out.push(nalgebra::DMatrix::from_fn(n, n, |i, j| {
+                ds_dv[i] * h[(i, j)] * ds_dv[j]
+            }));
         }
         Ok(Some(out))
     }
@@ -1094,17 +1104,19 @@ impl DesignableArm for SpatialArm {
     ) -> Result<CaseResponses> {
         let ds_dv = scale_chain(reference);
         let system = self.assemble(angles_rad)?;
-        let eigenpairs = if count == 0 {
-            Vec::new()
+        let (eigenpairs, shapes) = if count == 0 {
+            (Vec::new(), Vec::new())
         } else {
             let modes = system.lowest_modes(count)?;
-            chained(&modes, &ds_dv, |l, phi| {
+            let pairs = chained(&modes, &ds_dv, |l, phi| {
                 system.eigenvalue_gradient(self, l, phi)
-            })
+            });
+            (pairs, modes.shapes)
         };
         let Some(request) = statics else {
             return Ok(CaseResponses {
                 eigenpairs,
+                shapes,
                 ..CaseResponses::default()
             });
         };
@@ -1123,6 +1135,7 @@ impl DesignableArm for SpatialArm {
         };
         Ok(CaseResponses {
             eigenpairs,
+            shapes,
             deflection,
             stress,
         })

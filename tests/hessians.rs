@@ -581,3 +581,34 @@ fn exact_curvature_reaches_the_arm_optima_in_fewer_iterations() {
         );
     }
 }
+
+#[test]
+fn a_spatial_arm_with_a_rigid_link_keeps_bfgs_and_converges() {
+    use linkopt::optim::{Sqp, SqpSettings, Status};
+    // The R-R-R arm with its first link rigid: its nodes are held by the chain, which the
+    // nodal pencil of the Hessians does not know.
+    let text = std::fs::read_to_string("problems/rrr-spatial-arm.toml").unwrap();
+    let first = text.find("theory = \"timoshenko\"\nshear_coefficient = 0.8333333333333334\n");
+    let at = first.expect("the first link's theory");
+    let rigid = format!(
+        "{}theory = \"rigid\"\n{}",
+        &text[..at],
+        &text[at + "theory = \"timoshenko\"\nshear_coefficient = 0.8333333333333334\n".len()..]
+    );
+    let any = linkopt::spec::AnyProblem::from_toml(&rigid, "rigid-rrr.toml").unwrap();
+    let linkopt::spec::AnyProblem::SpatialArm(p) = any else {
+        panic!("a spatial arm")
+    };
+    let mut nlp =
+        linkopt::app::arm::arm_program(&p.arm, p.optimise.as_ref().unwrap(), "rigid-rrr.toml")
+            .unwrap();
+    let x0 = nlp.start_point().unwrap();
+    let m = linkopt::optim::NlpProblem::constraint_kinds(&nlp).len();
+    let h = linkopt::optim::NlpProblem::lagrangian_hessian(&mut nlp, &x0, 1.0, &vec![1.0; m]);
+    assert!(h.unwrap().is_none());
+    let result = Sqp::new(SqpSettings::default())
+        .run(&mut nlp, &x0, &mut |_| {})
+        .unwrap();
+    assert_eq!(result.status, Status::Converged);
+    assert_eq!(result.effort.hessian_evaluations, 0);
+}

@@ -71,6 +71,11 @@ pub trait DesignableArm: Clone + Send + Sync {
         Ok(None)
     }
 
+    /// Whether [`Self::eigen_hessians`] has Hessians for this arm (none by default).
+    fn has_eigen_hessians(&self) -> bool {
+        false
+    }
+
     /// The lowest `count` eigenvalues with their gradients (see [`Self::case_responses`]).
     fn eigenpairs(
         &self,
@@ -755,7 +760,10 @@ impl<A: DesignableArm> NlpProblem for ArmDesignProblem<A> {
         _objective_weight: f64,
         multipliers: &[f64],
     ) -> Result<Option<nalgebra::DMatrix<f64>>> {
-        if self.max_deflection_m.is_some() || self.stress_limit.is_some() {
+        if self.max_deflection_m.is_some()
+            || self.stress_limit.is_some()
+            || !self.reference.has_eigen_hessians()
+        {
             return Ok(None);
         }
         let n = self.n_design();
@@ -862,6 +870,10 @@ fn chained(
 
 impl DesignableArm for Arm {
     const FILE_SECTION: &'static str = "arm";
+
+    fn has_eigen_hessians(&self) -> bool {
+        true
+    }
 
     /// Over the ratios v, x_e(v) inverting v = A(x)/A_ref: ∂²λ/∂v_i∂v_j = x′_i x′_j
     /// ∂²λ/∂x_i∂x_j + δ_ij x″_i ∂λ/∂x_i with x″ = −x′³ A″(x)/A_ref (A″ by a central
@@ -1016,6 +1028,11 @@ impl DesignableArm for Arm {
 
 impl DesignableArm for SpatialArm {
     const FILE_SECTION: &'static str = "spatial_arm";
+
+    /// Not with a rigid link (its nodes are held by the chain, not by the nodal K).
+    fn has_eigen_hessians(&self) -> bool {
+        !self.links.iter().any(SpatialLink::is_rigid)
+    }
 
     /// ∂²/∂v_i∂v_j = s_ref,i s_ref,j ∂²/∂s_i∂s_j (the scales are linear in the ratios).
     fn eigen_hessians(

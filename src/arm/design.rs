@@ -898,18 +898,26 @@ impl DesignableArm for Arm {
             }
         }
         let system = self.assemble(angles_rad)?;
-        let mut out = Vec::with_capacity(modes.len());
-        for &(lambda, phi) in modes {
-            let g = system.eigenvalue_gradient(self, lambda, phi);
-            let h = system.eigenvalue_hessian(self, (lambda, phi), &g)?;
-            let n = dx_dv.len();
-            let mut hv = nalgebra::DMatrix::from_fn(n, n, |i, j| dx_dv[i] * h[(i, j)] * dx_dv[j]);
-            for i in 0..n {
-                hv[(i, i)] += g[i] * d2x_dv2[i];
-            }
-            out.push(hv);
-        }
-        Ok(Some(out))
+        let modes: Vec<(f64, &[f64], Vec<f64>)> = modes
+            .iter()
+            .map(|&(lambda, phi)| (lambda, phi, system.eigenvalue_gradient(self, lambda, phi)))
+            .collect();
+        let n = dx_dv.len();
+        let hessians = system.eigenvalue_hessians(self, &modes)?;
+        Ok(Some(
+            hessians
+                .iter()
+                .zip(&modes)
+                .map(|(h, (_, _, g))| {
+                    let mut hv =
+                        nalgebra::DMatrix::from_fn(n, n, |i, j| dx_dv[i] * h[(i, j)] * dx_dv[j]);
+                    for i in 0..n {
+                        hv[(i, i)] += g[i] * d2x_dv2[i];
+                    }
+                    hv
+                })
+                .collect(),
+        ))
     }
 
     /// Area ratios; a size bound r on the design value x bounds v at A(r x)/A(x).
@@ -1043,18 +1051,17 @@ impl DesignableArm for SpatialArm {
     ) -> Result<Option<Vec<nalgebra::DMatrix<f64>>>> {
         let ds_dv = scale_chain(reference);
         let system = self.assemble(angles_rad)?;
-        let mut out = Vec::with_capacity(modes.len());
-        for &(lambda, phi) in modes {
-            let g = system.eigenvalue_gradient(self, lambda, phi);
-            let Some(h) = system.eigenvalue_hessian(self, (lambda, phi), &g)? else {
-                return Ok(None);
-            };
-            let n = ds_dv.len();
-            out.push(nalgebra::DMatrix::from_fn(n, n, |i, j| {
-                ds_dv[i] * h[(i, j)] * ds_dv[j]
-            }));
-        }
-        Ok(Some(out))
+        let modes: Vec<(f64, &[f64], Vec<f64>)> = modes
+            .iter()
+            .map(|&(lambda, phi)| (lambda, phi, system.eigenvalue_gradient(self, lambda, phi)))
+            .collect();
+        let n = ds_dv.len();
+        Ok(system.eigenvalue_hessians(self, &modes)?.map(|hessians| {
+            hessians
+                .iter()
+                .map(|h| nalgebra::DMatrix::from_fn(n, n, |i, j| ds_dv[i] * h[(i, j)] * ds_dv[j]))
+                .collect()
+        }))
     }
 
     /// Section scales: the linear size goes as √s, so a size bound r bounds v at r².

@@ -599,6 +599,30 @@ impl Walk {
     }
 }
 
+/// `visit(k, link, e, element)` for element e of every flexible link (the design
+/// variables), in order, k the element's index among all the arm's elements (rigid links'
+/// elements are passed over; their element kinds were checked when the arm was
+/// assembled).
+fn design_elements<T>(
+    arm: &Arm,
+    mut visit: impl FnMut(usize, &Link, usize, &dyn BeamElement) -> T,
+) -> Vec<T> {
+    let mut out = Vec::new();
+    let mut k = 0;
+    for link in &arm.links {
+        if link.is_rigid() {
+            k += link.n_elements();
+            continue;
+        }
+        let element = link.element().expect("validated when assembled");
+        for e in 0..link.n_elements() {
+            out.push(visit(k, link, e, element.as_ref()));
+            k += 1;
+        }
+    }
+    out
+}
+
 /// The map of an element from `node` to `end` along `(c, s)`: its local (u, w, θ) at both
 /// ends, u = c X + s Y, w = −s X + c Y, as combinations of DOFs.
 fn element_map(node: &NodeDofs, end: &NodeDofs, [c, s]: [f64; 2]) -> ElementMap {
@@ -792,21 +816,10 @@ impl ArmSystem {
         arm: &Arm,
         form: impl Fn(usize, &Matrix6<f64>, &Matrix6<f64>) -> f64,
     ) -> Vec<f64> {
-        let mut out = Vec::with_capacity(self.maps.len());
-        let mut k = 0;
-        for link in &arm.links {
-            if link.is_rigid() {
-                k += link.n_elements();
-                continue;
-            }
-            let element = link.element().expect("validated when assembled");
-            for e in 0..link.n_elements() {
-                let (dk, dm) = frame_derivatives(element.as_ref(), &link.element_properties(e));
-                out.push(form(k, &dk, &dm));
-                k += 1;
-            }
-        }
-        out
+        design_elements(arm, |k, link, e, element| {
+            let (dk, dm) = frame_derivatives(element, &link.element_properties(e));
+            form(k, &dk, &dm)
+        })
     }
 
     /// The rotation of joint `joint` (numbered as the joint angles: 1 the base's hub, k ≥ 2
@@ -872,53 +885,51 @@ impl ArmSystem {
         entries
     }
 
-    /// ∂²λ/∂x_i∂x_j over the flexible links' design values, for an M-normalised mode
-    /// `phi` of eigenvalue `lambda` with gradient `gradient` over them (see
-    /// [`hessian`]); ∂²K_e/∂x², ∂²M_e/∂x² by central differences of the analytic first
-    /// derivatives.
-    pub(crate) fn eigenvalue_hessian(
+    /// ∂²λ/∂x_i∂x_j over the flexible links' design values for every mode of `modes`
+    /// (λ, its M-normalised mode, its gradient over them; see [`hessian`]). The element
+    /// derivatives and K's entries are the same for every mode and made once: ∂²K_e/∂x²,
+    /// ∂²M_e/∂x² by central differences of the analytic first derivatives.
+    pub(crate) fn eigenvalue_hessians(
         &self,
         arm: &Arm,
-        (lambda, phi): (f64, &[f64]),
-        gradient: &[f64],
-    ) -> Result<DMatrix<f64>> {
+        modes: &[(f64, &[f64], Vec<f64>)],
+    ) -> Result<Vec<DMatrix<f64>>> {
         use hessian::{VariableTerms, ELEMENT_STEP};
         let n = self.pencil.n;
-        let mut terms = Vec::new();
-        let mut k = 0;
-        for link in &arm.links {
-            if link.is_rigid() {
-                k += link.n_elements();
-                continue;
-            }
-            let element = link.element()?;
-            for e in 0..link.n_elements() {
-                let x = link.design[e];
-                let h = ELEMENT_STEP * x;
-                let at =
-                    |x: f64| frame_derivatives(element.as_ref(), &link.element_properties_at(e, x));
-                let (dk, dm) = frame_derivatives(element.as_ref(), &link.element_properties(e));
-                let ((kp, mp), (km, mm)) = (at(x + h), at(x - h));
-                let (d2k, d2m) = ((kp - km) / (2.0 * h), (mp - mm) / (2.0 * h));
-                let u = self.maps[k].gather(phi);
-                let mut force = vec![0.0; n];
-                self.maps[k].scatter_forces(&((dk - dm * lambda) * u), &mut force);
-                terms.push(VariableTerms {
-                    force,
-                    mass_form: (u.transpose() * dm * u)[(0, 0)],
-                    second_form: (u.transpose() * (d2k - d2m * lambda) * u)[(0, 0)],
-                });
-                k += 1;
-            }
-        }
+        let elements = design_elements(arm, |k, link, e, element| {
+            let x = link.design[e];
+            let h = ELEMENT_STEP * x;
+            let at = |x: f64| frame_derivatives(element, &link.element_properties_at(e, x));
+            let (dk, dm) = frame_derivatives(element, &link.element_properties(e));
+            let ((kp, mp), (km, mm)) = (at(x + h), at(x - h));
+            (k, dk, dm, (kp - km) / (2.0 * h), (mp - mm) / (2.0 * h))
+        });
         let stiffness = self.stiffness_entries();
-        hessian::eigenvalue_hessian(
-            n,
-            (&stiffness, &self.pencil.mass),
-            (lambda, phi),
-            gradient,
-            &terms,
-        )
+        modes
+            .iter()
+            .map(|(lambda, phi, gradient)| {
+                let terms: Vec<VariableTerms> = elements
+                    .iter()
+                    .map(|(k, dk, dm, d2k, d2m)| {
+                        let u = self.maps[*k].gather(phi);
+                        let mut force = vec![0.0; n];
+                        self.maps[*k].scatter_forces(&((dk - dm * *lambda) * u), &mut force);
+                        VariableTerms {
+                            force,
+                            mass_form: (u.transpose() * dm * u)[(0, 0)],
+                            second_form: (u.transpose() * (d2k - d2m * *lambda) * u)[(0, 0)],
+                        }
+                    })
+                    .collect();
+                hessian::eigenvalue_hessian(
+                    n,
+                    (&stiffness, &self.pencil.mass),
+                    (*lambda, phi),
+                    gradient,
+                    &terms,
+                )
+            })
+            .collect()
     }
 
     /// M as a dense matrix.

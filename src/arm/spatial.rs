@@ -790,64 +790,57 @@ impl SpatialSystem {
         })
     }
 
-    /// ∂²λ/∂s_i∂s_j over every element of the arm, links in order, for an M-normalised
-    /// mode `phi` of eigenvalue `lambda` with gradient `gradient` over the scales (see
-    /// [`super::hessian`]); ∂²K_e/∂s², ∂²M_e/∂s² by central differences of the analytic
+    /// ∂²λ/∂s_i∂s_j over every element of the arm, links in order, for every mode of
+    /// `modes` (λ, its M-normalised mode, its gradient over the scales; see
+    /// [`super::hessian`]). The element derivatives and K's entries are the same for every
+    /// mode and made once: ∂²K_e/∂s², ∂²M_e/∂s² by central differences of the analytic
     /// first derivatives. An arm with a rigid link has none (its nodes are held by the
     /// chain, not by the nodal K).
-    pub(crate) fn eigenvalue_hessian(
+    pub(crate) fn eigenvalue_hessians(
         &self,
         arm: &SpatialArm,
-        (lambda, phi): (f64, &[f64]),
-        gradient: &[f64],
-    ) -> Result<Option<nalgebra::DMatrix<f64>>> {
+        modes: &[(f64, &[f64], Vec<f64>)],
+    ) -> Result<Option<Vec<nalgebra::DMatrix<f64>>>> {
         use super::hessian::{eigenvalue_hessian, VariableTerms, ELEMENT_STEP};
         if arm.links.iter().any(SpatialLink::is_rigid) {
             return Ok(None);
         }
         let n = self.pencil.n;
-        let mut terms = Vec::with_capacity(self.places.len());
-        for (link, places) in arm.links.iter().zip(self.link_places(arm)) {
-            let element = link.bending_element();
-            for (e, place) in places.iter().enumerate() {
-                let data = link.element_data(e);
-                let (dk, dm) = frame3d::derivatives(element.as_ref(), &data);
-                let h = ELEMENT_STEP * data.scale;
-                let at = |scale: f64| {
-                    frame3d::derivatives(element.as_ref(), &FrameElementData { scale, ..data })
-                };
-                let ((kp, mp), (km, mm)) = (at(data.scale + h), at(data.scale - h));
-                let (d2k, d2m) = ((kp - km) / (2.0 * h), (mp - mm) / (2.0 * h));
-                let u = place.local(phi);
-                let mut force = vec![0.0; n];
-                place.scatter_forces(&((dk - dm * lambda) * u), &mut force);
-                terms.push(VariableTerms {
-                    force,
-                    mass_form: (u.transpose() * dm * u)[(0, 0)],
-                    second_form: (u.transpose() * (d2k - d2m * lambda) * u)[(0, 0)],
-                });
-            }
-        }
+        let elements = self.design_elements(arm, |place, element, data| {
+            let (dk, dm) = frame3d::derivatives(element, data);
+            let h = ELEMENT_STEP * data.scale;
+            let at =
+                |scale: f64| frame3d::derivatives(element, &FrameElementData { scale, ..*data });
+            let ((kp, mp), (km, mm)) = (at(data.scale + h), at(data.scale - h));
+            (place, dk, dm, (kp - km) / (2.0 * h), (mp - mm) / (2.0 * h))
+        });
         let stiffness = self.stiffness_entries();
-        eigenvalue_hessian(
-            n,
-            (&stiffness, &self.pencil.mass),
-            (lambda, phi),
-            gradient,
-            &terms,
-        )
-        .map(Some)
-    }
-
-    /// Every link's element places, links in order.
-    fn link_places<'a>(&'a self, arm: &SpatialArm) -> Vec<&'a [ElementPlace]> {
-        let mut out = Vec::with_capacity(arm.links.len());
-        let mut k = 0;
-        for link in &arm.links {
-            out.push(&self.places[k..k + link.n_elements()]);
-            k += link.n_elements();
-        }
-        out
+        modes
+            .iter()
+            .map(|(lambda, phi, gradient)| {
+                let terms: Vec<VariableTerms> = elements
+                    .iter()
+                    .map(|(place, dk, dm, d2k, d2m)| {
+                        let u = place.local(phi);
+                        let mut force = vec![0.0; n];
+                        place.scatter_forces(&((dk - dm * *lambda) * u), &mut force);
+                        VariableTerms {
+                            force,
+                            mass_form: (u.transpose() * dm * u)[(0, 0)],
+                            second_form: (u.transpose() * (d2k - d2m * *lambda) * u)[(0, 0)],
+                        }
+                    })
+                    .collect();
+                eigenvalue_hessian(
+                    n,
+                    (&stiffness, &self.pencil.mass),
+                    (*lambda, phi),
+                    gradient,
+                    &terms,
+                )
+            })
+            .collect::<Result<_>>()
+            .map(Some)
     }
 
     /// `form(place, ∂K_e/∂s, ∂M_e/∂s)` for every element of the flexible links, links in
@@ -857,6 +850,19 @@ impl SpatialSystem {
         arm: &SpatialArm,
         form: impl Fn(&ElementPlace, &Matrix12, &Matrix12) -> f64,
     ) -> Vec<f64> {
+        self.design_elements(arm, |place, element, data| {
+            let (dk, dm) = frame3d::derivatives(element, data);
+            form(place, &dk, &dm)
+        })
+    }
+
+    /// `visit(place, element, data)` for every element of the flexible links, links in
+    /// order (a rigid link's section is not designed).
+    fn design_elements<'a, T>(
+        &'a self,
+        arm: &SpatialArm,
+        mut visit: impl FnMut(&'a ElementPlace, &dyn BeamElement, &FrameElementData) -> T,
+    ) -> Vec<T> {
         let mut out = Vec::with_capacity(self.places.len());
         let mut k = 0;
         for link in &arm.links {
@@ -866,8 +872,11 @@ impl SpatialSystem {
             }
             let element = link.bending_element();
             for e in 0..link.n_elements() {
-                let (dk, dm) = frame3d::derivatives(element.as_ref(), &link.element_data(e));
-                out.push(form(&self.places[k], &dk, &dm));
+                out.push(visit(
+                    &self.places[k],
+                    element.as_ref(),
+                    &link.element_data(e),
+                ));
                 k += 1;
             }
         }

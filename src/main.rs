@@ -880,10 +880,7 @@ fn starts_done(done: u64, count: usize) -> String {
 
 /// `linkopt arm FILE`, and `linkopt optimise` of an arm file (from `starts`).
 fn arm_run(file: &Path, out: &Path, problem: AnyProblem, starts: Starts) -> Result<Exit> {
-    use linkopt::app::arm::{
-        convergence, optimise_multistart, optimise_observed, optimise_spatial_multistart,
-        optimise_spatial_observed, run, run_spatial,
-    };
+    use linkopt::app::arm::{convergence, optimise_from, optimise_spatial_from, run, run_spatial};
     use linkopt::output::arm::{
         arm_files, convergence_csv, convergence_svg, design_csv, spatial_design_csv,
     };
@@ -899,20 +896,23 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem, starts: Starts) -> Resu
             iteration_message(it)
         ));
     };
+    // A single start reports its iterations, a multi-start the starts done.
+    let begin_starts = || {
+        if starts.count > 1 {
+            bar.set_message(starts_done(0, starts.count));
+        }
+    };
+    let on_done = || {
+        bar.inc(1);
+        bar.set_message(starts_done(bar.position(), starts.count));
+    };
     let (files, result, elapsed, status) = match problem {
         AnyProblem::SpatialArm(problem) => {
             let result = run_spatial(&problem, &problem.arm)?;
             let elapsed = start.elapsed().as_secs_f64();
             let study = convergence(&problem)?;
-            let design = if starts.count == 1 {
-                optimise_spatial_observed(&problem, &mut observe)?
-            } else {
-                bar.set_message(starts_done(0, starts.count));
-                optimise_spatial_multistart(&problem, starts, &|| {
-                    bar.inc(1);
-                    bar.set_message(starts_done(bar.position(), starts.count));
-                })?
-            };
+            begin_starts();
+            let design = optimise_spatial_from(&problem, starts, &mut observe, &on_done)?;
             bar.finish_and_clear();
             let view = problem.view();
             let mut files = arm_files(&view, &result, design.as_ref(), spatial_design_csv)?;
@@ -928,15 +928,8 @@ fn arm_run(file: &Path, out: &Path, problem: AnyProblem, starts: Starts) -> Resu
         AnyProblem::Arm(problem) => {
             let result = run(&problem)?;
             let elapsed = start.elapsed().as_secs_f64();
-            let design = if starts.count == 1 {
-                optimise_observed(&problem, &mut observe)?
-            } else {
-                bar.set_message(starts_done(0, starts.count));
-                optimise_multistart(&problem, starts, &|| {
-                    bar.inc(1);
-                    bar.set_message(starts_done(bar.position(), starts.count));
-                })?
-            };
+            begin_starts();
+            let design = optimise_from(&problem, starts, &mut observe, &on_done)?;
             bar.finish_and_clear();
             let files = arm_files(&problem.view(), &result, design.as_ref(), design_csv)?;
             if let Some(d) = &design {

@@ -365,13 +365,12 @@ fn optimise_arm<A: DesignableArm>(
             "must be at least 1, got 0",
         ));
     }
-    let mut nlp = arm_program(reference, o, file)?;
     if starts.count == 1 {
+        let mut nlp = arm_program(reference, o, file)?;
         let x0 = nlp.start_point()?;
         let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, observe)?;
         return finish(reference, o, nlp, result, None, sweep);
     }
-    let ones = vec![1.0; nlp.n_design()];
     let runs: Vec<Result<(ArmDesignProblem<A>, crate::optim::OptimisationResult)>> = (1..=starts
         .count)
         .into_par_iter()
@@ -380,6 +379,7 @@ fn optimise_arm<A: DesignableArm>(
             let x0 = if k == 1 {
                 nlp.start_point()?
             } else {
+                let ones = vec![1.0; nlp.n_design()];
                 nlp.start_from(&start_design(&ones, &ones, starts.seed, k))?
             };
             let result = Sqp::new(SqpSettings::default()).minimise(&mut nlp, &x0, &mut |_| {});
@@ -481,40 +481,16 @@ fn finish<A: DesignableArm>(
 
 /// Run `[arm.optimise]`, if the file has one, with linkopt's SQP.
 pub fn optimise(problem: &ArmProblem) -> Result<Option<ArmDesignRun>> {
-    optimise_observed(problem, &mut |_| {})
+    optimise_from(problem, Starts::default(), &mut |_| {}, &|| {})
 }
 
-/// [`optimise`], calling `observe` after every SQP iteration (for progress display).
-pub fn optimise_observed(
-    problem: &ArmProblem,
-    observe: &mut dyn FnMut(&crate::optim::Iteration),
-) -> Result<Option<ArmDesignRun>> {
-    let Some(o) = &problem.optimise else {
-        return Ok(None);
-    };
-    let sweep = |arm: &Arm| {
-        run(&ArmProblem {
-            arm: arm.clone(),
-            ..problem.clone()
-        })
-    };
-    optimise_arm(
-        &problem.arm,
-        o,
-        &problem.file,
-        Starts::default(),
-        sweep,
-        observe,
-        &|| {},
-    )
-    .map(Some)
-}
-
-/// [`optimise`] from every start of `starts` (see [`Starts`]), calling `on_done` as each
-/// start ends; the best run is reported, with every start's outcome.
-pub fn optimise_multistart(
+/// [`optimise`] from every start of `starts` (see [`Starts`]; the best run is reported,
+/// with every start's outcome), calling `observe` after every iteration of a single start
+/// and `on_done` as each start of a multi-start ends (for progress display).
+pub fn optimise_from(
     problem: &ArmProblem,
     starts: Starts,
+    observe: &mut dyn FnMut(&crate::optim::Iteration),
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Option<ArmDesignRun>> {
     let Some(o) = &problem.optimise else {
@@ -532,7 +508,7 @@ pub fn optimise_multistart(
         &problem.file,
         starts,
         sweep,
-        &mut |_| {},
+        observe,
         on_done,
     )
     .map(Some)
@@ -540,34 +516,14 @@ pub fn optimise_multistart(
 
 /// Run `[spatial_arm.optimise]`, if the file has one, with linkopt's SQP.
 pub fn optimise_spatial(problem: &SpatialArmProblem) -> Result<Option<ArmDesignRun<SpatialArm>>> {
-    optimise_spatial_observed(problem, &mut |_| {})
+    optimise_spatial_from(problem, Starts::default(), &mut |_| {}, &|| {})
 }
 
-/// [`optimise_spatial`], calling `observe` after every SQP iteration.
-pub fn optimise_spatial_observed(
-    problem: &SpatialArmProblem,
-    observe: &mut dyn FnMut(&crate::optim::Iteration),
-) -> Result<Option<ArmDesignRun<SpatialArm>>> {
-    let Some(o) = &problem.optimise else {
-        return Ok(None);
-    };
-    let sweep = |arm: &SpatialArm| run_spatial(problem, arm);
-    optimise_arm(
-        &problem.arm,
-        o,
-        &problem.file,
-        Starts::default(),
-        sweep,
-        observe,
-        &|| {},
-    )
-    .map(Some)
-}
-
-/// [`optimise_spatial`] from every start of `starts` (see [`optimise_multistart`]).
-pub fn optimise_spatial_multistart(
+/// [`optimise_spatial`] from every start of `starts` (see [`optimise_from`]).
+pub fn optimise_spatial_from(
     problem: &SpatialArmProblem,
     starts: Starts,
+    observe: &mut dyn FnMut(&crate::optim::Iteration),
     on_done: &(dyn Fn() + Sync),
 ) -> Result<Option<ArmDesignRun<SpatialArm>>> {
     let Some(o) = &problem.optimise else {
@@ -580,7 +536,7 @@ pub fn optimise_spatial_multistart(
         &problem.file,
         starts,
         sweep,
-        &mut |_| {},
+        observe,
         on_done,
     )
     .map(Some)
